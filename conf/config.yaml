@@ -1,0 +1,27 @@
+# mirrorsim's primary config. `world` is deliberately NOT in the defaults list: choose one with
+# `+world=b21` or `+world=humanoid` (or a plug-in's world). The component groups default to the
+# paper's choices; each option's fields come from the dataclass its plug-in registers.
+defaults:
+  - mirrorsim_schema
+  - attention: gwr
+  - schema: single_target
+  - perception: minmax
+  - inverse_model: world   # the world's own inverse model
+  - _self_
+
+seed: 0
+figures: true
+# Recorded demonstrations, shared by every run with the same world config and record seed.
+datasets_dir: runs/datasets
+plugins:
+  paths: []
+  strict: false
+
+hydra:
+  run:
+    dir: runs/${hydra:runtime.choices.world}/${now:%Y-%m-%d_%H-%M-%S}
+  sweep:
+    dir: runs/multirun/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${hydra.job.num}
+  job:
+    chdir: false

@@ -1,0 +1,229 @@
+"""Assemble a run from its config, execute it and write its run folder.
+
+Used by the ``mirrorsim`` command (through Hydra's app) and by :func:`mirrorsim.run` (through
+Hydra's compose API), so notebooks and tests get exactly what the command line gets.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import os
+import time
+from dataclasses import dataclass
+from datetime import datetime
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from omegaconf import DictConfig, OmegaConf
+
+from mirrorsim import atomic, datasets, figures, plugins
+from mirrorsim.config import ComponentConfig, RunConfig
+from mirrorsim.errors import ConfigError, MirrorsimError
+from mirrorsim.scheduler import Lengths, Run, derive_rng
+
+#: Name of the ``inverse_model`` option that means "the world's own inverse model".
+WORLD_DEFAULT = "world"
+SCHEMA_NAME = "mirrorsim_schema"
+
+
+def conf_dir() -> Path:
+    """The folder of ``conf/`` as installed: the repository's in an editable install, else the
+    copy inside site-packages (it ships as the private package ``_mirrorsim_conf``)."""
+    spec = importlib.util.find_spec("_mirrorsim_conf")
+    if spec is None or not spec.submodule_search_locations:
+        raise MirrorsimError("mirrorsim's config folder is missing: reinstall mirrorsim")
+    return Path(next(iter(spec.submodule_search_locations)))
+
+
+_registry: plugins.Registry | None = None
+_registry_key: tuple | None = None
+
+
+def registry(paths: tuple[str, ...] = (), strict: bool = False) -> plugins.Registry:
+    """Load plug-ins (once per distinct ``paths``/``strict``) and store their configs for Hydra."""
+    global _registry, _registry_key
+    key = (tuple(paths), strict, tuple(id(p) for p, _ in plugins._extra))
+    if _registry is None or key != _registry_key:
+        from hydra.core.config_store import ConfigStore
+
+        _registry = plugins.load(paths, strict)
+        _registry_key = key
+        cs = ConfigStore.instance()
+        cs.store(name=SCHEMA_NAME, node=RunConfig)
+        cs.store(group="inverse_model", name=WORLD_DEFAULT, node=ComponentConfig(name=WORLD_DEFAULT))
+        _registry.store_configs()
+    return _registry
+
+
+def plugin_options(overrides: list[str]) -> tuple[tuple[str, ...], bool]:
+    """``plugins.paths`` and ``plugins.strict`` from command-line overrides, read before Hydra
+    composes anything (plug-ins must be loaded first: they bring config groups of their own)."""
+    paths: tuple[str, ...] = ()
+    strict = False
+    for item in overrides:
+        key, _, value = item.lstrip("+~").partition("=")
+        if key == "plugins.paths":
+            value = value.strip()
+            inner = value[1:-1] if value.startswith("[") and value.endswith("]") else value
+            paths = tuple(p.strip().strip("'\"") for p in inner.split(",") if p.strip())
+        elif key == "plugins.strict":
+            strict = value.strip().lower() in ("true", "1", "yes")
+    return paths, strict
+
+
+@dataclass
+class RunResult:
+    """What a run returns: its metrics and the folder it wrote."""
+
+    metrics: dict[str, Any]
+    run_dir: Path
+
+
+def world_hash(world_cfg: DictConfig) -> str:
+    """Hash of everything in the world config that shapes the recording (not the recall)."""
+    plain = OmegaConf.to_container(world_cfg, resolve=True)
+    plain.pop("recall", None)
+    return datasets.config_hash(plain)
+
+
+def execute(cfg: DictConfig, reg: plugins.Registry, run_dir: Path) -> RunResult:
+    """Build the run ``cfg`` describes, execute it and write ``run_dir``."""
+    run_dir = Path(run_dir)
+    done = run_dir / "metrics.json"
+    if done.is_file():
+        try:
+            metrics = json.loads(done.read_text())
+            if metrics.get("complete"):
+                return RunResult(metrics, run_dir)
+        except (OSError, ValueError):
+            pass  # an unreadable metrics file is no result: run again
+    if cfg.get("world") is None:
+        raise ConfigError(no_world_message(reg))
+    t0 = time.perf_counter()
+    world = reg.create("world", cfg.world)
+    try:
+        dim = world.stimulus_dim
+        perception = reg.create("perception", cfg.perception, dim=dim)
+        seed = int(cfg.seed)
+        attention_seed = int(derive_rng(seed, "attention").integers(2**31))
+        attention = reg.create("attention", cfg.attention, dim=dim, seed=attention_seed)
+        schema = reg.create("schema", cfg.schema)
+        inverse_node: Any = cfg.inverse_model
+        if inverse_node.name == WORLD_DEFAULT:
+            inverse_node = world.default_inverse_model
+        inverse_model = reg.create("inverse_model", inverse_node, world=world)
+        w = world.config
+        run = Run(
+            world,
+            perception,
+            attention,
+            schema,
+            inverse_model,
+            Lengths(w.learn.episodes, w.learn.steps, w.recall.episodes, w.recall.steps),
+            seed=seed,
+            record_seed=int(w.record_seed),
+            observers=reg.pm.hook,
+        )
+        h = world_hash(cfg.world)
+        folder = Path(cfg.datasets_dir)
+        path = datasets.cache_path(folder, world.name, h, int(w.record_seed))
+        expect = {"world": world.name, "config_hash": h, "record_seed": int(w.record_seed)}
+        recording, fresh = datasets.load_or_record(path, expect, run.record)
+        metrics = run.execute(recording)
+        metrics.update(
+            world=world.name,
+            seed=seed,
+            record_seed=int(w.record_seed),
+            novelty=_maybe_float(cfg.attention.get("novelty")),
+            attention=cfg.attention.name,
+            schema=cfg.schema.name,
+            inverse_model=inverse_node if isinstance(inverse_node, str) else inverse_node.name,
+            dataset=str(path),
+            dataset_recorded=fresh,
+            **{k: round(v, 4) for k, v in run.timings.items()},
+        )
+        _write_outputs(run_dir, run, world, metrics, bool(cfg.figures))
+        metrics["duration_s"] = round(time.perf_counter() - t0, 3)
+        metrics["complete"] = True
+        atomic.write_json(done, metrics)  # last: its presence means the run is complete
+        return RunResult(metrics, run_dir)
+    finally:
+        world.close()
+
+
+def _maybe_float(value: Any) -> float | None:
+    return None if value is None else float(value)
+
+
+def _write_outputs(run_dir: Path, run: Run, world, metrics: dict, with_figures: bool) -> None:
+    net = run.network
+    targets = run.mirror.targets()
+    atomic.savez(
+        run_dir / "network.npz",
+        weights=net.weights,
+        edges=net.edges,
+        edge_ages=net.edge_ages,
+        habituation=net.habituation,
+        frozen=net.frozen,
+        node_ids=net.node_ids,
+        schema_targets=targets,
+        schema_targets_world=run.perception.to_world(targets)
+        if len(targets)
+        else np.zeros((0, world.stimulus_dim)),
+    )
+    arrays = {}
+    for prefix, traces in [("", run.traces), *[(f"{k}/", v) for k, v in run.baseline_traces.items()]]:
+        for key in traces[0]:
+            arrays[f"{prefix}{key}"] = np.stack([t[key] for t in traces])
+    atomic.savez(run_dir / "recall_trace.npz", **arrays)
+    if not with_figures:
+        return
+    names = world.figure_names
+    vectors = run.perception.to_world(net.weights) if len(net) else net.weights
+    figures.network_figure(
+        run_dir / f"{names['network']}.png",
+        net.weights,
+        net.edges,
+        labels=world.node_labels(vectors) if len(net) else None,
+        title=f"{world.name}: attention network, {len(net)} nodes (novelty {metrics['novelty']})",
+    )
+    figures.activation_figure(
+        run_dir / f"{names['activation']}.png",
+        [t["winner"] for t in run.traces],
+        title=f"{world.name}: winning node per recall step",
+    )
+    world.figures(run_dir, net, run.traces, metrics)
+
+
+def no_world_message(reg: plugins.Registry) -> str:
+    worlds = ", ".join(f"+world={n}" for n in reg.names("world")) or "none are installed"
+    return f"no world chosen: add one of {worlds}"
+
+
+def default_run_dir(world: str) -> Path:
+    stamp = datetime.now().strftime("%Y-%m-%d_%H-%M-%S-%f")
+    return Path("runs") / world / f"{stamp}-{os.getpid()}"
+
+
+def compose(overrides: list[str]) -> DictConfig:
+    """The config ``overrides`` select, composed with Hydra's compose API."""
+    from hydra import compose as hydra_compose
+    from hydra import initialize_config_dir
+
+    with initialize_config_dir(config_dir=str(conf_dir()), version_base=None):
+        return hydra_compose(config_name="config", overrides=list(overrides))
+
+
+def run(overrides: list[str], run_dir: Path | None = None) -> RunResult:
+    """Run ``mirrorsim <overrides>`` from Python; returns the metrics and the run folder.
+
+    Raises :class:`~mirrorsim.errors.MirrorsimError` (one sentence) on bad input.
+    """
+    from mirrorsim.cli import check_overrides
+
+    reg = registry(*plugin_options(overrides))
+    cfg = check_overrides(list(overrides), reg)
+    world = cfg.world.name
+    return execute(cfg, reg, Path(run_dir) if run_dir else default_run_dir(world))

@@ -1,0 +1,192 @@
+"""The ``mirrorsim`` and ``mirrorsim-plugins`` commands.
+
+``mirrorsim`` is a Hydra app: ``mirrorsim +world=b21 attention.novelty=0.3`` runs learning then
+recall; ``mirrorsim -m ... attention.novelty=0.1,0.2`` sweeps. Before Hydra takes over, the plug-ins
+are loaded (they register config groups) and the first job's config is composed and checked, so a
+bad world, value or plug-in ends in one line on stderr and exit status 2, not a traceback.
+"""
+
+from __future__ import annotations
+
+import sys
+from itertools import islice
+from pathlib import Path
+from omegaconf import DictConfig
+
+from mirrorsim import app, plugins
+from mirrorsim.errors import ConfigError, MirrorsimError
+
+#: Hydra flags after which nothing is run, so nothing needs checking.
+_INFO_FLAGS = {"--help", "-h", "--hydra-help", "--info", "-i", "--cfg", "-c", "--shell-completion"}
+_CHOICE_GROUPS = ("world", "attention", "schema", "perception", "inverse_model", "experiment")
+
+
+def _fail(message: str) -> int:
+    print(f"mirrorsim: error: {message}", file=sys.stderr)
+    return 2
+
+
+def _first_line(exc: BaseException) -> str:
+    lines = [line.strip() for line in str(exc).splitlines() if line.strip()]
+    return lines[0] if lines else type(exc).__name__
+
+
+def _check_choice(key: str, value: str, reg: plugins.Registry) -> None:
+    group = key.lstrip("+~")
+    if group not in plugins.KINDS or value in ("null", ""):
+        return
+    names = reg.names(group) + ([app.WORLD_DEFAULT] if group == "inverse_model" else [])
+    if value not in names:
+        prefix = "+" if group == "world" else ""
+        choices = ", ".join(f"{prefix}{group}={n}" for n in names) or "none installed"
+        raise ConfigError(f"unknown {group} {value!r}; available: {choices}")
+
+
+def _jobs_to_check(overrides: list[str], reg: plugins.Registry) -> list[list[str]]:
+    """The first job of a sweep, plus one job per other value of each swept key."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+    from hydra.errors import OverrideParseException
+
+    try:
+        parsed = OverridesParser.create().parse_overrides(overrides)
+    except OverrideParseException as exc:
+        raise ConfigError(f"cannot read the overrides: {_first_line(exc)}") from None
+    sweeps: dict[int, list[str]] = {}
+    for i, ov in enumerate(parsed):
+        if ov.is_sweep_override():
+            sweeps[i] = list(islice(ov.sweep_string_iterator(), 200))
+    first = [
+        f"{ov.get_key_element()}={sweeps[i][0]}" if i in sweeps else overrides[i]
+        for i, ov in enumerate(parsed)
+    ]
+    jobs = [first]
+    for i, values in sweeps.items():
+        for value in values[1:]:
+            job = list(first)
+            job[i] = f"{parsed[i].get_key_element()}={value}"
+            jobs.append(job)
+    for i, ov in enumerate(parsed):
+        key = ov.get_key_element()
+        for value in sweeps.get(i, [ov.value() if isinstance(ov.value(), str) else None]):
+            if isinstance(value, str):
+                _check_choice(key, value, reg)
+    return jobs
+
+
+
+def _compose(job: list[str]) -> DictConfig:
+    from hydra.errors import HydraException
+    from omegaconf.errors import OmegaConfBaseException
+
+    try:
+        return app.compose(job)
+    except (HydraException, OmegaConfBaseException) as exc:
+        cause = exc.__cause__
+        message = _first_line(exc)
+        if "No match in the defaults list" in message and "'world'" in message:
+            choice = next((o for o in job if o.startswith("world=")), "world=<name>")
+            raise ConfigError(f"select the world with a plus sign: +{choice}") from None
+        if isinstance(cause, OmegaConfBaseException):
+            key = getattr(cause, "full_key", None)
+            detail = _first_line(cause)
+            raise ConfigError(f"{key}: {detail}" if key else detail) from None
+        raise ConfigError(message) from None
+
+
+def check_overrides(overrides: list[str], reg: plugins.Registry) -> DictConfig:
+    """Compose the jobs ``overrides`` describe and check them; return the first job's config.
+
+    Raises:
+        ConfigError: one sentence that says which value is wrong.
+    """
+    jobs = _jobs_to_check([o for o in overrides if o not in ("-m", "--multirun")], reg)
+    configs = [_compose(job) for job in jobs]
+    for cfg in configs:
+        if cfg.get("world") is None:
+            raise ConfigError(app.no_world_message(reg))
+        check_config(cfg, reg)
+    return configs[0]
+
+
+def check_config(cfg: DictConfig, reg: plugins.Registry) -> None:
+    """Build the cheap components once, so range errors surface before anything runs."""
+    world_cls = reg.get("world", cfg.world.name)
+    plugins.to_config_object("world", world_cls.config, cfg.world)
+    dim = int(getattr(world_cls.factory, "stimulus_dim", 0) or 2)
+    reg.create("perception", cfg.perception, dim=dim)
+    reg.create("attention", cfg.attention, dim=dim, seed=0)
+    reg.create("schema", cfg.schema)
+    if cfg.inverse_model.name != app.WORLD_DEFAULT:
+        plugins.to_config_object(
+            "inverse_model", reg.get("inverse_model", cfg.inverse_model.name).config, cfg.inverse_model
+        )
+
+
+def _task(cfg: DictConfig) -> dict:
+    """One Hydra job. Module-level, so launchers that pickle it (joblib, submitit) can."""
+    from hydra.core.hydra_config import HydraConfig
+
+    try:
+        reg = app.registry(tuple(cfg.plugins.paths), bool(cfg.plugins.strict))
+        result = app.execute(cfg, reg, Path(HydraConfig.get().runtime.output_dir))
+    except MirrorsimError as exc:
+        print(f"mirrorsim: error: {exc}", file=sys.stderr)
+        raise SystemExit(2) from None
+    m = result.metrics
+    print(f"mirrorsim: {result.run_dir}: " + ", ".join(f"{k}={m[k]}" for k in _headline(m)))
+    return m
+
+
+def _hydra_main():
+    import hydra
+
+    return hydra.main(config_path=str(app.conf_dir()), config_name="config", version_base=None)(
+        _task
+    )
+
+
+def _headline(metrics: dict) -> list[str]:
+    keys = ["world", "seed", "novelty", "nodes", "edges", "energy", "energy_handcrafted",
+            "energy_random", "scaled_score", "wrist_distance", "duration_s"]
+    return [k for k in keys if k in metrics]
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of ``mirrorsim``."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    flags = {a.split("=", 1)[0] for a in argv}
+    overrides = [a for a in argv if not a.startswith("-")]
+    try:
+        reg = app.registry(*app.plugin_options(overrides))
+        if not flags & _INFO_FLAGS:
+            check_overrides(overrides, reg)
+    except MirrorsimError as exc:
+        return _fail(str(exc))
+    sys.argv = [sys.argv[0] if sys.argv else "mirrorsim", *argv]
+    _hydra_main()()
+    return 0
+
+
+def plugins_main(argv: list[str] | None = None) -> int:
+    """Entry point of ``mirrorsim-plugins``: what is loaded, from where, and what it provides."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    try:
+        reg = app.registry(*app.plugin_options(argv))
+    except MirrorsimError as exc:
+        return _fail(str(exc))
+    provided: dict[str, list[str]] = {}
+    for kind, regs in reg.components.items():
+        for name, r in regs.items():
+            provided.setdefault(r.plugin, []).append(f"{kind}={name}")
+    for name, info in sorted(reg.info.items()):
+        print(f"{name}")
+        print(f"  from:       {info.source}")
+        print(f"  hooks:      {', '.join(info.hooks) or '-'}")
+        print(f"  components: {', '.join(sorted(provided.get(name, []))) or '-'}")
+    for line in reg.failures:
+        print(f"FAILED {line}")
+    return 1 if reg.failures else 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,89 @@
+"""The component contracts the mirror system is assembled from.
+
+Each component kind is supplied by plug-ins (see :mod:`mirrorsim.hookspecs`) and configured by its
+own Hydra group. These protocols say what the scheduler and the mirror system call.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+
+from mirrorsim.world import Observation
+
+
+@runtime_checkable
+class Perception(Protocol):
+    """Turns the world's raw stimulus into the vector the attention network sees.
+
+    ``fit`` is called once with the recorded, in-context stimuli, before learning. ``__call__`` must
+    be deterministic for a given generator state; noise is drawn from ``rng`` only. ``to_world``
+    maps a vector back into the world's raw units, so a node vector can serve as a motor target.
+    """
+
+    dim: int
+
+    def fit(self, stimuli: np.ndarray) -> None: ...
+
+    def __call__(self, stimulus: np.ndarray, rng: np.random.Generator) -> np.ndarray: ...
+
+    def to_world(self, vector: np.ndarray) -> np.ndarray: ...
+
+
+@runtime_checkable
+class Attention(Protocol):
+    """A growing network that categorises stimuli into nodes (``mirrorsim.gwr`` is the reference).
+
+    Nodes carry stable ids (``node_ids``); a listener, if set, is told of every node added, moved
+    or removed, which is how motor schemas follow their nodes.
+    """
+
+    weights: np.ndarray
+    node_ids: np.ndarray
+    listener: Any
+
+    def learn(self, x: np.ndarray) -> int: ...
+
+    def recognise(self, x: np.ndarray) -> int: ...
+
+    def __len__(self) -> int: ...
+
+
+class NodeListener(Protocol):
+    """Told by the attention network of each change to a node (ids are stable, indices shift)."""
+
+    def node_added(self, node_id: int, weight: np.ndarray, x: np.ndarray) -> None: ...
+
+    def node_updated(self, node_id: int, weight: np.ndarray, x: np.ndarray, rate: float) -> None: ...
+
+    def node_removed(self, node_id: int) -> None: ...
+
+
+@runtime_checkable
+class SchemaUpdate(Protocol):
+    """Creates and updates the motor schema hard-wired to each node.
+
+    A schema is any object; ``target(schema, step)`` returns the motor target it holds, as a vector
+    in the attention network's space. ``step`` counts the consecutive steps the same node has won,
+    so sequence schemas can play their targets in order.
+    """
+
+    def create(self, weight: np.ndarray, x: np.ndarray) -> Any: ...
+
+    def update(self, schema: Any, weight: np.ndarray, x: np.ndarray, rate: float) -> Any: ...
+
+    def target(self, schema: Any, step: int) -> np.ndarray: ...
+
+
+@runtime_checkable
+class InverseModel(Protocol):
+    """Turns a motor target plus the current state into a motor command.
+
+    ``target`` is in the world's raw stimulus units (``Perception.to_world`` of the schema target),
+    or ``None`` when no node won (the world's 'no command' behaviour: hold posture, wander).
+    """
+
+    def reset(self, rng: np.random.Generator) -> None: ...
+
+    def command(self, target: np.ndarray | None, observation: Observation) -> Any: ...

@@ -1,0 +1,89 @@
+"""Structured-config schemas shared by all runs and worlds.
+
+Hydra builds the run's config from ``conf/config.yaml`` plus the dataclasses that plug-ins register
+(see :mod:`mirrorsim.hookspecs`). OmegaConf checks the types on every override; ranges are checked
+by ``__post_init__`` when a component turns its node into a dataclass (``OmegaConf.to_object``), so a
+bad value fails with one sentence naming the option.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from mirrorsim.errors import ConfigError
+
+
+def require(condition: bool, option: str, message: str) -> None:
+    """Raise :class:`ConfigError` ``"<option> <message>"`` unless ``condition`` holds."""
+    if not condition:
+        raise ConfigError(f"{option} {message}")
+
+
+@dataclass
+class PhaseLengths:
+    """How long a phase is: ``episodes`` episodes of ``steps`` steps."""
+
+    episodes: int = 1
+    steps: int = 1000
+
+    def __post_init__(self) -> None:
+        require(self.episodes >= 1, "episodes", f"must be at least 1, got {self.episodes}")
+        require(self.steps >= 1, "steps", f"must be at least 1, got {self.steps}")
+
+
+@dataclass
+class WorldConfig:
+    """Options every world has. A world plug-in subclasses this for its own options.
+
+    Attributes:
+        name: the world's registered name (set by the registry; do not override).
+        record_seed: seed of the recorded demonstration. Every run of a sweep with the same world
+            config and record seed replays the same recording (as the paper's B21 runs did); the
+            run's own ``seed`` draws perception noise and everything in recall.
+        learn: length of the learning phase (the demonstration that is recorded and replayed).
+        recall: length of the recall phase.
+    """
+
+    name: str = "???"
+    record_seed: int = 0
+    learn: PhaseLengths = field(default_factory=PhaseLengths)
+    recall: PhaseLengths = field(default_factory=PhaseLengths)
+
+
+@dataclass
+class ComponentConfig:
+    """Base of every non-world component's config: just its registered name."""
+
+    name: str = "???"
+
+
+@dataclass
+class PluginsConfig:
+    """Where plug-ins come from besides the ``mirrorsim`` entry-point group.
+
+    Attributes:
+        paths: folders whose ``*.py`` modules and packages are loaded as plug-ins.
+        strict: make a plug-in that fails to load fatal instead of a one-line warning.
+    """
+
+    paths: list[str] = field(default_factory=list)
+    strict: bool = False
+
+
+@dataclass
+class RunConfig:
+    """The top of the config tree (``conf/config.yaml`` fills it in).
+
+    ``world`` is deliberately absent from the defaults list: a run names it with ``+world=...``.
+    """
+
+    world: Any = None
+    attention: Any = None
+    schema: Any = None
+    perception: Any = None
+    inverse_model: Any = None
+    plugins: PluginsConfig = field(default_factory=PluginsConfig)
+    seed: int = 0
+    figures: bool = True
+    datasets_dir: str = "${hydra:runtime.cwd}/runs/datasets"

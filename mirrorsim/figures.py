@@ -1,0 +1,80 @@
+"""The figures every world shares: the network on its first two principal components (the
+paper's Figs 3a and 8a) and the winning node per recall step (Figs 3b and 8b)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import numpy as np  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+
+from mirrorsim import atomic  # noqa: E402
+
+
+def principal_components(points: np.ndarray, k: int = 2) -> tuple[np.ndarray, np.ndarray]:
+    """Project ``points`` on their first ``k`` principal components.
+
+    Returns the (N, k) projection and the fraction of variance each component explains.
+    """
+    centred = points - points.mean(axis=0)
+    if len(points) < 2 or not np.any(centred):
+        return np.zeros((len(points), k)), np.zeros(k)
+    _, s, vt = np.linalg.svd(centred, full_matrices=False)
+    var = s**2
+    frac = var / var.sum()
+    comps = vt[:k]
+    proj = centred @ comps.T
+    if proj.shape[1] < k:  # fewer points or dimensions than components
+        proj = np.pad(proj, ((0, 0), (0, k - proj.shape[1])))
+        frac = np.pad(frac, (0, k - len(frac)))
+    return proj, frac[:k]
+
+
+def network_figure(
+    path: Path,
+    weights: np.ndarray,
+    edges: np.ndarray,
+    labels: Sequence[str] | None = None,
+    title: str = "",
+) -> Path:
+    """The network's nodes and edges on the first two principal components, with node ids."""
+    proj, frac = principal_components(np.asarray(weights, dtype=float))
+    fig = Figure(figsize=(6.4, 5.2), layout="constrained")
+    ax = fig.subplots()
+    for i, j in np.asarray(edges, dtype=int).reshape(-1, 2):
+        ax.plot(proj[[i, j], 0], proj[[i, j], 1], color="0.7", lw=0.8, zorder=1)
+    if labels is None:
+        ax.scatter(proj[:, 0], proj[:, 1], s=36, color="C0", zorder=2, label="node")
+    else:
+        for k, state in enumerate(sorted(set(labels))):
+            mask = np.array([lab == state for lab in labels])
+            ax.scatter(proj[mask, 0], proj[mask, 1], s=36, color=f"C{k}", zorder=2, label=state)
+    for i, (x, y) in enumerate(proj):
+        ax.annotate(str(i), (x, y), xytext=(3, 3), textcoords="offset points", fontsize=7)
+    ax.set_xlabel(f"PC 1 ({100 * frac[0]:.0f}% of variance)")
+    ax.set_ylabel(f"PC 2 ({100 * frac[1]:.0f}% of variance)")
+    ax.set_title(title or f"attention network: {len(proj)} nodes, {len(edges)} edges")
+    ax.legend(loc="best", fontsize=8)
+    return atomic.save_figure(path, fig, dpi=120)
+
+
+def activation_figure(path: Path, winners: Sequence[np.ndarray], title: str = "") -> Path:
+    """The winning node per recall step, episode after episode (-1: no node matched)."""
+    fig = Figure(figsize=(8, 3.6), layout="constrained")
+    ax = fig.subplots()
+    offset = 0
+    for ep, w in enumerate(winners):
+        steps = np.arange(offset, offset + len(w))
+        ax.plot(steps, w, drawstyle="steps-post", lw=0.8, color="C0")
+        if ep:
+            ax.axvline(offset, color="0.5", ls="--", lw=0.8)
+        offset += len(w)
+    ax.axhline(-1, color="C3", lw=0.6, ls=":")
+    ax.set_xlabel("recall step (dashed: new episode)")
+    ax.set_ylabel("winning node (-1: none)")
+    ax.set_title(title or "node activation in recall")
+    return atomic.save_figure(path, fig, dpi=120)

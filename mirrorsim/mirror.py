@@ -1,0 +1,96 @@
+"""The mirror system: attention-network nodes hard-wired, one to one, to motor schemas.
+
+The coupling is driven by the network's node lifecycle (the paper, section 2.1): when a node is
+created a schema is created with it, when the node is updated in response to a stimulus the schema
+is updated with that same stimulus, and when the node is deleted so is its schema. Schemas are keyed
+by the node's stable id, so ``set(mirror.schemas) == set(network.node_ids)`` after every step.
+
+In recall the winning node activates its schema, whose target goes to the inverse model; a novel
+input wins no node (-1) and gives no target.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from mirrorsim.components import Attention, SchemaUpdate
+
+NodeEvent = Callable[..., None]
+
+
+class MirrorSystem:
+    """Couples an attention network to one motor schema per node.
+
+    Args:
+        attention: the network; the mirror system becomes its ``listener``.
+        schema_update: creates and updates schemas.
+        on_added, on_updated, on_removed: optional observers, called after the schema changed
+            (the scheduler wires the plug-in observer hooks here).
+    """
+
+    def __init__(
+        self,
+        attention: Attention,
+        schema_update: SchemaUpdate,
+        on_added: NodeEvent | None = None,
+        on_updated: NodeEvent | None = None,
+        on_removed: NodeEvent | None = None,
+    ) -> None:
+        self.attention = attention
+        self.schema_update = schema_update
+        self.schemas: dict[int, Any] = {}
+        self._on_added, self._on_updated, self._on_removed = on_added, on_updated, on_removed
+        self._last_winner = -1
+        self._run_length = 0
+        attention.listener = self
+        # A network handed over with nodes already in it gets a schema per existing node.
+        for node_id, weight in zip(attention.node_ids, attention.weights, strict=True):
+            self.schemas[int(node_id)] = schema_update.create(weight.copy(), weight.copy())
+
+    # -- the network's lifecycle events ------------------------------------------------------
+    def node_added(self, node_id: int, weight: np.ndarray, x: np.ndarray) -> None:
+        self.schemas[node_id] = self.schema_update.create(weight, x)
+        if self._on_added is not None:
+            self._on_added(node_id=node_id, weight=weight)
+
+    def node_updated(self, node_id: int, weight: np.ndarray, x: np.ndarray, rate: float) -> None:
+        self.schemas[node_id] = self.schema_update.update(self.schemas[node_id], weight, x, rate)
+        if self._on_updated is not None:
+            self._on_updated(node_id=node_id, weight=weight)
+
+    def node_removed(self, node_id: int) -> None:
+        del self.schemas[node_id]
+        if self._on_removed is not None:
+            self._on_removed(node_id=node_id)
+
+    # -- learning and recall -------------------------------------------------------------------
+    def learn(self, x: np.ndarray) -> int:
+        """One learning step; returns the index of the winning (or new) node."""
+        return self.attention.learn(x)
+
+    def reset_recall(self) -> None:
+        """Forget which node won last (call at the start of each recall episode)."""
+        self._last_winner, self._run_length = -1, 0
+
+    def recall(self, x: np.ndarray) -> tuple[int, np.ndarray | None]:
+        """Recognise ``x``; return the winner's index (-1 for none) and its schema's target."""
+        winner = self.attention.recognise(x)
+        if winner < 0:
+            self._last_winner, self._run_length = -1, 0
+            return -1, None
+        if winner == self._last_winner:
+            self._run_length += 1
+        else:
+            self._last_winner, self._run_length = winner, 0
+        schema = self.schemas[int(self.attention.node_ids[winner])]
+        return winner, self.schema_update.target(schema, self._run_length)
+
+    def targets(self) -> np.ndarray:
+        """Every node's first target, in node order (for saving next to the weights)."""
+        ids = self.attention.node_ids
+        if len(ids) == 0:
+            return np.zeros((0, self.attention.weights.shape[1]))
+        return np.stack([self.schema_update.target(self.schemas[int(i)], 0) for i in ids])

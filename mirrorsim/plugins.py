@@ -1,0 +1,294 @@
+"""The plug-in manager: finds plug-ins, loads each on its own, and registers their components.
+
+Plug-ins come from three places, all loaded the same way:
+
+1. the ``mirrorsim`` entry-point group (the built-ins in ``plugins/`` are declared there too);
+2. folders named in ``plugins.paths`` (or the ``MIRRORSIM_PLUGIN_PATH`` environment variable,
+   ``os.pathsep``-separated): every ``*.py`` module and every package in them;
+3. objects registered from code with :func:`register` (tests, notebooks).
+
+A plug-in that fails to import, declares a hook with a wrong signature or a misspelt hook name is
+reported by name in one line and skipped; with ``strict=True`` that is fatal (a :class:`PluginError`).
+"""
+
+from __future__ import annotations
+
+import importlib
+import importlib.metadata
+import logging
+import os
+import sys
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field, is_dataclass
+from pathlib import Path
+from typing import Any
+
+import pluggy
+
+from mirrorsim import hookspecs, user_plugins
+from mirrorsim.config import ComponentConfig, WorldConfig
+from mirrorsim.errors import ConfigError, MirrorsimError, PluginError
+
+log = logging.getLogger(__name__)
+
+#: Component kind -> (registration hook, config group). The group is also the kind's name.
+KINDS: dict[str, str] = {
+    "world": "register_worlds",
+    "perception": "register_perceptions",
+    "attention": "register_attention",
+    "schema": "register_schema_updates",
+    "inverse_model": "register_inverse_models",
+}
+
+ENTRY_POINT_GROUP = "mirrorsim"
+PATH_ENV = user_plugins.PATH_ENV
+
+
+@dataclass(frozen=True)
+class Registration:
+    """One component a plug-in registered."""
+
+    kind: str
+    name: str
+    factory: Callable[..., Any]
+    config: type
+    plugin: str
+
+
+@dataclass
+class PluginInfo:
+    """Where a loaded plug-in came from and what it implements."""
+
+    name: str
+    source: str
+    hooks: list[str] = field(default_factory=list)
+
+
+class Registry:
+    """The loaded plug-ins and every component they registered, by kind and name."""
+
+    def __init__(self, pm: pluggy.PluginManager, info: dict[str, PluginInfo], failures: list[str]):
+        self.pm = pm
+        self.info = info
+        self.failures = failures
+        self.components: dict[str, dict[str, Registration]] = {kind: {} for kind in KINDS}
+        for kind, hook_name in KINDS.items():
+            for impl in getattr(pm.hook, hook_name).get_hookimpls():
+                self._collect(kind, impl)
+
+    def _collect(self, kind: str, impl: pluggy.HookImpl) -> None:
+        def register(name: str, factory: Callable[..., Any], config: type | None = None) -> None:
+            if name in self.components[kind]:
+                other = self.components[kind][name].plugin
+                raise PluginError(
+                    f"plug-in {impl.plugin_name!r} registers {kind} {name!r}, "
+                    f"which plug-in {other!r} already registered"
+                )
+            if config is None:
+                config = WorldConfig if kind == "world" else ComponentConfig
+            if not (is_dataclass(config) and hasattr(config, "__dataclass_fields__")):
+                raise PluginError(
+                    f"plug-in {impl.plugin_name!r} registers {kind} {name!r} with a config that "
+                    "is not a dataclass"
+                )
+            if "name" not in config.__dataclass_fields__:
+                raise PluginError(
+                    f"plug-in {impl.plugin_name!r} registers {kind} {name!r} with a config "
+                    "dataclass that has no 'name' field (subclass mirrorsim.config.ComponentConfig)"
+                )
+            self.components[kind][name] = Registration(kind, name, factory, config, impl.plugin_name)
+
+        try:
+            impl.function(register=register)
+        except MirrorsimError:
+            raise
+        except Exception as exc:  # a plug-in's own bug: name it, in one line
+            raise PluginError(
+                f"plug-in {impl.plugin_name!r} failed in {KINDS[kind]}: {type(exc).__name__}: {exc}"
+            ) from exc
+
+    def names(self, kind: str) -> list[str]:
+        """The registered names of one kind, sorted."""
+        return sorted(self.components[kind])
+
+    def get(self, kind: str, name: str) -> Registration:
+        """The registration of ``name``; a :class:`ConfigError` naming the choices if unknown."""
+        try:
+            return self.components[kind][name]
+        except KeyError:
+            choices = ", ".join(self.names(kind)) or "none"
+            raise ConfigError(f"unknown {kind} {name!r}; available: {choices}") from None
+
+    def store_configs(self) -> None:
+        """Put every component's config dataclass into Hydra's ConfigStore as ``<kind>/<name>``."""
+        from hydra.core.config_store import ConfigStore
+
+        cs = ConfigStore.instance()
+        for kind, regs in self.components.items():
+            for name, reg in regs.items():
+                cs.store(group=kind, name=name, node=reg.config(name=name), provider=reg.plugin)
+
+    def create(self, kind: str, node: Any, **kwargs: Any) -> Any:
+        """Build a component from its config node, a dataclass instance or just its name.
+
+        Range checks (the config's ``__post_init__``) run here and fail as one-line ``ConfigError``.
+        """
+        name = node if isinstance(node, str) else node.name
+        reg = self.get(kind, name)
+        if isinstance(node, str):
+            config = reg.config(name=name)
+        elif is_dataclass(node):
+            config = node
+        else:
+            config = to_config_object(kind, reg.config, node)
+        try:
+            return reg.factory(config, **kwargs)
+        except ConfigError as exc:
+            raise ConfigError(prefix_option(kind, str(exc), reg.config)) from None
+        except MirrorsimError:
+            raise
+        except Exception as exc:
+            raise PluginError(
+                f"{kind} {name!r} from plug-in {reg.plugin!r} failed to build: "
+                f"{type(exc).__name__}: {exc}"
+            ) from exc
+
+
+def prefix_option(kind: str, message: str, config: type) -> str:
+    """``"novelty must be ..."`` -> ``"attention.novelty must be ..."`` when it names a field."""
+    first = message.split(" ", 1)[0]
+    fields = getattr(config, "__dataclass_fields__", {})
+    if first.split(".", 1)[0] in fields:
+        return f"{kind}.{message}"
+    return f"{kind}: {message}"
+
+
+def to_config_object(kind: str, schema: type, node: Any) -> Any:
+    """Turn a composed config node into its dataclass, running its ``__post_init__`` checks."""
+    from omegaconf import OmegaConf
+    from omegaconf.errors import OmegaConfBaseException
+
+    try:
+        merged = OmegaConf.merge(OmegaConf.structured(schema), node)
+        return OmegaConf.to_object(merged)
+    except ConfigError as exc:
+        raise ConfigError(prefix_option(kind, str(exc), schema)) from None
+    except OmegaConfBaseException as exc:
+        cause = exc.__cause__ if isinstance(exc.__cause__, ConfigError) else None
+        if cause is not None:
+            raise ConfigError(prefix_option(kind, str(cause), schema)) from None
+        raise ConfigError(f"{kind}: {str(exc).splitlines()[0]}") from None
+
+
+# -- loading -------------------------------------------------------------------------------------
+def _hook_names(pm: pluggy.PluginManager, plugin: Any) -> list[str]:
+    return sorted(
+        caller.name for caller in pm.get_hookcallers(plugin) or [] if caller.name != "__nothing__"
+    )
+
+
+def _add(
+    pm: pluggy.PluginManager,
+    plugin: Any,
+    name: str,
+    source: str,
+    info: dict[str, PluginInfo],
+    failures: list[str],
+) -> None:
+    """Register one plug-in, refusing it whole if it breaks the hook contract."""
+    if pm.is_registered(plugin) or pm.has_plugin(name):
+        return
+    try:
+        pm.register(plugin, name=name)
+    except (pluggy.PluginValidationError, ValueError) as exc:
+        failures.append(f"plug-in {name!r} from {source} was not loaded: {_one_line(exc)}")
+        return
+    try:
+        pm.check_pending()
+    except pluggy.PluginValidationError as exc:
+        pm.unregister(plugin)
+        failures.append(f"plug-in {name!r} from {source} was not loaded: {_one_line(exc)}")
+        return
+    info[name] = PluginInfo(name, source, _hook_names(pm, plugin))
+
+
+def _one_line(exc: BaseException) -> str:
+    text = " ".join(str(exc).split())
+    return f"{type(exc).__name__}: {text}" if not isinstance(exc, pluggy.PluginValidationError) else text
+
+
+def _load_entry_points(pm, info, failures) -> None:
+    for ep in sorted(importlib.metadata.entry_points(group=ENTRY_POINT_GROUP), key=lambda e: e.name):
+        source = f"entry point {ep.value}"
+        try:
+            plugin = ep.load()
+        except Exception as exc:
+            failures.append(f"plug-in {ep.name!r} from {source} failed to import: {_one_line(exc)}")
+            continue
+        _add(pm, plugin, ep.name, source, info, failures)
+
+
+def _load_folder(folder: Path, pm, info, failures) -> None:
+    if not folder.is_dir():
+        failures.append(f"plug-in folder {str(folder)!r} does not exist")
+        return
+    package = user_plugins.add_folder(folder)
+    for entry in sorted(folder.iterdir()):
+        if entry.name.startswith(("_", ".")):
+            continue
+        if entry.is_file() and entry.suffix == ".py":
+            stem = entry.stem
+        elif entry.is_dir() and (entry / "__init__.py").is_file():
+            stem = entry.name
+        else:
+            continue
+        source = f"path {entry}"
+        try:
+            module = importlib.import_module(f"{package}.{stem}")
+        except Exception as exc:
+            failures.append(f"plug-in {stem!r} from {source} failed to import: {_one_line(exc)}")
+            continue
+        _add(pm, module, stem, source, info, failures)
+
+
+_extra: list[tuple[Any, str]] = []
+
+
+def register(plugin: Any, name: str | None = None) -> None:
+    """Add a plug-in object from code (it joins every registry built afterwards)."""
+    _extra.append((plugin, name or getattr(plugin, "__name__", repr(plugin))))
+
+
+def unregister(plugin: Any) -> None:
+    """Remove a plug-in added with :func:`register`."""
+    _extra[:] = [(p, n) for p, n in _extra if p is not plugin]
+
+
+def plugin_paths(paths: Iterable[str] = ()) -> list[Path]:
+    """``paths`` plus the folders in ``MIRRORSIM_PLUGIN_PATH``."""
+    env = [p for p in os.environ.get(PATH_ENV, "").split(os.pathsep) if p]
+    return [Path(p).expanduser() for p in [*paths, *env]]
+
+
+def load(paths: Iterable[str] = (), strict: bool = False) -> Registry:
+    """Load every plug-in and return the registry of their components.
+
+    Args:
+        paths: extra plug-in folders (config ``plugins.paths``).
+        strict: raise :class:`PluginError` on the first plug-in that fails, instead of warning.
+    """
+    pm = pluggy.PluginManager(hookspecs.PROJECT)
+    pm.add_hookspecs(hookspecs)
+    info: dict[str, PluginInfo] = {}
+    failures: list[str] = []
+    _load_entry_points(pm, info, failures)
+    for folder in plugin_paths(paths):
+        _load_folder(folder, pm, info, failures)
+    for plugin, name in _extra:
+        _add(pm, plugin, name, "register()", info, failures)
+    if failures and strict:
+        raise PluginError(failures[0])
+    for line in failures:
+        log.warning(line)
+        print(f"mirrorsim: warning: {line}", file=sys.stderr)
+    return Registry(pm, info, failures)

@@ -1,0 +1,282 @@
+"""The scheduler: steps the world and the agents in a fixed, seeded order through the phases.
+
+A run goes record -> learn -> recall (then each of the world's baselines under the same recall
+protocol). Every step of a live phase is, in this order::
+
+    observation = world.observe()
+    for agent in schedule.agents:      # demonstrator first, then the learner
+        agent.step()                   # controllers read the observation and act
+    world.before_step(); world.step(); world.after_step()
+
+Learning needs no physics: the recorded stimuli are replayed into the mirror system.
+
+Randomness: one seed per run; every component gets its own generator derived from it by name
+(:meth:`Run.rng`), so adding a draw in one component never shifts another's numbers.
+"""
+
+from __future__ import annotations
+
+import time
+import zlib
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from mirrorsim.agent import Agent, Baseline, Demonstrator, Imitator
+from mirrorsim.components import InverseModel, Perception
+from mirrorsim.datasets import Recording
+from mirrorsim.errors import StimulusError
+from mirrorsim.mirror import MirrorSystem
+from mirrorsim.world import Observation, Phase, World
+
+
+def derive_rng(seed: int, name: str) -> np.random.Generator:
+    """A generator for component ``name`` of the run seeded ``seed`` (stable across versions)."""
+    key = zlib.crc32(name.encode())
+    return np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed, spawn_key=(key,))))
+
+
+class Scheduler:
+    """Mesa's base scheduler, lean: agents step in the order they were added."""
+
+    def __init__(self) -> None:
+        self.agents: list[Agent] = []
+        self.steps = 0
+
+    def add(self, agent: Agent) -> None:
+        self.agents.append(agent)
+
+    def remove(self, agent: Agent) -> None:
+        self.agents.remove(agent)
+
+    def clear(self) -> None:
+        self.agents.clear()
+
+    def step(self) -> None:
+        for agent in self.agents:
+            agent.step()
+        self.steps += 1
+
+
+class Observers:
+    """The plug-in observer hooks, resolved once; a hook nobody implements costs nothing."""
+
+    def __init__(self, hook: Any = None) -> None:
+        def caller(name: str) -> Callable[..., Any] | None:
+            if hook is None:
+                return None
+            h = getattr(hook, name)
+            return h if h.get_hookimpls() else None
+
+        self.step_end = caller("on_step_end")
+        self.episode_end = caller("on_episode_end")
+        self.run_end = caller("on_run_end")
+        self.node_added = caller("on_node_added")
+        self.node_updated = caller("on_node_updated")
+        self.node_removed = caller("on_node_removed")
+
+
+@dataclass
+class Lengths:
+    """Episodes and steps of the live phases."""
+
+    learn_episodes: int
+    learn_steps: int
+    recall_episodes: int
+    recall_steps: int
+
+
+class Run:
+    """One run of the mirror system in one world (the "model", in Mesa's terms).
+
+    Args:
+        world: the world.
+        perception, attention, schema_update, inverse_model: the learner's components.
+        lengths: episodes and steps of record/learn and recall.
+        seed: the run's seed.
+        record_seed: the demonstration's seed (shared by every run of a sweep).
+        observers: plug-in observer hooks (``pm.hook``), or None.
+    """
+
+    def __init__(
+        self,
+        world: World,
+        perception: Perception,
+        attention: Any,
+        schema_update: Any,
+        inverse_model: InverseModel,
+        lengths: Lengths,
+        seed: int = 0,
+        record_seed: int = 0,
+        observers: Any = None,
+    ) -> None:
+        self.world = world
+        self.perception = perception
+        self.inverse_model = inverse_model
+        self.lengths = lengths
+        self.seed = seed
+        self.record_seed = record_seed
+        self.hooks = Observers(observers)
+        self.schedule = Scheduler()
+        self.observation: Observation | None = None
+        self.phase: Phase = "record"
+        self.episode = 0
+        self.timings: dict[str, float] = {}
+        bind = self._bind_node_hook
+        self.mirror = MirrorSystem(
+            attention,
+            schema_update,
+            on_added=bind(self.hooks.node_added),
+            on_updated=bind(self.hooks.node_updated),
+            on_removed=bind(self.hooks.node_removed),
+        )
+        self.imitator = Imitator(
+            "imitator", self, self.rng("imitator"), perception, self.mirror, inverse_model
+        )
+
+    def _bind_node_hook(self, hook):
+        if hook is None:
+            return None
+        return lambda **kw: hook(run=self, **kw)
+
+    @property
+    def network(self) -> Any:
+        return self.mirror.attention
+
+    def rng(self, name: str) -> np.random.Generator:
+        """This run's generator for component ``name``."""
+        return derive_rng(self.seed, name)
+
+    # -- live phases ---------------------------------------------------------------------------
+    def _episode(self, phase: Phase, episode: int, steps: int, learner: Agent, seed: int, trace):
+        """Step one live episode; return the stacked trace (or None)."""
+        world = self.world
+        self.phase, self.episode = phase, episode
+        world.initialize_episode(phase, episode, derive_rng(seed, f"{phase}/world/{episode}"))
+        self.schedule.clear()
+        demo = world.demonstrator(phase)
+        if demo is not None:
+            self.schedule.add(
+                Demonstrator("demonstrator", self, derive_rng(seed, f"{phase}/demo/{episode}"), demo)
+            )
+        self.schedule.add(learner)
+        rows: list[dict[str, Any]] = []
+        step_end = self.hooks.step_end
+        for step in range(steps):
+            self.observation = world.observe()
+            self.schedule.step()
+            world.before_step()
+            world.step()
+            world.after_step()
+            if trace:
+                row = world.trace()
+                row["winner"] = learner.winner
+                rows.append(row)
+            if step_end is not None:
+                step_end(run=self, phase=phase, episode=episode, step=step)
+        if self.hooks.episode_end is not None:
+            self.hooks.episode_end(run=self, phase=phase, episode=episode)
+        if not trace:
+            return None
+        return {key: np.asarray([row[key] for row in rows]) for key in rows[0]}
+
+    def record(self) -> Recording:
+        """Watch the demonstrator for the learning phase's length; return the recording."""
+        t0 = time.perf_counter()
+        imitator = self.imitator
+        imitator.watching = True
+        imitator.recorded = []
+        episodes = []
+        for ep in range(self.lengths.learn_episodes):
+            imitator.innate = self.world.innate_behaviour("record")
+            imitator.rng = derive_rng(self.record_seed, f"record/innate/{ep}")
+            start = len(imitator.recorded)
+            self._episode("record", ep, self.lengths.learn_steps, imitator, self.record_seed, False)
+            episodes.append(np.full(len(imitator.recorded) - start, ep, dtype=np.int32))
+        stimuli = np.array([s for s, _ in imitator.recorded], dtype=float)
+        context = np.array([c for _, c in imitator.recorded], dtype=bool)
+        imitator.recorded = []
+        self.timings["record_s"] = time.perf_counter() - t0
+        return Recording(stimuli, context, np.concatenate(episodes))
+
+    def learn(self, recording: Recording) -> int:
+        """Replay the recording's in-context stimuli into the mirror system; return steps learnt."""
+        t0 = time.perf_counter()
+        if not np.isfinite(recording.stimuli).all():
+            raise StimulusError("the recorded stimuli hold NaN or inf")
+        learnable = recording.learnable
+        if len(learnable) < 2:
+            raise StimulusError(
+                f"the demonstration gave {len(learnable)} in-context steps; learning needs at least 2"
+            )
+        self.perception.fit(learnable)
+        stimuli = self.perception(learnable, self.rng("learn/perception"))
+        episodes = recording.episode[recording.in_context]
+        learn = self.mirror.learn
+        step_end, episode_end = self.hooks.step_end, self.hooks.episode_end
+        self.phase = "learn"
+        for i, x in enumerate(stimuli):
+            learn(x)
+            if step_end is not None:
+                step_end(run=self, phase="learn", episode=int(episodes[i]), step=i)
+            if episode_end is not None and (i + 1 == len(stimuli) or episodes[i + 1] != episodes[i]):
+                episode_end(run=self, phase="learn", episode=int(episodes[i]))
+        self.timings["learn_s"] = time.perf_counter() - t0
+        return len(stimuli)
+
+    def recall(self) -> list[dict[str, np.ndarray]]:
+        """The imitator imitates through its fixed mirror system; one trace per episode."""
+        t0 = time.perf_counter()
+        imitator = self.imitator
+        imitator.watching = False
+        imitator.innate = None
+        traces = []
+        for ep in range(self.lengths.recall_episodes):
+            imitator.rng = self.rng(f"recall/perception/{ep}")
+            self.inverse_model.reset(self.rng(f"recall/inverse_model/{ep}"))
+            self.mirror.reset_recall()
+            traces.append(
+                self._episode("recall", ep, self.lengths.recall_steps, imitator, self.seed, True)
+            )
+        self.timings["recall_s"] = time.perf_counter() - t0
+        return traces
+
+    def recall_baseline(self, name: str, controller) -> list[dict[str, np.ndarray]]:
+        """Run a baseline behaviour under the same recall protocol and world seeds."""
+        traces = []
+        for ep in range(self.lengths.recall_episodes):
+            agent = Baseline(name, self, self.rng(f"recall/{name}/{ep}"), controller)
+            traces.append(
+                self._episode("recall", ep, self.lengths.recall_steps, agent, self.seed, True)
+            )
+        return traces
+
+    def execute(self, recording: Recording) -> dict[str, Any]:
+        """Learn from ``recording``, recall, run the baselines and measure; return the metrics."""
+        learnt = self.learn(recording)
+        self.traces = self.recall()
+        metrics: dict[str, Any] = dict(self.world.measure(self.traces))
+        self.baseline_traces: dict[str, list[dict[str, np.ndarray]]] = {}
+        t0 = time.perf_counter()
+        for name, controller in self.world.baselines().items():
+            traces = self.recall_baseline(name, controller)
+            self.baseline_traces[name] = traces
+            for key, value in self.world.measure(traces).items():
+                metrics[f"{key}_{name}"] = value
+        self.timings["baselines_s"] = time.perf_counter() - t0
+        net = self.network
+        winners = np.concatenate([t["winner"] for t in self.traces])
+        metrics.update(
+            nodes=len(net),
+            edges=int(len(net.edges)),
+            record_steps=int(len(recording.stimuli)),
+            gated_steps=int(recording.in_context.sum()),
+            learn_steps=learnt,
+            recall_steps=int(len(winners)),
+            recall_no_node_fraction=float(np.mean(winners < 0)),
+        )
+        if self.hooks.run_end is not None:
+            self.hooks.run_end(run=self, metrics=metrics)
+        return metrics

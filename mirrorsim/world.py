@@ -1,0 +1,144 @@
+"""The world contract: what a simulated environment offers the scheduler and the agents.
+
+A world owns the physics of one experiment (MuJoCo for the humanoid, pymunk for the B21). It holds
+the demonstrator's body and the learner's body, tells the learner what it perceives, applies the
+learner's motor commands and measures the recalled behaviour. Lifecycle names follow dm-control's
+composer: ``initialize_episode`` then, every step, ``before_step`` (controllers act), the physics
+``step`` and ``after_step``.
+
+A world plug-in registers a :class:`World` subclass (see :mod:`mirrorsim.hookspecs`); the checks in
+:mod:`mirrorsim.testing` tell a plug-in author whether theirs keeps this contract.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+
+#: The three phases of a run, always in this order.
+Phase = Literal["record", "learn", "recall"]
+PHASES: tuple[Phase, ...] = ("record", "learn", "recall")
+
+
+@dataclass
+class Observation:
+    """What the learner perceives at one step.
+
+    Attributes:
+        stimulus: the learner's raw view of the demonstrator and the environment, a float64 vector
+            of length ``World.stimulus_dim`` (before the perception plug-in scales it).
+        in_context: the social context: ``True`` while the demonstrator is in sight. The learner
+            only learns from steps in context (the paper's B21 gating); worlds without gating
+            always say ``True``.
+        state: anything else the world's inverse model needs (proprioception, sonar, poses).
+    """
+
+    stimulus: np.ndarray
+    in_context: bool = True
+    state: Mapping[str, Any] = field(default_factory=dict)
+
+
+#: A controller turns an observation into a motor command for one body. The command's type is
+#: the world's own (an action index for the B21, joint-angle targets for the humanoid).
+Controller = Callable[[Observation, np.random.Generator], Any]
+
+
+class World(ABC):
+    """One experiment's environment. Subclass it in a world plug-in.
+
+    Class attributes a subclass sets:
+        name: the name under which it is registered (``+world=<name>``).
+        stimulus_dim: length of ``Observation.stimulus``.
+        default_inverse_model: the inverse model used when the config says ``inverse_model: world``.
+        has_demonstrator_in_recall: whether the demonstrator performs again during recall (humanoid)
+            or the learner acts alone (B21).
+        figure_names: file stems for the network and activation figures.
+
+    Args:
+        config: the world's config node (its registered dataclass, filled in by Hydra).
+    """
+
+    name: str = ""
+    stimulus_dim: int = 0
+    default_inverse_model: str = ""
+    has_demonstrator_in_recall: bool = False
+    #: File stems of the generic figures, after the paper's numbering (e.g. ``"fig8a_network"``).
+    figure_names: Mapping[str, str] = {"network": "network", "activation": "activation"}
+
+    def __init__(self, config: Any) -> None:
+        self.config = config
+
+    # -- lifecycle -----------------------------------------------------------------------------
+    @abstractmethod
+    def initialize_episode(self, phase: Phase, episode: int, rng: np.random.Generator) -> None:
+        """Put bodies and objects in their start state for an episode of ``phase``."""
+
+    def before_step(self) -> None:
+        """Called once per step after the controllers acted and before ``step``."""
+
+    @abstractmethod
+    def step(self) -> None:
+        """Advance the physics by one control step."""
+
+    def after_step(self) -> None:
+        """Called once per step after ``step`` (bookkeeping: traces, contact tests)."""
+
+    # -- agents --------------------------------------------------------------------------------
+    @abstractmethod
+    def observe(self) -> Observation:
+        """What the learner perceives now."""
+
+    @abstractmethod
+    def demonstrator(self, phase: Phase) -> Controller | None:
+        """The scripted demonstrator's controller for ``phase``, or None if it does not act."""
+
+    def innate_behaviour(self, phase: Phase) -> Controller | None:
+        """The learner's built-in behaviour while it watches (the B21 follows the human), or None."""
+        return None
+
+    @abstractmethod
+    def act_demonstrator(self, command: Any) -> None:
+        """Apply the demonstrator's command for this step."""
+
+    @abstractmethod
+    def act_learner(self, command: Any) -> None:
+        """Apply the learner's command for this step; ``None`` is the world's 'no command'."""
+
+    def baselines(self) -> dict[str, Controller]:
+        """Reference behaviours run under the same recall protocol (B21: handcrafted, random).
+
+        Their measures land in ``metrics.json`` as ``<measure>_<baseline name>``.
+        """
+        return {}
+
+    # -- evaluation ----------------------------------------------------------------------------
+    @abstractmethod
+    def trace(self) -> dict[str, float | np.ndarray]:
+        """Per-step quantities to keep in ``recall_trace.npz`` (positions, contacts ...)."""
+
+    @abstractmethod
+    def measure(self, traces: list[dict[str, np.ndarray]]) -> dict[str, float]:
+        """The world's measures of the recalled behaviour, from one dict of stacked traces per
+        recall episode (each also holds ``winner``, the winning node per step, -1 for none)."""
+
+    def figures(
+        self,
+        out_dir: Path,
+        network: Any,
+        traces: list[dict[str, np.ndarray]],
+        metrics: Mapping[str, float],
+    ) -> list[Path]:
+        """Write the world's own PNG figures into ``out_dir``; return their paths."""
+        return []
+
+    def node_labels(self, vectors: np.ndarray) -> list[str] | None:
+        """A state name per node vector (world units), to colour the network figure, or None."""
+        return None
+
+    def close(self) -> None:
+        """Release engine resources."""
