@@ -15,7 +15,7 @@ __all__ = ["hookimpl", "run", "__version__"]
 
 
 def run(overrides=None, *, run_dir=None):
-    """Run learning then recall for the config that ``overrides`` select; see :func:`mirrorsim.app.run`."""
+    """Run learning then recall for the config ``overrides`` select (:func:`mirrorsim.app.run`)."""
     from mirrorsim.app import run as _run
 
     return _run(overrides or [], run_dir=run_dir)

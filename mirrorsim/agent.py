@@ -1,8 +1,8 @@
 """Agent entities: the scripted demonstrator and the imitator with its mirror and motor systems.
 
 Agents follow Mesa's shape: each has a ``unique_id``, a reference to the ``model`` (the
-:class:`~mirrorsim.scheduler.Run`) and a ``step()`` that the scheduler calls once per step, after the
-run has taken this step's observation (``model.observation``).
+:class:`~mirrorsim.scheduler.Run`) and a ``step()`` that the scheduler calls once per step, after
+the run has taken this step's observation (``model.observation``).
 """
 
 from __future__ import annotations

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
-from mirrorsim import atomic, datasets, figures, plugins
+from mirrorsim import atomic, datasets, plugins
 from mirrorsim.config import ComponentConfig, RunConfig
 from mirrorsim.errors import ConfigError, MirrorsimError
 from mirrorsim.scheduler import Lengths, Run, derive_rng
@@ -52,7 +52,9 @@ def registry(paths: tuple[str, ...] = (), strict: bool = False) -> plugins.Regis
         _registry_key = key
         cs = ConfigStore.instance()
         cs.store(name=SCHEMA_NAME, node=RunConfig)
-        cs.store(group="inverse_model", name=WORLD_DEFAULT, node=ComponentConfig(name=WORLD_DEFAULT))
+        cs.store(
+            group="inverse_model", name=WORLD_DEFAULT, node=ComponentConfig(name=WORLD_DEFAULT)
+        )
         _registry.store_configs()
     return _registry
 
@@ -174,12 +176,17 @@ def _write_outputs(run_dir: Path, run: Run, world, metrics: dict, with_figures: 
         else np.zeros((0, world.stimulus_dim)),
     )
     arrays = {}
-    for prefix, traces in [("", run.traces), *[(f"{k}/", v) for k, v in run.baseline_traces.items()]]:
+    for prefix, traces in [
+        ("", run.traces),
+        *[(f"{k}/", v) for k, v in run.baseline_traces.items()],
+    ]:
         for key in traces[0]:
             arrays[f"{prefix}{key}"] = np.stack([t[key] for t in traces])
     atomic.savez(run_dir / "recall_trace.npz", **arrays)
     if not with_figures:
         return
+    from mirrorsim import figures  # matplotlib is slow to import: only when drawing
+
     names = world.figure_names
     vectors = run.perception.to_world(net.weights) if len(net) else net.weights
     figures.network_figure(

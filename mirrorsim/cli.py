@@ -11,6 +11,7 @@ from __future__ import annotations
 import sys
 from itertools import islice
 from pathlib import Path
+
 from omegaconf import DictConfig
 
 from mirrorsim import app, plugins
@@ -73,7 +74,6 @@ def _jobs_to_check(overrides: list[str], reg: plugins.Registry) -> list[list[str
     return jobs
 
 
-
 def _compose(job: list[str]) -> DictConfig:
     from hydra.errors import HydraException
     from omegaconf.errors import OmegaConfBaseException
@@ -118,7 +118,9 @@ def check_config(cfg: DictConfig, reg: plugins.Registry) -> None:
     reg.create("schema", cfg.schema)
     if cfg.inverse_model.name != app.WORLD_DEFAULT:
         plugins.to_config_object(
-            "inverse_model", reg.get("inverse_model", cfg.inverse_model.name).config, cfg.inverse_model
+            "inverse_model",
+            reg.get("inverse_model", cfg.inverse_model.name).config,
+            cfg.inverse_model,
         )
 
 
@@ -146,8 +148,19 @@ def _hydra_main():
 
 
 def _headline(metrics: dict) -> list[str]:
-    keys = ["world", "seed", "novelty", "nodes", "edges", "energy", "energy_handcrafted",
-            "energy_random", "scaled_score", "wrist_distance", "duration_s"]
+    keys = [
+        "world",
+        "seed",
+        "novelty",
+        "nodes",
+        "edges",
+        "energy",
+        "energy_handcrafted",
+        "energy_random",
+        "scaled_score",
+        "wrist_distance",
+        "duration_s",
+    ]
     return [k for k in keys if k in metrics]
 
 

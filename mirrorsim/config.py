@@ -2,8 +2,8 @@
 
 Hydra builds the run's config from ``conf/config.yaml`` plus the dataclasses that plug-ins register
 (see :mod:`mirrorsim.hookspecs`). OmegaConf checks the types on every override; ranges are checked
-by ``__post_init__`` when a component turns its node into a dataclass (``OmegaConf.to_object``), so a
-bad value fails with one sentence naming the option.
+by ``__post_init__`` when a component turns its node into a dataclass (``OmegaConf.to_object``),
+so a bad value fails with one sentence naming the option.
 """
 
 from __future__ import annotations

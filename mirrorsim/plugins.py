@@ -8,7 +8,8 @@ Plug-ins come from three places, all loaded the same way:
 3. objects registered from code with :func:`register` (tests, notebooks).
 
 A plug-in that fails to import, declares a hook with a wrong signature or a misspelt hook name is
-reported by name in one line and skipped; with ``strict=True`` that is fatal (a :class:`PluginError`).
+reported by name in one line and skipped; with ``strict=True`` that is fatal
+(a :class:`PluginError`).
 """
 
 from __future__ import annotations
@@ -96,7 +97,9 @@ class Registry:
                     f"plug-in {impl.plugin_name!r} registers {kind} {name!r} with a config "
                     "dataclass that has no 'name' field (subclass mirrorsim.config.ComponentConfig)"
                 )
-            self.components[kind][name] = Registration(kind, name, factory, config, impl.plugin_name)
+            self.components[kind][name] = Registration(
+                kind, name, factory, config, impl.plugin_name
+            )
 
         try:
             impl.function(register=register)
@@ -214,11 +217,17 @@ def _add(
 
 def _one_line(exc: BaseException) -> str:
     text = " ".join(str(exc).split())
-    return f"{type(exc).__name__}: {text}" if not isinstance(exc, pluggy.PluginValidationError) else text
+    return (
+        f"{type(exc).__name__}: {text}"
+        if not isinstance(exc, pluggy.PluginValidationError)
+        else text
+    )
 
 
 def _load_entry_points(pm, info, failures) -> None:
-    for ep in sorted(importlib.metadata.entry_points(group=ENTRY_POINT_GROUP), key=lambda e: e.name):
+    for ep in sorted(
+        importlib.metadata.entry_points(group=ENTRY_POINT_GROUP), key=lambda e: e.name
+    ):
         source = f"entry point {ep.value}"
         try:
             plugin = ep.load()

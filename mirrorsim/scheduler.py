@@ -159,7 +159,9 @@ class Run:
         demo = world.demonstrator(phase)
         if demo is not None:
             self.schedule.add(
-                Demonstrator("demonstrator", self, derive_rng(seed, f"{phase}/demo/{episode}"), demo)
+                Demonstrator(
+                    "demonstrator", self, derive_rng(seed, f"{phase}/demo/{episode}"), demo
+                )
             )
         self.schedule.add(learner)
         rows: list[dict[str, Any]] = []
@@ -209,7 +211,8 @@ class Run:
         learnable = recording.learnable
         if len(learnable) < 2:
             raise StimulusError(
-                f"the demonstration gave {len(learnable)} in-context steps; learning needs at least 2"
+                f"the demonstration gave {len(learnable)} in-context steps; "
+                "learning needs at least 2"
             )
         self.perception.fit(learnable)
         stimuli = self.perception(learnable, self.rng("learn/perception"))
@@ -221,7 +224,9 @@ class Run:
             learn(x)
             if step_end is not None:
                 step_end(run=self, phase="learn", episode=int(episodes[i]), step=i)
-            if episode_end is not None and (i + 1 == len(stimuli) or episodes[i + 1] != episodes[i]):
+            if episode_end is not None and (
+                i + 1 == len(stimuli) or episodes[i + 1] != episodes[i]
+            ):
                 episode_end(run=self, phase="learn", episode=int(episodes[i]))
         self.timings["learn_s"] = time.perf_counter() - t0
         return len(stimuli)

@@ -98,7 +98,7 @@ class World(ABC):
         """The scripted demonstrator's controller for ``phase``, or None if it does not act."""
 
     def innate_behaviour(self, phase: Phase) -> Controller | None:
-        """The learner's built-in behaviour while it watches (the B21 follows the human), or None."""
+        """The learner's built-in behaviour while it watches (the B21 follows the human)."""
         return None
 
     @abstractmethod

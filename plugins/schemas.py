@@ -14,7 +14,8 @@ class SingleTarget:
     """One representative target per node, updated exactly as its node is (paper, section 2.1).
 
     The schema starts as the node vector and moves towards each stimulus its node moves towards, at
-    the node's own rate, so it stays the node vector: the paper found that sufficient for both tasks.
+    the node's own rate, so it stays the node vector: the paper found that sufficient for both
+    tasks.
     """
 
     def create(self, weight: np.ndarray, x: np.ndarray) -> np.ndarray:
@@ -54,8 +55,8 @@ class SequenceTargets:
     """A short, ordered sequence of targets per node (after Marom, Maistros & Hayes 2002).
 
     While a node keeps winning during learning, its stimuli move along the demonstrated trajectory;
-    the heuristic keeps that order: a stimulus far enough from the last target is appended (while the
-    schema has room), any other one refines the nearest target. In recall the targets are played in
+    the heuristic keeps that order: a stimulus far enough from the last target is appended (while
+    the schema has room), any other one refines the nearest target. In recall the targets are played in
     order, each for ``hold`` steps of the node winning, the last one held after that.
     """
 

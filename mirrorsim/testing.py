@@ -1,0 +1,227 @@
+"""Conformance checks for plug-in authors, in the spirit of Gymnasium's ``check_env``.
+
+Call them from your own tests::
+
+    from mirrorsim.testing import check_plugin
+    import my_plugin
+
+    def test_my_plugin_keeps_the_contract():
+        check_plugin(my_plugin)
+
+Each check raises :class:`ContractError` (an ``AssertionError``) with one sentence naming the broken
+rule: shapes and dtypes, finiteness, determinism for a seed, the node-schema bookkeeping.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pluggy
+
+from mirrorsim import hookspecs
+from mirrorsim.components import NodeListener
+from mirrorsim.plugins import KINDS
+from mirrorsim.world import PHASES, Observation, World
+
+
+class ContractError(AssertionError):
+    """A component does not keep its hook contract."""
+
+
+def _require(condition: bool, message: str) -> None:
+    if not condition:
+        raise ContractError(message)
+
+
+def _rng(seed: int) -> np.random.Generator:
+    return np.random.default_rng(seed)
+
+
+def _check_observation(world: World, obs: Any, where: str) -> None:
+    _require(isinstance(obs, Observation), f"{where}: observe() must return an Observation")
+    s = np.asarray(obs.stimulus)
+    _require(
+        s.shape == (world.stimulus_dim,),
+        f"{where}: stimulus has shape {s.shape}, expected ({world.stimulus_dim},)",
+    )
+    _require(np.issubdtype(s.dtype, np.floating), f"{where}: stimulus must be floating point")
+    _require(bool(np.isfinite(s).all()), f"{where}: stimulus holds NaN or inf")
+    _require(isinstance(obs.in_context, bool | np.bool_), f"{where}: in_context must be a bool")
+
+
+def _rollout(world: World, phase: str, steps: int, seed: int, controller=None) -> list[np.ndarray]:
+    world.initialize_episode(phase, 0, _rng(seed))
+    demo = world.demonstrator(phase)
+    learner = controller or world.innate_behaviour(phase)
+    rng = _rng(seed + 1)
+    seen = []
+    for step in range(steps):
+        obs = world.observe()
+        _check_observation(world, obs, f"{world.name} {phase} step {step}")
+        seen.append(np.array(obs.stimulus, dtype=float))
+        if demo is not None:
+            world.act_demonstrator(demo(obs, rng))
+        if learner is not None:
+            world.act_learner(learner(obs, rng))
+        world.before_step()
+        world.step()
+        world.after_step()
+    return seen
+
+
+def check_world(world: World, steps: int = 50, seed: int = 0) -> None:
+    """A world observes, steps, traces and measures by the contract, and is deterministic."""
+    _require(isinstance(world, World), "a world must subclass mirrorsim.world.World")
+    _require(bool(world.name), "a world must set its class attribute 'name'")
+    _require(world.stimulus_dim > 0, "a world must set a positive 'stimulus_dim'")
+    _require(bool(world.default_inverse_model), "a world must name its 'default_inverse_model'")
+    _require(world.demonstrator("record") is not None, "a world needs a demonstrator to record")
+    for phase in PHASES:
+        if phase == "learn":
+            continue  # learning replays the recording: no physics
+        first = _rollout(world, phase, steps, seed)
+        again = _rollout(world, phase, steps, seed)
+        _require(
+            all(np.array_equal(a, b) for a, b in zip(first, again, strict=True)),
+            f"{world.name}: the {phase} phase is not deterministic for a seed",
+        )
+    world.initialize_episode("recall", 0, _rng(seed))
+    rows = []
+    for _ in range(steps):
+        world.observe()
+        world.act_learner(None)
+        world.step()
+        row = world.trace()
+        _require(isinstance(row, dict), f"{world.name}: trace() must return a dict")
+        rows.append(row)
+    keys = set(rows[0])
+    _require(all(set(r) == keys for r in rows), f"{world.name}: trace() keys change between steps")
+    trace = {k: np.asarray([r[k] for r in rows]) for k in keys}
+    trace["winner"] = np.full(steps, -1)
+    measures = world.measure([trace])
+    _require(isinstance(measures, dict) and measures, f"{world.name}: measure() must return a dict")
+    for key, value in measures.items():
+        _require(
+            isinstance(value, int | float | np.number) and np.isfinite(value),
+            f"{world.name}: measure {key!r} must be a finite number, got {value!r}",
+        )
+    for name, controller in world.baselines().items():
+        _require(callable(controller), f"{world.name}: baseline {name!r} is not callable")
+        _rollout(world, "recall", min(steps, 10), seed, controller)
+
+
+def check_perception(perception: Any, dim: int, seed: int = 0) -> None:
+    """Fit, scale with seeded noise, and map back to world units by the contract."""
+    data = _rng(seed).uniform(-2, 3, size=(200, dim))
+    perception.fit(data)
+    x1 = perception(data[0], _rng(seed))
+    x2 = perception(data[0], _rng(seed))
+    _require(np.shape(x1) == (dim,), f"perception returned shape {np.shape(x1)}, expected ({dim},)")
+    _require(np.array_equal(x1, x2), "perception is not deterministic for a generator state")
+    batch = perception(data[:5], _rng(seed))
+    _require(np.shape(batch) == (5, dim), "perception must accept a (T, dim) batch")
+    back = perception.to_world(np.asarray(x1))
+    _require(np.shape(back) == (dim,), "to_world must keep the vector's shape")
+    _require(bool(np.isfinite(back).all()), "to_world returned NaN or inf")
+
+
+class _Ledger(NodeListener):
+    def __init__(self) -> None:
+        self.nodes: dict[int, np.ndarray] = {}
+
+    def node_added(self, node_id, weight, x):
+        _require(node_id not in self.nodes, f"node id {node_id} was added twice")
+        self.nodes[node_id] = np.array(weight)
+
+    def node_updated(self, node_id, weight, x, rate):
+        _require(node_id in self.nodes, f"node id {node_id} was updated before it was added")
+        self.nodes[node_id] = np.array(weight)
+
+    def node_removed(self, node_id):
+        _require(node_id in self.nodes, f"node id {node_id} was removed but never added")
+        del self.nodes[node_id]
+
+
+def check_attention(factory: Any, dim: int, seed: int = 0, steps: int = 300) -> None:
+    """``factory(dim=, seed=)`` builds a network whose events match its nodes, deterministically."""
+    stream = _rng(seed).uniform(0, 1, size=(steps, dim))
+
+    def run() -> Any:
+        net = factory(dim=dim, seed=seed)
+        ledger = _Ledger()
+        net.listener = ledger
+        for i, x in enumerate(stream):
+            w = net.learn(x)
+            _require(0 <= w < len(net), f"learn() returned {w}, not a node index (step {i})")
+            _require(
+                set(ledger.nodes) == {int(n) for n in net.node_ids},
+                f"node events disagree with node_ids after step {i}",
+            )
+        return net
+
+    net, again = run(), run()
+    _require(
+        np.array_equal(net.weights, again.weights), "the network is not deterministic for a seed"
+    )
+    before = np.array(net.weights)
+    r = net.recognise(stream[0])
+    _require(-1 <= r < len(net), f"recognise() returned {r}")
+    _require(np.array_equal(before, net.weights), "recognise() changed the network")
+
+
+def check_schema_update(schema_update: Any, dim: int, seed: int = 0) -> None:
+    """Schemas are made from a node, updated with stimuli, and give targets of the node's shape."""
+    rng = _rng(seed)
+    w = rng.uniform(size=dim)
+    schema = schema_update.create(w.copy(), w.copy())
+    for _ in range(20):
+        schema = schema_update.update(schema, w, rng.uniform(size=dim), 0.1)
+    for step in (0, 1, 100):
+        t = np.asarray(schema_update.target(schema, step))
+        _require(t.shape == (dim,), f"schema target has shape {t.shape}, expected ({dim},)")
+        _require(bool(np.isfinite(t).all()), "schema target holds NaN or inf")
+
+
+def check_inverse_model(inverse_model: Any, world: World, seed: int = 0, steps: int = 20) -> None:
+    """The inverse model commands the world from a target and from ``None`` (no node)."""
+    world.initialize_episode("recall", 0, _rng(seed))
+    inverse_model.reset(_rng(seed))
+    for step in range(steps):
+        obs = world.observe()
+        target = None if step % 2 else np.asarray(obs.stimulus, dtype=float)
+        world.act_learner(inverse_model.command(target, obs))
+        world.step()
+
+
+def check_plugin(plugin: Any, seed: int = 0) -> None:
+    """Register ``plugin`` alone and run the matching check on every component it registers."""
+    pm = pluggy.PluginManager(hookspecs.PROJECT)
+    pm.add_hookspecs(hookspecs)
+    pm.register(plugin)
+    try:
+        pm.check_pending()
+    except pluggy.PluginValidationError as exc:
+        raise ContractError(f"the plug-in declares a hook mirrorsim does not have: {exc}") from None
+    found: dict[str, dict[str, tuple[Any, type | None]]] = {k: {} for k in KINDS}
+    for kind, hook in KINDS.items():
+        for impl in getattr(pm.hook, hook).get_hookimpls():
+            impl.function(
+                register=lambda n, f, config=None, k=kind: found[k].__setitem__(n, (f, config))
+            )
+    worlds = {}
+    for name, (factory, config) in found["world"].items():
+        world = factory(config(name=name) if config else None)
+        check_world(world, seed=seed)
+        worlds[name] = world
+    for name, (factory, config) in found["perception"].items():
+        check_perception(factory(config(name=name) if config else None, dim=4), 4, seed)
+    for name, (factory, config) in found["attention"].items():
+        cfg = config(name=name) if config else None
+        check_attention(lambda dim, seed, f=factory, c=cfg: f(c, dim=dim, seed=seed), 4, seed)
+    for name, (factory, config) in found["schema"].items():
+        check_schema_update(factory(config(name=name) if config else None), 4, seed)
+    for name, (factory, config) in found["inverse_model"].items():
+        for world in worlds.values():
+            if world.default_inverse_model == name:
+                check_inverse_model(factory(config(name=name) if config else None, world), world)

@@ -1,0 +1,69 @@
+"""Shared fixtures: the README's example plug-in, registered and unregistered around a test."""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import re
+import sys
+from pathlib import Path
+
+import pytest
+
+os.environ.setdefault("MUJOCO_GL", "disable")
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def readme_plugin_source() -> str:
+    """The python block of the README's 'Writing a plug-in' section."""
+    text = (ROOT / "README.md").read_text()
+    section = text.split("## Writing a plug-in", 1)[1]
+    return re.search(r"```python\n(.*?)```", section, re.S).group(1)
+
+
+@pytest.fixture
+def plugin_dir(tmp_path: Path) -> Path:
+    """A folder holding the README's example plug-in as ``circle.py``."""
+    folder = tmp_path / "my_plugins"
+    folder.mkdir()
+    (folder / "circle.py").write_text(readme_plugin_source())
+    return folder
+
+
+@pytest.fixture
+def circle(tmp_path: Path):
+    """The README's example plug-in, registered from code for the test (llm-style fixture)."""
+    from mirrorsim import plugins
+
+    path = tmp_path / "circle_plugin.py"
+    path.write_text(readme_plugin_source())
+    spec = importlib.util.spec_from_file_location("circle_plugin", path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules["circle_plugin"] = module
+    spec.loader.exec_module(module)
+    plugins.register(module, name="circle")
+    yield module
+    plugins.unregister(module)
+    sys.modules.pop("circle_plugin", None)
+
+
+@pytest.fixture
+def in_tmp(tmp_path: Path, monkeypatch) -> Path:
+    """Run the test from an empty folder, so ``runs/`` lands there."""
+    monkeypatch.chdir(tmp_path)
+    return tmp_path
+
+
+def script(name: str) -> str:
+    """The installed console script ``name`` of this interpreter's environment."""
+    import shutil
+
+    beside = Path(sys.executable).parent / name
+    return str(beside) if beside.exists() else (shutil.which(name) or name)
+
+
+@pytest.fixture(autouse=True)
+def _isolated_plugin_path(monkeypatch):
+    """Loading a plug-in folder exports it in MIRRORSIM_PLUGIN_PATH; keep that inside one test."""
+    monkeypatch.delenv("MIRRORSIM_PLUGIN_PATH", raising=False)

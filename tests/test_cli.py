@@ -1,0 +1,115 @@
+"""The command line as a user types it: one-line errors, runs, sweeps, the Python entry point."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+
+import pytest
+
+import mirrorsim
+from mirrorsim.errors import ConfigError
+from tests.conftest import script
+
+
+def mirrorsim_cli(*args, cwd, env_extra=None, timeout=120):
+    return subprocess.run(
+        [script("mirrorsim"), *args], cwd=cwd, capture_output=True, text=True, timeout=timeout
+    )
+
+
+def _one_line_error(proc):
+    assert proc.returncode != 0
+    lines = [line for line in proc.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1, proc.stderr
+    assert lines[0].startswith("mirrorsim: error: ")
+    assert "Traceback" not in proc.stderr + proc.stdout
+    return lines[0]
+
+
+def test_no_world_names_the_worlds(in_tmp, plugin_dir):
+    line = _one_line_error(mirrorsim_cli(f"plugins.paths=[{plugin_dir}]", cwd=in_tmp))
+    assert "+world=circle" in line and "+world=b21" in line
+
+
+@pytest.mark.parametrize(
+    ("args", "expected"),
+    [
+        (["+world=nope"], "unknown world 'nope'"),
+        (["world=circle"], "+world=circle"),
+        (["+world=circle", "attention.novelty=abc"], "attention.novelty"),
+        (["+world=circle", "attention.novelty=1.5"], "attention.novelty"),
+        (["+world=circle", "attention=nope"], "unknown attention 'nope'"),
+        (["+world=circle", "world.radius=-1"], "world.radius must be positive"),
+        (["+world=circle", "seed=abc"], "seed"),
+        (["+world=circle", "no_such_option=1"], "no_such_option"),
+        (["-m", "+world=circle", "attention.novelty=0.5,1.5"], "attention.novelty"),
+    ],
+)
+def test_bad_input_is_one_line_and_nonzero(in_tmp, plugin_dir, args, expected):
+    line = _one_line_error(mirrorsim_cli(*args, f"plugins.paths=[{plugin_dir}]", cwd=in_tmp))
+    assert expected in line
+    assert not (in_tmp / "runs").exists() or not list((in_tmp / "runs").rglob("metrics.json"))
+
+
+def test_a_run_writes_into_runs_of_the_current_folder(in_tmp, plugin_dir):
+    proc = mirrorsim_cli(
+        "+world=circle", "attention.novelty=0.9", f"plugins.paths=[{plugin_dir}]", cwd=in_tmp
+    )
+    assert proc.returncode == 0, proc.stderr
+    (metrics_file,) = (in_tmp / "runs" / "circle").glob("*/metrics.json")
+    metrics = json.loads(metrics_file.read_text())
+    assert metrics["world"] == "circle" and metrics["novelty"] == 0.9 and metrics["nodes"] >= 2
+    assert f"nodes={metrics['nodes']}" in proc.stdout
+    top = {p.name for p in in_tmp.iterdir()}
+    assert top == {"runs", "my_plugins"} or top == {"runs"}  # nothing else in the cwd's root
+
+
+@pytest.mark.parametrize("launcher", ["basic", "joblib"])
+def test_multirun_sweeps_each_value(in_tmp, plugin_dir, launcher):
+    proc = mirrorsim_cli(
+        "-m",
+        "+world=circle",
+        "attention.novelty=0.5,0.9",
+        f"plugins.paths=[{plugin_dir}]",
+        f"hydra/launcher={launcher}",
+        "hydra.launcher.n_jobs=2" if launcher == "joblib" else "figures=true",
+        cwd=in_tmp,
+        timeout=300,
+    )
+    assert proc.returncode == 0, proc.stderr
+    found = sorted(
+        json.loads(p.read_text())["novelty"]
+        for p in (in_tmp / "runs" / "multirun").rglob("metrics.json")
+    )
+    assert found == [0.5, 0.9]
+
+
+def test_python_entry_point_returns_metrics_and_folder(circle, in_tmp):
+    result = mirrorsim.run(["+world=circle", "attention.novelty=0.9", "seed=4"])
+    assert result.metrics["seed"] == 4
+    assert (result.run_dir / "metrics.json").is_file()
+    assert result.run_dir.resolve().is_relative_to(in_tmp / "runs")
+
+
+def test_python_entry_point_raises_one_sentence(circle, in_tmp):
+    with pytest.raises(ConfigError, match="attention.novelty"):
+        mirrorsim.run(["+world=circle", "attention.novelty=2"])
+
+
+def test_readme_example_runs_through_the_cli_with_its_own_config(in_tmp, plugin_dir):
+    # the plug-in's dataclass is its config group entry: a new field is settable, no YAML needed
+    proc = mirrorsim_cli(
+        "+world=circle",
+        "world.period=100",
+        "inverse_model=circle_reach",
+        "inverse_model.gain=0.3",
+        "attention.novelty=0.9",
+        f"plugins.paths=[{plugin_dir}]",
+        "figures=false",
+        cwd=in_tmp,
+    )
+    assert proc.returncode == 0, proc.stderr
+    (cfg,) = (in_tmp / "runs" / "circle").glob("*/.hydra/config.yaml")
+    text = cfg.read_text()
+    assert "period: 100" in text and "gain: 0.3" in text

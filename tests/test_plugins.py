@@ -1,0 +1,129 @@
+"""Plug-in loading: built-ins like third parties, broken plug-ins named in one line, strict mode."""
+
+from __future__ import annotations
+
+import importlib.metadata
+import subprocess
+import sys
+
+import pytest
+
+from mirrorsim import hookimpl, plugins
+from mirrorsim.errors import PluginError
+from tests.conftest import script
+
+
+def test_builtins_come_through_the_entry_point_group():
+    reg = plugins.load()
+    for name in ("attention_gwr", "schemas", "perception", "b21"):
+        assert reg.info[name].source.startswith("entry point _mirrorsim_plugins.")
+    assert "gwr" in reg.names("attention")
+    assert {"single_target", "sequence"} <= set(reg.names("schema"))
+    assert "minmax" in reg.names("perception")
+
+
+def _write(folder, name, text):
+    (folder / name).write_text(text)
+
+
+BROKEN = {
+    "syntax.py": "def oops(:\n",
+    "misspelt.py": (
+        "import mirrorsim\n@mirrorsim.hookimpl\ndef register_world(register):\n    pass\n"
+    ),
+    "badargs.py": (
+        "import mirrorsim\n@mirrorsim.hookimpl\ndef on_step_end(run, phase, nonsense):\n    pass\n"
+    ),
+    "raises.py": "raise RuntimeError('boom at import')\n",
+}
+
+
+def test_each_broken_plugin_is_named_and_the_rest_still_load(tmp_path, plugin_dir, capsys):
+    for name, text in BROKEN.items():
+        _write(plugin_dir, name, text)
+    reg = plugins.load([str(plugin_dir)])
+    assert "circle" in reg.names("world")  # the good plug-in beside them still loaded
+    failed = "\n".join(reg.failures)
+    for stem in ("syntax", "misspelt", "badargs", "raises"):
+        assert f"plug-in {stem!r}" in failed
+    assert "register_world" in failed  # the misspelt hook is named
+    assert all("\n" not in line for line in reg.failures)
+    err = capsys.readouterr().err
+    assert err.count("mirrorsim: warning:") == len(BROKEN)
+
+
+def test_strict_makes_a_broken_plugin_fatal(plugin_dir):
+    _write(plugin_dir, "misspelt.py", BROKEN["misspelt.py"])
+    with pytest.raises(PluginError, match="misspelt"):
+        plugins.load([str(plugin_dir)], strict=True)
+
+
+def test_a_missing_folder_is_reported(tmp_path):
+    reg = plugins.load([str(tmp_path / "nowhere")])
+    assert any("does not exist" in f for f in reg.failures)
+
+
+def test_a_broken_entry_point_is_reported_by_name(monkeypatch):
+    real = importlib.metadata.entry_points
+
+    def with_broken(**kw):
+        eps = list(real(**kw))
+        if kw.get("group") == plugins.ENTRY_POINT_GROUP:
+            eps.append(importlib.metadata.EntryPoint("brokenpkg", "no_such_module_x", "mirrorsim"))
+        return eps
+
+    monkeypatch.setattr(importlib.metadata, "entry_points", with_broken)
+    reg = plugins.load()
+    assert any("'brokenpkg'" in f and "no_such_module_x" in f for f in reg.failures)
+    assert "gwr" in reg.names("attention")
+
+
+def test_folder_plugins_do_not_claim_top_level_names(plugin_dir):
+    plugins.load([str(plugin_dir)])
+    assert "circle" not in sys.modules
+    assert any(
+        m.startswith("mirrorsim.user_plugins.") and m.endswith(".circle") for m in sys.modules
+    )
+
+
+def test_register_and_unregister_from_code():
+    class Extra:
+        @hookimpl
+        def register_schema_updates(self, register):
+            register("extra_schema", lambda config: None)
+
+    extra = Extra()
+    plugins.register(extra, name="extra")
+    try:
+        assert "extra_schema" in plugins.load().names("schema")
+    finally:
+        plugins.unregister(extra)
+    assert "extra_schema" not in plugins.load().names("schema")
+
+
+def test_two_plugins_claiming_one_name_is_an_error():
+    class Dup:
+        @hookimpl
+        def register_schema_updates(self, register):
+            register("single_target", lambda config: None)
+
+    dup = Dup()
+    plugins.register(dup, name="dup")
+    try:
+        with pytest.raises(PluginError, match="already registered"):
+            plugins.load()
+    finally:
+        plugins.unregister(dup)
+
+
+def test_mirrorsim_plugins_lists_sources_hooks_and_components(plugin_dir):
+    out = subprocess.run(
+        [script("mirrorsim-plugins"), f"plugins.paths=[{plugin_dir}]"],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
+    assert "circle\n  from:       path " in out
+    assert "world=circle" in out and "inverse_model=circle_reach" in out
+    assert "attention=gwr" in out
+    assert "on_node_added" in out

@@ -1,0 +1,129 @@
+"""The scheduler and a whole run, on the README's example world: order, seeds, observer hooks."""
+
+from __future__ import annotations
+
+import numpy as np
+
+import mirrorsim
+from mirrorsim import hookimpl, plugins
+from mirrorsim.scheduler import Scheduler, derive_rng
+
+OVERRIDES = ["+world=circle", "attention.novelty=0.9", "figures=false"]
+
+
+def test_agents_step_in_the_order_they_were_added():
+    order = []
+
+    class A:
+        def __init__(self, name):
+            self.name = name
+
+        def step(self):
+            order.append(self.name)
+
+    s = Scheduler()
+    for name in "abc":
+        s.add(A(name))
+    s.step()
+    s.step()
+    assert order == list("abcabc") and s.steps == 2
+
+
+def test_derived_generators_are_independent_and_stable():
+    a1, a2, b = (
+        derive_rng(5, "a").random(3),
+        derive_rng(5, "a").random(3),
+        derive_rng(5, "b").random(3),
+    )
+    assert np.array_equal(a1, a2) and not np.array_equal(a1, b)
+    assert not np.array_equal(derive_rng(6, "a").random(3), a1)
+
+
+def _strip(metrics):
+    volatile = ("duration_s", "record_s", "learn_s", "recall_s", "baselines_s", "dataset_recorded")
+    return {k: v for k, v in metrics.items() if k not in volatile}
+
+
+def test_same_seed_same_numbers_other_seed_other_numbers(circle, in_tmp):
+    a = mirrorsim.run([*OVERRIDES, "seed=1"], run_dir=in_tmp / "a")
+    b = mirrorsim.run([*OVERRIDES, "seed=1"], run_dir=in_tmp / "b")
+    c = mirrorsim.run([*OVERRIDES, "seed=2"], run_dir=in_tmp / "c")
+    assert _strip(a.metrics) == _strip(b.metrics)
+    with np.load(a.run_dir / "network.npz") as na, np.load(b.run_dir / "network.npz") as nb:
+        assert all(np.array_equal(na[k], nb[k]) for k in na.files)
+    assert a.metrics["distance"] != c.metrics["distance"]
+    # the recording is shared: only the first run recorded it
+    assert a.metrics["dataset"] == c.metrics["dataset"]
+
+
+def test_run_writes_its_artifacts(circle, in_tmp):
+    res = mirrorsim.run(["+world=circle", "attention.novelty=0.9"], run_dir=in_tmp / "r")
+    names = {p.name for p in res.run_dir.iterdir()}
+    assert {
+        "metrics.json",
+        "network.npz",
+        "recall_trace.npz",
+        "network.png",
+        "activation.png",
+    } <= names
+    m = res.metrics
+    for key in ("world", "seed", "novelty", "nodes", "edges", "gated_steps", "complete"):
+        assert key in m
+    with np.load(res.run_dir / "network.npz") as net:
+        assert net["weights"].shape == (m["nodes"], 2)
+        assert len(net["frozen"]) == len(net["habituation"]) == m["nodes"]
+        assert net["schema_targets"].shape == net["weights"].shape
+    with np.load(res.run_dir / "recall_trace.npz") as trace:
+        assert trace["winner"].shape == (1, 400)
+        assert trace["winner"].min() >= -1 and trace["winner"].max() < m["nodes"]
+    assert not list(res.run_dir.glob(".*.tmp"))
+
+
+def test_a_complete_run_is_not_run_again(circle, in_tmp):
+    first = mirrorsim.run(OVERRIDES, run_dir=in_tmp / "r")
+    again = mirrorsim.run(OVERRIDES, run_dir=in_tmp / "r")
+    assert again.metrics == first.metrics  # read back, not recomputed (same duration_s too)
+
+
+def test_observer_hooks_see_every_phase_and_node_event(circle, in_tmp):
+    seen = {"steps": {}, "episodes": [], "added": 0, "removed": 0, "run_end": 0}
+
+    class Observer:
+        @hookimpl
+        def on_step_end(self, run, phase, episode, step):
+            seen["steps"][phase] = seen["steps"].get(phase, 0) + 1
+
+        @hookimpl
+        def on_episode_end(self, run, phase, episode):
+            seen["episodes"].append((phase, episode))
+
+        @hookimpl
+        def on_node_added(self, run, node_id, weight):
+            seen["added"] += 1
+
+        @hookimpl
+        def on_node_removed(self, run, node_id):
+            seen["removed"] += 1
+
+        @hookimpl
+        def on_run_end(self, run, metrics):
+            seen["run_end"] += 1
+            metrics["observed"] = True
+
+    observer = Observer()
+    plugins.register(observer, name="observer")
+    try:
+        res = mirrorsim.run(OVERRIDES, run_dir=in_tmp / "r")
+    finally:
+        plugins.unregister(observer)
+    m = res.metrics
+    assert seen["steps"] == {"record": 800, "learn": m["gated_steps"], "recall": 400}
+    assert seen["episodes"] == [
+        ("record", 0),
+        ("record", 1),
+        ("learn", 0),
+        ("learn", 1),
+        ("recall", 0),
+    ]
+    assert seen["added"] - seen["removed"] == m["nodes"]
+    assert seen["run_end"] == 1 and m["observed"] is True
