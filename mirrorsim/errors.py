@@ -1,8 +1,8 @@
 """Errors a user can act on.
 
 Every failure caused by input (a config value, a world name, a stimulus, a dataset file, a
-plug-in) is raised as a :class:`MirrorsimError` whose message is one sentence. The command line prints that
-sentence and exits non-zero instead of showing a traceback.
+plug-in) is raised as a :class:`MirrorsimError` whose message is one sentence. The command line
+prints that sentence and exits non-zero instead of showing a traceback.
 """
 
 

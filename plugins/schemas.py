@@ -56,8 +56,8 @@ class SequenceTargets:
 
     While a node keeps winning during learning, its stimuli move along the demonstrated trajectory;
     the heuristic keeps that order: a stimulus far enough from the last target is appended (while
-    the schema has room), any other one refines the nearest target. In recall the targets are played in
-    order, each for ``hold`` steps of the node winning, the last one held after that.
+    the schema has room), any other one refines the nearest target. In recall the targets are
+    played in order, each for ``hold`` steps of the node winning, the last one held after that.
     """
 
     def __init__(self, config: SequenceConfig) -> None:
