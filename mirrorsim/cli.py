@@ -36,7 +36,10 @@ def _check_choice(key: str, value: str, reg: plugins.Registry) -> None:
     group = key.lstrip("+~")
     if group not in plugins.KINDS or value in ("null", ""):
         return
-    names = reg.names(group) + ([app.WORLD_DEFAULT] if group == "inverse_model" else [])
+    presets = [p.stem for p in (app.conf_dir() / group).glob("*.yaml")]
+    names = sorted({*reg.names(group), *presets}) + (
+        [app.WORLD_DEFAULT] if group == "inverse_model" else []
+    )
     if value not in names:
         prefix = "+" if group == "world" else ""
         choices = ", ".join(f"{prefix}{group}={n}" for n in names) or "none installed"

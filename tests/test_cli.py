@@ -113,3 +113,46 @@ def test_readme_example_runs_through_the_cli_with_its_own_config(in_tmp, plugin_
     (cfg,) = (in_tmp / "runs" / "circle").glob("*/.hydra/config.yaml")
     text = cfg.read_text()
     assert "period: 100" in text and "gain: 0.3" in text
+
+
+NAN_WORLD = '''
+import numpy as np
+import mirrorsim
+from .circle import CircleConfig, CircleWorld
+
+
+class NanWorld(CircleWorld):
+    name = "nanworld"
+
+    def observe(self):
+        obs = super().observe()
+        if self.t == 50:
+            obs.stimulus[0] = np.nan
+        return obs
+
+
+@mirrorsim.hookimpl
+def register_worlds(register):
+    register("nanworld", NanWorld, config=CircleConfig)
+'''
+
+
+def test_nan_in_a_stimulus_is_one_line_and_leaves_no_metrics(in_tmp, plugin_dir):
+    (plugin_dir / "nanworld.py").write_text(NAN_WORLD)
+    proc = mirrorsim_cli("+world=nanworld", f"plugins.paths=[{plugin_dir}]", cwd=in_tmp)
+    line = _one_line_error(proc)
+    assert "NaN" in line
+    assert not list((in_tmp / "runs").rglob("metrics.json"))
+
+
+def test_yaml_presets_extend_a_plugins_config(circle, in_tmp):
+    import numpy as np
+
+    res = mirrorsim.run(
+        ["+world=circle", "attention=gwr_marsland", "perception=minmax_clean",
+         "attention.novelty=0.9", "figures=false"]
+    )
+    cfg = (res.run_dir / "metrics.json").read_text()
+    assert '"attention": "gwr"' in cfg
+    with np.load(res.run_dir / "network.npz") as net:
+        assert not net["frozen"].any()  # marsland's variant never freezes a node
