@@ -232,5 +232,10 @@ def run(overrides: list[str], run_dir: Path | None = None) -> RunResult:
 
     reg = registry(*plugin_options(overrides))
     cfg = check_overrides(list(overrides), reg)
-    world = cfg.world.name
-    return execute(cfg, reg, Path(run_dir) if run_dir else default_run_dir(world))
+    run_dir = Path(run_dir) if run_dir else default_run_dir(cfg.world.name)
+    # the same record of the config that a Hydra job leaves in its run folder
+    atomic.write_bytes(run_dir / ".hydra" / "config.yaml", OmegaConf.to_yaml(cfg).encode())
+    atomic.write_bytes(
+        run_dir / ".hydra" / "overrides.yaml", OmegaConf.to_yaml(list(overrides)).encode()
+    )
+    return execute(cfg, reg, run_dir)
