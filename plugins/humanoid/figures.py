@@ -1,0 +1,69 @@
+"""The humanoid world's own figure: the paper's Fig. 4 (right-wrist trajectories in 3-D).
+
+Both wrists are drawn in their own torso frames, so the two trajectories share one set of axes:
+the demonstrator's bold, the imitator's normal, with black spheres round the subgoals (the glass on
+its table spot, the mouth) whose radii are the boundary conditions. Matplotlib's Agg backend; no
+display needed.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+
+import numpy as np
+
+
+def _sphere(ax, centre, radius, **kw) -> None:
+    u, v = np.mgrid[0 : 2 * np.pi : 16j, 0 : np.pi : 9j]
+    x = centre[0] + radius * np.cos(u) * np.sin(v)
+    y = centre[1] + radius * np.sin(u) * np.sin(v)
+    z = centre[2] + radius * np.cos(v)
+    ax.plot_wireframe(x, y, z, color="black", linewidth=0.5, **kw)
+
+
+def wrist_trajectories(
+    out_dir: Path,
+    trace: Mapping[str, np.ndarray],
+    spot: np.ndarray,
+    radius: float,
+    name: str = "fig4_wrist_trajectories.png",
+) -> Path:
+    """Fig. 4 for one recall episode's stacked trace; returns the PNG's path."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from mpl_toolkits.mplot3d import Axes3D  # noqa: F401  (registers the 3-D projection)
+
+    demo = np.asarray(trace["demo_wrist"], float)
+    imit = np.asarray(trace["imit_wrist"], float)
+    fig = plt.figure(figsize=(6, 5))
+    ax = fig.add_subplot(projection="3d")
+    ax.plot(*demo.T, color="black", linewidth=2.5, label="demonstrator")
+    ax.plot(*imit.T, color="tab:blue", linewidth=1.0, label="imitator")
+    _sphere(ax, spot, radius)
+    if "demo_mouth" in trace and "demo_glass" in trace:
+        mouth = np.asarray(trace["demo_mouth"], float)
+        glass = np.asarray(trace["demo_glass"], float)
+        # the mouth where the demonstrator's glass came closest to it (where it drank)
+        _sphere(ax, mouth[np.argmin(np.linalg.norm(glass - mouth, axis=1))], radius)
+    ax.set_xlabel("x forward (m)")
+    ax.set_ylabel("y left (m)")
+    ax.set_zlabel("z up (m)")
+    ax.set_box_aspect((1, 1, 1))
+    points = np.concatenate([demo, imit, [spot]])
+    centre = (points.max(0) + points.min(0)) / 2
+    half = (points.max(0) - points.min(0)).max() / 2 + radius
+    ax.set_xlim(centre[0] - half, centre[0] + half)
+    ax.set_ylim(centre[1] - half, centre[1] + half)
+    ax.set_zlim(centre[2] - half, centre[2] + half)
+    ax.legend(loc="upper left")
+    ax.set_title("Right-wrist trajectories in one recall episode")
+    out_dir.mkdir(parents=True, exist_ok=True)
+    path = out_dir / name
+    tmp = path.with_name(path.stem + ".tmp.png")
+    fig.savefig(tmp, dpi=120)
+    plt.close(fig)
+    tmp.replace(path)
+    return path

@@ -1,0 +1,129 @@
+"""Joint-space PID posture control, vectorised over all 22 joints of both humanoids, in code.
+
+Per control step, for every joint ``j`` (``q`` angle, ``v`` velocity, ``q*`` the postural target)::
+
+    e_j   = q*_j - q_j
+    T_j   = clip(T_j + ki_j * e_j * dt, -i_limit_j, +i_limit_j)   # integral torque, anti-windup
+    tau_j = kp_j * e_j + T_j - kd_j * v_j                         # derivative on the measurement
+
+and ``tau`` is written into ``data.ctrl`` of ``motor`` actuators (gear 1), which MuJoCo clamps to
+the joint's torque limit (``model.TORQUE_LIMIT``). The derivative acts on the measured velocity, not
+on the error, so a jump in the target gives no derivative kick. The integral term removes the
+steady-state error that gravity would otherwise leave; it is kept as a torque and bounded by about
+the largest gravity torque the joint has to hold (``i_limit_*``), so it cannot wind up during a
+large move and overshoot.
+
+The controller reads and writes fixed slices of ``data.qpos``, ``data.qvel`` and ``data.ctrl``
+(views made once), in place, with no allocation per step.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from mirrorsim.config import require
+
+from .model import JOINTS, NJ
+
+
+def _per_joint(neck: float, shoulder: float, elbow: float) -> tuple[float, ...]:
+    values = {"neck": neck, "shoulder": shoulder, "elbow": elbow}
+    return tuple(values[next(k for k in values if k in name)] for name in JOINTS)
+
+
+@dataclass
+class PIDGains:
+    """PID gains per joint group (neck, shoulders, elbows); the same for both humanoids.
+
+    Attributes:
+        kp_neck, kp_shoulder, kp_elbow: proportional gains, N m / rad.
+        ki_neck, ki_shoulder, ki_elbow: integral gains, N m / (rad s).
+        kd_neck, kd_shoulder, kd_elbow: derivative gains, N m s / rad.
+        i_limit_neck, i_limit_shoulder, i_limit_elbow: bound on the integral torque, N m.
+    """
+
+    kp_neck: float = 50.0
+    kp_shoulder: float = 300.0
+    kp_elbow: float = 150.0
+    ki_neck: float = 1000.0
+    ki_shoulder: float = 6000.0
+    ki_elbow: float = 3000.0
+    kd_neck: float = 4.0
+    kd_shoulder: float = 20.0
+    kd_elbow: float = 8.0
+    i_limit_neck: float = 2.0
+    i_limit_shoulder: float = 8.0
+    i_limit_elbow: float = 3.0
+
+    def __post_init__(self) -> None:
+        for name in ("kp", "ki", "kd", "i_limit"):
+            for group in ("neck", "shoulder", "elbow"):
+                value = getattr(self, f"{name}_{group}")
+                option = f"world.pid.{name}_{group}"
+                require(value >= 0, option, f"must be non-negative, got {value}")
+
+    def arrays(self) -> tuple[np.ndarray, ...]:
+        """(kp, ki, kd, i_limit), each of length 11 in ``JOINTS`` order."""
+        groups = ("neck", "shoulder", "elbow")
+        return tuple(
+            np.array(_per_joint(*(getattr(self, f"{k}_{g}") for g in groups)))
+            for k in ("kp", "ki", "kd", "i_limit")
+        )
+
+
+class PID:
+    """A PID controller over ``n`` joints whose state and command live in given array views.
+
+    Args:
+        gains: the per-joint-group gains (tiled over ``n // 11`` humanoids).
+        dt: the control period, s.
+        qpos, qvel, ctrl: views (length ``n``) of the joints' angles, velocities and torques.
+    """
+
+    def __init__(
+        self, gains: PIDGains, dt: float, qpos: np.ndarray, qvel: np.ndarray, ctrl: np.ndarray
+    ) -> None:
+        n = len(qpos)
+        reps = n // NJ
+        kp, ki, kd, ilim = (np.tile(g, reps) for g in gains.arrays())
+        self._kp, self._ki_dt, self._kd = kp, ki * dt, kd
+        self._ilim, self._nilim = ilim, -ilim
+        self._q, self._v, self._u = qpos, qvel, ctrl
+        self.target = np.array(qpos, dtype=float)
+        self.integral = np.zeros(n)  # the integral torque T, N m
+        self._e = np.zeros(n)
+        self._tmp = np.zeros(n)
+
+    def reset(self, target: np.ndarray | None = None) -> None:
+        """Zero the integral torque; set the target (default: the current posture)."""
+        self.target[:] = self._q if target is None else target
+        self.integral[:] = 0.0
+
+    def __call__(self) -> None:
+        """Compute the torques for the current state and write them into ``ctrl``."""
+        e = np.subtract(self.target, self._q, out=self._e)
+        i = self.integral
+        np.multiply(self._ki_dt, e, out=self._tmp)
+        i += self._tmp
+        np.minimum(i, self._ilim, out=i)
+        np.maximum(i, self._nilim, out=i)
+        u = np.multiply(self._kp, e, out=self._u)
+        u += i
+        np.multiply(self._kd, self._v, out=self._tmp)
+        u -= self._tmp
+
+
+@dataclass
+class PostureCommand:
+    """A motor command for one humanoid: what the world's ``act_*`` methods take.
+
+    Attributes:
+        posture: the 11 joint-angle targets of its PID, rad (``model.JOINTS`` order).
+        grasp: whether attachment of its glass is desired (the boundary conditions decide whether
+            it actually attaches or releases).
+    """
+
+    posture: np.ndarray
+    grasp: bool = False

@@ -1,0 +1,176 @@
+"""The object-interactions world: two humanoids, a table, two glasses, on dm-control / MuJoCo.
+
+One world step is ``substeps`` physics steps, each with a PID update of all 22 joints; then the
+boundary conditions of both hands (:mod:`.interaction`). The scene is built with ``dm_control.mjcf``
+and compiled into a ``dm_control.mjcf.Physics``; the inner loop calls ``mujoco.mj_step2`` /
+``mujoco.mj_step1`` on ``physics.model.ptr`` / ``physics.data.ptr`` with array views made once (no
+named indexing), so after ``step()`` every position (wrists, mouths, glasses) is current.
+
+Phases: in ``record`` the demonstrator performs its script and the imitator only watches, holding
+its start posture (``innate_behaviour`` is None); in ``recall`` the demonstrator performs again and
+the imitator acts through ``act_learner`` (``has_demonstrator_in_recall``).
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import numpy as np
+
+os.environ.setdefault("MUJOCO_GL", "disable")
+
+from dm_control import mjcf  # noqa: E402
+
+from mirrorsim.world import Controller, Observation, Phase, World  # noqa: E402
+
+from . import demonstrator, model, perception, score  # noqa: E402
+from .config import HumanoidConfig, as_config  # noqa: E402
+from .interaction import Hand  # noqa: E402
+from .pid import PID, PostureCommand  # noqa: E402
+
+NJ = model.NJ
+
+
+class HumanoidWorld(World):
+    """Marom et al.'s simulated humanoids interacting with a glass each (paper section 4)."""
+
+    name = "humanoid"
+    stimulus_dim = perception.DIM
+    default_inverse_model = "humanoid_pid"
+    has_demonstrator_in_recall = True
+
+    def __init__(self, config: HumanoidConfig | None = None) -> None:
+        config = as_config(config, HumanoidConfig)
+        super().__init__(config)
+        self.physics = mjcf.Physics.from_mjcf_model(model.build(config.timestep))
+        m = self.model = self.physics.model.ptr
+        d = self.data = self.physics.data.ptr
+        model.check_layout(m)
+        self._qpos, self._qvel = d.qpos, d.qvel
+        self._pid = PID(config.pid, config.timestep, d.qpos[: 2 * NJ], d.qvel[: 2 * NJ], d.ctrl)
+        self.hands = tuple(
+            Hand(m, d, agent, config.radius, config.drink_steps) for agent in model.AGENTS
+        )
+        self._base = {agent: model.base_position(agent) for agent in model.AGENTS}
+        site = lambda name: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, name)  # noqa: E731
+        self._wrist = [d.site_xpos[site(f"{a}/r_wrist")] for a in model.AGENTS]
+        self._mouth = [d.site_xpos[site(f"{a}/mouth")] for a in model.AGENTS]
+        self._glass = [d.xpos[h.glass] for h in self.hands]
+        self._view = perception.View(d, self.hands[0].glass, self._base["demo"], 2 * NJ, 2 * NJ)
+        self._proprio_sd = np.repeat([config.proprio_noise, config.proprio_vel_noise], NJ)
+        self._noisy = bool(self._proprio_sd.any())
+        self._imit_joints = (d.qpos[NJ : 2 * NJ], d.qvel[NJ : 2 * NJ])
+        self._base_imit = self._base["imit"]
+        self._spot_imit = self.hands[1].spot - self._base_imit
+        self._steps = {
+            "record": config.learn.steps,
+            "learn": config.learn.steps,
+            "recall": config.recall.steps,
+        }
+        # a valid start state (and the plan, the generator, the flags) before any episode
+        self.initialize_episode("record", 0, np.random.default_rng(config.record_seed))
+
+    # -- lifecycle -----------------------------------------------------------------------------
+    def initialize_episode(self, phase: Phase, episode: int, rng: np.random.Generator) -> None:
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)  # glasses back on their spots (qpos0), weld and gravcomp off
+        d.qpos[:NJ] = model.START_POSTURE
+        d.qpos[NJ : 2 * NJ] = model.START_POSTURE
+        for hand in self.hands:
+            hand.reset()
+        mujoco.mj_forward(m, d)
+        self._pid.reset(np.tile(model.START_POSTURE, 2))
+        cfg = self.config
+        steps = self._steps.get(phase, cfg.recall.steps)
+        self.plan = demonstrator.plan(steps, rng, cfg.posture_noise, cfg.timing_noise)
+        self._rng = rng
+        self._t = 0
+        self._desired = [False, False]
+        self._holding = False
+
+    def step(self) -> None:
+        m, d, pid = self.model, self.data, self._pid
+        for _ in range(self.config.substeps):
+            pid()
+            mujoco.mj_step2(m, d)
+            mujoco.mj_step1(m, d)
+        demo, imit = self.hands
+        demo.update(self._desired[0])
+        imit.update(self._desired[1])
+        self._t += 1
+
+    # -- agents --------------------------------------------------------------------------------
+    def observe(self) -> Observation:
+        proprio = np.concatenate(self._imit_joints)
+        if self._noisy:
+            proprio += self._proprio_sd * self._rng.standard_normal(2 * NJ)
+        base = self._base_imit
+        state = {
+            "qpos": proprio[:NJ],
+            "qvel": proprio[NJ:],
+            "wrist": self._wrist[1] - base,
+            "glass": self._glass[1] - base,
+            "mouth": self._mouth[1] - base,
+            "spot": self._spot_imit.copy(),
+            "attached": self.hands[1].attached,
+            "step": self._t,
+        }
+        return Observation(self._view(), True, state)
+
+    def demonstrator(self, phase: Phase) -> Controller | None:
+        return self._demonstrate
+
+    def _demonstrate(self, observation: Observation, rng: np.random.Generator) -> PostureCommand:
+        """The scripted demonstrator: this step's target and attachment wish from the plan."""
+        t = min(self._t, len(self.plan.desired) - 1)
+        return PostureCommand(self.plan.targets[t], bool(self.plan.desired[t]))
+
+    def act_demonstrator(self, command: PostureCommand | None) -> None:
+        if command is not None:
+            self._pid.target[:NJ] = command.posture
+            self._desired[0] = command.grasp
+
+    def act_learner(self, command: PostureCommand | None) -> None:
+        """Set the imitator's PID target and attachment wish; ``None`` holds its posture."""
+        if command is None:
+            if not self._holding and self.config.hold_posture == "current":
+                self._pid.target[NJ:] = self._qpos[NJ : 2 * NJ]
+            self._holding = True
+            return
+        self._pid.target[NJ:] = command.posture
+        self._desired[1] = command.grasp
+        self._holding = False
+
+    # -- evaluation ----------------------------------------------------------------------------
+    def trace(self) -> dict[str, float | np.ndarray]:
+        bd, bi = self._base["demo"], self._base["imit"]
+        demo, imit = self.hands
+        return {
+            "demo_wrist": self._wrist[0] - bd,
+            "imit_wrist": self._wrist[1] - bi,
+            "demo_glass": self._glass[0] - bd,
+            "imit_glass": self._glass[1] - bi,
+            "demo_mouth": self._mouth[0] - bd,
+            "imit_mouth": self._mouth[1] - bi,
+            "demo_attached": demo.attached,
+            "imit_attached": imit.attached,
+            "demo_goals": demo.goals(),
+            "imit_goals": imit.goals(),
+        }
+
+    def measure(self, traces: list[dict[str, np.ndarray]]) -> dict[str, float]:
+        return score.measure(traces, self.config.distance_window, self.config.bonus)
+
+    def figures(self, out_dir: Path, network: Any, traces, metrics) -> list[Path]:
+        from .figures import wrist_trajectories
+
+        if not traces:
+            return []
+        spot = np.array(model.GLASS_SPOT)
+        return [wrist_trajectories(Path(out_dir), traces[0], spot, self.config.radius)]
+
+    def close(self) -> None:
+        self.physics.free()

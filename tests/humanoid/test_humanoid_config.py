@@ -1,0 +1,62 @@
+"""Config defaults and validation."""
+
+import pytest
+from _mirrorsim_plugins.humanoid import HumanoidConfig, PIDConfig
+
+from mirrorsim.config import WorldConfig
+from mirrorsim.errors import ConfigError
+
+
+def test_defaults_are_the_papers():
+    cfg = HumanoidConfig()
+    assert isinstance(cfg, WorldConfig) and cfg.name == "humanoid"
+    assert (cfg.learn.episodes, cfg.learn.steps) == (20, 3000)
+    assert (cfg.recall.episodes, cfg.recall.steps) == (3, 3000)
+    assert cfg.radius == 0.04 and cfg.record_seed == 0
+    assert cfg.timestep * cfg.substeps * cfg.learn.steps == pytest.approx(6.0)
+    assert PIDConfig().name == "humanoid_pid"
+
+
+@pytest.mark.parametrize(
+    "option, value",
+    [
+        ("timestep", 0.0),
+        ("timestep", 0.05),
+        ("substeps", 0),
+        ("posture_noise", -0.1),
+        ("timing_noise", -1.0),
+        ("proprio_noise", -0.01),
+        ("proprio_vel_noise", -0.01),
+        ("radius", 0.0),
+        ("radius", 1.0),
+        ("drink_steps", 0),
+        ("bonus", -1.0),
+        ("distance_window", 0),
+        ("hold_posture", "wander"),
+    ],
+)
+def test_bad_values_fail_in_one_sentence(option, value):
+    with pytest.raises(ConfigError) as info:
+        HumanoidConfig(**{option: value})
+    message = str(info.value)
+    assert message.startswith(f"world.{option} ") and "\n" not in message
+
+
+def test_inverse_model_config_validated():
+    with pytest.raises(ConfigError, match="inverse_model.lift_threshold"):
+        PIDConfig(lift_threshold=0.0)
+
+
+def test_world_accepts_an_omegaconf_node_or_a_mapping():
+    from _mirrorsim_plugins.humanoid import HumanoidWorld, PIDInverseModel
+    from omegaconf import OmegaConf
+
+    node = OmegaConf.structured(HumanoidConfig)
+    node.pid.kp_elbow = 100.0
+    world = HumanoidWorld(node)
+    assert isinstance(world.config, HumanoidConfig) and world.config.pid.kp_elbow == 100.0
+    assert HumanoidWorld({"posture_noise": 0.0}).config.posture_noise == 0.0
+    inverse = PIDInverseModel(OmegaConf.create({"lift_threshold": 0.03}), world)
+    assert inverse.config.lift_threshold == 0.03
+    with pytest.raises(ConfigError, match="world.radius"):
+        HumanoidWorld({"radius": -1.0})

@@ -1,0 +1,84 @@
+"""Attach / release through the runtime weld, weightlessness and the boundary conditions."""
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "disable")
+
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+from _mirrorsim_plugins.humanoid import HumanoidConfig, HumanoidWorld  # noqa: E402
+from _mirrorsim_plugins.humanoid import model as M  # noqa: E402
+from _mirrorsim_plugins.humanoid.demonstrator import via_points  # noqa: E402
+from _mirrorsim_plugins.humanoid.pid import PostureCommand  # noqa: E402
+
+
+@pytest.fixture()
+def world():
+    w = HumanoidWorld(HumanoidConfig())
+    w.initialize_episode("recall", 0, np.random.default_rng(0))
+    return w
+
+
+def _rel(world, hand):
+    d = world.data
+    rot = d.xmat[hand.forearm].reshape(3, 3)
+    return rot.T @ (d.xpos[hand.glass] - d.xpos[hand.forearm])
+
+
+def _run(world, posture, grasp, steps):
+    for _ in range(steps):
+        world.act_learner(PostureCommand(posture, grasp))
+        world.step()
+
+
+def test_attached_glass_follows_the_wrist_weightless(world):
+    hand = world.hands[1]
+    points = via_points()
+    _run(world, points["grasp"], False, 500)
+    assert not hand.attached  # not desired: no attachment even though the wrist is at the glass
+    _run(world, points["grasp"], True, 1)
+    assert hand.attached and hand.picked
+    rel = _rel(world, hand)
+    start = world.data.xpos[hand.glass].copy()
+    _run(world, points["drink"], True, 600)
+    lifted = world.data.xpos[hand.glass]
+    assert lifted[2] - start[2] > 0.3  # carried up to the mouth
+    np.testing.assert_allclose(_rel(world, hand), rel, atol=2e-3)  # rigidly held
+    mouth = world.observe().state["mouth"]
+    assert np.linalg.norm(world.observe().state["glass"] - mouth) < world.config.radius
+    assert hand.drunk
+    # weightless: gravity compensation carries the glass's whole weight, the weld none of it
+    dof = M.NJ * 2 + 6 + 2  # imitator glass, linear z
+    assert world.data.qfrc_gravcomp[dof] == pytest.approx(M.GLASS_MASS * 9.81, rel=1e-6)
+    assert np.abs(world.data.qfrc_constraint[dof]) < 0.05 * M.GLASS_MASS * 9.81
+
+
+def test_release_only_near_the_table_spot(world):
+    hand = world.hands[1]
+    points = via_points()
+    _run(world, points["grasp"], True, 400)
+    assert hand.attached
+    _run(world, points["lift"], True, 400)
+    _run(world, points["lift"], False, 200)  # not desired, but 15 cm above the spot: kept
+    assert hand.attached and not hand.put_down
+    _run(world, points["putdown"], False, 400)  # lowered: released within 4 cm of the spot
+    assert not hand.attached and hand.put_down
+    _run(world, points["retreat"], False, 500)
+    glass = world.observe().state["glass"]
+    assert np.linalg.norm(glass - M.GLASS_SPOT) < world.config.radius  # on the table, at its spot
+    assert glass[2] == pytest.approx(M.GLASS_HALF_HEIGHT, abs=1e-3)
+    assert world.data.qfrc_gravcomp[M.NJ * 2 + 8] == 0.0
+    np.testing.assert_array_equal(hand.goals(), [True, False, True])
+
+
+def test_no_attachment_from_afar_and_a_detached_glass_falls(world):
+    hand = world.hands[1]
+    _run(world, M.START_POSTURE, True, 300)  # desired, but the wrist is ~10 cm away
+    assert not hand.attached
+    # a glass let go in mid-air falls on to the table
+    d = world.data
+    d.qpos[M.NJ * 2 + 7 + 2] += 0.2
+    mujoco.mj_forward(world.model, d)
+    _run(world, M.START_POSTURE, False, 400)
+    assert world.observe().state["glass"][2] == pytest.approx(M.GLASS_HALF_HEIGHT, abs=1e-3)

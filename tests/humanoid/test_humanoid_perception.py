@@ -1,0 +1,97 @@
+"""The 34-D stimulus layout and the imitator's proprioception."""
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "disable")
+
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+from _mirrorsim_plugins.humanoid import HumanoidConfig, HumanoidWorld  # noqa: E402
+from _mirrorsim_plugins.humanoid import model as M  # noqa: E402
+from _mirrorsim_plugins.humanoid import perception as P  # noqa: E402
+
+GLASS_Q = 2 * M.NJ  # demonstrator glass qpos address
+GLASS_V = 2 * M.NJ  # and dof address
+
+
+@pytest.fixture()
+def world():
+    w = HumanoidWorld(HumanoidConfig(proprio_noise=0.0, proprio_vel_noise=0.0))
+    w.initialize_episode("record", 0, np.random.default_rng(0))
+    return w
+
+
+def _changed(world, edit):
+    before = world.observe().stimulus.copy()
+    edit(world.data)
+    mujoco.mj_forward(world.model, world.data)
+    after = world.observe().stimulus
+    return np.flatnonzero(~np.isclose(before, after, atol=1e-12, rtol=0))
+
+
+def test_stimulus_shape_and_names(world):
+    obs = world.observe()
+    assert obs.stimulus.shape == (34,) and obs.stimulus.dtype == np.float64
+    assert obs.in_context is True
+    assert len(P.names()) == 34 and P.names()[6] == "q:r_elbow" and P.names()[24] == "glass_z"
+    assert sum(s.stop - s.start for s in P.LAYOUT.values()) == 34
+    np.testing.assert_allclose(obs.stimulus[P.GLASS_POSITION], M.GLASS_SPOT)
+    np.testing.assert_allclose(obs.stimulus[P.GLASS_ORIENTATION], 0, atol=1e-12)
+
+
+@pytest.mark.parametrize("j", range(11))
+def test_a_demonstrator_joint_moves_exactly_its_entries(world, j):
+    def angle(d):
+        d.qpos[j] += 0.1
+
+    def velocity(d):
+        d.qvel[j] += 0.3
+
+    assert _changed(world, angle).tolist() == [j]
+    assert _changed(world, velocity).tolist() == [11 + j]
+
+
+def test_imitator_joints_are_not_in_the_stimulus(world):
+    def imitator(d):
+        d.qpos[M.NJ : 2 * M.NJ] += 0.1
+        d.qvel[M.NJ : 2 * M.NJ] += 0.1
+
+    assert _changed(world, imitator).size == 0
+
+
+def test_glass_entries(world):
+    def move(d):
+        d.qpos[GLASS_Q + 2] += 0.1
+
+    def turn(d):
+        mujoco.mju_axisAngle2Quat(d.qpos[GLASS_Q + 3 : GLASS_Q + 7], np.array([0.0, 1, 0]), 0.5)
+
+    def slide(d):
+        d.qvel[GLASS_V : GLASS_V + 3] = (0.1, 0.2, 0.3)
+
+    assert _changed(world, move).tolist() == [24]
+    assert _changed(world, turn).tolist() == [26]
+    np.testing.assert_allclose(world.observe().stimulus[25:28], [0, 0.5, 0], atol=1e-12)
+    assert _changed(world, slide).tolist() == [28, 29, 30]
+
+
+def test_angular_velocity_in_world_frame(world):
+    d = world.data
+    mujoco.mju_axisAngle2Quat(d.qpos[GLASS_Q + 3 : GLASS_Q + 7], np.array([1.0, 0, 0]), np.pi / 2)
+    d.qvel[GLASS_V + 3 : GLASS_V + 6] = (0, 0, 1.0)  # about the glass's own axis
+    mujoco.mj_forward(world.model, d)
+    np.testing.assert_allclose(world.observe().stimulus[31:34], [0, -1, 0], atol=1e-12)
+
+
+def test_proprioception_is_noisy_only_when_asked():
+    exact = HumanoidWorld(HumanoidConfig(proprio_noise=0.0, proprio_vel_noise=0.0))
+    exact.initialize_episode("recall", 0, np.random.default_rng(0))
+    state = exact.observe().state
+    np.testing.assert_array_equal(state["qpos"], M.START_POSTURE)
+    assert set(state) >= {"qpos", "qvel", "wrist", "glass", "attached"}
+    assert state["attached"] is False
+    noisy = HumanoidWorld(HumanoidConfig(proprio_noise=0.01, proprio_vel_noise=0.05))
+    noisy.initialize_episode("recall", 0, np.random.default_rng(0))
+    error = noisy.observe().state["qpos"] - M.START_POSTURE
+    assert 0 < np.abs(error).max() < 0.06

@@ -1,0 +1,124 @@
+"""The world contract: phases, holding posture on None, recall imitation, determinism."""
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "disable")
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+from _mirrorsim_plugins.humanoid import (  # noqa: E402
+    HumanoidConfig,
+    HumanoidWorld,
+    PIDConfig,
+    PIDInverseModel,
+)
+from _mirrorsim_plugins.humanoid import model as M  # noqa: E402
+from _mirrorsim_plugins.humanoid.demonstrator import via_points  # noqa: E402
+from _mirrorsim_plugins.humanoid.pid import PostureCommand  # noqa: E402
+
+from mirrorsim.world import World  # noqa: E402
+
+NJ = M.NJ
+
+
+def _episode(world, phase, rng, learner=None, steps=None):
+    """What the scheduler does for one episode; returns the stacked trace."""
+    world.initialize_episode(phase, 0, rng)
+    demo = world.demonstrator(phase)
+    rows = []
+    for _ in range(steps or world.config.recall.steps):
+        obs = world.observe()
+        world.act_demonstrator(demo(obs, rng))
+        if learner is not None:
+            world.act_learner(learner(obs))
+        world.before_step()
+        world.step()
+        world.after_step()
+        rows.append(world.trace())
+    return {k: np.stack([np.asarray(r[k]) for r in rows]) for k in rows[0]}
+
+
+@pytest.fixture(scope="module")
+def world():
+    return HumanoidWorld(HumanoidConfig())
+
+
+def test_class_attributes(world):
+    assert isinstance(world, World)
+    assert world.name == "humanoid" and world.stimulus_dim == 34
+    assert world.default_inverse_model == "humanoid_pid"
+    assert world.has_demonstrator_in_recall is True
+    assert world.innate_behaviour("record") is None
+    assert world.demonstrator("record") is not None and world.demonstrator("recall") is not None
+    cfg = world.config
+    assert (cfg.learn.episodes, cfg.learn.steps, cfg.recall.episodes, cfg.recall.steps) == (
+        20,
+        3000,
+        3,
+        3000,
+    )
+
+
+def test_record_imitator_holds_its_start_posture(world):
+    trace = _episode(world, "record", np.random.default_rng(0), steps=1500)
+    assert np.abs(world.data.qpos[NJ : 2 * NJ] - M.START_POSTURE).max() < 2e-3
+    assert np.ptp(trace["imit_wrist"], axis=0).max() < 5e-3
+    assert trace["demo_attached"].any() and not trace["imit_attached"].any()
+
+
+def test_recall_holds_posture_and_grip_on_none(world):
+    world.initialize_episode("recall", 0, np.random.default_rng(0))
+    grasp = via_points()["grasp"]
+    for _ in range(50):
+        world.act_learner(PostureCommand(via_points()["drink"], False))
+        world.step()
+    moving = world.data.qpos[NJ : 2 * NJ].copy()  # on its way to the drink posture
+    for _ in range(500):
+        world.act_learner(None)
+        world.step()
+    held = world.data.qpos[NJ : 2 * NJ]
+    assert np.abs(held - moving).max() < 0.05  # it stopped where it was
+    assert np.abs(held - via_points()["drink"]).max() > 0.1  # and did not go on to the target
+    # with hold_posture="target" it goes on to the last target instead
+    other = HumanoidWorld(HumanoidConfig(hold_posture="target"))
+    other.initialize_episode("recall", 0, np.random.default_rng(0))
+    other.act_learner(PostureCommand(grasp, False))
+    for _ in range(500):
+        other.act_learner(None)
+        other.step()
+    assert np.abs(other.data.qpos[NJ : 2 * NJ] - grasp).max() < 0.01
+
+
+def test_recall_imitating_the_live_stimulus_succeeds(world):
+    """An ideal mirror system (target = what it sees, 30 steps late) achieves all three goals."""
+    inverse = PIDInverseModel(PIDConfig(), world)
+    inverse.reset(np.random.default_rng(0))
+    seen = []
+
+    def learner(obs):
+        seen.append(obs.stimulus)
+        return inverse.command(seen[-30] if len(seen) >= 30 else None, obs)
+
+    trace = _episode(world, "recall", np.random.default_rng(5), learner)
+    metrics = world.measure([trace])
+    assert metrics["demonstrator_score"] == 4.0 and metrics["score"] == 4.0
+    assert metrics["scaled_score"] == 1.0
+    assert metrics["wrist_distance_window"] < metrics["wrist_distance"] < 0.08
+
+
+def test_same_seed_same_episode(world):
+    a = _episode(world, "record", np.random.default_rng(11), steps=2000)
+    b = _episode(HumanoidWorld(HumanoidConfig()), "record", np.random.default_rng(11), steps=2000)
+    for key in a:
+        np.testing.assert_array_equal(a[key], b[key])
+    c = _episode(world, "record", np.random.default_rng(12), steps=2000)
+    assert not np.array_equal(a["demo_wrist"], c["demo_wrist"])
+
+
+def test_trace_keys_and_shapes(world):
+    world.initialize_episode("recall", 0, np.random.default_rng(0))
+    row = world.trace()
+    for key in ("demo_wrist", "imit_wrist", "demo_glass", "imit_glass"):
+        assert np.shape(row[key]) == (3,)
+    assert np.shape(row["demo_goals"]) == (3,) and isinstance(row["imit_attached"], bool)
+    np.testing.assert_allclose(row["demo_wrist"], row["imit_wrist"])  # same start, own frames
