@@ -21,7 +21,14 @@ hydra:
   run:
     dir: runs/${hydra:runtime.choices.world}/${now:%Y-%m-%d_%H-%M-%S}
   sweep:
-    dir: runs/multirun/${now:%Y-%m-%d_%H-%M-%S}
-    subdir: ${hydra.job.num}
+    # The same sweep command always gets the same folder, so a re-run skips finished jobs.
+    dir: runs/sweeps/${mirrorsim_sweep:}
+    subdir: ${hydra.job.override_dirname}
   job:
     chdir: false
+    config:
+      override_dirname:
+        exclude_keys: [plugins.paths, plugins.strict, hydra/launcher, hydra.launcher.n_jobs]
+  callbacks:
+    report:
+      _target_: mirrorsim.report.ReportCallback

@@ -11,7 +11,7 @@ import numpy as np
 
 import mirrorsim
 from mirrorsim.config import ComponentConfig, PhaseLengths, WorldConfig, require
-from mirrorsim.world import Observation, World
+from mirrorsim.world import Observation, SweepFigure, World
 
 
 @dataclass
@@ -30,6 +30,8 @@ class CircleWorld(World):
     stimulus_dim = 2
     default_inverse_model = "circle_reach"
     has_demonstrator_in_recall = True
+    # what `mirrorsim-report` plots against network size for a sweep of this world
+    sweep_figures = {"distance": SweepFigure("distance", "distance to the demonstrator")}
 
     def initialize_episode(self, phase, episode, rng):
         self.t, self.rng = 0, rng

@@ -9,6 +9,7 @@ from __future__ import annotations
 import importlib.util
 import json
 import os
+import sys
 import time
 from dataclasses import dataclass
 from datetime import datetime
@@ -22,6 +23,31 @@ from mirrorsim import atomic, datasets, plugins
 from mirrorsim.config import ComponentConfig, RunConfig
 from mirrorsim.errors import ConfigError, MirrorsimError
 from mirrorsim.scheduler import Lengths, Run, derive_rng
+
+
+def sweep_name(task_overrides: list[str] | None = None) -> str:
+    """A sweep folder's name, the same for the same sweep command: ``<experiment or world>-<hash>``.
+
+    Re-running a sweep therefore finds its earlier jobs and skips the complete ones. Launcher
+    choices and plug-in paths do not change the name (they do not change the results). Without an
+    argument it reads the command line: Hydra resolves ``hydra.sweep.dir`` once per job, from the
+    job's own overrides, but caches this resolver's value from the sweep's master config.
+    """
+    items = [o for o in (sys.argv[1:] if task_overrides is None else task_overrides)]
+    kept = sorted(
+        o
+        for o in items
+        if not o.startswith("-")
+        and not o.lstrip("+~").startswith(("hydra/launcher", "hydra.", "plugins."))
+    )
+    named = {o.lstrip("+~").split("=", 1)[0]: o.split("=", 1)[1] for o in kept if "=" in o}
+    label = named.get("experiment") or named.get("world") or "sweep"
+    return f"{label}-{datasets.config_hash(kept)[:8]}"
+
+
+OmegaConf.register_new_resolver(
+    "mirrorsim_sweep", lambda: sweep_name(), use_cache=True, replace=True
+)
 
 #: Name of the ``inverse_model`` option that means "the world's own inverse model".
 WORLD_DEFAULT = "world"

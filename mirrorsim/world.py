@@ -43,6 +43,26 @@ class Observation:
     state: Mapping[str, Any] = field(default_factory=dict)
 
 
+@dataclass(frozen=True)
+class SweepFigure:
+    """One figure of a sweep: a measure against network size (the paper's Figs 5, 6 and 9).
+
+    Attributes:
+        measure: the ``metrics.json`` key on the y axis.
+        label: the y axis label, with units.
+        title: the figure's title.
+        references: measures drawn as horizontal reference levels (e.g. the baselines' energy),
+            each ``(metrics key, legend label)``.
+        scale: factor applied to the measure and references before plotting (e.g. 100 for m->cm).
+    """
+
+    measure: str
+    label: str
+    title: str = ""
+    references: tuple[tuple[str, str], ...] = ()
+    scale: float = 1.0
+
+
 #: A controller turns an observation into a motor command for one body. The command's type is
 #: the world's own (an action index for the B21, joint-angle targets for the humanoid).
 Controller = Callable[[Observation, np.random.Generator], Any]
@@ -58,6 +78,7 @@ class World(ABC):
         has_demonstrator_in_recall: whether the demonstrator performs again during recall (humanoid)
             or the learner acts alone (B21).
         figure_names: file stems for the network and activation figures.
+        sweep_figures: what ``mirrorsim-report`` plots against network size for a sweep.
 
     Args:
         config: the world's config node (its registered dataclass, filled in by Hydra).
@@ -69,6 +90,9 @@ class World(ABC):
     has_demonstrator_in_recall: bool = False
     #: File stems of the generic figures, after the paper's numbering (e.g. ``"fig8a_network"``).
     figure_names: Mapping[str, str] = {"network": "network", "activation": "activation"}
+    #: The sweep figures (measure against network size) the report draws for this world:
+    #: file stem -> :class:`SweepFigure`.
+    sweep_figures: Mapping[str, SweepFigure] = {}
 
     def __init__(self, config: Any) -> None:
         self.config = config

@@ -80,7 +80,7 @@ def test_multirun_sweeps_each_value(in_tmp, plugin_dir, launcher):
     assert proc.returncode == 0, proc.stderr
     found = sorted(
         json.loads(p.read_text())["novelty"]
-        for p in (in_tmp / "runs" / "multirun").rglob("metrics.json")
+        for p in (in_tmp / "runs" / "sweeps").rglob("metrics.json")
     )
     assert found == [0.5, 0.9]
 
@@ -115,7 +115,7 @@ def test_readme_example_runs_through_the_cli_with_its_own_config(in_tmp, plugin_
     assert "period: 100" in text and "gain: 0.3" in text
 
 
-NAN_WORLD = '''
+NAN_WORLD = """
 import numpy as np
 import mirrorsim
 from .circle import CircleConfig, CircleWorld
@@ -134,7 +134,7 @@ class NanWorld(CircleWorld):
 @mirrorsim.hookimpl
 def register_worlds(register):
     register("nanworld", NanWorld, config=CircleConfig)
-'''
+"""
 
 
 def test_nan_in_a_stimulus_is_one_line_and_leaves_no_metrics(in_tmp, plugin_dir):
@@ -149,8 +149,13 @@ def test_yaml_presets_extend_a_plugins_config(circle, in_tmp):
     import numpy as np
 
     res = mirrorsim.run(
-        ["+world=circle", "attention=gwr_marsland", "perception=minmax_clean",
-         "attention.novelty=0.9", "figures=false"]
+        [
+            "+world=circle",
+            "attention=gwr_marsland",
+            "perception=minmax_clean",
+            "attention.novelty=0.9",
+            "figures=false",
+        ]
     )
     cfg = (res.run_dir / "metrics.json").read_text()
     assert '"attention": "gwr"' in cfg

@@ -1,0 +1,237 @@
+"""Sweep reports: ``summary.csv`` and the paper's sweep figures, from a sweep folder.
+
+Run at the end of every multirun (the Hydra callback :class:`ReportCallback`, configured in
+``conf/config.yaml``) and on demand::
+
+    mirrorsim-report runs/sweeps/fig9-1a2b3c4d
+
+A sweep folder holds one sub-folder per job; a job is done when its ``metrics.json`` exists (it is
+written last, atomically). The report works on whatever is done and says how many jobs are missing.
+Each figure plots a world's measure (its :attr:`~mirrorsim.world.World.sweep_figures`) against
+network size: every run as a faint point, and per network-size bin the mean with its 95% interval.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import json
+import math
+import sys
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from hydra.experimental.callback import Callback
+
+from mirrorsim import atomic
+from mirrorsim.errors import MirrorsimError
+from mirrorsim.world import SweepFigure
+
+FIRST_COLUMNS = ("world", "novelty", "seed", "nodes", "edges")
+
+
+@dataclass
+class Report:
+    """What :func:`make_report` found and wrote."""
+
+    rows: list[dict[str, Any]]
+    expected: int | None
+    written: list[Path]
+
+    @property
+    def missing(self) -> int | None:
+        return None if self.expected is None else max(self.expected - len(self.rows), 0)
+
+    def describe(self) -> str:
+        done = len(self.rows)
+        if self.expected is None:
+            return f"{done} runs"
+        return f"{done} of {self.expected} jobs done" + (
+            f", {self.missing} missing" if self.missing else ""
+        )
+
+
+def collect(sweep_dir: Path) -> list[dict[str, Any]]:
+    """Every complete run's metrics under ``sweep_dir``, in a stable order."""
+    rows = []
+    for path in sorted(Path(sweep_dir).rglob("metrics.json")):
+        try:
+            metrics = json.loads(path.read_text())
+        except (OSError, ValueError):
+            continue  # not a finished run
+        if metrics.get("complete"):
+            metrics["run_dir"] = str(path.parent.relative_to(sweep_dir))
+            rows.append(metrics)
+    return rows
+
+
+def expected_jobs(sweep_dir: Path) -> int | None:
+    """How many jobs the sweep launched, from Hydra's ``multirun.yaml`` (None if unknown)."""
+    path = Path(sweep_dir) / "multirun.yaml"
+    if not path.is_file():
+        return None
+    try:
+        from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+        from hydra.core.override_parser.overrides_parser import OverridesParser
+        from omegaconf import OmegaConf
+
+        cfg = OmegaConf.load(path)
+        params = [f"{k}={v}" for k, v in (cfg.hydra.sweeper.get("params") or {}).items()]
+        overrides = OverridesParser.create().parse_overrides([*params, *cfg.hydra.overrides.task])
+        return len(BasicSweeper.split_arguments(overrides, None)[0])
+    except Exception:  # an unusual sweeper: the count is a nicety, not a necessity
+        return None
+
+
+def _scalar(value: Any) -> bool:
+    return isinstance(value, int | float | str | bool) or value is None
+
+
+def summary_csv(rows: Sequence[dict[str, Any]]) -> str:
+    """One row per run: novelty, seed, nodes, edges, then every other scalar measure."""
+    keys = sorted({k for row in rows for k, v in row.items() if _scalar(v)})
+    columns = [k for k in FIRST_COLUMNS if k in keys] + [k for k in keys if k not in FIRST_COLUMNS]
+    out = io.StringIO()
+    writer = csv.DictWriter(out, fieldnames=columns, extrasaction="ignore", lineterminator="\n")
+    writer.writeheader()
+    for row in sorted(rows, key=lambda r: (r.get("novelty") or 0, r.get("seed") or 0)):
+        writer.writerow({k: row.get(k, "") for k in columns})
+    return out.getvalue()
+
+
+def size_bins(nodes: np.ndarray, target: int = 15) -> list[tuple[int, int]]:
+    """Bins of network size: one per size when there are few sizes, else ~``target`` equal ones."""
+    sizes = np.unique(nodes)
+    if len(sizes) <= target:
+        return [(int(s), int(s)) for s in sizes]
+    width = math.ceil((sizes.max() - sizes.min() + 1) / target)
+    edges = range(int(sizes.min()), int(sizes.max()) + 1, width)
+    return [(lo, lo + width - 1) for lo in edges if ((nodes >= lo) & (nodes < lo + width)).any()]
+
+
+def mean_interval(values: np.ndarray) -> tuple[float, float]:
+    """Mean and the half-width of its 95% confidence interval (Student's t)."""
+    n = len(values)
+    mean = float(np.mean(values))
+    if n < 2:
+        return mean, 0.0
+    try:
+        from scipy.stats import t
+
+        q = float(t.ppf(0.975, n - 1))
+    except ImportError:  # scipy is optional for the engine; the normal quantile is close enough
+        q = 1.96
+    return mean, q * float(np.std(values, ddof=1)) / math.sqrt(n)
+
+
+def sweep_figure(path: Path, rows: Sequence[dict[str, Any]], spec: SweepFigure, note: str) -> Path:
+    """One measure against network size, with the raw runs, bin means and 95% intervals."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+
+    usable = [r for r in rows if isinstance(r.get(spec.measure), int | float)]
+    nodes = np.array([r["nodes"] for r in usable], dtype=int)
+    values = np.array([r[spec.measure] for r in usable], dtype=float) * spec.scale
+    fig = Figure(figsize=(7, 4.6), layout="constrained")
+    ax = fig.subplots()
+    rng = np.random.default_rng(0)  # jitter only spreads overlapping raw points, seeded
+    ax.scatter(
+        nodes + rng.uniform(-0.2, 0.2, len(nodes)),
+        values,
+        s=10,
+        color="C0",
+        alpha=0.3,
+        lw=0,
+        label=f"runs (n={len(values)})",
+    )
+    centres, means, halves = [], [], []
+    for lo, hi in size_bins(nodes):
+        sel = (nodes >= lo) & (nodes <= hi)
+        m, h = mean_interval(values[sel])
+        centres.append(float(np.mean(nodes[sel])))
+        means.append(m)
+        halves.append(h)
+    centres, means, halves = map(np.asarray, (centres, means, halves))
+    if len(centres):
+        ax.fill_between(centres, means - halves, means + halves, color="C0", alpha=0.2, lw=0)
+        ax.plot(centres, means, "o-", color="C0", ms=4, label="mean per network size, 95% interval")
+    for k, (key, label) in enumerate(spec.references, start=1):
+        ref = np.array([r[key] for r in rows if isinstance(r.get(key), int | float)]) * spec.scale
+        if len(ref):
+            m, h = mean_interval(ref)
+            ax.axhline(m, color=f"C{k}", lw=1.5, label=f"{label} (mean)")
+            ax.axhspan(m - h, m + h, color=f"C{k}", alpha=0.15, lw=0)
+    ax.set_xlabel("network size (nodes)")
+    ax.set_ylabel(spec.label)
+    ax.set_title(f"{spec.title}\n{note}" if spec.title else note, fontsize=10)
+    ax.legend(fontsize=8, loc="best")
+    ax.grid(alpha=0.3)
+    return atomic.save_figure(path, fig, dpi=130)
+
+
+def _world_figures(world: str) -> dict[str, SweepFigure]:
+    try:
+        from mirrorsim.app import registry
+
+        return dict(registry().get("world", world).factory.sweep_figures)
+    except (MirrorsimError, AttributeError):
+        return {}
+
+
+def make_report(sweep_dir: Path, quiet: bool = False) -> Report:
+    """Write ``summary.csv`` and the sweep figures into ``sweep_dir``; return what was found."""
+    sweep_dir = Path(sweep_dir)
+    if not sweep_dir.is_dir():
+        raise MirrorsimError(f"sweep folder {sweep_dir} does not exist")
+    rows = collect(sweep_dir)
+    report = Report(rows, expected_jobs(sweep_dir), [])
+    if not rows:
+        if not quiet:
+            print(f"mirrorsim-report: {sweep_dir}: no finished runs yet ({report.describe()})")
+        return report
+    report.written.append(atomic.write_bytes(sweep_dir / "summary.csv", summary_csv(rows).encode()))
+    for world in sorted({r["world"] for r in rows}):
+        mine = [r for r in rows if r["world"] == world]
+        for stem, spec in _world_figures(world).items():
+            note = f"{world}: {report.describe()}"
+            report.written.append(sweep_figure(sweep_dir / f"{stem}.png", mine, spec, note))
+    if not quiet:
+        names = ", ".join(p.name for p in report.written)
+        print(f"mirrorsim-report: {sweep_dir}: {report.describe()}; wrote {names}")
+    return report
+
+
+class ReportCallback(Callback):
+    """Hydra callback: report on the sweep folder when a multirun ends (even a partial one)."""
+
+    def on_multirun_end(self, config: Any, **kwargs: Any) -> None:
+        try:
+            make_report(Path(config.hydra.sweep.dir))
+        except MirrorsimError as exc:
+            print(f"mirrorsim-report: error: {exc}", file=sys.stderr)
+
+
+def main(argv: Iterable[str] | None = None) -> int:
+    """Entry point of ``mirrorsim-report SWEEP_DIR [SWEEP_DIR ...]``."""
+    parser = argparse.ArgumentParser(
+        prog="mirrorsim-report", description="Summarise sweep folders: summary.csv and figures."
+    )
+    parser.add_argument("sweep_dirs", nargs="+", type=Path, help="sweep folder(s)")
+    args = parser.parse_args(list(argv) if argv is not None else None)
+    try:
+        for folder in args.sweep_dirs:
+            make_report(folder)
+    except MirrorsimError as exc:
+        print(f"mirrorsim-report: error: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,105 @@
+"""Sweep reports: summary.csv, figures, partial sweeps, and re-runs that skip finished jobs."""
+
+from __future__ import annotations
+
+import csv
+import json
+import subprocess
+
+import numpy as np
+
+from mirrorsim import report
+from tests.conftest import script
+
+
+def _sweep(cwd, plugin_dir, *extra):
+    return subprocess.run(
+        [
+            script("mirrorsim"),
+            "-m",
+            "+world=circle",
+            f"plugins.paths=[{plugin_dir}]",
+            "attention.novelty=0.5,0.9",
+            "seed=range(0,2)",
+            "figures=false",
+            *extra,
+        ],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+
+
+def test_a_sweep_leaves_summary_and_figures_and_a_rerun_skips_finished_jobs(in_tmp, plugin_dir):
+    proc = _sweep(in_tmp, plugin_dir)
+    assert proc.returncode == 0, proc.stderr
+    (sweep,) = (in_tmp / "runs" / "sweeps").iterdir()
+    rows = list(csv.DictReader((sweep / "summary.csv").open()))
+    assert len(rows) == 4
+    assert list(rows[0])[:5] == ["world", "novelty", "seed", "nodes", "edges"]
+    assert {(r["novelty"], r["seed"]) for r in rows} == {
+        ("0.5", "0"),
+        ("0.5", "1"),
+        ("0.9", "0"),
+        ("0.9", "1"),
+    }
+    assert "distance" in rows[0]
+    assert (sweep / "distance.png").stat().st_size > 10_000
+    assert "4 of 4 jobs done" in proc.stdout
+
+    # a job killed mid-way leaves no metrics.json: the same command runs just that one again
+    done = sorted(sweep.rglob("metrics.json"))
+    stamps = {p: p.stat().st_mtime_ns for p in done}
+    done[0].unlink()
+    again = _sweep(in_tmp, plugin_dir)
+    assert again.returncode == 0, again.stderr
+    assert [p.name for p in (in_tmp / "runs" / "sweeps").iterdir()] == [sweep.name]
+    for path, stamp in stamps.items():
+        if path != done[0]:
+            assert path.stat().st_mtime_ns == stamp  # untouched: skipped
+    assert done[0].is_file()
+
+
+def test_a_partial_sweep_is_reported_with_what_is_missing(in_tmp, plugin_dir, capsys):
+    assert _sweep(in_tmp, plugin_dir).returncode == 0
+    (sweep,) = (in_tmp / "runs" / "sweeps").iterdir()
+    next(sweep.rglob("metrics.json")).unlink()
+    rep = report.make_report(sweep)
+    assert (len(rep.rows), rep.expected, rep.missing) == (3, 4, 1)
+    assert "3 of 4 jobs done, 1 missing" in capsys.readouterr().out
+    assert report.main([str(sweep)]) == 0
+
+
+def test_report_of_a_missing_folder_is_one_line(tmp_path):
+    proc = subprocess.run(
+        [script("mirrorsim-report"), str(tmp_path / "nope")], capture_output=True, text=True
+    )
+    assert proc.returncode == 2
+    assert proc.stderr.strip().count("\n") == 0 and "does not exist" in proc.stderr
+
+
+def test_bins_and_intervals():
+    assert report.size_bins(np.array([5, 5, 7])) == [(5, 5), (7, 7)]
+    bins = report.size_bins(np.arange(5, 66))
+    assert len(bins) <= 15 and bins[0][0] == 5 and bins[-1][1] >= 65
+    mean, half = report.mean_interval(np.array([1.0, 2.0, 3.0]))
+    assert mean == 2.0 and np.isclose(half, 2.4842, atol=1e-3)  # t(0.975, 2) * 1 / sqrt(3)
+
+
+def test_summary_has_one_row_per_run_with_every_scalar():
+    rows = [
+        {
+            "world": "w",
+            "novelty": 0.2,
+            "seed": 1,
+            "nodes": 3,
+            "edges": 2,
+            "energy": 5.0,
+            "trace": [1, 2],
+        }
+    ]
+    text = report.summary_csv(rows)
+    header, line = text.strip().splitlines()
+    assert header == "world,novelty,seed,nodes,edges,energy"
+    assert json.dumps(line) and line == "w,0.2,1,3,2,5.0"
