@@ -11,6 +11,7 @@ import matplotlib
 matplotlib.use("Agg")
 import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 from mirrorsim import atomic  # noqa: E402
 
@@ -62,19 +63,30 @@ def network_figure(
     return atomic.save_figure(path, fig, dpi=120)
 
 
-def activation_figure(path: Path, winners: Sequence[np.ndarray], title: str = "") -> Path:
-    """The winning node per recall step, episode after episode (-1: no node matched)."""
-    fig = Figure(figsize=(8, 3.6), layout="constrained")
-    ax = fig.subplots()
+def activation_figure(
+    path: Path, winners: Sequence[np.ndarray], title: str = "", zoom: int = 600
+) -> Path:
+    """The winning node per recall step (-1: no node matched): the whole recall, episode after
+    episode, above a close-up of its first ``zoom`` steps where the sequence can be read."""
+    fig = Figure(figsize=(8.5, 5.6), layout="constrained")
+    whole, close = fig.subplots(2, 1, height_ratios=(1, 1.3))
     offset = 0
     for ep, w in enumerate(winners):
         steps = np.arange(offset, offset + len(w))
-        ax.plot(steps, w, drawstyle="steps-post", lw=0.8, color="C0")
+        whole.plot(steps, w, drawstyle="steps-post", lw=0.6, color="C0")
         if ep:
-            ax.axvline(offset, color="0.5", ls="--", lw=0.8)
+            whole.axvline(offset, color="0.5", ls="--", lw=0.8)
         offset += len(w)
-    ax.axhline(-1, color="C3", lw=0.6, ls=":")
-    ax.set_xlabel("recall step (dashed: new episode)")
-    ax.set_ylabel("winning node (-1: none)")
-    ax.set_title(title or "node activation in recall")
+    first = np.asarray(winners[0])[:zoom] if len(winners) else np.zeros(0)
+    close.plot(np.arange(len(first)), first, drawstyle="steps-post", lw=0.9, color="C0")
+    close.scatter(np.arange(len(first)), first, s=4, color="C0")
+    for ax in (whole, close):
+        ax.axhline(-1, color="C3", lw=0.6, ls=":")
+        ax.set_ylabel("winning node\n(-1: none)")
+        top = max(int(np.max(np.concatenate(winners))) if len(winners) else 0, 0)
+        ax.set_ylim(-1.8, top + 0.8)
+        ax.yaxis.set_major_locator(MaxNLocator(integer=True))
+    whole.set_xlabel("recall step (dashed lines: a new episode)")
+    close.set_xlabel(f"recall step, the first {len(first)} of episode 0")
+    whole.set_title(title or "node activation in recall")
     return atomic.save_figure(path, fig, dpi=120)

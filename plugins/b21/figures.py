@@ -1,0 +1,78 @@
+"""The B21 world's own figure: the recall trajectory seen from above, in the arena.
+
+One panel per recall episode (up to four): the path coloured by time, the steps that earned energy
+in green, the interrupts' onsets as blue diamonds, the obstacle-avoidance triggers as red crosses,
+and the start (circle) and end (square) of the path.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+from pathlib import Path
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.collections import LineCollection
+from matplotlib.figure import Figure
+
+MAX_PANELS = 4
+
+
+def trajectory_figure(
+    path: Path, traces: list[dict[str, np.ndarray]], config, metrics: Mapping[str, float]
+) -> Path:
+    """Write the top-down trajectory PNG to ``path`` (atomically); return ``path``."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    panels = max(1, min(MAX_PANELS, len(traces)))
+    fig = Figure(figsize=(4.6 * panels, 5.4))
+    FigureCanvasAgg(fig)
+    size = config.arena_size
+    for k in range(panels):
+        ax = fig.add_subplot(1, panels, k + 1)
+        ax.plot([0, size, size, 0, 0], [0, 0, size, size, 0], color="black", lw=2)
+        if k < len(traces):
+            _draw_episode(ax, traces[k], config.robot_radius)
+        ax.set_xlim(-0.1, size + 0.1)
+        ax.set_ylim(-0.1, size + 0.1)
+        ax.set_aspect("equal")
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
+        ax.set_title(f"recall episode {k}", fontsize=9)
+    energy = metrics.get("energy")
+    title = "B21 recall trajectory"
+    if energy is not None:
+        triggers = metrics.get("avoidance_triggers", 0.0)
+        title += f"\nmean energy {energy:.0f}, avoidance triggers {triggers:.1f}"
+    fig.suptitle(title, fontsize=10)
+    handles, labels = fig.axes[0].get_legend_handles_labels()
+    if handles:
+        fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8, frameon=False)
+    fig.tight_layout(rect=(0, 0.07, 1, 1))
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    fig.savefig(tmp, format="png", dpi=110)
+    os.replace(tmp, path)
+    return path
+
+
+def _draw_episode(ax, trace: Mapping[str, np.ndarray], radius: float) -> None:
+    x = np.asarray(trace["x"], dtype=float)
+    y = np.asarray(trace["y"], dtype=float)
+    if len(x) == 0:
+        return
+    points = np.stack([x, y], axis=1)
+    segments = np.stack([points[:-1], points[1:]], axis=1)
+    lines = LineCollection(segments, cmap="viridis", lw=0.8, alpha=0.8)
+    lines.set_array(np.arange(len(segments)))
+    ax.add_collection(lines)
+    energy = np.asarray(trace.get("energy", np.zeros_like(x))) > 0
+    ax.scatter(x[energy], y[energy], s=1.5, color="tab:green", label="energy", zorder=2)
+    for key, marker, colour, label in (
+        ("interrupt_onset", "D", "tab:blue", "interrupt"),
+        ("avoidance_onset", "x", "tab:red", "avoidance"),
+    ):
+        onsets = np.flatnonzero(np.asarray(trace.get(key, np.zeros_like(x))) > 0)
+        ax.scatter(x[onsets], y[onsets], marker=marker, s=30, color=colour, label=label, zorder=3)
+    ax.scatter(x[:1], y[:1], marker="o", s=40, facecolor="none", edgecolor="black", label="start")
+    ax.scatter(x[-1:], y[-1:], marker="s", s=40, facecolor="none", edgecolor="black", label="end")

@@ -1,0 +1,215 @@
+"""The rule inverse model: hand-crafted rules over a small set of perceptual states.
+
+The paper (section 5) "hand-craft[ed] a set of rules that operate on a small set of states which
+reliably generalise the robot's state space, and with which the robot can decide how to get from one
+perceptual state to another". Both the current sonar snapshot and the target (the winning node's
+vector, in metres) are mapped to a state; the rules pick FORWARD, LEFT or RIGHT to get from the
+current state to the target's. No winner (``target is None``) -> wandering
+(:class:`~.wander.Wanderer`, the same as the ``random`` baseline). The model never returns None.
+
+**States** (rim distances; thresholds are :class:`~.config.RulesConfig` fields, defaults shown).
+``side``: ``wall-ahead`` if a sonar within 20 deg of ahead reads < ``ahead`` (0.5 m); else the
+nearer of the left / right side walls (:func:`~.features.side_wall`: rim distance ``d`` and
+convergence ``c``, the heading's angle into the wall) if ``d`` < ``wall_range`` (1.2 m); else
+``no-wall``. A side wall also has ``dist``: near (d < ``near``, 0.15 m) / good / far (d > ``far``,
+0.5 m) and ``orient``: toward (c > ``parallel_deg``, 10 deg) / parallel / away (c < -10 deg).
+2 sides x 3 x 3 + wall-ahead + no-wall = 20 states; :func:`state_label` gives the side only.
+
+**Rules** (``s``: the current wall's side; *toward s* is LEFT for a left wall and RIGHT for a right
+one, *away from s* the other turn):
+
+| current | target | action |
+|---|---|---|
+| wall-ahead | wall-left / wall-right | RIGHT / LEFT (the wall ends on the target's side) |
+| wall-ahead | no-wall / wall-ahead | turn toward the more open half of the sonar ring |
+| no-wall | any | FORWARD (drive on until a wall shows up) |
+| wall-s | no-wall | turn away from s if orient is toward, else FORWARD |
+| wall-s | wall-ahead | FORWARD if orient is toward, else turn toward s |
+| wall-s, near/good | wall on the other side | (a) |
+| wall-s | wall-s (or the other side while far) | (b) |
+
+(a) Turn the short way that brings the bearing of the wall's nearest point round to the target's
+(LEFT lowers every bearing); exactly opposite: turn away from s.
+
+(b) Steer for the convergence ``want = clip(gain * (d - d*), +-max_approach)``, with the set point
+``d* = clip(d_target, near, far)``: turn toward s if ``c < want - tol``, away from s if
+``c > want + tol``, else FORWARD.
+
+``gain`` = ``approach_gain_deg`` (60 deg per metre), ``max_approach_deg`` (40), ``tol`` =
+``tolerance_deg`` (5). The target sets the side to keep the wall on and the distance to keep it at;
+how to get there (turn to face the wall, turn parallel, keep parallel) is the robot's innate skill,
+as in the paper's discussion. A target farther than ``far`` is approached to ``far``: a far wall is
+a passing state while following, never one to hold.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from .actions import FORWARD, LEFT, RIGHT, away, toward
+from .config import B21Config, RulesConfig
+from .features import SideWall, front_range, side_wall
+from .sonar import SonarArray
+from .wander import Wanderer
+
+DISTANCES = ("near", "good", "far")
+ORIENTATIONS = ("away", "parallel", "toward")
+
+
+class State(NamedTuple):
+    """A perceptual state: ``side`` in left / right / ahead / none; ``dist`` and ``orient`` are
+    indices into :data:`DISTANCES` and :data:`ORIENTATIONS` for a side wall, else -1."""
+
+    side: str
+    dist: int = -1
+    orient: int = -1
+
+    @property
+    def label(self) -> str:
+        return "no-wall" if self.side == "none" else f"wall-{self.side}"
+
+    def __str__(self) -> str:
+        if self.dist < 0:
+            return self.label
+        return f"{self.label}/{DISTANCES[self.dist]}/{ORIENTATIONS[self.orient]}"
+
+
+def perceive(sonar: SonarArray, ranges, config: RulesConfig) -> tuple[State, SideWall | None]:
+    """The perceptual state of a sonar snapshot (a sequence of ``sonar.count`` ranges, metres),
+    and the side wall it was read from (None for ``ahead`` / ``none``)."""
+    if front_range(sonar, ranges) < config.ahead:
+        return State("ahead"), None
+    best = None
+    for side, name in ((1, "left"), (-1, "right")):
+        wall = side_wall(sonar, ranges, side)
+        if wall is not None and wall.distance < config.wall_range:
+            if best is None or wall.distance < best[1].distance:
+                best = (name, wall)
+    if best is None:
+        return State("none"), None
+    name, wall = best
+    d = wall.distance
+    dist = 0 if d < config.near else (2 if d > config.far else 1)
+    par = math.radians(config.parallel_deg)
+    c = wall.convergence
+    orient = 2 if c > par else (0 if c < -par else 1)
+    return State(name, dist, orient), wall
+
+
+def classify(sonar: SonarArray, ranges, config: RulesConfig) -> State:
+    """The perceptual state of a sonar snapshot."""
+    return perceive(sonar, ranges, config)[0]
+
+
+def _open_side(sonar: SonarArray, ranges) -> int:
+    """+1 when the left half hears more room than the right, else -1."""
+    return 1 if sum(ranges[i] for i in sonar.left) >= sum(ranges[i] for i in sonar.right) else -1
+
+
+def decide(
+    current: State,
+    target: State,
+    sonar: SonarArray,
+    ranges,
+    config: RulesConfig,
+    current_wall: SideWall | None = None,
+    target_wall: SideWall | None = None,
+) -> int:
+    """The rules table (module docstring): the action from ``current`` toward ``target``.
+
+    ``current_wall`` / ``target_wall`` are the side walls behind ``current`` / ``target`` (needed
+    when both are on the same side)."""
+    if current.side == "ahead":
+        if target.side == "left":
+            return RIGHT
+        if target.side == "right":
+            return LEFT
+        return toward(_open_side(sonar, ranges))
+    if current.side == "none":
+        return FORWARD
+    s = 1 if current.side == "left" else -1
+    o = current.orient
+    if target.side == "none":
+        return away(s) if o == 2 else FORWARD
+    if target.side == "ahead":
+        return FORWARD if o == 2 else toward(s)
+    if target.side != current.side and current.dist < 2:
+        # rotate the wall round toward the target's side, the short way: the bearing of the
+        # wall's nearest point goes from current to target (turning left lowers every bearing)
+        t = 1 if target.side == "left" else -1
+        turn = s * (math.pi / 2 - current_wall.convergence) - t * (
+            math.pi / 2 - target_wall.convergence
+        )
+        turn = math.atan2(math.sin(turn), math.cos(turn))
+        if abs(abs(turn) - math.pi) < 1e-9:
+            return away(s)
+        return LEFT if turn > 0 else RIGHT
+    gain = math.radians(config.approach_gain_deg)
+    limit = math.radians(config.max_approach_deg)
+    tol = math.radians(config.tolerance_deg)
+    set_point = min(max(target_wall.distance, config.near), config.far)
+    want = max(-limit, min(limit, gain * (current_wall.distance - set_point)))
+    delta = current_wall.convergence - want
+    if delta < -tol:
+        return toward(s)
+    if delta > tol:
+        return away(s)
+    return FORWARD
+
+
+@functools.lru_cache(maxsize=8)
+def _default_sonar(count: int) -> SonarArray:
+    c = B21Config()
+    return SonarArray(count, c.robot_radius, c.sonar_max_range)
+
+
+def state_label(ranges, sonar: SonarArray | None = None, config: RulesConfig | None = None) -> str:
+    """``wall-left``, ``wall-right``, ``wall-ahead`` or ``no-wall`` for a snapshot in metres
+    (default geometry: the default B21 with ``len(ranges)`` sonars)."""
+    ranges = np.asarray(ranges, dtype=float)
+    sonar = sonar or _default_sonar(len(ranges))
+    return classify(sonar, ranges.tolist(), config or RulesConfig()).label
+
+
+def state_name(ranges, sonar: SonarArray | None = None, config: RulesConfig | None = None) -> str:
+    """The full state, e.g. ``wall-left/good/parallel``."""
+    ranges = np.asarray(ranges, dtype=float)
+    sonar = sonar or _default_sonar(len(ranges))
+    return str(classify(sonar, ranges.tolist(), config or RulesConfig()))
+
+
+class RuleInverseModel:
+    """``b21_rules``: target sonar snapshot + current snapshot -> FORWARD / LEFT / RIGHT.
+
+    Args:
+        config: the :class:`RulesConfig` (None: the defaults).
+        world: the :class:`~.world.B21World` it drives (its sonar geometry and wandering).
+    """
+
+    def __init__(self, config: RulesConfig | None, world) -> None:
+        if config is None:
+            config = RulesConfig()
+        elif not isinstance(config, RulesConfig):  # a plain mapping of options
+            config = RulesConfig(**{k: v for k, v in dict(config).items()})
+        self.config = config
+        self.sonar: SonarArray = world.sonar
+        self.wander = Wanderer.from_config(world.config)
+        self.rng = np.random.default_rng(0)
+
+    def reset(self, rng: np.random.Generator) -> None:
+        self.rng = rng
+        self.wander.reset()
+
+    def command(self, target, observation) -> int:
+        if target is None:
+            return self.wander(self.rng)
+        ranges = observation.state.get("ranges", observation.stimulus)
+        ranges = ranges.tolist() if hasattr(ranges, "tolist") else list(ranges)
+        target = target.tolist() if hasattr(target, "tolist") else list(target)
+        current, current_wall = perceive(self.sonar, ranges, self.config)
+        goal, goal_wall = perceive(self.sonar, target, self.config)
+        return decide(current, goal, self.sonar, ranges, self.config, current_wall, goal_wall)

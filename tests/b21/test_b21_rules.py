@@ -1,0 +1,136 @@
+"""The rule inverse model's perceptual states and rules, on constructed sonar snapshots."""
+
+import math
+
+import numpy as np
+import pytest
+from _mirrorsim_plugins.b21 import B21Config, B21World, RuleInverseModel, RulesConfig, state_label
+from _mirrorsim_plugins.b21.actions import ACTIONS, FORWARD, LEFT, RIGHT
+from _mirrorsim_plugins.b21.features import side_wall
+from _mirrorsim_plugins.b21.rules import state_name
+from _mirrorsim_plugins.b21.world import Observation
+
+WORLD = B21World(B21Config())
+R = WORLD.config.robot_radius
+NORTH, SOUTH = math.pi / 2, -math.pi / 2
+
+
+def snap(x, y, heading):
+    """Noise-free ranges of the robot at a pose in the empty arena."""
+    return WORLD.sonar.analytic(x, y, heading, WORLD.config.arena_size)
+
+
+def left_wall(d, toward_deg=0.0):
+    """The wall x = 0 on the robot's left at rim distance d, heading toward_deg into it."""
+    return snap(R + d, 2.5, NORTH + math.radians(toward_deg))
+
+
+def right_wall(d, toward_deg=0.0):
+    """The wall x = 0 on the robot's right at rim distance d."""
+    return snap(R + d, 2.5, SOUTH - math.radians(toward_deg))
+
+
+MIDDLE = snap(2.5, 2.5, 0.3)
+FACING = snap(2.5, R + 0.3, SOUTH)  # the bottom wall 0.3 m straight ahead
+
+
+def command(current, target):
+    model = RuleInverseModel(RulesConfig(), WORLD)
+    model.reset(np.random.default_rng(0))
+    return model.command(target, Observation(current, True, {"ranges": current}))
+
+
+@pytest.mark.parametrize("d", [0.2, 0.4, 0.9])
+@pytest.mark.parametrize("toward", [-30.0, 0.0, 20.0])
+def test_a_side_wall_is_read_exactly(d, toward):
+    wall = side_wall(WORLD.sonar, left_wall(d, toward).tolist(), 1)
+    assert wall.distance == pytest.approx(d, abs=1e-9)
+    assert math.degrees(wall.convergence) == pytest.approx(toward, abs=1e-6)
+    wall = side_wall(WORLD.sonar, right_wall(d, toward).tolist(), -1)
+    assert wall.distance == pytest.approx(d, abs=1e-9)
+    assert math.degrees(wall.convergence) == pytest.approx(toward, abs=1e-6)
+
+
+def test_state_labels():
+    assert state_label(left_wall(0.3)) == "wall-left"
+    assert state_label(right_wall(0.3)) == "wall-right"
+    assert state_label(FACING) == "wall-ahead"
+    assert state_label(MIDDLE) == "no-wall"
+    assert state_name(left_wall(0.05)) == "wall-left/near/parallel"
+    assert state_name(left_wall(0.3, 20)) == "wall-left/good/toward"
+    assert state_name(right_wall(0.9, -30)) == "wall-right/far/away"
+
+
+def test_far_from_the_target_wall_distance_turn_toward_it():
+    assert command(left_wall(0.9), left_wall(0.3)) == LEFT
+    assert command(right_wall(0.9), right_wall(0.3)) == RIGHT
+
+
+def test_already_approaching_go_forward():
+    # wanted approach: 60 deg per metre of distance error (0.6 m here: 36 deg), capped at 40
+    assert command(left_wall(0.9, 36), left_wall(0.3)) == FORWARD
+    assert command(left_wall(0.9, 45), left_wall(0.3)) == RIGHT  # too steep
+
+
+def test_too_close_turn_away():
+    assert command(left_wall(0.05), left_wall(0.3)) == RIGHT
+    assert command(right_wall(0.05), right_wall(0.3)) == LEFT
+
+
+def test_at_the_target_keep_parallel():
+    assert command(left_wall(0.3), left_wall(0.3)) == FORWARD
+    assert command(left_wall(0.3, 20), left_wall(0.3)) == RIGHT  # heading into the wall
+    assert command(left_wall(0.3, -20), left_wall(0.3)) == LEFT  # drifting off it
+
+
+def test_a_far_target_is_approached_to_the_good_band():
+    """The set point is the target's distance clamped to [near, far]: 'far' is never kept."""
+    assert command(left_wall(0.9), left_wall(0.95)) == LEFT
+
+
+def test_target_wall_on_the_other_side_swings_it_round():
+    assert command(left_wall(0.3), right_wall(0.3)) == RIGHT
+    assert command(right_wall(0.3), left_wall(0.3)) == LEFT
+
+
+def test_a_wall_just_behind_turns_the_short_way():
+    """Current: the wall behind on the left (heading away); target: behind on the right."""
+    current = left_wall(0.3, -60)  # nearest point at bearing 150 deg
+    target = right_wall(0.3, -60)  # at -150 deg: 60 deg away through the back
+    assert command(current, target) == RIGHT
+
+
+def test_wall_ahead_turn_so_it_ends_on_the_targets_side():
+    assert command(FACING, left_wall(0.3)) == RIGHT
+    assert command(FACING, right_wall(0.3)) == LEFT
+    assert command(FACING, MIDDLE) in (LEFT, RIGHT)
+
+
+def test_no_wall_drive_on_until_one_shows_up():
+    for target in (left_wall(0.3), right_wall(0.3), MIDDLE, FACING):
+        assert command(MIDDLE, target) == FORWARD
+
+
+def test_no_wall_target_leave_the_wall():
+    assert command(left_wall(0.3, 20), MIDDLE) == RIGHT  # heading into it: turn away
+    assert command(left_wall(0.3), MIDDLE) == FORWARD
+
+
+def test_the_model_never_says_none():
+    rng = np.random.default_rng(4)
+    model = RuleInverseModel(RulesConfig(), WORLD)
+    model.reset(rng)
+    for _ in range(300):
+        x, y = rng.uniform(R, 5 - R, 2)
+        current = snap(x, y, rng.uniform(-4, 4))
+        target = snap(*rng.uniform(R, 5 - R, 2), rng.uniform(-4, 4))
+        current = np.clip(current + rng.normal(0, 0.02, 20), 0, 3)
+        obs = Observation(current, False, {"ranges": current})
+        assert model.command(target, obs) in ACTIONS
+        assert model.command(None, obs) in ACTIONS
+
+
+def test_the_model_reads_the_stimulus_without_a_ranges_state():
+    model = RuleInverseModel(None, WORLD)
+    current = left_wall(0.9)
+    assert model.command(left_wall(0.3), Observation(current)) == LEFT
