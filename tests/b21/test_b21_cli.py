@@ -1,0 +1,43 @@
+"""The B21 experiment through the command line, as a user types it."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+
+from tests.conftest import script
+
+
+def test_b21_run_through_the_cli(in_tmp):
+    proc = subprocess.run(
+        [
+            script("mirrorsim"),
+            "+world=b21",
+            "attention.novelty=0.3",
+            "world.learn.steps=1500",
+            "world.recall.steps=1200",
+            "world.recall.interrupt_every=400",
+        ],
+        cwd=in_tmp,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert proc.returncode == 0, proc.stderr
+    (run_dir,) = (in_tmp / "runs" / "b21").iterdir()
+    m = json.loads((run_dir / "metrics.json").read_text())
+    for key in (
+        "energy",
+        "energy_handcrafted",
+        "energy_random",
+        "avoidance_triggers",
+        "nodes",
+        "edges",
+        "gated_steps",
+    ):
+        assert key in m, key
+    assert 0 < m["gated_steps"] <= 1500 and m["nodes"] >= 2
+    assert m["interrupts"] == 2  # at steps 400 and 800 of 1200
+    assert m["energy_handcrafted"] > m["energy_random"]
+    for png in ("fig8a_network.png", "fig8b_activation.png", "b21_trajectory.png"):
+        assert (run_dir / png).stat().st_size > 5_000, png
