@@ -7,12 +7,14 @@ defaults:
   - schema: single_target
   - perception: minmax
   - inverse_model: world   # the world's own inverse model
+  - override hydra/hydra_logging: mirrorsim
   - _self_
 
 seed: 0
 figures: true
-# Recorded demonstrations, shared by every run with the same world config and record seed.
-datasets_dir: runs/datasets
+# Where recorded demonstrations are cached, shared by every run with the same world config and
+# record seed. null: runs/datasets for a single run, <sweep folder>/datasets for a sweep's jobs.
+datasets_dir: null
 plugins:
   paths: []
   strict: false

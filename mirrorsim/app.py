@@ -22,6 +22,7 @@ from omegaconf import DictConfig, OmegaConf
 from mirrorsim import atomic, datasets, plugins
 from mirrorsim.config import ComponentConfig, RunConfig
 from mirrorsim.errors import ConfigError, MirrorsimError
+from mirrorsim.progress import RunProgress
 from mirrorsim.scheduler import Lengths, Run, derive_rng
 
 
@@ -52,6 +53,7 @@ OmegaConf.register_new_resolver(
 #: Name of the ``inverse_model`` option that means "the world's own inverse model".
 WORLD_DEFAULT = "world"
 SCHEMA_NAME = "mirrorsim_schema"
+DEFAULT_DATASETS = Path("runs") / "datasets"
 
 
 def conf_dir() -> Path:
@@ -116,8 +118,19 @@ def world_hash(world_cfg: DictConfig) -> str:
     return datasets.config_hash(plain)
 
 
-def execute(cfg: DictConfig, reg: plugins.Registry, run_dir: Path) -> RunResult:
-    """Build the run ``cfg`` describes, execute it and write ``run_dir``."""
+def execute(
+    cfg: DictConfig,
+    reg: plugins.Registry,
+    run_dir: Path,
+    datasets_dir: Path | None = None,
+    progress: bool = False,
+) -> RunResult:
+    """Build the run ``cfg`` describes, execute it and write ``run_dir``.
+
+    The recording is cached in ``cfg.datasets_dir`` when set, else in ``datasets_dir`` (a sweep
+    passes its own folder, so its jobs share nothing but the sweep folder), else ``runs/datasets``.
+    ``progress`` draws a progress line on a terminal.
+    """
     run_dir = Path(run_dir)
     done = run_dir / "metrics.json"
     if done.is_file():
@@ -153,13 +166,24 @@ def execute(cfg: DictConfig, reg: plugins.Registry, run_dir: Path) -> RunResult:
             seed=seed,
             record_seed=int(w.record_seed),
             observers=reg.pm.hook,
+            progress=RunProgress(f"{world.name} seed {seed}") if progress else None,
         )
         h = world_hash(cfg.world)
-        folder = Path(cfg.datasets_dir)
+        folder = Path(cfg.datasets_dir or datasets_dir or DEFAULT_DATASETS)
         path = datasets.cache_path(folder, world.name, h, int(w.record_seed))
         expect = {"world": world.name, "config_hash": h, "record_seed": int(w.record_seed)}
+        live = w.learn.episodes * w.learn.steps
+        baselines = len(world.baselines())
+        if run.progress is not None:
+            run.progress.start(2 * live + (1 + baselines) * w.recall.episodes * w.recall.steps)
         recording, fresh = datasets.load_or_record(path, expect, run.record)
-        metrics = run.execute(recording)
+        if run.progress is not None and not fresh:
+            run.progress.advance(live, "recording cached")
+        try:
+            metrics = run.execute(recording)
+        finally:
+            if run.progress is not None:
+                run.progress.close()
         metrics.update(
             world=world.name,
             seed=seed,

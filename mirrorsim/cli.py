@@ -16,6 +16,7 @@ from omegaconf import DictConfig
 
 from mirrorsim import app, plugins
 from mirrorsim.errors import ConfigError, MirrorsimError
+from mirrorsim.progress import on_terminal
 
 #: Hydra flags after which nothing is run, so nothing needs checking.
 _INFO_FLAGS = {"--help", "-h", "--hydra-help", "--info", "-i", "--cfg", "-c", "--shell-completion"}
@@ -130,15 +131,22 @@ def check_config(cfg: DictConfig, reg: plugins.Registry) -> None:
 def _task(cfg: DictConfig) -> dict:
     """One Hydra job. Module-level, so launchers that pickle it (joblib, submitit) can."""
     from hydra.core.hydra_config import HydraConfig
+    from hydra.types import RunMode
 
     try:
         reg = app.registry(tuple(cfg.plugins.paths), bool(cfg.plugins.strict))
-        result = app.execute(cfg, reg, Path(HydraConfig.get().runtime.output_dir))
+        hc = HydraConfig.get()
+        sweep = hc.mode == RunMode.MULTIRUN
+        datasets = Path(hc.sweep.dir) / "datasets" if sweep else None
+        result = app.execute(
+            cfg, reg, Path(hc.runtime.output_dir), datasets, progress=not sweep and on_terminal()
+        )
     except MirrorsimError as exc:
         print(f"mirrorsim: error: {exc}", file=sys.stderr)
         raise SystemExit(2) from None
     m = result.metrics
-    print(f"mirrorsim: {result.run_dir}: " + ", ".join(f"{k}={m[k]}" for k in _headline(m)))
+    if not (sweep and on_terminal()):  # on a terminal a sweep shows its progress bar instead
+        print(f"mirrorsim: {result.run_dir}: " + ", ".join(f"{k}={m[k]}" for k in _headline(m)))
     return m
 
 

@@ -86,4 +86,4 @@ class RunConfig:
     plugins: PluginsConfig = field(default_factory=PluginsConfig)
     seed: int = 0
     figures: bool = True
-    datasets_dir: str = "${hydra:runtime.cwd}/runs/datasets"
+    datasets_dir: str | None = None

@@ -29,6 +29,7 @@ from hydra.experimental.callback import Callback
 
 from mirrorsim import atomic
 from mirrorsim.errors import MirrorsimError
+from mirrorsim.progress import SweepProgress, sweep_jobs
 from mirrorsim.world import SweepFigure
 
 FIRST_COLUMNS = ("world", "novelty", "seed", "nodes", "edges")
@@ -74,16 +75,11 @@ def expected_jobs(sweep_dir: Path) -> int | None:
     path = Path(sweep_dir) / "multirun.yaml"
     if not path.is_file():
         return None
-    try:
-        from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
-        from hydra.core.override_parser.overrides_parser import OverridesParser
-        from omegaconf import OmegaConf
+    from omegaconf import OmegaConf
 
-        cfg = OmegaConf.load(path)
-        params = [f"{k}={v}" for k, v in (cfg.hydra.sweeper.get("params") or {}).items()]
-        overrides = OverridesParser.create().parse_overrides([*params, *cfg.hydra.overrides.task])
-        return len(BasicSweeper.split_arguments(overrides, None)[0])
-    except Exception:  # an unusual sweeper: the count is a nicety, not a necessity
+    try:
+        return sweep_jobs(OmegaConf.load(path))
+    except (OSError, ValueError):
         return None
 
 
@@ -208,9 +204,26 @@ def make_report(sweep_dir: Path, quiet: bool = False) -> Report:
 
 
 class ReportCallback(Callback):
-    """Hydra callback: report on the sweep folder when a multirun ends (even a partial one)."""
+    """Hydra callback: a progress bar while a multirun runs, the report when it ends (even when it
+    ends early: a partial sweep is reported with what is missing)."""
+
+    progress: SweepProgress | None = None
+
+    def __getstate__(self) -> dict:
+        # launchers pickle the callbacks along with each job; the progress thread stays home
+        return {k: v for k, v in self.__dict__.items() if k != "progress"}
+
+    def on_multirun_start(self, config: Any, **kwargs: Any) -> None:
+        sweep_dir = Path(config.hydra.sweep.dir)
+        total = sweep_jobs(config)
+        jobs = f"{total} jobs" if total is not None else "jobs"
+        print(f"mirrorsim: sweep of {jobs} into {sweep_dir}", file=sys.stderr)
+        self.progress = SweepProgress(sweep_dir, total)
 
     def on_multirun_end(self, config: Any, **kwargs: Any) -> None:
+        if self.progress is not None:
+            self.progress.close()
+            self.progress = None
         try:
             make_report(Path(config.hydra.sweep.dir))
         except MirrorsimError as exc:

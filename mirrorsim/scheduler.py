@@ -98,6 +98,8 @@ class Run:
         seed: the run's seed.
         record_seed: the demonstration's seed (shared by every run of a sweep).
         observers: plug-in observer hooks (``pm.hook``), or None.
+        progress: told how many steps each episode took (a :class:`~mirrorsim.progress.
+            RunProgress`), or None.
     """
 
     def __init__(
@@ -111,8 +113,10 @@ class Run:
         seed: int = 0,
         record_seed: int = 0,
         observers: Any = None,
+        progress: Any = None,
     ) -> None:
         self.world = world
+        self.progress = progress
         self.perception = perception
         self.inverse_model = inverse_model
         self.lengths = lengths
@@ -180,6 +184,8 @@ class Run:
                 step_end(run=self, phase=phase, episode=episode, step=step)
         if self.hooks.episode_end is not None:
             self.hooks.episode_end(run=self, phase=phase, episode=episode)
+        if self.progress is not None:
+            self.progress.advance(steps, phase)
         if not trace:
             return None
         return {key: np.asarray([row[key] for row in rows]) for key in rows[0]}
@@ -229,6 +235,8 @@ class Run:
             ):
                 episode_end(run=self, phase="learn", episode=int(episodes[i]))
         self.timings["learn_s"] = time.perf_counter() - t0
+        if self.progress is not None:
+            self.progress.advance(self.lengths.learn_episodes * self.lengths.learn_steps, "learn")
         return len(stimuli)
 
     def recall(self) -> list[dict[str, np.ndarray]]:

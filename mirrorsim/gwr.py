@@ -1,0 +1,724 @@
+"""The Grow When Required network (Marsland, Shapiro & Nehmzow 2002), and the paper's variant.
+
+The attention system of the mirror system: an online, growing self-organising network that turns a
+stream of perception vectors into nodes. See ``GWR.md`` for the equations; in short, for each input
+``x`` after the first two (which become the two start nodes):
+
+1. ``s``, ``t`` = best and second-best matching nodes (Euclidean);
+2. the edge ``(s, t)`` is created if missing and its age set to 0;
+3. activity ``a = exp(-||x - w_s||)``;
+4. if ``a < novelty`` and ``h_s < firing_threshold``, a node ``r`` is inserted halfway between
+   ``w_s`` and ``x``, wired to ``s`` and ``t``, and the edge ``(s, t)`` is removed;
+5. otherwise ``s`` and each neighbour ``i`` of ``s`` move towards ``x`` by ``eps * h_i`` of their
+   own distance, every edge of ``s`` ages by one, ``s`` and its neighbours habituate, edges older
+   than ``max_age`` are removed and nodes left without an edge are removed.
+
+``variant="marom"`` (the default, the paper's) adds frozen nodes and forgetting;
+``variant="marsland"`` is the 2002 algorithm, for comparison with public implementations.
+
+Storage is array based so one step costs a few numpy calls, whatever the network size: weights
+live in a ``(capacity, dim)`` array that doubles when full, each row's half squared norm is cached
+so all distances come from one matrix-vector product, and edges are stored per node *id* (stable
+for life), so compacting the arrays after a deletion never has to rewrite the graph.
+"""
+
+from __future__ import annotations
+
+import math
+from numbers import Integral, Real
+from typing import Any
+
+import numpy as np
+
+from mirrorsim.errors import ConfigError, StimulusError
+
+__all__ = ["GrowWhenRequired", "VARIANTS"]
+
+VARIANTS = ("marom", "marsland")
+_STATE_VERSION = 1
+# Parameters saved in state_dict (listener is not state; it is set again by whoever loads).
+_PARAMS = (
+    "dim",
+    "novelty",
+    "firing_threshold",
+    "eps_b",
+    "eps_n",
+    "tau_b",
+    "tau_n",
+    "alpha",
+    "h0",
+    "max_age",
+    "variant",
+    "full_habituation",
+    "forget_every",
+    "forget_rate",
+    "seed",
+    "capacity",
+)
+
+
+class _Parameter:
+    """A constructor parameter: readable, fixed once the network is built.
+
+    Derived constants (rates per slot, thresholds) are computed from the parameters at
+    construction, so changing one afterwards would silently do nothing; it raises instead.
+    """
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self.name, self.private = name, "_" + name
+
+    def __get__(self, net: Any, owner: type | None = None) -> Any:
+        return self if net is None else getattr(net, self.private)
+
+    def __set__(self, net: Any, value: Any) -> None:
+        raise AttributeError(
+            f"{self.name} is fixed when the network is built; build a new one, e.g. "
+            f"GrowWhenRequired.from_state_dict({{**net.state_dict(), {self.name!r}: value}})."
+        )
+
+
+class GrowWhenRequired:
+    """A Grow When Required network with habituation, novelty detection, freezing and forgetting.
+
+    Args:
+        dim: Length of the input vectors (a positive integer).
+        novelty: The activity (novelty) threshold ``a_T`` in (0, 1). An input whose activity
+            ``exp(-||x - w_s||)`` at its winner is below it is novel: it adds a node (if the winner
+            is habituated), and ``recognise`` answers -1 for it. ``a < 0.3`` means the input lies
+            more than ``-ln 0.3 = 1.2`` from every node. Default 0.3, the value the project's
+            command line, docs and plug-in config use. On inputs min-max scaled to [0, 1] per
+            dimension in 20 to 34 dimensions (diameter ``sqrt(dim)``, 4.5 to 5.8) 1.2 is a
+            coarse grain; the paper sweeps this threshold to get networks of 5 to 60 nodes.
+            Values closer to 1 give more nodes.
+        firing_threshold: ``h_T``. A winner may spawn a node only once its counter is below this,
+            i.e. once it has fired enough to be trusted. Must lie in ``(h0 - 1/alpha, h0]``, or no
+            counter ever gets below it and the network never grows. Default 0.1 (Marsland).
+        eps_b: Learning rate of the winner, in (0, 1). Default 0.1.
+        eps_n: Learning rate of the winner's neighbours, ``0 < eps_n < eps_b``. Default 0.01.
+        tau_b: Habituation time constant of the winner. Default 3.33 (Marsland).
+        tau_n: Habituation time constant of the neighbours. Default 14.3 (Marsland).
+        alpha: Habituation recovery rate. Default 1.05 (Marsland). The counters obey Marsland's
+            Euler step ``h <- h + (alpha * (h0 - h) - S) / tau`` with ``S = 1`` for a node that
+            fires, which decays to the asymptote ``h0 - 1/alpha`` (0.048 by default). Both time
+            constants must be ``>= alpha`` so that the step decays monotonically instead of
+            overshooting, and ``alpha * h0`` must exceed 1 so that the asymptote is positive
+            (a negative counter would push nodes away from their inputs).
+        h0: Resting value of a counter (a fresh node). Default 1.0.
+        max_age: ``a_max``: an edge whose age exceeds it is removed. An integer >= 1 (the fresh
+            winner-second edge has age 1 at the end of its step, see below). Default 50.
+        variant: ``"marom"`` (default: the paper's, with freezing and forgetting) or
+            ``"marsland"`` (the 2002 algorithm: neither).
+        full_habituation: ``h_F``, marom only: a node whose counter is below it is fully habituated,
+            i.e. frozen: it no longer moves and is not deleted when it loses its edges (its edges
+            still age and can be removed). Must lie in ``(h0 - 1/alpha, firing_threshold)``: below
+            the asymptote no node ever freezes. Default 0.06: with the default constants a steadily
+            firing winner crosses ``h_T`` after 8 firings and freezes after 12 (a neighbour after
+            39 and 57), so a node can still adapt for a while after it may spawn.
+        forget_every: Marom only: every this many ``learn`` calls (counting every call, the two
+            seeding ones included), all counters recover towards ``h0`` (see ``forget_rate``),
+            which thaws frozen nodes and makes the network attentive again. 0 disables forgetting.
+            Default 1000 steps.
+        forget_rate: Marom only, in (0, 1]: at each forgetting event every counter moves this
+            fraction of the way back to rest, ``h <- h + forget_rate * (h0 - h)``. 1 resets all
+            counters. Default 0.5: a frozen node (h ~ 0.05) comes back to ~0.52, above ``h_T``, so
+            it must fire again (6 times, as a winner) before it may spawn nodes.
+        seed: Kept for the attention contract (every component takes the run's seed) and saved in
+            ``state_dict``. The network uses no randomness: the first two inputs become the two
+            start nodes, so the network is a deterministic function of its inputs. Default 0.
+        capacity: Initial number of node rows allocated; the arrays double when full. Default 64.
+        listener: ``None`` or an object with ``node_added(node_id, weight, x)``,
+            ``node_updated(node_id, weight, x, rate)`` and ``node_removed(node_id)``; also settable
+            later as the ``listener`` attribute. ``weight`` is a copy of the node's new weight and
+            ``rate`` the fraction ``eps * h`` it moved by.
+
+    Step conventions (where Marsland's text leaves room):
+
+    - An *insertion step* does only the insertion: the winner is neither moved nor habituated (as
+      in the public reference gwr-tb) and no edge ages (Marsland's list would still age the
+      winner's edges and habituate it; gwr-tb ages every edge of the network). The net effect on
+      the graph: ``r`` wired to ``s`` and ``t`` with age 0, edge ``(s, t)`` gone if it existed.
+    - On an *adaptation step* the edge ``(s, t)`` is reset to 0 and then every edge of ``s`` ages
+      by one (Marsland's order), so the fresh edge ends the step with age 1.
+    - Moves use the counters as they were before the step's habituation.
+    - Nodes are removed at the moment they lose their last edge (only the winner's neighbours can);
+      in the marom variant a node frozen at that moment is spared, and stays, unwired, until it is
+      wired again and later loses all its edges. In the marsland variant this is exactly
+      Marsland's "remove nodes without neighbours".
+    - Node indices follow creation order; a removal compacts the arrays, so later indices shift.
+      ``node_ids`` are stable and never reused.
+    - Winner search ranks ``0.5 * ||w||^2 - w.x`` (cached norms, one matrix-vector product); the
+      winner's squared distance is ``||x||^2 + 2 * that``, exact up to rounding of order
+      ``1e-16 * (||w||^2 + ||x||^2)``. Ties go to the lower index. The novelty test
+      ``exp(-d) < novelty`` is evaluated as the equivalent ``d^2 > (ln novelty)^2``, in ``learn``
+      and ``recognise`` alike.
+
+    All parameters are readable attributes; ``novelty`` (validated) and ``listener`` may be
+    changed later, the others are fixed.
+
+    Raises:
+        ConfigError: (a ``ValueError``) for a parameter out of range, with the reason.
+    """
+
+    dim = _Parameter()
+    firing_threshold = _Parameter()
+    eps_b = _Parameter()
+    eps_n = _Parameter()
+    tau_b = _Parameter()
+    tau_n = _Parameter()
+    alpha = _Parameter()
+    h0 = _Parameter()
+    max_age = _Parameter()
+    variant = _Parameter()
+    full_habituation = _Parameter()
+    forget_every = _Parameter()
+    forget_rate = _Parameter()
+    seed = _Parameter()
+    capacity = _Parameter()
+
+    # -- construction -----------------------------------------------------------------------------
+    def __init__(
+        self,
+        dim: int,
+        novelty: float = 0.3,
+        *,
+        firing_threshold: float = 0.1,
+        eps_b: float = 0.1,
+        eps_n: float = 0.01,
+        tau_b: float = 3.33,
+        tau_n: float = 14.3,
+        alpha: float = 1.05,
+        h0: float = 1.0,
+        max_age: int = 50,
+        variant: str = "marom",
+        full_habituation: float = 0.06,
+        forget_every: int = 1000,
+        forget_rate: float = 0.5,
+        seed: int | None = 0,
+        capacity: int = 64,
+        listener: Any = None,
+    ) -> None:
+        self._dim = _integer("dim", dim, minimum=1)
+        self._shape = (self._dim,)
+        self.novelty = novelty  # validated by the property setter
+        self._eps_b = _number("eps_b", eps_b)
+        self._eps_n = _number("eps_n", eps_n)
+        if not 0.0 < eps_b < 1.0:
+            raise ConfigError(f"eps_b must lie strictly between 0 and 1; got {eps_b!r}.")
+        if not 0.0 < eps_n < eps_b:
+            raise ConfigError(f"eps_n must satisfy 0 < eps_n < eps_b (= {eps_b!r}); got {eps_n!r}.")
+        self._alpha = _number("alpha", alpha)
+        self._h0 = _number("h0", h0)
+        if alpha <= 0.0 or h0 <= 0.0 or alpha * h0 <= 1.0:
+            raise ConfigError(
+                f"alpha and h0 must be positive with alpha * h0 > 1, so that the habituation "
+                f"asymptote h0 - 1/alpha is positive; got alpha={alpha!r}, h0={h0!r}."
+            )
+        self._tau_b = _number("tau_b", tau_b)
+        self._tau_n = _number("tau_n", tau_n)
+        for name, tau in (("tau_b", tau_b), ("tau_n", tau_n)):
+            if tau <= 0.0:
+                raise ConfigError(f"{name} must be a positive time constant; got {tau!r}.")
+            if tau < alpha:
+                raise ConfigError(
+                    f"{name} must be >= alpha (= {alpha!r}) so that the habituation step "
+                    f"h += (alpha * (h0 - h) - 1) / tau decays without overshooting; got {tau!r}."
+                )
+        asymptote = self.asymptote
+        self._firing_threshold = _number("firing_threshold", firing_threshold)
+        if not asymptote < firing_threshold <= h0:
+            raise ConfigError(
+                f"firing_threshold must lie in (h0 - 1/alpha, h0] = ({asymptote:.4g}, {h0!r}], "
+                f"or no node ever habituates enough to spawn; got {firing_threshold!r}."
+            )
+        self._max_age = _integer("max_age", max_age, minimum=1)
+        if variant not in VARIANTS:
+            raise ConfigError(f"variant must be one of {', '.join(VARIANTS)}; got {variant!r}.")
+        self._variant = variant
+        self._full_habituation = _number("full_habituation", full_habituation)
+        if variant == "marom" and not asymptote < full_habituation < firing_threshold:
+            raise ConfigError(
+                f"full_habituation must lie in (h0 - 1/alpha, firing_threshold) = "
+                f"({asymptote:.4g}, {firing_threshold!r}): at or below the asymptote no node ever "
+                f"freezes; got {full_habituation!r}."
+            )
+        self._forget_every = _integer("forget_every", forget_every, minimum=0)
+        self._forget_rate = _number("forget_rate", forget_rate)
+        if not 0.0 < forget_rate <= 1.0:
+            raise ConfigError(f"forget_rate must lie in (0, 1]; got {forget_rate!r}.")
+        self._seed = None if seed is None else _integer("seed", seed, minimum=0)
+        self._capacity = _integer("capacity", capacity, minimum=2)
+        self.listener = listener
+
+        self._marom = variant == "marom"
+        # Forgetting is part of the marom variant only.
+        self._forget_period = self._forget_every if self._marom else 0
+        # Frozen test threshold: -inf disables freezing (marsland).
+        self._h_frozen = self._full_habituation if self._marom else -math.inf
+        self._allocate(self._capacity)
+        self._n = 0  # live nodes, rows 0..n-1 in creation order
+        self._next_id = 0  # the id the next node gets; ids are never reused
+        self._steps = 0  # learn() calls so far (drives forgetting)
+        # Undirected graph by node id: id -> {neighbour id: age}; both directions hold the age.
+        self._adj: dict[int, dict[int, int]] = {}
+        self._index_of = np.full(self._capacity, -1, dtype=np.intp)  # id -> row, -1 once removed
+
+    @property
+    def novelty(self) -> float:
+        """The activity threshold ``a_T``; may be changed (e.g. for recall), within (0, 1)."""
+        return self._novelty
+
+    @novelty.setter
+    def novelty(self, value: float) -> None:
+        value = _number("novelty", value)
+        if not 0.0 < value < 1.0:
+            raise ConfigError(f"novelty must lie strictly between 0 and 1; got {value!r}.")
+        self._novelty = value
+        # exp(-d) < a_T  <=>  d^2 > (ln a_T)^2: the hot path compares squared distances.
+        self._novel_sq = math.log(value) ** 2
+
+    @property
+    def asymptote(self) -> float:
+        """``h0 - 1/alpha``: where the counter of a node that keeps firing settles."""
+        return self._h0 - 1.0 / self._alpha
+
+    def _allocate(self, capacity: int) -> None:
+        """(Re)allocate the node arrays for ``capacity`` rows, keeping the live ones."""
+        n = getattr(self, "_n", 0)
+        w = np.zeros((capacity, self._dim))
+        half_sq = np.zeros(capacity)
+        h = np.zeros(capacity)
+        ids = np.zeros(capacity, dtype=np.int64)
+        if n:
+            w[:n] = self._w[:n]
+            half_sq[:n] = self._half_sq[:n]
+            h[:n] = self._h[:n]
+            ids[:n] = self._ids[:n]
+        self._w, self._half_sq, self._h, self._ids = w, half_sq, h, ids
+        # Per-slot constants of one adaptation step: slot 0 is the winner, the rest neighbours.
+        # Habituation h + (alpha*(h0 - h) - 1)/tau is applied as h * hab_a + hab_b.
+        k = capacity + 1
+        self._eps = np.full(k, self._eps_n)
+        self._eps[0] = self._eps_b
+        inv_tau = np.full(k, 1.0 / self._tau_n)
+        inv_tau[0] = 1.0 / self._tau_b
+        self._hab_a = 1.0 - self._alpha * inv_tau
+        self._hab_b = (self._alpha * self._h0 - 1.0) * inv_tau
+        # (eps, hab_a, hab_b)[:k] for each neighbourhood size k met so far
+        self._slots: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+
+    # -- the contract -----------------------------------------------------------------------------
+    def learn(self, x: np.ndarray) -> int:
+        """One online step on input ``x``; returns the index of the winning (or new) node.
+
+        Raises:
+            StimulusError: (a ``ValueError``) if ``x`` is not a finite vector of length ``dim``.
+        """
+        x, xx = self._stimulus(x)
+        self._steps += 1
+        if self._n < 2:  # the first two inputs become the two start nodes, unwired
+            index = self._add_node(x, x)
+        else:
+            index = self._step(x, xx)
+        if self._forget_period and self._steps % self._forget_period == 0:
+            self._forget()
+        return index
+
+    def recognise(self, x: np.ndarray) -> int:
+        """The index of the node that best matches ``x``, or -1 if the match is novel.
+
+        Novel means activity below ``novelty`` (or an empty network). Changes nothing.
+
+        Raises:
+            StimulusError: (a ``ValueError``) if ``x`` is not a finite vector of length ``dim``.
+        """
+        x, xx = self._stimulus(x)
+        if self._n == 0:
+            return -1
+        score = self._scores(x)
+        s = int(score.argmin())
+        return -1 if xx + 2.0 * score.item(s) > self._novel_sq else s
+
+    def activity(self, x: np.ndarray) -> float:
+        """``exp(-distance from x to its best-matching node)``; 0.0 for an empty network."""
+        x, xx = self._stimulus(x)
+        if self._n == 0:
+            return 0.0
+        # ||x - w||^2 = ||x||^2 + 2 * score; rounding can make a near-zero one slightly negative.
+        return math.exp(-math.sqrt(max(xx + 2.0 * self._scores(x).min().item(), 0.0)))
+
+    def __len__(self) -> int:
+        return self._n
+
+    # -- views ------------------------------------------------------------------------------------
+    @property
+    def weights(self) -> np.ndarray:
+        """``(N, dim)`` read-only view of the node weights, in creation order."""
+        return _readonly(self._w[: self._n])
+
+    @property
+    def habituation(self) -> np.ndarray:
+        """``(N,)`` read-only view of the habituation counters."""
+        return _readonly(self._h[: self._n])
+
+    @property
+    def node_ids(self) -> np.ndarray:
+        """``(N,)`` read-only view of the stable node ids (int64, increasing with creation)."""
+        return _readonly(self._ids[: self._n])
+
+    @property
+    def frozen(self) -> np.ndarray:
+        """``(N,)`` bool: fully habituated (counter below ``full_habituation``; marom only)."""
+        return self._h[: self._n] < self._h_frozen
+
+    @property
+    def attentive(self) -> bool:
+        """Whether some node still attends to its inputs.
+
+        Marom: some node is not frozen. Marsland: some counter is at or above ``firing_threshold``.
+        An empty network is attentive (it takes any input).
+        """
+        if self._n == 0:
+            return True
+        limit = self._full_habituation if self._marom else self._firing_threshold
+        return bool((self._h[: self._n] >= limit).any())
+
+    @property
+    def edges(self) -> np.ndarray:
+        """``(E, 2)`` int64 node-index pairs ``i < j``, sorted."""
+        return self._edge_table()[0]
+
+    @property
+    def edge_ages(self) -> np.ndarray:
+        """``(E,)`` int64 ages, in the order of ``edges``."""
+        return self._edge_table()[1]
+
+    @property
+    def steps(self) -> int:
+        """Number of ``learn`` calls so far."""
+        return self._steps
+
+    def _edge_table(self) -> tuple[np.ndarray, np.ndarray]:
+        index_of = self._index_of
+        # Ids grow with creation order and compaction keeps that order, so id a < id b exactly when
+        # index a < index b: listing each edge from its lower id gives pairs i < j.
+        rows = sorted(
+            (int(index_of[a]), int(index_of[b]), age)
+            for a, nbrs in self._adj.items()
+            for b, age in nbrs.items()
+            if a < b
+        )
+        table = np.array(rows, dtype=np.int64).reshape(-1, 3)
+        return table[:, :2].copy(), table[:, 2].copy()
+
+    # -- one step ---------------------------------------------------------------------------------
+    def _step(self, x: np.ndarray, xx: float) -> int:
+        """Rules 1-8 for a network of at least two nodes."""
+        n = self._n
+        score = self._half_sq[:n] - self._w[:n].dot(x)  # as _scores, inlined: this is the hot path
+        s = int(score.argmin())
+        score_s = score.item(s)
+        score[s] = math.inf  # (a fresh array) so the next argmin is the second best
+        t = int(score.argmin())
+        # Novel (activity exp(-d) below a_T, i.e. d^2 above (ln a_T)^2) and habituated: insert.
+        if xx + 2.0 * score_s > self._novel_sq and self._h.item(s) < self._firing_threshold:
+            return self._insert(s, t, x)
+        return self._adapt(s, t, x)
+
+    def _scores(self, x: np.ndarray) -> np.ndarray:
+        """``0.5 * (||x - w_i||^2 - ||x||^2)`` for every live node: one matrix-vector product."""
+        n = self._n
+        return self._half_sq[:n] - self._w[:n].dot(x)
+
+    def _insert(self, s: int, t: int, x: np.ndarray) -> int:
+        """Rule 4: a node halfway between the winner and the input, wired to winner and second."""
+        adj, ids = self._adj, self._ids
+        sid, tid = ids.item(s), ids.item(t)
+        # Rule 2 would create or refresh (s, t); rule 4 removes it again: net effect, it is gone.
+        adj[sid].pop(tid, None)
+        adj[tid].pop(sid, None)
+        r = self._add_node((self._w[s] + x) / 2.0, x)
+        rid = self._next_id - 1
+        adj[rid][sid] = adj[sid][rid] = 0
+        adj[rid][tid] = adj[tid][rid] = 0
+        return r
+
+    def _adapt(self, s: int, t: int, x: np.ndarray) -> int:
+        """Rules 2 and 5-8: refresh (s, t), move, habituate, age, prune."""
+        adj, ids = self._adj, self._ids
+        sid, tid = ids.item(s), ids.item(t)
+        adj_s = adj[sid]
+        adj_s[tid] = adj[tid][sid] = 0  # rule 2: create or refresh
+        # Rows to update: the winner, then its neighbours (t among them).
+        self._move_and_habituate(self._index_of[np.array([sid, *adj_s])], x)
+        # Rule 6, then the edge half of rule 8: only the winner's edges age.
+        max_age = self._max_age
+        dead = []
+        for j, age in adj_s.items():  # (assigning existing keys while iterating is allowed)
+            age += 1
+            adj_s[j] = adj[j][sid] = age
+            if age > max_age:
+                dead.append(j)
+        if dead:
+            self._prune(sid, dead)
+            return int(self._index_of[sid])  # earlier rows may have gone
+        return s
+
+    def _move_and_habituate(self, rows: np.ndarray, x: np.ndarray) -> None:
+        """Rules 5 and 7 for ``rows`` = [winner, neighbours...].
+
+        Each node moves by its own ``eps * h`` along its own difference ``x - w_i``; frozen nodes
+        (marom) get rate 0, which leaves their weights bit for bit unchanged. Then each counter
+        takes one Euler step towards the asymptote. Written as few numpy calls as possible: at the
+        size of a GWR neighbourhood their fixed cost is the whole cost.
+        """
+        k = len(rows)
+        slots = self._slots.get(k)
+        if slots is None:  # views cached per size: slicing costs as much as a small multiply
+            slots = self._slots[k] = (self._eps[:k], self._hab_a[:k], self._hab_b[:k])
+        eps, hab_a, hab_b = slots
+        h = self._h[rows]
+        rate = h * eps
+        moving = True
+        if self._marom:
+            counters = h.tolist()  # Python min/max over a handful of floats beat numpy reductions
+            if max(counters) < self._h_frozen:
+                moving = False  # all frozen (common once a network has settled): skip the move
+            elif min(counters) < self._h_frozen:
+                rate[h < self._h_frozen] = 0.0
+        if moving:
+            w = self._w.take(rows, 0)
+            w += rate[:, None] * (x - w)
+            self._w[rows] = w
+            self._half_sq[rows] = 0.5 * _row_dot(w, w)
+            if self.listener is not None:
+                self._tell_moved(rows, w, x, rate)
+        h *= hab_a
+        h += hab_b
+        self._h[rows] = h
+
+    def _tell_moved(self, rows: np.ndarray, w: np.ndarray, x: np.ndarray, rate: np.ndarray) -> None:
+        ids, listener = self._ids, self.listener
+        for i in np.flatnonzero(rate).tolist():
+            listener.node_updated(int(ids[rows[i]]), w[i].copy(), x, float(rate[i]))
+
+    def _prune(self, sid: int, dead: list[int]) -> None:
+        """The rest of rule 8: drop the winner's over-age edges, then nodes they left unwired."""
+        adj = self._adj
+        adj_s = adj[sid]
+        for j in dead:
+            del adj_s[j]
+            del adj[j][sid]
+        h, index_of, h_frozen = self._h, self._index_of, self._h_frozen
+        # The winner keeps its fresh edge to t (age 1 <= max_age), so only neighbours can be left
+        # unwired; a frozen one (marom) is spared.
+        orphans = [j for j in dead if not adj[j] and not h[index_of[j]] < h_frozen]
+        if orphans:
+            self._remove(orphans)
+
+    def _forget(self) -> None:
+        """Marom forgetting: every counter recovers part of the way to rest (thaws frozen nodes)."""
+        h = self._h[: self._n]
+        h += self._forget_rate * (self._h0 - h)
+
+    # -- node bookkeeping -------------------------------------------------------------------------
+    def _add_node(self, weight: np.ndarray, x: np.ndarray) -> int:
+        """Append a node at rest (h = h0) with no edges; returns its index."""
+        n = self._n
+        if n == len(self._h):
+            self._allocate(2 * len(self._h))
+        node_id = self._next_id
+        self._next_id += 1
+        if node_id == len(self._index_of):
+            self._index_of = np.concatenate(
+                [self._index_of, np.full(len(self._index_of), -1, dtype=np.intp)]
+            )
+        self._w[n] = weight
+        self._half_sq[n : n + 1] = 0.5 * _row_dot(self._w[n : n + 1], self._w[n : n + 1])
+        self._h[n] = self._h0
+        self._ids[n] = node_id
+        self._index_of[node_id] = n
+        self._adj[node_id] = {}
+        self._n = n + 1
+        if self.listener is not None:
+            self.listener.node_added(node_id, self._w[n].copy(), x)
+        return n
+
+    def _remove(self, node_ids: list[int]) -> None:
+        """Delete unwired nodes and compact the arrays, keeping creation order."""
+        n = self._n
+        keep = np.ones(n, dtype=bool)
+        keep[self._index_of[node_ids]] = False
+        m = int(keep.sum())
+        for array in (self._w, self._half_sq, self._h, self._ids):
+            array[:m] = array[:n][keep]
+        self._index_of[node_ids] = -1
+        self._index_of[self._ids[:m]] = np.arange(m)
+        self._n = m
+        for node_id in node_ids:
+            del self._adj[node_id]
+        if self.listener is not None:
+            for node_id in node_ids:
+                self.listener.node_removed(node_id)
+
+    def _stimulus(self, x: Any) -> tuple[np.ndarray, float]:
+        """Check an input; returns it as a float64 vector, and its squared norm."""
+        if type(x) is not np.ndarray or x.dtype != np.float64:
+            x = _as_vector(x, self._dim)
+        if x.shape != self._shape:
+            raise StimulusError(
+                f"the stimulus must be a vector of length {self._dim}; got shape {x.shape}."
+            )
+        xx = x.dot(x).item()
+        # A NaN or inf anywhere makes ||x||^2 non-finite; only then look closer (a huge finite x
+        # can overflow the square and is accepted).
+        if not math.isfinite(xx):
+            _check_finite(x)
+        return x, xx
+
+    # -- saving -----------------------------------------------------------------------------------
+    def state_dict(self) -> dict[str, Any]:
+        """The whole state as a plain dict of numpy arrays and scalar parameters.
+
+        Suitable for ``np.savez`` (``network.npz``). Keys: the constructor parameters, ``weights``,
+        ``habituation``, ``frozen`` (derived, for readers), ``node_ids``, ``edges`` (index pairs),
+        ``edge_ages``, ``next_id``, ``steps``, ``version``. ``from_state_dict`` restores it exactly.
+        """
+        edges, ages = self._edge_table()
+        state: dict[str, Any] = {name: getattr(self, name) for name in _PARAMS}
+        state.update(
+            version=_STATE_VERSION,
+            weights=self.weights.copy(),
+            habituation=self.habituation.copy(),
+            frozen=self.frozen,
+            node_ids=self.node_ids.copy(),
+            edges=edges,
+            edge_ages=ages,
+            next_id=self._next_id,
+            steps=self._steps,
+        )
+        return state
+
+    @classmethod
+    def from_state_dict(cls, state: dict[str, Any], listener: Any = None) -> GrowWhenRequired:
+        """Rebuild a network saved by :meth:`state_dict` (also from ``np.load`` of an npz).
+
+        Raises:
+            ConfigError: (a ``ValueError``) if a parameter or array is missing or inconsistent.
+        """
+        missing = [k for k in (*_PARAMS, "weights", "habituation", "node_ids") if k not in state]
+        missing += [k for k in ("edges", "edge_ages", "next_id", "steps") if k not in state]
+        if missing:
+            raise ConfigError(f"the network state lacks {', '.join(missing)}.")
+        version = _scalar(state.get("version", _STATE_VERSION))
+        if version != _STATE_VERSION:
+            raise ConfigError(
+                f"the network state has format version {version!r}; this mirrorsim reads "
+                f"version {_STATE_VERSION}."
+            )
+        params = {name: _scalar(state[name]) for name in _PARAMS}
+        net = cls(**params, listener=None)
+        weights = np.array(state["weights"], dtype=np.float64)
+        h = np.array(state["habituation"], dtype=np.float64)
+        ids = np.array(state["node_ids"], dtype=np.int64)
+        edges = np.array(state["edges"], dtype=np.int64).reshape(-1, 2)
+        ages = np.array(state["edge_ages"], dtype=np.int64).reshape(-1)
+        next_id, steps = int(_scalar(state["next_id"])), int(_scalar(state["steps"]))
+        n = len(ids)
+        if (
+            weights.shape != (n, net.dim)
+            or h.shape != (n,)
+            or len(ages) != len(edges)
+            or not np.isfinite(weights).all()
+            or not np.isfinite(h).all()
+        ):
+            raise ConfigError(
+                "the network state's weights, habituation, node_ids and edges do not match in "
+                f"shape (dim={net.dim}) or hold NaN or inf."
+            )
+        if n and ((np.diff(ids) <= 0).any() or ids[0] < 0 or ids[-1] >= next_id):
+            raise ConfigError("the network state's node_ids must increase and lie below next_id.")
+        if len(edges) and (
+            (edges[:, 0] >= edges[:, 1]).any() or edges.min() < 0 or edges.max() >= n
+        ):
+            raise ConfigError("the network state's edges must be index pairs i < j of live nodes.")
+        net._allocate(max(net.capacity, 1 << max(n - 1, 1).bit_length()))
+        net._index_of = np.full(max(len(net._h), next_id), -1, dtype=np.intp)
+        net._w[:n] = weights
+        net._half_sq[:n] = 0.5 * _row_dot(net._w[:n], net._w[:n])
+        net._h[:n] = h
+        net._ids[:n] = ids
+        net._index_of[ids] = np.arange(n)
+        net._n, net._next_id, net._steps = n, next_id, steps
+        net._adj = {int(i): {} for i in ids}
+        for (i, j), age in zip(edges.tolist(), ages.tolist(), strict=True):
+            a, b = int(ids[i]), int(ids[j])
+            net._adj[a][b] = net._adj[b][a] = int(age)
+        net.listener = listener
+        return net
+
+    def __repr__(self) -> str:
+        return (
+            f"GrowWhenRequired(dim={self.dim}, novelty={self.novelty}, variant={self.variant!r}, "
+            f"nodes={self._n}, edges={sum(map(len, self._adj.values())) // 2})"
+        )
+
+
+# -- helpers -------------------------------------------------------------------------------------
+try:  # numpy >= 2.0: one gufunc call, the cheapest row-wise dot product at these sizes
+    from numpy import vecdot as _row_dot
+except ImportError:  # pragma: no cover - numpy 1.26
+
+    def _row_dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        return np.einsum("ij,ij->i", a, b)
+
+
+def _number(name: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, Real) or not math.isfinite(value):
+        raise ConfigError(f"{name} must be a finite real number; got {value!r}.")
+    return float(value)
+
+
+def _integer(name: str, value: Any, minimum: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, Integral) or value < minimum:
+        raise ConfigError(f"{name} must be an integer >= {minimum}; got {value!r}.")
+    return int(value)
+
+
+def _scalar(value: Any) -> Any:
+    """A parameter from a state dict: plain, or a 0-d array as ``np.load`` gives it back."""
+    if isinstance(value, np.ndarray):
+        if value.shape != ():
+            raise ConfigError(f"a network parameter in the state must be a scalar; got {value!r}.")
+        value = value.item()
+    return value
+
+
+def _readonly(view: np.ndarray) -> np.ndarray:
+    view.flags.writeable = False
+    return view
+
+
+def _as_vector(x: Any, dim: int) -> np.ndarray:
+    """Convert a stimulus to a float64 array, refusing what is not real numbers."""
+    if isinstance(x, np.ndarray) and x.dtype.kind not in "biuf":
+        raise StimulusError(
+            f"the stimulus must hold real numbers (a vector of length {dim}); got dtype {x.dtype}."
+        )
+    try:
+        return np.asarray(x, dtype=np.float64)
+    except (TypeError, ValueError) as error:
+        raise StimulusError(
+            f"the stimulus must be a vector of {dim} real numbers; could not convert it ({error})."
+        ) from None
+
+
+def _check_finite(x: np.ndarray) -> None:
+    nan = np.flatnonzero(np.isnan(x))
+    inf = np.flatnonzero(np.isinf(x))
+    problems = []
+    if len(nan):
+        problems.append(f"NaN at index {', '.join(map(str, nan[:5]))}")
+    if len(inf):
+        problems.append(f"inf at index {', '.join(map(str, inf[:5]))}")
+    if problems:
+        raise StimulusError(f"the stimulus holds {' and '.join(problems)}; it must be finite.")
