@@ -7,9 +7,9 @@ import inspect
 
 import numpy as np
 import pytest
-
 from _mirrorsim_plugins.attention_gwr import GWRConfig, build
 from _mirrorsim_plugins.perception import MinMaxConfig, MinMaxPerception
+
 from mirrorsim.errors import StimulusError
 from mirrorsim.gwr import GrowWhenRequired
 

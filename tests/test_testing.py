@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import numpy as np
-import pytest
-
 import _mirrorsim_plugins.attention_gwr as attention_gwr
 import _mirrorsim_plugins.perception as perception
 import _mirrorsim_plugins.schemas as schemas
+import numpy as np
+import pytest
+
 from mirrorsim.testing import ContractError, check_attention, check_plugin, check_world
 
 
