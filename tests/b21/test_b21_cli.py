@@ -41,3 +41,30 @@ def test_b21_run_through_the_cli(in_tmp):
     assert m["energy_handcrafted"] > m["energy_random"]
     for png in ("fig8a_network.png", "fig8b_activation.png", "b21_trajectory.png"):
         assert (run_dir / png).stat().st_size > 5_000, png
+
+
+def test_fig9_experiment_shrunk_by_overrides(in_tmp):
+    proc = subprocess.run(
+        [
+            script("mirrorsim"),
+            "-m",
+            "+experiment=fig9",
+            "attention.novelty=0.2,0.4",
+            "seed=0",
+            "world.learn.steps=1500",
+            "world.recall.steps=800",
+            "hydra/launcher=basic",
+        ],
+        cwd=in_tmp,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert proc.returncode == 0, proc.stderr
+    (sweep,) = (in_tmp / "runs" / "sweeps").iterdir()
+    assert sweep.name.startswith("fig9-")
+    summary = (sweep / "summary.csv").read_text().splitlines()
+    assert len(summary) == 3  # header + the 2 jobs the overrides asked for, not the full 75
+    assert "energy_handcrafted" in summary[0] and "energy_random" in summary[0]
+    assert (sweep / "fig9_energy.png").stat().st_size > 10_000
+    assert list((sweep / "datasets").glob("b21-*.npz"))  # the recording lives in the sweep
