@@ -29,8 +29,13 @@ def _fail(message: str) -> int:
 
 
 def _first_line(exc: BaseException) -> str:
+    """The gist of an exception's message: its first line, and the next if the first ends in ':'."""
     lines = [line.strip() for line in str(exc).splitlines() if line.strip()]
-    return lines[0] if lines else type(exc).__name__
+    if not lines:
+        return type(exc).__name__
+    if lines[0].endswith(":") and len(lines) > 1:
+        return f"{lines[0]} {lines[1]}"
+    return lines[0]
 
 
 def _check_choice(key: str, value: str, reg: plugins.Registry) -> None:

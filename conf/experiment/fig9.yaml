@@ -8,7 +8,7 @@
 #   mirrorsim -m +experiment=fig9 hydra/launcher=basic                            # sequential
 defaults:
   - /world: b21
-  - override /hydra/launcher: joblib
+  - override /hydra/launcher: joblib   # its default n_jobs=-1: one job per core
   - _self_
 
 figures: false   # the per-run figures; the sweep's own figures are always drawn
@@ -18,5 +18,3 @@ hydra:
     params:
       attention.novelty: 0.05,0.08,0.1,0.13,0.16,0.2,0.23,0.26,0.3,0.33,0.36,0.4,0.43,0.46,0.5
       seed: range(0,5)
-  launcher:
-    n_jobs: -1   # one job per core
