@@ -52,11 +52,9 @@ def test_the_wheel_carries_config_and_plugins_privately(tmp_path):
 def test_a_regular_install_runs_from_any_folder(tmp_path):
     """`pip install .` (not editable) into a fresh venv, then run from an unrelated folder."""
     venv = tmp_path / "venv"
-    subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", str(venv)], check=True)
+    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
     pip = venv / "bin" / "pip"
-    subprocess.run(
-        [str(pip), "install", "-q", "--no-deps", "--no-build-isolation", str(ROOT)], check=True
-    )
+    subprocess.run([str(pip), "install", "-q", str(ROOT)], check=True, timeout=1200)
     work = tmp_path / "elsewhere"
     work.mkdir()
     proc = subprocess.run(
@@ -74,3 +72,7 @@ def test_a_regular_install_runs_from_any_folder(tmp_path):
     )
     assert proc.returncode == 0, proc.stderr
     assert list((work / "runs").rglob("metrics.json"))
+    plugins_import = subprocess.run(
+        [str(venv / "bin" / "python"), "-c", "import plugins"], cwd=work, capture_output=True
+    )
+    assert plugins_import.returncode != 0
