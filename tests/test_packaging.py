@@ -38,7 +38,9 @@ def test_the_wheel_carries_config_and_plugins_privately(tmp_path):
     )
     (wheel,) = tmp_path.glob("mirrorsim-*.whl")
     names = zipfile.ZipFile(wheel).namelist()
-    assert "_mirrorsim_conf/config.yaml" in names
+    shipped = {n.split("/", 1)[1] for n in names if n.startswith("_mirrorsim_conf/")}
+    for yaml in (ROOT / "conf").rglob("*.yaml"):
+        assert str(yaml.relative_to(ROOT / "conf")) in shipped, yaml
     assert "_mirrorsim_plugins/b21/__init__.py" in names
     assert "mirrorsim/gwr.py" in names
     tops = {n.split("/", 1)[0] for n in names}
