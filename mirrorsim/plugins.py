@@ -171,16 +171,34 @@ def to_config_object(kind: str, schema: type, node: Any) -> Any:
     from omegaconf import OmegaConf
     from omegaconf.errors import OmegaConfBaseException
 
+    merged = None
     try:
         merged = OmegaConf.merge(OmegaConf.structured(schema), node)
         return OmegaConf.to_object(merged)
-    except ConfigError as exc:
-        raise ConfigError(prefix_option(kind, str(exc), schema)) from None
-    except OmegaConfBaseException as exc:
-        cause = exc.__cause__ if isinstance(exc.__cause__, ConfigError) else None
-        if cause is not None:
-            raise ConfigError(prefix_option(kind, str(cause), schema)) from None
-        raise ConfigError(f"{kind}: {str(exc).splitlines()[0]}") from None
+    except (ConfigError, OmegaConfBaseException) as exc:
+        cause = exc if isinstance(exc, ConfigError) else exc.__cause__
+        if not isinstance(cause, ConfigError):
+            raise ConfigError(f"{kind}: {str(exc).splitlines()[0]}") from None
+        where = _failing_child(merged) if merged is not None else ""
+        message = str(cause)
+        if where and not message.startswith(where.rsplit(".", 1)[-1] + "."):
+            message = f"{where}.{message}"  # a nested dataclass's check knows only its own field
+        raise ConfigError(prefix_option(kind, message, schema)) from None
+
+
+def _failing_child(node: Any, path: str = "") -> str:
+    """The dotted path of the innermost nested config whose own checks fail ('' for the node)."""
+    from omegaconf import DictConfig, OmegaConf
+
+    for key in node:
+        child = node._get_node(key)
+        if isinstance(child, DictConfig) and child._metadata.object_type not in (None, dict):
+            try:
+                OmegaConf.to_object(child)
+            except Exception:
+                inner = f"{path}.{key}" if path else str(key)
+                return _failing_child(child, inner) or inner
+    return ""
 
 
 # -- loading -------------------------------------------------------------------------------------

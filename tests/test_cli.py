@@ -41,6 +41,7 @@ def test_no_world_names_the_worlds(in_tmp, plugin_dir):
         (["+world=circle", "attention.novelty=1.5"], "attention.novelty"),
         (["+world=circle", "attention=nope"], "unknown attention 'nope'"),
         (["+world=circle", "world.radius=-1"], "world.radius must be positive"),
+        (["+world=circle", "world.learn.steps=0"], "world.learn.steps must be at least 1"),
         (["+world=circle", "seed=abc"], "seed"),
         (["+world=circle", "no_such_option=1"], "no_such_option"),
         (["-m", "+world=circle", "attention.novelty=0.5,1.5"], "attention.novelty"),
