@@ -21,7 +21,8 @@ import time
 
 import numpy as np
 from _mirrorsim_plugins.b21 import B21Config, B21World, RuleInverseModel, RulesConfig
-from _mirrorsim_plugins.b21.driver import run_episode
+
+from mirrorsim.testing import rollout as run_episode
 
 
 def kmeans(x: np.ndarray, k: int, rng: np.random.Generator, iters: int = 30) -> np.ndarray:

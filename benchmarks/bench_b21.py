@@ -16,7 +16,8 @@ import time
 
 import numpy as np
 from _mirrorsim_plugins.b21 import B21Config, B21World
-from _mirrorsim_plugins.b21.driver import run_episode
+
+from mirrorsim.testing import rollout as run_episode
 
 
 def best_of(repeats: int, fn) -> float:

@@ -50,24 +50,53 @@ def _check_observation(world: World, obs: Any, where: str) -> None:
     _require(isinstance(obs.in_context, bool | np.bool_), f"{where}: in_context must be a bool")
 
 
-def _rollout(world: World, phase: str, steps: int, seed: int, controller=None) -> list[np.ndarray]:
-    world.initialize_episode(phase, 0, _rng(seed))
+def rollout(
+    world: World,
+    phase: str,
+    steps: int,
+    seed: int = 0,
+    controller: Any = None,
+    episode: int = 0,
+    trace: bool = True,
+    check: bool = False,
+) -> dict[str, np.ndarray]:
+    """Step one live episode of ``world`` in the scheduler's order, without a learner.
+
+    Each step: observe; the demonstrator acts (if the phase has one); the learner's body is driven
+    by ``controller`` (default: the world's innate behaviour, e.g. the B21 following the human);
+    ``before_step``, ``step``, ``after_step``; then ``trace()`` if ``trace``. Generators: the world
+    gets ``seed``, the demonstrator ``seed + 1``, the controller ``seed + 2``.
+
+    Returns:
+        The stacked ``trace()`` values (if traced), plus ``stimulus`` (T, stimulus_dim) and
+        ``in_context`` (T,), what the learner perceived at each step.
+    """
+    world.initialize_episode(phase, episode, _rng(seed))
     demo = world.demonstrator(phase)
     learner = controller or world.innate_behaviour(phase)
-    rng = _rng(seed + 1)
-    seen = []
+    demo_rng, learner_rng = _rng(seed + 1), _rng(seed + 2)
+    stimuli = np.empty((steps, world.stimulus_dim))
+    context = np.empty(steps, dtype=bool)
+    rows = []
     for step in range(steps):
         obs = world.observe()
-        _check_observation(world, obs, f"{world.name} {phase} step {step}")
-        seen.append(np.array(obs.stimulus, dtype=float))
+        if check:
+            _check_observation(world, obs, f"{world.name} {phase} step {step}")
+        stimuli[step] = obs.stimulus
+        context[step] = obs.in_context
         if demo is not None:
-            world.act_demonstrator(demo(obs, rng))
+            world.act_demonstrator(demo(obs, demo_rng))
         if learner is not None:
-            world.act_learner(learner(obs, rng))
+            world.act_learner(learner(obs, learner_rng))
         world.before_step()
         world.step()
         world.after_step()
-    return seen
+        if trace:
+            rows.append(world.trace())
+    out = {key: np.asarray([row[key] for row in rows]) for key in rows[0]} if rows else {}
+    out["stimulus"] = stimuli
+    out["in_context"] = context
+    return out
 
 
 def check_world(world: World, steps: int = 50, seed: int = 0) -> None:
@@ -80,10 +109,10 @@ def check_world(world: World, steps: int = 50, seed: int = 0) -> None:
     for phase in PHASES:
         if phase == "learn":
             continue  # learning replays the recording: no physics
-        first = _rollout(world, phase, steps, seed)
-        again = _rollout(world, phase, steps, seed)
+        first = rollout(world, phase, steps, seed, trace=False, check=True)["stimulus"]
+        again = rollout(world, phase, steps, seed, trace=False)["stimulus"]
         _require(
-            all(np.array_equal(a, b) for a, b in zip(first, again, strict=True)),
+            np.array_equal(first, again),
             f"{world.name}: the {phase} phase is not deterministic for a seed",
         )
     world.initialize_episode("recall", 0, _rng(seed))
@@ -108,7 +137,7 @@ def check_world(world: World, steps: int = 50, seed: int = 0) -> None:
         )
     for name, controller in world.baselines().items():
         _require(callable(controller), f"{world.name}: baseline {name!r} is not callable")
-        _rollout(world, "recall", min(steps, 10), seed, controller)
+        rollout(world, "recall", min(steps, 10), seed, controller, check=True)
 
 
 def check_perception(perception: Any, dim: int, seed: int = 0) -> None:

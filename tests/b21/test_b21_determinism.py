@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 from _mirrorsim_plugins.b21 import B21Config, B21World
-from _mirrorsim_plugins.b21.driver import run_episode
+
+from mirrorsim.testing import rollout as run_episode
 
 
 def same(a, b):

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 from _mirrorsim_plugins.b21 import B21Config, B21RecallConfig, B21World, RuleInverseModel
 from _mirrorsim_plugins.b21.actions import ACTIONS, FORWARD
-from _mirrorsim_plugins.b21.driver import run_episode
+
+from mirrorsim.testing import rollout as run_episode
 
 
 def constant(action):

@@ -5,9 +5,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 from _mirrorsim_plugins.b21 import B21Config, B21World
-from _mirrorsim_plugins.b21.driver import run_episode
 
 from mirrorsim.components import InverseModel
+from mirrorsim.testing import rollout as run_episode
 from mirrorsim.world import Observation, World
 
 
