@@ -36,6 +36,13 @@ class HumanoidConfig(WorldConfig):
         hold_posture: what the imitator holds when it gets no command: ``current`` (the posture
             it is in at that step; the paper's "maintains its current posture") or ``target``
             (the last target it was given).
+        velocity_encoding: how the stimulus holds the velocities (see ``perception.py``):
+            ``tanh`` (``tanh(v / scale)``, a direction-of-motion percept; the default) or ``raw``
+            (rad/s, m/s).
+        joint_velocity_scale: the tanh encoding's scale for the demonstrator's joint velocities,
+            rad/s.
+        glass_velocity_scale: the same for its glass's linear velocity, m/s.
+        glass_angular_velocity_scale: the same for its glass's angular velocity, rad/s.
         pid: PID gains of the joint controllers of both humanoids.
     """
 
@@ -53,6 +60,10 @@ class HumanoidConfig(WorldConfig):
     bonus: float = 1.0
     distance_window: int = 100
     hold_posture: str = "current"
+    velocity_encoding: str = "tanh"
+    joint_velocity_scale: float = 0.1
+    glass_velocity_scale: float = 0.03
+    glass_angular_velocity_scale: float = 0.2
     pid: PIDGains = field(default_factory=PIDGains)
 
     def __post_init__(self) -> None:
@@ -82,26 +93,57 @@ class HumanoidConfig(WorldConfig):
             "world.hold_posture",
             f"must be 'current' or 'target', got {self.hold_posture!r}",
         )
+        require(
+            self.velocity_encoding in ("tanh", "raw"),
+            "world.velocity_encoding",
+            f"must be 'tanh' or 'raw', got {self.velocity_encoding!r}",
+        )
+        for option in (
+            "joint_velocity_scale",
+            "glass_velocity_scale",
+            "glass_angular_velocity_scale",
+        ):
+            value = getattr(self, option)
+            require(value > 0, f"world.{option}", f"must be positive, got {value}")
 
 
 @dataclass
 class PIDConfig(ComponentConfig):
     """The humanoid's inverse model: PID posture control plus the object boundary conditions.
 
+    See ``inverse_model.py`` for the rules these options tune.
+
     Attributes:
-        lift_threshold: attachment is desired when the target's glass centre is this far above
-            its resting height (i.e. the demonstrator was holding its glass up), m.
+        hold_radius: a target shows the demonstrator's hand *at its glass* when the right wrist of
+            the target's posture (forward kinematics) is within this of the target's glass
+            centre, m.
+        grasp_distance: the imitator closes its hand on its glass (wishes attachment) once its own
+            wrist is within this of its glass centre, m (the world attaches within ``radius``).
+        rearm_distance: after a release the imitator grasps again only once its wrist has been
+            this far from its glass, m.
+        reach: while a target shows the hand at the glass and the imitator holds none, correct
+            the target's right-arm angles (inverse kinematics) so the wrist goes to its own glass,
+            and close the hand only within ``grasp_distance``. Off: plain posture imitation,
+            attachment wished whenever the target shows the hand at the glass (the world attaches
+            within ``radius``).
+        carry: (off by default) while the imitator holds its glass and the target shows the hand
+            at the glass, correct the right-arm angles so its glass goes where the target's glass
+            is, whatever the grip.
     """
 
     name: str = "humanoid_pid"
-    lift_threshold: float = 0.015
+    hold_radius: float = 0.04
+    grasp_distance: float = 0.02
+    rearm_distance: float = 0.08
+    reach: bool = True
+    carry: bool = False
 
     def __post_init__(self) -> None:
-        require(
-            0 < self.lift_threshold < 0.5,
-            "inverse_model.lift_threshold",
-            f"must be in (0, 0.5) m, got {self.lift_threshold}",
-        )
+        for option in ("hold_radius", "grasp_distance", "rearm_distance"):
+            value = getattr(self, option)
+            require(
+                0 < value < 0.5, f"inverse_model.{option}", f"must be in (0, 0.5) m, got {value}"
+            )
 
 
 def as_config(config, cls):

@@ -18,8 +18,9 @@ spot where the glass first rests):
   mouth.
 
 :class:`Hand` also keeps the goals of the paper's score, cumulative over the episode: A picked up
-(ever attached), B drunk (held at the mouth for at least ``drink_steps`` steps in all), C put down
-(released at the table spot after a pick-up).
+(attached and carried out of the table spot's sphere: a glass grasped and let go where it stood
+was not picked up), B drunk (held at the mouth for at least ``drink_steps`` steps in all), C put
+down (released at the table spot after a pick-up).
 """
 
 from __future__ import annotations
@@ -82,7 +83,6 @@ class Hand:
         m.eq_data[self.eq, 6:10] = rel_quat
         d.eq_active[self.eq] = 1
         m.body_gravcomp[self.glass] = 1.0
-        self.picked = True
 
     def release(self) -> None:
         """Switch the weld off and give the glass its weight back."""
@@ -96,11 +96,14 @@ class Hand:
             dx = g - self._mouth
             if dx @ dx <= self._r2:
                 self.drink_count += 1
-            if not desired:
-                dx = g - self.spot
-                if dx @ dx <= self._r2:
-                    self.release()
-                    self.put_down = True
+            dx = g - self.spot
+            at_spot = dx @ dx <= self._r2
+            if not at_spot:
+                self.picked = True  # carried off the table: goal A
+            if not desired and at_spot:
+                self.release()
+                if self.picked:
+                    self.put_down = True  # goal C needs a glass that was picked up first
         elif desired:
             dx = self._wrist - self._glass_pos
             if dx @ dx <= self._r2:

@@ -1,19 +1,42 @@
 """The imitator's inverse model: PID posture control plus boundary conditions (paper section 4).
 
-``command(target, observation)`` turns a 34-D target in raw stimulus units (a node vector mapped
-back by the perception) into a :class:`~.pid.PostureCommand` for ``HumanoidWorld.act_learner``:
+``command(target, observation)`` turns a 34-D target in world units (a node vector mapped back by
+the perception) into a :class:`~.pid.PostureCommand` for ``HumanoidWorld.act_learner``:
 
 * **posture**: the target's joint angles (entries 0:11, the demonstrator's posture the node stands
-  for), clipped to the joint ranges, become the imitator's PID targets; the world's PID turns them
+  for), clipped to the joint ranges, are the imitator's PID targets; the world's PID turns them
   into torques with the imitator's joint feedback.
-* **attachment desired**: the target's glass centre height (entry 24, in the demonstrator's torso
-  frame) is more than ``lift_threshold`` above the resting height of a glass on the table, i.e.
-  the demonstrator was holding its glass up in the perceptual state the node stands for. The world's
-  boundary conditions then attach the imitator's glass if its wrist is within ~4 cm of it, and
-  release it (once attachment is no longer desired) only within ~4 cm of the table spot.
+* **what the target shows**: the target shows the demonstrator's hand *at its glass* when the right
+  wrist of the target's posture (forward kinematics: the imitator perceives the demonstrator as it
+  perceives itself, and their bodies are alike) is within ``hold_radius`` (4 cm) of the target's
+  glass centre (entries 22:25). That holds for the grasp, for all of the carrying (the glass hangs
+  at the wrist), and for the put-down; not for the approach, the retreat and the rest.
+* **attachment desired** (the world's boundary conditions then attach within ~4 cm of the glass
+  and release only within ~4 cm of the table spot):
+
+  - *free hand*: desired while the target shows the hand at the glass and (with ``reach``) the
+    imitator's own wrist is within ``grasp_distance`` (2 cm) of its own glass: it closes its hand
+    once the hand is on the glass, not at the first touch of the 4 cm sphere, so the glass sits in
+    the hand as it sat in the demonstrator's. After a release it grasps again only once its wrist
+    has been ``rearm_distance`` (8 cm) away from the glass: a hand that has just let go withdraws
+    before it takes hold again.
+  - *holding*: desired while the target shows the hand at the glass, and in any case until the
+    glass has been carried out of the table spot's sphere (a put-down follows a carry: letting go
+    of a glass that never left the table is no put-down).
+
+* **reach** (``reach``, on; the paper's innate skill "moving a hand to particular positions"):
+  while the target shows the hand at the glass and the hand is free, the target's right-arm angles
+  are corrected by inverse kinematics (4 joints, pulled towards the target's own angles; the rest
+  of the posture as the target says) so that the imitator's wrist goes to its own glass. A node
+  stands for a stretch of the demonstration and its posture is a blend of it, so the posture alone
+  brings the wrist only to 2-5 cm of the glass, at the edge of the boundary condition.
+  ``carry`` (off by default) does the same while holding, so the held glass goes where the
+  target's glass is; it changes the scores little (see the README). With ``reach`` off this is
+  plain PID posture imitation.
 
 A ``None`` target (no node won) gives ``None``: the world's 'no command', under which the imitator
-holds its posture and its grip.
+holds its posture and its grip. Corrections are cached per target (the same node gives the same
+target vector), so the kinematics runs once per change of winner.
 """
 
 from __future__ import annotations
@@ -22,8 +45,9 @@ import numpy as np
 
 from mirrorsim.world import Observation
 
-from . import model, perception
+from . import perception
 from .config import PIDConfig, as_config
+from .kinematics import WRIST_IN_FOREARM, Kinematics
 from .pid import PostureCommand
 
 
@@ -32,29 +56,89 @@ class PIDInverseModel:
 
     Args:
         config: its options (:class:`~.config.PIDConfig`).
-        world: the :class:`~.world.HumanoidWorld` it serves (for the joint ranges).
+        world: the :class:`~.world.HumanoidWorld` it serves (its compiled model gives the joint
+            ranges and the kinematics, its config the boundary-condition radius); None builds a
+            scene of its own with the default radius.
     """
 
     def __init__(self, config: PIDConfig | None = None, world=None) -> None:
         self.config = as_config(config, PIDConfig)
         if world is not None:
-            ranges = world.model.jnt_range[model.NJ : 2 * model.NJ]
-            self._lo, self._hi = ranges[:, 0].copy(), ranges[:, 1].copy()
+            mj_model, self._radius = world.model, float(world.config.radius)
         else:
-            self._lo = self._hi = None
-        self._grasp_height = model.GLASS_HALF_HEIGHT + self.config.lift_threshold
+            from dm_control import mjcf
 
-    def reset(self, rng: np.random.Generator) -> None:
-        """Nothing to reset: the command depends on the target alone."""
+            from . import model
 
-    def attachment_desired(self, target: np.ndarray) -> bool:
-        """Whether ``target`` shows the glass held above the table."""
-        return bool(target[perception.GLASS_HEIGHT] > self._grasp_height)
+            self._physics = mjcf.Physics.from_mjcf_model(model.build())  # keeps the model alive
+            mj_model, self._radius = self._physics.model.ptr, 0.04
+        self.kinematics = Kinematics(mj_model)
+        self._lo, self._hi = self.kinematics.lo, self.kinematics.hi
+        self.reset(None)
+
+    def reset(self, rng: np.random.Generator | None) -> None:
+        """Start an episode: a free hand, ready to grasp; forget the cached corrections."""
+        self._at_glass: dict[bytes, bool] = {}
+        self._reached: dict[bytes, np.ndarray] = {}
+        self._carried: dict[bytes, np.ndarray] = {}
+        self._grip: np.ndarray | None = None  # the held glass's centre in the forearm frame
+        self._carried_off = False  # the held glass has left the table spot's sphere
+        self._armed = True  # may grasp
+
+    def posture(self, target: np.ndarray) -> np.ndarray:
+        """The target's joint angles, clipped to the joint ranges (a new array)."""
+        return np.clip(np.asarray(target[perception.JOINT_ANGLES], dtype=float), self._lo, self._hi)
+
+    def hand_at_glass(self, target: np.ndarray) -> bool:
+        """Whether ``target`` shows the demonstrator's right wrist at its glass."""
+        key = np.asarray(target, dtype=float).tobytes()
+        at = self._at_glass.get(key)
+        if at is None:
+            wrist = self.kinematics.wrist(self.posture(target))
+            gap = wrist - np.asarray(target[perception.GLASS_POSITION], dtype=float)
+            at = self._at_glass[key] = bool(gap @ gap <= self.config.hold_radius**2)
+        return at
 
     def command(self, target: np.ndarray | None, observation: Observation) -> PostureCommand | None:
         if target is None:
             return None
-        posture = np.array(target[perception.JOINT_ANGLES], dtype=float)
-        if self._lo is not None:
-            np.clip(posture, self._lo, self._hi, out=posture)
-        return PostureCommand(posture, self.attachment_desired(target))
+        target = np.asarray(target, dtype=float)
+        state = observation.state
+        at_glass = self.hand_at_glass(target)
+        posture = None
+        key = target.tobytes()
+        if state["attached"]:
+            if self._grip is None:  # it has just taken hold: where the glass sits in the hand
+                pos, rot = self.kinematics.forearm(state["qpos"])
+                self._grip = rot.T @ (np.asarray(state["glass"]) - pos)
+                self._carried.clear()
+                self._carried_off, self._armed = False, False
+            off = np.asarray(state["glass"]) - np.asarray(state["spot"])
+            if off @ off > self._radius**2:
+                self._carried_off = True
+            desired = at_glass or not self._carried_off
+            if at_glass and self.config.carry:
+                posture = self._carried.get(key)
+                if posture is None:
+                    goal = target[perception.GLASS_POSITION]
+                    posture = self.kinematics.reach(self.posture(target), self._grip, goal)
+                    self._carried[key] = posture
+        else:
+            self._grip = None
+            glass = np.asarray(state["glass"], dtype=float)
+            gap = np.asarray(state["wrist"]) - glass
+            distance = float(np.sqrt(gap @ gap))
+            if distance > self.config.rearm_distance:
+                self._armed = True
+            reaching = at_glass and self._armed
+            if reaching and self.config.reach:
+                rkey = key + np.round(glass, 3).tobytes()
+                posture = self._reached.get(rkey)
+                if posture is None:
+                    posture = self.kinematics.reach(self.posture(target), WRIST_IN_FOREARM, glass)
+                    self._reached[rkey] = posture
+            # with the reach the hand goes on to the glass: close it there, not at the first touch
+            desired = reaching and (not self.config.reach or distance <= self.config.grasp_distance)
+        if posture is None:
+            posture = self.posture(target)
+        return PostureCommand(posture.copy(), bool(desired))

@@ -4,15 +4,28 @@
  indices   n     entry
 =========  ====  ==========================================================================
  0:11      11    demonstrator's joint angles, rad, in ``model.JOINTS`` order
- 11:22     11    demonstrator's joint velocities, rad/s, same order
+ 11:22     11    demonstrator's joint velocities, same order, *perceived* (see below)
  22:25     3     its glass's centre, m, in the demonstrator's torso frame (x forward, y left,
                  z up from the waist = table top; a glass at rest has z = 0.06)
  25:28     3     its glass's orientation, rotation vector (axis * angle, rad) from upright
- 28:31     3     its glass's linear velocity, m/s (world frame = torso frame orientation)
- 31:34     3     its glass's angular velocity, rad/s, world frame
+ 28:31     3     its glass's linear velocity (world frame = torso frame orientation), perceived
+ 31:34     3     its glass's angular velocity, world frame, perceived
 =========  ====  ==========================================================================
 
-The vector is raw and noise-free; the perception plug-in adds scaled noise at replay. The imitator's
+**Perceived velocities.** With ``velocity_encoding="tanh"`` (the default) every velocity entry is
+``tanh(v / scale)``: 0 for a still joint, close to +-1 once it moves faster than a few times its
+``scale`` (``world.joint_velocity_scale`` 0.1 rad/s, ``world.glass_velocity_scale`` 0.03 m/s,
+``world.glass_angular_velocity_scale`` 0.2 rad/s, about 2-5 % of the demonstration's peak speeds).
+The imitator sees *which way* each joint and the glass move, and whether they move at all, more
+than how fast. Why: the perception plug-in scales each entry by its range over the recording, so
+with raw velocities the fast transport (the lift to the mouth, up to 5 rad/s) takes the whole range
+and the slow phases at the table (approach, grasp, put-down, release), where the boundary conditions
+decide the score, are squeezed into a few per cent of it; the network then spends its nodes on the
+transport and cuts the corners at the table. (A linear change of units, rad/s or deg/step, changes
+nothing after min-max scaling.) ``velocity_encoding="raw"`` gives the physical values, rad/s, m/s.
+:func:`decode_velocities` inverts the encoding (up to its saturation).
+
+The vector is noise-free; the perception plug-in adds scaled noise at replay. The imitator's
 own state (``Observation.state``) uses the same conventions for itself: ``qpos`` and ``qvel`` (its
 11 joint angles and velocities, with the world's proprioception noise), ``wrist`` and ``glass``
 (its right wrist and glass centre in its torso frame), ``attached``, and for convenience ``mouth``
@@ -36,6 +49,9 @@ GLASS_ANGULAR_VELOCITY = slice(31, 34)
 #: Index of the glass centre's height in the stimulus.
 GLASS_HEIGHT = 24
 
+#: Every velocity entry of the stimulus (encoded by ``View`` when ``velocity_encoding="tanh"``).
+VELOCITIES = np.r_[11:22, 28:34]
+
 LAYOUT = {
     "joint_angles": JOINT_ANGLES,
     "joint_velocities": JOINT_VELOCITIES,
@@ -44,6 +60,36 @@ LAYOUT = {
     "glass_velocity": GLASS_VELOCITY,
     "glass_angular_velocity": GLASS_ANGULAR_VELOCITY,
 }
+
+
+def velocity_scales(joint: float, glass: float, glass_angular: float) -> np.ndarray:
+    """The 34-vector of encoding scales: 1 for positions, ``joint`` for joint velocities, ``glass``
+    for the glass's linear and ``glass_angular`` for its angular velocity."""
+    scale = np.ones(DIM)
+    scale[JOINT_VELOCITIES] = joint
+    scale[GLASS_VELOCITY] = glass
+    scale[GLASS_ANGULAR_VELOCITY] = glass_angular
+    return scale
+
+
+def encode_velocities(stimulus: np.ndarray, scale: np.ndarray) -> np.ndarray:
+    """``stimulus`` (raw units, ``(..., 34)``) with every velocity entry turned into
+    ``tanh(v / scale)``; positions unchanged. Returns a new array."""
+    out = np.array(stimulus, dtype=float)
+    out[..., VELOCITIES] = np.tanh(out[..., VELOCITIES] / scale[VELOCITIES])
+    return out
+
+
+def decode_velocities(vector: np.ndarray, scale: np.ndarray | None) -> np.ndarray:
+    """The inverse of :func:`encode_velocities` (``scale`` None: the vector is raw already).
+
+    Encoded entries are clipped to +-0.999 first, so a saturated one comes back as
+    ``3.8 * scale``: a node's velocity is a direction more than a speed."""
+    out = np.array(vector, dtype=float)
+    if scale is not None:
+        u = np.clip(out[..., VELOCITIES], -0.999, 0.999)
+        out[..., VELOCITIES] = np.arctanh(u) * scale[VELOCITIES]
+    return out
 
 
 def names() -> list[str]:
@@ -61,9 +107,20 @@ class View:
         data: the MuJoCo data (after kinematics, so the glass's ``xmat`` is current).
         glass_body: the demonstrator's glass body id.
         base: the demonstrator's torso origin in the world.
+        qpos_adr, dof_adr: the glass's free joint's qpos and dof addresses.
+        velocity_scale: the 34-vector of :func:`velocity_scales` for the tanh encoding of the
+            velocity entries, or None for raw velocities.
     """
 
-    def __init__(self, data, glass_body: int, base: np.ndarray, qpos_adr: int, dof_adr: int):
+    def __init__(
+        self,
+        data,
+        glass_body: int,
+        base: np.ndarray,
+        qpos_adr: int,
+        dof_adr: int,
+        velocity_scale: np.ndarray | None = None,
+    ):
         self._q = data.qpos[0:NJ]
         self._v = data.qvel[0:NJ]
         self._gpos = data.qpos[qpos_adr : qpos_adr + 3]
@@ -72,6 +129,7 @@ class View:
         self._gang = data.qvel[dof_adr + 3 : dof_adr + 6]
         self._gmat = data.xmat[glass_body].reshape(3, 3)
         self._base = np.asarray(base, dtype=float)
+        self._inv_scale = None if velocity_scale is None else 1.0 / velocity_scale[VELOCITIES]
 
     def __call__(self) -> np.ndarray:
         x = np.empty(DIM)
@@ -82,4 +140,6 @@ class View:
         x[GLASS_VELOCITY] = self._gvel
         # A free joint's angular velocity is in the body frame; turn it into the world frame.
         np.matmul(self._gmat, self._gang, out=x[GLASS_ANGULAR_VELOCITY])
+        if self._inv_scale is not None:
+            x[VELOCITIES] = np.tanh(x[VELOCITIES] * self._inv_scale)
         return x

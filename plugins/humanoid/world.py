@@ -41,6 +41,17 @@ class HumanoidWorld(World):
     stimulus_dim = perception.DIM
     default_inverse_model = "humanoid_pid"
     has_demonstrator_in_recall = True
+    figure_names = {"network": "fig3a_network", "activation": "fig3b_activation"}
+    #: The task phases :meth:`node_labels` tells apart, in the order of the task.
+    PHASES = (
+        "rest",
+        "approach",
+        "grasp / release",
+        "lift to mouth",
+        "drink",
+        "put down",
+        "move away",
+    )
 
     def __init__(self, config: HumanoidConfig | None = None) -> None:
         config = as_config(config, HumanoidConfig)
@@ -59,7 +70,19 @@ class HumanoidWorld(World):
         self._wrist = [d.site_xpos[site(f"{a}/r_wrist")] for a in model.AGENTS]
         self._mouth = [d.site_xpos[site(f"{a}/mouth")] for a in model.AGENTS]
         self._glass = [d.xpos[h.glass] for h in self.hands]
-        self._view = perception.View(d, self.hands[0].glass, self._base["demo"], 2 * NJ, 2 * NJ)
+        self.velocity_scale = (
+            perception.velocity_scales(
+                config.joint_velocity_scale,
+                config.glass_velocity_scale,
+                config.glass_angular_velocity_scale,
+            )
+            if config.velocity_encoding == "tanh"
+            else None
+        )
+        self._view = perception.View(
+            d, self.hands[0].glass, self._base["demo"], 2 * NJ, 2 * NJ, self.velocity_scale
+        )
+        self._kinematics = None  # for node_labels, built when first needed
         self._proprio_sd = np.repeat([config.proprio_noise, config.proprio_vel_noise], NJ)
         self._noisy = bool(self._proprio_sd.any())
         self._imit_joints = (d.qpos[NJ : 2 * NJ], d.qvel[NJ : 2 * NJ])
@@ -157,6 +180,8 @@ class HumanoidWorld(World):
             "imit_mouth": self._mouth[1] - bi,
             "demo_attached": demo.attached,
             "imit_attached": imit.attached,
+            "demo_desired": self._desired[0],
+            "imit_desired": self._desired[1],
             "demo_goals": demo.goals(),
             "imit_goals": imit.goals(),
         }
@@ -171,6 +196,48 @@ class HumanoidWorld(World):
             return []
         spot = np.array(model.GLASS_SPOT)
         return [wrist_trajectories(Path(out_dir), traces[0], spot, self.config.radius)]
+
+    def node_labels(self, vectors: np.ndarray) -> list[str]:
+        """The task phase each node vector (world units, the stimulus layout) stands for.
+
+        From the posture's right wrist and mouth (forward kinematics) and the glass in the vector:
+
+        * glass lifted (centre more than a boundary radius above its resting height): ``drink``
+          when it is within two boundary radii of the mouth, else ``lift to mouth`` when it
+          moves towards the mouth, ``put down`` when it moves away from it;
+        * glass on the table: ``grasp / release`` with the wrist within a radius of it, else by the
+          wrist's motion (the posture's joint velocities): ``approach`` towards the glass,
+          ``move away`` from it, ``rest`` when still (slower than 1 cm/s).
+        """
+        from .kinematics import Kinematics
+
+        if self._kinematics is None:
+            self._kinematics = Kinematics(self.model)
+        kin = self._kinematics
+        vectors = perception.decode_velocities(np.atleast_2d(vectors), self.velocity_scale)
+        radius = self.config.radius
+        labels = []
+        for v in vectors:
+            q = np.clip(v[perception.JOINT_ANGLES], kin.lo, kin.hi)
+            glass = v[perception.GLASS_POSITION]
+            wrist = kin.wrist(q).copy()
+            if glass[2] > model.GLASS_HALF_HEIGHT + radius:
+                to_mouth = kin.mouth(q) - glass
+                if np.linalg.norm(to_mouth) <= 2 * radius:
+                    labels.append("drink")
+                elif v[perception.GLASS_VELOCITY] @ to_mouth >= 0:
+                    labels.append("lift to mouth")
+                else:
+                    labels.append("put down")
+                continue
+            towards = glass - wrist
+            distance = np.linalg.norm(towards)
+            if distance <= radius:
+                labels.append("grasp / release")
+                continue
+            speed = kin.wrist_velocity(q, v[perception.JOINT_VELOCITIES]) @ towards / distance
+            labels.append("approach" if speed > 0.01 else "move away" if speed < -0.01 else "rest")
+        return labels
 
     def close(self) -> None:
         self.physics.free()

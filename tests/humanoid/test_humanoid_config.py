@@ -33,6 +33,10 @@ def test_defaults_are_the_papers():
         ("bonus", -1.0),
         ("distance_window", 0),
         ("hold_posture", "wander"),
+        ("velocity_encoding", "log"),
+        ("joint_velocity_scale", 0.0),
+        ("glass_velocity_scale", -0.1),
+        ("glass_angular_velocity_scale", 0.0),
     ],
 )
 def test_bad_values_fail_in_one_sentence(option, value):
@@ -42,9 +46,24 @@ def test_bad_values_fail_in_one_sentence(option, value):
     assert message.startswith(f"world.{option} ") and "\n" not in message
 
 
-def test_inverse_model_config_validated():
-    with pytest.raises(ConfigError, match="inverse_model.lift_threshold"):
-        PIDConfig(lift_threshold=0.0)
+@pytest.mark.parametrize("option", ["hold_radius", "grasp_distance", "rearm_distance"])
+@pytest.mark.parametrize("value", [0.0, 0.5])
+def test_inverse_model_config_validated(option, value):
+    with pytest.raises(ConfigError, match=f"inverse_model.{option}"):
+        PIDConfig(**{option: value})
+
+
+def test_inverse_model_defaults():
+    cfg = PIDConfig()
+    assert (cfg.hold_radius, cfg.grasp_distance, cfg.rearm_distance) == (0.04, 0.02, 0.08)
+    assert cfg.reach is True and cfg.carry is False
+    world = HumanoidConfig()
+    assert world.velocity_encoding == "tanh"
+    assert (
+        world.joint_velocity_scale,
+        world.glass_velocity_scale,
+        world.glass_angular_velocity_scale,
+    ) == (0.1, 0.03, 0.2)
 
 
 def test_world_accepts_an_omegaconf_node_or_a_mapping():
@@ -56,7 +75,7 @@ def test_world_accepts_an_omegaconf_node_or_a_mapping():
     world = HumanoidWorld(node)
     assert isinstance(world.config, HumanoidConfig) and world.config.pid.kp_elbow == 100.0
     assert HumanoidWorld({"posture_noise": 0.0}).config.posture_noise == 0.0
-    inverse = PIDInverseModel(OmegaConf.create({"lift_threshold": 0.03}), world)
-    assert inverse.config.lift_threshold == 0.03
+    inverse = PIDInverseModel(OmegaConf.create({"hold_radius": 0.03, "reach": False}), world)
+    assert inverse.config.hold_radius == 0.03 and inverse.config.reach is False
     with pytest.raises(ConfigError, match="world.radius"):
         HumanoidWorld({"radius": -1.0})

@@ -38,12 +38,13 @@ def test_attached_glass_follows_the_wrist_weightless(world):
     _run(world, points["grasp"], False, 500)
     assert not hand.attached  # not desired: no attachment even though the wrist is at the glass
     _run(world, points["grasp"], True, 1)
-    assert hand.attached and hand.picked
+    assert hand.attached and not hand.picked  # grasped; picked up once it leaves the table spot
     rel = _rel(world, hand)
     start = world.data.xpos[hand.glass].copy()
     _run(world, points["drink"], True, 600)
     lifted = world.data.xpos[hand.glass]
     assert lifted[2] - start[2] > 0.3  # carried up to the mouth
+    assert hand.picked
     np.testing.assert_allclose(_rel(world, hand), rel, atol=2e-3)  # rigidly held
     mouth = world.observe().state["mouth"]
     assert np.linalg.norm(world.observe().state["glass"] - mouth) < world.config.radius
@@ -70,6 +71,16 @@ def test_release_only_near_the_table_spot(world):
     assert glass[2] == pytest.approx(M.GLASS_HALF_HEIGHT, abs=1e-3)
     assert world.data.qfrc_gravcomp[M.NJ * 2 + 8] == 0.0
     np.testing.assert_array_equal(hand.goals(), [True, False, True])
+
+
+def test_a_glass_let_go_where_it_stood_scores_nothing(world):
+    hand = world.hands[1]
+    points = via_points()
+    _run(world, points["grasp"], True, 400)
+    assert hand.attached
+    _run(world, points["grasp"], False, 50)  # released at the spot, never lifted
+    assert not hand.attached
+    np.testing.assert_array_equal(hand.goals(), [False, False, False])
 
 
 def test_no_attachment_from_afar_and_a_detached_glass_falls(world):

@@ -1,4 +1,4 @@
-"""The PID inverse model: posture from the target, attachment desired from the glass height."""
+"""The PID inverse model: posture from the target, the grasp wish from what the target shows."""
 
 import os
 
@@ -9,19 +9,34 @@ import pytest  # noqa: E402
 from _mirrorsim_plugins.humanoid import HumanoidWorld, PIDConfig, PIDInverseModel  # noqa: E402
 from _mirrorsim_plugins.humanoid import model as M  # noqa: E402
 from _mirrorsim_plugins.humanoid import perception as P  # noqa: E402
+from _mirrorsim_plugins.humanoid.demonstrator import via_points  # noqa: E402
+from _mirrorsim_plugins.humanoid.kinematics import WRIST_IN_FOREARM, Kinematics  # noqa: E402
 from _mirrorsim_plugins.humanoid.pid import PostureCommand  # noqa: E402
+
+from mirrorsim.world import Observation  # noqa: E402
+
+SPOT = np.array(M.GLASS_SPOT)
 
 
 @pytest.fixture(scope="module")
 def world():
-    return HumanoidWorld()
+    w = HumanoidWorld()
+    w.initialize_episode("recall", 0, np.random.default_rng(0))
+    return w
 
 
-def _target(height):
+def _target(posture, glass=SPOT):
     t = np.zeros(34)
-    t[P.JOINT_ANGLES] = M.START_POSTURE
-    t[P.GLASS_POSITION] = (M.GLASS_SPOT[0], M.GLASS_SPOT[1], height)
+    t[P.JOINT_ANGLES] = posture
+    t[P.GLASS_POSITION] = glass
     return t
+
+
+def _observation(world, **state):
+    """The imitator at its start posture, its glass on the spot, with ``state`` changed."""
+    base = dict(world.observe().state)
+    base.update(state)
+    return Observation(np.zeros(34), True, base)
 
 
 def test_none_gives_no_command(world):
@@ -30,16 +45,83 @@ def test_none_gives_no_command(world):
     assert inverse.command(None, world.observe()) is None
 
 
-def test_posture_and_attachment_from_the_target(world):
-    inverse = PIDInverseModel(PIDConfig(lift_threshold=0.02), world)
-    obs = world.observe()
-    resting = inverse.command(_target(M.GLASS_HALF_HEIGHT), obs)
+def test_posture_is_the_targets_clipped(world):
+    inverse = PIDInverseModel(PIDConfig(), world)
+    resting = inverse.command(_target(M.START_POSTURE), world.observe())
     assert isinstance(resting, PostureCommand) and resting.grasp is False
     np.testing.assert_allclose(resting.posture, M.START_POSTURE)
-    assert inverse.command(_target(M.GLASS_HALF_HEIGHT + 0.015), obs).grasp is False
-    assert inverse.command(_target(M.GLASS_HALF_HEIGHT + 0.025), obs).grasp is True
-    wild = _target(0.3)
-    wild[P.JOINT_ANGLES] = 10.0
-    command = inverse.command(wild, obs)
+    wild = _target(np.full(11, 10.0), glass=(0.0, 0.0, 0.3))
+    command = inverse.command(wild, world.observe())
     np.testing.assert_allclose(command.posture, world.model.jnt_range[M.NJ : 2 * M.NJ, 1])
     assert wild[6] == 10.0  # the target itself is left alone
+
+
+def test_hand_at_glass_reads_the_targets_posture_and_glass(world):
+    inverse = PIDInverseModel(PIDConfig(), world)
+    grasp, lift = via_points()["grasp"], via_points()["lift"]
+    assert inverse.hand_at_glass(_target(grasp))
+    assert not inverse.hand_at_glass(_target(M.START_POSTURE))
+    assert not inverse.hand_at_glass(_target(via_points()["pregrasp"]))
+    # lifted together: the glass where the lift posture's hand holds it
+    kin = Kinematics(world.model)
+    held = kin.wrist(lift) + (SPOT - kin.wrist(grasp))
+    assert inverse.hand_at_glass(_target(lift, held))
+    assert not inverse.hand_at_glass(_target(lift, SPOT))  # the hand went up, the glass did not
+
+
+def test_reach_brings_the_wrist_onto_its_glass_and_grasps_only_there(world):
+    inverse = PIDInverseModel(PIDConfig(), world)
+    target = _target(via_points()["grasp"])
+    far = inverse.command(target, world.observe())  # the imitator's hand is at its start
+    assert far.grasp is False
+    assert np.abs(far.posture - target[:11]).max() > 1e-3  # the arm was corrected ...
+    np.testing.assert_array_equal(far.posture[:3], target[:3])  # ... and only the right arm
+    np.testing.assert_array_equal(far.posture[7:], target[7:11])
+    kin = Kinematics(world.model)
+    glass = world.observe().state["glass"]
+    pos, rot = kin.forearm(far.posture)
+    assert np.linalg.norm(pos + rot @ WRIST_IN_FOREARM - glass) < 0.005
+    on_glass = _observation(world, wrist=glass + (0.01, 0, 0))
+    assert inverse.command(target, on_glass).grasp is True
+    # without the reach: the target's posture as it is, grasp wished wherever the hand is
+    plain = PIDInverseModel(PIDConfig(reach=False), world)
+    command = plain.command(target, world.observe())
+    np.testing.assert_allclose(command.posture, target[:11])
+    assert command.grasp is True
+
+
+def test_a_held_glass_is_kept_until_carried_and_released_when_the_hand_leaves(world):
+    inverse = PIDInverseModel(PIDConfig(), world)
+    away = _target(M.START_POSTURE)  # shows the hand away from the glass
+    at = _target(via_points()["grasp"])
+    spot = world.observe().state["spot"]
+    held = dict(attached=True, qpos=via_points()["grasp"], glass=spot)
+    assert inverse.command(away, _observation(world, **held)).grasp is True  # never lifted yet
+    lifted = dict(held, glass=spot + (0, 0, 0.2))
+    assert inverse.command(at, _observation(world, **lifted)).grasp is True
+    assert inverse.command(away, _observation(world, **held)).grasp is False  # put down: let go
+    # after the release the hand withdraws before it takes hold again
+    free = dict(attached=False, wrist=spot + (0.01, 0, 0), glass=spot)
+    assert inverse.command(at, _observation(world, **free)).grasp is False
+    withdrawn = dict(free, wrist=spot + (-0.1, 0, 0.05))
+    assert inverse.command(at, _observation(world, **withdrawn)).grasp is False  # still far
+    assert inverse.command(at, _observation(world, **free)).grasp is True  # back on the glass
+    inverse.reset(np.random.default_rng(0))  # a new episode starts ready to grasp
+    assert inverse.command(at, _observation(world, **free)).grasp is True
+
+
+def test_carry_moves_the_held_glass_to_the_targets_glass(world):
+    inverse = PIDInverseModel(PIDConfig(carry=True), world)
+    kin = Kinematics(world.model)
+    grasp, lift = via_points()["grasp"], via_points()["lift"]
+    pos, rot = kin.forearm(grasp)
+    spot = world.observe().state["spot"]
+    grip = rot.T @ (spot + (0.0, 0.0, 0.02) - pos)  # held 2 cm higher than the demonstrator held it
+    glass = kin.wrist(lift) + (SPOT - kin.wrist(grasp))
+    state = dict(attached=True, qpos=grasp, glass=pos + rot @ grip)
+    command = inverse.command(_target(lift, glass), _observation(world, **state))
+    pos, rot = kin.forearm(command.posture)
+    assert np.linalg.norm(pos + rot @ grip - glass) < 0.005
+    uncorrected = PIDInverseModel(PIDConfig(), world)
+    plain = uncorrected.command(_target(lift, glass), _observation(world, **state))
+    np.testing.assert_allclose(plain.posture, lift)

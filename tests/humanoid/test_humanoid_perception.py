@@ -15,11 +15,16 @@ GLASS_Q = 2 * M.NJ  # demonstrator glass qpos address
 GLASS_V = 2 * M.NJ  # and dof address
 
 
-@pytest.fixture()
-def world():
-    w = HumanoidWorld(HumanoidConfig(proprio_noise=0.0, proprio_vel_noise=0.0))
+def _world(**options):
+    w = HumanoidWorld(HumanoidConfig(proprio_noise=0.0, proprio_vel_noise=0.0, **options))
     w.initialize_episode("record", 0, np.random.default_rng(0))
     return w
+
+
+@pytest.fixture()
+def world():
+    """Raw velocities, so the layout tests read physical values."""
+    return _world(velocity_encoding="raw")
 
 
 def _changed(world, edit):
@@ -82,6 +87,29 @@ def test_angular_velocity_in_world_frame(world):
     d.qvel[GLASS_V + 3 : GLASS_V + 6] = (0, 0, 1.0)  # about the glass's own axis
     mujoco.mj_forward(world.model, d)
     np.testing.assert_allclose(world.observe().stimulus[31:34], [0, -1, 0], atol=1e-12)
+
+
+def test_velocities_are_perceived_through_tanh_by_default():
+    raw, seen = _world(velocity_encoding="raw"), _world()
+    assert seen.config.velocity_encoding == "tanh"
+    speeds = np.linspace(-3, 3, 11)
+    for w in (raw, seen):
+        w.data.qvel[: M.NJ] = speeds
+        w.data.qvel[GLASS_V : GLASS_V + 6] = (0.05, -0.2, 1.0, 0.5, -2.0, 0.1)
+        w.data.qpos[3] += 0.2
+        mujoco.mj_forward(w.model, w.data)
+    x, y = raw.observe().stimulus, seen.observe().stimulus
+    scale = P.velocity_scales(0.1, 0.03, 0.2)
+    np.testing.assert_allclose(y, P.encode_velocities(x, scale), atol=1e-12)
+    np.testing.assert_array_equal(np.delete(y, P.VELOCITIES), np.delete(x, P.VELOCITIES))
+    np.testing.assert_allclose(y[P.JOINT_VELOCITIES], np.tanh(speeds / 0.1), atol=1e-12)
+    assert y[28] == pytest.approx(np.tanh(0.05 / 0.03)) and y[32] == pytest.approx(np.tanh(-10))
+    assert np.abs(y[P.VELOCITIES]).max() <= 1.0
+    # decoding gives the speeds back up to the saturation
+    back = P.decode_velocities(y, scale)
+    np.testing.assert_allclose(back[11:14], speeds[:3].clip(-0.38, 0.38), atol=0.01)
+    np.testing.assert_allclose(back[28], 0.05, rtol=1e-6)
+    np.testing.assert_array_equal(P.decode_velocities(x, None), x)
 
 
 def test_proprioception_is_noisy_only_when_asked():

@@ -122,3 +122,41 @@ def test_trace_keys_and_shapes(world):
         assert np.shape(row[key]) == (3,)
     assert np.shape(row["demo_goals"]) == (3,) and isinstance(row["imit_attached"], bool)
     np.testing.assert_allclose(row["demo_wrist"], row["imit_wrist"])  # same start, own frames
+
+
+def test_trace_keeps_the_attachment_wishes(world):
+    world.initialize_episode("recall", 0, np.random.default_rng(0))
+    world.act_learner(PostureCommand(M.START_POSTURE, True))
+    row = world.trace()
+    assert row["imit_desired"] is True and row["demo_desired"] is False
+
+
+def test_node_labels_name_the_task_phases(world):
+    from _mirrorsim_plugins.humanoid import perception as P
+    from _mirrorsim_plugins.humanoid.kinematics import Kinematics
+
+    assert world.figure_names == {"network": "fig3a_network", "activation": "fig3b_activation"}
+    q = via_points()
+    kin = Kinematics(world.model)
+    spot = np.array(M.GLASS_SPOT)
+    in_hand = spot - kin.wrist(q["grasp"])  # the glass relative to the wrist, once held
+
+    def vector(posture, glass=spot, dq=None, glass_v=None):
+        raw = np.zeros(34)
+        raw[P.JOINT_ANGLES], raw[P.GLASS_POSITION] = posture, glass
+        raw[P.JOINT_VELOCITIES] = 0.0 if dq is None else dq
+        raw[P.GLASS_VELOCITY] = 0.0 if glass_v is None else glass_v
+        return P.encode_velocities(raw, world.velocity_scale)  # world units: as perceived
+
+    towards = q["grasp"] - q["pregrasp"]
+    up, down = np.array([0, 0, 0.5]), np.array([0, 0, -0.5])
+    vectors = [
+        vector(M.START_POSTURE),
+        vector(q["pregrasp"], dq=towards),
+        vector(q["grasp"]),
+        vector(q["lift"], kin.wrist(q["lift"]) + in_hand, glass_v=up),
+        vector(q["drink"], kin.wrist(q["drink"]) + in_hand),
+        vector(q["above"], kin.wrist(q["above"]) + in_hand, glass_v=down),
+        vector(q["retreat"], dq=-towards),
+    ]
+    assert world.node_labels(np.array(vectors)) == list(world.PHASES)

@@ -1,0 +1,59 @@
+"""The humanoid world from the command line, as a user types it: a short run, end to end."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+
+from tests.conftest import script
+
+SHORT = [
+    "world.learn.episodes=2",
+    "world.learn.steps=600",
+    "world.recall.episodes=1",
+    "world.recall.steps=600",
+]
+
+
+def test_a_short_humanoid_run_writes_its_measures_and_figures(in_tmp):
+    env = {**os.environ, "MUJOCO_GL": "disable"}
+    proc = subprocess.run(
+        [script("mirrorsim"), "+world=humanoid", *SHORT],
+        cwd=in_tmp,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env=env,
+    )
+    assert proc.returncode == 0, proc.stderr
+    (metrics_file,) = (in_tmp / "runs" / "humanoid").glob("*/metrics.json")
+    metrics = json.loads(metrics_file.read_text())
+    assert metrics["complete"] is True and metrics["world"] == "humanoid"
+    assert metrics["novelty"] == 0.3 and metrics["nodes"] >= 2 and metrics["edges"] >= 1
+    assert metrics["record_steps"] == 1200 and metrics["recall_steps"] == 600
+    for key in ("wrist_distance", "score", "demonstrator_score", "scaled_score"):
+        assert isinstance(metrics[key], float), key
+    assert 0 < metrics["wrist_distance"] < 0.5
+    assert 0 <= metrics["score"] <= 4 and 0 <= metrics["demonstrator_score"] <= 4
+    run_dir = metrics_file.parent
+    for name in ("fig3a_network", "fig3b_activation", "fig4_wrist_trajectories"):
+        png = run_dir / f"{name}.png"
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
+    assert (run_dir / "network.npz").is_file() and (run_dir / "recall_trace.npz").is_file()
+    assert list((in_tmp / "runs" / "datasets").glob("humanoid-*.npz"))
+
+
+def test_paper_length_learning_at_the_default_novelty(in_tmp):
+    """Issue 4: at the default novelty the network is in the paper's best region (>= 30 nodes)
+    and the imitator drinks from its glass (one recall episode, to keep the test short)."""
+    import mirrorsim
+
+    result = mirrorsim.run(
+        ["+world=humanoid", "figures=false", "world.recall.episodes=1"], run_dir=in_tmp / "run"
+    )
+    m = result.metrics
+    assert m["record_steps"] == 60000 and m["novelty"] == 0.3
+    assert 30 <= m["nodes"] <= 80
+    assert (m["goal_a"], m["goal_b"], m["goal_c"]) == (1.0, 1.0, 1.0)
+    assert m["wrist_distance"] < 0.06
