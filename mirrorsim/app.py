@@ -278,10 +278,11 @@ def run(overrides: list[str], run_dir: Path | None = None) -> RunResult:
 
     Raises :class:`~mirrorsim.errors.MirrorsimError` (one sentence) on bad input.
     """
-    from mirrorsim.cli import check_overrides
+    from mirrorsim.cli import check_overrides, name_inverse_model
 
     reg = registry(*plugin_options(overrides))
-    cfg = check_overrides(list(overrides), reg)
+    overrides = name_inverse_model(list(overrides), reg)
+    cfg = check_overrides(overrides, reg)
     run_dir = Path(run_dir) if run_dir else default_run_dir(cfg.world.name)
     # the same record of the config that a Hydra job leaves in its run folder
     atomic.write_bytes(run_dir / ".hydra" / "config.yaml", OmegaConf.to_yaml(cfg).encode())

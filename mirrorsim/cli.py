@@ -102,6 +102,25 @@ def _compose(job: list[str]) -> DictConfig:
         raise ConfigError(message) from None
 
 
+def name_inverse_model(overrides: list[str], reg: plugins.Registry) -> list[str]:
+    """Options of the world's own inverse model work without naming it first.
+
+    ``inverse_model: world`` stands for the world's inverse model, but its fields are only known
+    once it is named: ``+world=humanoid inverse_model.reach=false`` becomes
+    ``+world=humanoid inverse_model=humanoid_pid inverse_model.reach=false``.
+    """
+    keys = [o.lstrip("+~").split("=", 1)[0] for o in overrides]
+    if "inverse_model" in keys or not any(k.startswith("inverse_model.") for k in keys):
+        return overrides
+    chosen = [o.split("=", 1)[1] for o in overrides if o.lstrip("+").startswith("world=")]
+    world = chosen[0] if chosen else None
+    if world is None or world not in reg.names("world"):
+        return overrides
+    default = reg.get("world", world).factory.default_inverse_model
+    first = next(i for i, k in enumerate(keys) if k.startswith("inverse_model."))
+    return [*overrides[:first], f"inverse_model={default}", *overrides[first:]]
+
+
 def check_overrides(overrides: list[str], reg: plugins.Registry) -> DictConfig:
     """Compose the jobs ``overrides`` describe and check them; return the first job's config.
 
@@ -187,6 +206,11 @@ def main(argv: list[str] | None = None) -> int:
     overrides = [a for a in argv if not a.startswith("-")]
     try:
         reg = app.registry(*app.plugin_options(overrides))
+        named = name_inverse_model(overrides, reg)
+        if named != overrides:
+            i = argv.index(overrides[0])
+            argv = [*argv[:i], *[a for a in argv[i:] if a.startswith("-")], *named]
+            overrides = named
         if not flags & _INFO_FLAGS:
             check_overrides(overrides, reg)
     except MirrorsimError as exc:

@@ -162,3 +162,10 @@ def test_yaml_presets_extend_a_plugins_config(circle, in_tmp):
     assert '"attention": "gwr"' in cfg
     with np.load(res.run_dir / "network.npz") as net:
         assert not net["frozen"].any()  # marsland's variant never freezes a node
+
+
+def test_options_of_the_worlds_own_inverse_model_need_no_naming(circle, in_tmp):
+    res = mirrorsim.run(["+world=circle", "inverse_model.gain=0.05", "attention.novelty=0.9"])
+    text = (res.run_dir / ".hydra" / "config.yaml").read_text()
+    assert "name: circle_reach" in text and "gain: 0.05" in text
+    assert res.metrics["inverse_model"] == "circle_reach"
