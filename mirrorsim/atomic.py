@@ -27,10 +27,10 @@ def write_json(path: Path, obj: Any) -> Path:
     return write_bytes(path, text.encode())
 
 
-def savez(path: Path, **arrays: np.ndarray) -> Path:
-    """``numpy.savez_compressed`` to ``path``, atomically."""
+def savez(path: Path, compress: bool = True, **arrays: np.ndarray) -> Path:
+    """``numpy.savez_compressed`` (or ``savez`` without ``compress``) to ``path``, atomically."""
     buffer = io.BytesIO()
-    np.savez_compressed(buffer, **arrays)
+    (np.savez_compressed if compress else np.savez)(buffer, **arrays)
     return write_bytes(path, buffer.getvalue())
 
 

@@ -497,9 +497,12 @@ class GrowWhenRequired:
         self._h[rows] = h
 
     def _tell_moved(self, rows: np.ndarray, w: np.ndarray, x: np.ndarray, rate: np.ndarray) -> None:
+        # ``w`` is this step's own copy of the moved rows (``take``), never written again: its rows
+        # can be handed out without copying.
         ids, listener = self._ids, self.listener
-        for i in np.flatnonzero(rate).tolist():
-            listener.node_updated(int(ids[rows[i]]), w[i].copy(), x, float(rate[i]))
+        for i, (row, r) in enumerate(zip(rows.tolist(), rate.tolist(), strict=True)):
+            if r:
+                listener.node_updated(ids.item(row), w[i], x, r)
 
     def _prune(self, sid: int, dead: list[int]) -> None:
         """The rest of rule 8: drop the winner's over-age edges, then nodes they left unwired."""

@@ -24,7 +24,7 @@ os.environ.setdefault("MUJOCO_GL", "disable")
 
 from dm_control import mjcf  # noqa: E402
 
-from mirrorsim.world import Controller, Observation, Phase, World  # noqa: E402
+from mirrorsim.world import Controller, Observation, Phase, SweepFigure, World  # noqa: E402
 
 from . import demonstrator, model, perception, score  # noqa: E402
 from .config import HumanoidConfig, as_config  # noqa: E402
@@ -42,6 +42,19 @@ class HumanoidWorld(World):
     default_inverse_model = "humanoid_pid"
     has_demonstrator_in_recall = True
     figure_names = {"network": "fig3a_network", "activation": "fig3b_activation"}
+    sweep_figures = {
+        "fig5_distance": SweepFigure(
+            "wrist_distance",
+            "right-wrist distance, imitator to demonstrator (cm)",
+            title="Fig 5: form of the movement against network size",
+            scale=100.0,
+        ),
+        "fig6_score": SweepFigure(
+            "scaled_score",
+            "score, imitator / demonstrator",
+            title="Fig 6: task success against network size",
+        ),
+    }
     #: The task phases :meth:`node_labels` tells apart, in the order of the task.
     PHASES = (
         "rest",

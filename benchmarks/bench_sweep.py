@@ -1,0 +1,118 @@
+"""A reduced paper sweep run two ways, side by side: naive live simulation vs the project's way.
+
+    python benchmarks/bench_sweep.py                      # fig5_6: 4 novelty values x 4 seeds
+    python benchmarks/bench_sweep.py --experiment fig9    # the B21 sweep instead
+    python benchmarks/bench_sweep.py --novelty 0.15,0.3 --seeds 2
+
+* **naive**: a plain loop over the jobs in one process; each job simulates the demonstration live
+  again (a fresh dataset folder per job, so nothing is reused), then learns and recalls.
+* **project**: ``mirrorsim -m +experiment=<name> ...`` as a user types it: the joblib launcher, one
+  job per core, the demonstration recorded once into the sweep folder and replayed by every job.
+
+Both give the same networks and measures (same seeds, same recording): the script checks it. It
+prints both wall times, their ratio, and the full sweep's wall time extrapolated from the project's
+mean job duration (per core) plus its fixed costs (start-up, the one recording).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+os.environ.setdefault("MUJOCO_GL", "disable")
+
+import mirrorsim  # noqa: E402
+
+FULL = {"fig5_6": ("humanoid", 22 * 50), "fig9": ("b21", 15 * 5)}
+DEFAULT_NOVELTY = {"fig5_6": "0.12,0.2,0.25,0.3", "fig9": "0.1,0.2,0.3,0.4"}
+COMPARED = ("nodes", "edges", "wrist_distance", "scaled_score", "energy", "energy_handcrafted")
+
+
+def naive(world: str, novelties: list[str], seeds: int, folder: Path) -> tuple[float, dict]:
+    results = {}
+    start = time.perf_counter()
+    for novelty in novelties:
+        for seed in range(seeds):
+            job = folder / f"n{novelty}-s{seed}"
+            res = mirrorsim.run(
+                [
+                    f"+world={world}",
+                    f"attention.novelty={novelty}",
+                    f"seed={seed}",
+                    "figures=false",
+                    f"datasets_dir={job / 'dataset'}",
+                ],
+                run_dir=job,
+            )
+            results[(float(novelty), seed)] = res.metrics
+    return time.perf_counter() - start, results
+
+
+def project(experiment: str, novelties: list[str], seeds: int, folder: Path):
+    mirrorsim_cli = Path(sys.executable).parent / "mirrorsim"
+    start = time.perf_counter()
+    subprocess.run(
+        [
+            str(mirrorsim_cli),
+            "-m",
+            f"+experiment={experiment}",
+            f"attention.novelty={','.join(novelties)}",
+            f"seed=range(0,{seeds})",
+        ],
+        cwd=folder,
+        check=True,
+        capture_output=True,
+        text=True,
+    )
+    wall = time.perf_counter() - start
+    (summary,) = folder.glob("runs/sweeps/*/summary.csv")
+    rows = list(csv.DictReader(summary.open()))
+    return wall, {(float(r["novelty"]), int(r["seed"])): r for r in rows}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--experiment", choices=sorted(FULL), default="fig5_6")
+    parser.add_argument("--novelty", help="comma-separated novelty values")
+    parser.add_argument("--seeds", type=int, default=4)
+    args = parser.parse_args(argv)
+    world, full_jobs = FULL[args.experiment]
+    novelties = (args.novelty or DEFAULT_NOVELTY[args.experiment]).split(",")
+    jobs = len(novelties) * args.seeds
+    cores = os.cpu_count() or 1
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        (tmp / "naive").mkdir()
+        (tmp / "project").mkdir()
+        t_naive, a = naive(world, novelties, args.seeds, tmp / "naive")
+        t_project, b = project(args.experiment, novelties, args.seeds, tmp / "project")
+    same = a.keys() == b.keys() and all(
+        abs(float(a[k][m]) - float(b[k][m])) <= 1e-9 * max(1.0, abs(float(a[k][m])))
+        for k in a
+        for m in COMPARED
+        if m in a[k]
+    )
+    per_job = sum(float(r["duration_s"]) for r in b.values()) / len(b)
+    fixed = max(t_project - jobs * per_job / cores, 0.0)
+    full = fixed + full_jobs * per_job / cores
+    print(
+        f"reduced {args.experiment}: {len(novelties)} novelty values x {args.seeds} seeds = "
+        f"{jobs} jobs of world {world}, {cores} cores"
+    )
+    print(f"  naive loop, live demonstration per job : {t_naive:8.1f} s")
+    print(f"  project (record once, replay, joblib)  : {t_project:8.1f} s")
+    print(f"  ratio naive / project                  : {t_naive / t_project:8.2f}x  (target >= 5x)")
+    print(f"  same networks and measures             : {'yes' if same else 'NO'}")
+    print(f"  project job: {per_job:.2f} s each, fixed costs {fixed:.1f} s")
+    print(f"  full {args.experiment} ({full_jobs} jobs) extrapolated: {full / 60:.1f} min wall")
+    return 0 if same else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
