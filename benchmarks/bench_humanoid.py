@@ -7,6 +7,9 @@ boundary conditions; and the whole per-step loop a recall runs: observe, demonst
 trace) beside raw ``mujoco.mj_step`` on the same compiled model, best of ``--repeats``, and their
 ratio (target: step() >= 0.5 x raw).
 
+Learning: steps per second of the learning phase replaying a recorded demonstration (perception
+scaling + noise, then the mirror system's learn step: GWR and motor schemas), as a run does it.
+
 Tracking: a step of the 11 postural targets from the start posture (the demonstrator's joints,
 imitator mirrored); per joint the overshoot, the 2 % settling time and the error left after 1 s.
 """
@@ -146,6 +149,33 @@ def tracking(world: HumanoidWorld) -> None:
         print(f"  {name:<13} {STEP[j]:5.2f} {over:9.1f}% {settle:9.3f}s {abs(err[-1, j]):10.1e}")
 
 
+def bench_learning(world: HumanoidWorld, episodes: int = 4) -> None:
+    """Replay ``episodes`` recorded demonstration episodes into a fresh mirror system."""
+    from _mirrorsim_plugins.perception import MinMaxConfig, MinMaxPerception
+    from _mirrorsim_plugins.schemas import SingleTarget
+
+    from mirrorsim.gwr import GrowWhenRequired
+    from mirrorsim.mirror import MirrorSystem
+    from mirrorsim.testing import rollout
+
+    steps = world.config.learn.steps
+    stimuli = np.concatenate(
+        [rollout(world, "record", steps, seed=e, trace=False)["stimulus"] for e in range(episodes)]
+    )
+    perception = MinMaxPerception(MinMaxConfig(name="minmax"), dim=world.stimulus_dim)
+    start = time.perf_counter()
+    perception.fit(stimuli)
+    x = perception(stimuli, np.random.default_rng(0))
+    mirror = MirrorSystem(GrowWhenRequired(dim=world.stimulus_dim), SingleTarget())
+    for xi in x:
+        mirror.learn(xi)
+    elapsed = time.perf_counter() - start
+    print(
+        f"learning from a replayed dataset: {len(x) / elapsed:9.0f} steps/s "
+        f"{elapsed / len(x) * 1e6:6.1f} us/step ({len(x)} steps, {len(mirror.attention)} nodes)"
+    )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=21000)
@@ -181,6 +211,7 @@ def main() -> None:
             if rows.index((scene, what, elapsed, raw)) in (1, 3):
                 line += " (target >= 0.5)"
         print(line)
+    bench_learning(world)
     tracking(world)
     world.close()
 

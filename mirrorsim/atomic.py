@@ -41,10 +41,21 @@ def save_figure(path: Path, figure: Any, **kwargs: Any) -> Path:
     return _write(path, lambda f: figure.savefig(f, **kwargs))
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+#: mkstemp makes its file private (0600); a result file gets the usual permissions instead.
+_MODE = 0o666 & ~_umask()
+
+
 def _write(path: Path, fill: Callable[[Any], Any]) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
+        os.fchmod(fd, _MODE)
         with os.fdopen(fd, "wb") as f:
             fill(f)
             f.flush()

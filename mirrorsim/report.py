@@ -165,6 +165,8 @@ def sweep_figure(path: Path, rows: Sequence[dict[str, Any]], spec: SweepFigure, 
             ax.axhspan(m - h, m + h, color=f"C{k}", alpha=0.15, lw=0)
     ax.set_xlabel("network size (nodes)")
     ax.set_ylabel(spec.label)
+    if spec.from_zero:
+        ax.set_ylim(bottom=0)
     ax.set_title(f"{spec.title}\n{note}" if spec.title else note, fontsize=10)
     ax.legend(fontsize=8, loc="best")
     ax.grid(alpha=0.3)

@@ -54,6 +54,7 @@ class SweepFigure:
         references: measures drawn as horizontal reference levels (e.g. the baselines' energy),
             each ``(metrics key, legend label)``.
         scale: factor applied to the measure and references before plotting (e.g. 100 for m->cm).
+        from_zero: start the y axis at 0, so that small differences are not read as large ones.
     """
 
     measure: str
@@ -61,6 +62,7 @@ class SweepFigure:
     title: str = ""
     references: tuple[tuple[str, str], ...] = ()
     scale: float = 1.0
+    from_zero: bool = False
 
 
 #: A controller turns an observation into a motor command for one body. The command's type is

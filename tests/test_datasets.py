@@ -88,3 +88,12 @@ def test_load_or_record_replaces_a_corrupt_cache(tmp_path):
 def test_no_temporary_files_are_left_behind(tmp_path):
     datasets.save(tmp_path / "r.npz", _recording())
     assert [p.name for p in tmp_path.iterdir()] == ["r.npz"]
+
+
+def test_written_files_get_the_usual_permissions(tmp_path):
+    import os
+
+    path = datasets.save(tmp_path / "r.npz", _recording())
+    mask = os.umask(0)
+    os.umask(mask)
+    assert path.stat().st_mode & 0o777 == 0o666 & ~mask

@@ -61,6 +61,7 @@ class B21World(World):
                 ("energy_handcrafted", "hand-crafted wall follower"),
                 ("energy_random", "random wandering"),
             ),
+            from_zero=True,
         )
     }
 

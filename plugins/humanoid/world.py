@@ -48,6 +48,7 @@ class HumanoidWorld(World):
             "right-wrist distance, imitator to demonstrator (cm)",
             title="Fig 5: form of the movement against network size",
             scale=100.0,
+            from_zero=True,
         ),
         "fig6_score": SweepFigure(
             "scaled_score",
