@@ -66,16 +66,18 @@ class NodeListener(Protocol):
 class SchemaUpdate(Protocol):
     """Creates and updates the motor schema hard-wired to each node.
 
-    A schema is any object; ``target(schema, step)`` returns the motor target it holds, as a vector
-    in the attention network's space. ``step`` counts the consecutive steps the same node has won,
-    so sequence schemas can play their targets in order.
+    A schema is any object; ``target(schema, step, weight)`` returns the motor target it holds, as a
+    vector in the attention network's space. ``weight`` is its node's current vector; ``step``
+    counts the consecutive steps the same node has won, so sequence schemas can play their targets
+    in order. A schema update whose target *is* the node vector sets ``follows_node = True``: its
+    schemas then need no ``update`` call when their node moves (they read the node instead).
     """
 
     def create(self, weight: np.ndarray, x: np.ndarray) -> Any: ...
 
     def update(self, schema: Any, weight: np.ndarray, x: np.ndarray, rate: float) -> Any: ...
 
-    def target(self, schema: Any, step: int) -> np.ndarray: ...
+    def target(self, schema: Any, step: int, weight: np.ndarray) -> np.ndarray: ...
 
 
 @runtime_checkable

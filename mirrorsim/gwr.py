@@ -247,6 +247,7 @@ class GrowWhenRequired:
             raise ConfigError(f"forget_rate must lie in (0, 1]; got {forget_rate!r}.")
         self._seed = None if seed is None else _integer("seed", seed, minimum=0)
         self._capacity = _integer("capacity", capacity, minimum=2)
+        self._tell_updates = False
         self.listener = listener
 
         self._marom = variant == "marom"
@@ -261,6 +262,17 @@ class GrowWhenRequired:
         # Undirected graph by node id: id -> {neighbour id: age}; both directions hold the age.
         self._adj: dict[int, dict[int, int]] = {}
         self._index_of = np.full(self._capacity, -1, dtype=np.intp)  # id -> row, -1 once removed
+
+    @property
+    def listener(self) -> Any:
+        """Told of every node added, moved or removed (``None``: nobody)."""
+        return self._listener
+
+    @listener.setter
+    def listener(self, value: Any) -> None:
+        self._listener = value
+        # A listener may say it needs no node_updated events (schemas that read their node).
+        self._tell_updates = value is not None and getattr(value, "wants_updates", True)
 
     @property
     def novelty(self) -> float:
@@ -490,7 +502,7 @@ class GrowWhenRequired:
             w += rate[:, None] * (x - w)
             self._w[rows] = w
             self._half_sq[rows] = 0.5 * _row_dot(w, w)
-            if self.listener is not None:
+            if self._tell_updates:
                 self._tell_moved(rows, w, x, rate)
         h *= hab_a
         h += hab_b

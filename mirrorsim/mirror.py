@@ -45,6 +45,11 @@ class MirrorSystem:
         self._on_added, self._on_updated, self._on_removed = on_added, on_updated, on_removed
         self._last_winner = -1
         self._run_length = 0
+        #: Whether node_updated events are needed at all: not when schemas read their node's vector
+        #: and nobody observes updates (the network then skips telling; the learning hot path).
+        self.wants_updates = on_updated is not None or not getattr(
+            schema_update, "follows_node", False
+        )
         attention.listener = self
         # A network handed over with nodes already in it gets a schema per existing node.
         for node_id, weight in zip(attention.node_ids, attention.weights, strict=True):
@@ -86,11 +91,18 @@ class MirrorSystem:
         else:
             self._last_winner, self._run_length = winner, 0
         schema = self.schemas[int(self.attention.node_ids[winner])]
-        return winner, self.schema_update.target(schema, self._run_length)
+        weight = self.attention.weights[winner]
+        return winner, self.schema_update.target(schema, self._run_length, weight)
 
     def targets(self) -> np.ndarray:
         """Every node's first target, in node order (for saving next to the weights)."""
         ids = self.attention.node_ids
         if len(ids) == 0:
             return np.zeros((0, self.attention.weights.shape[1]))
-        return np.stack([self.schema_update.target(self.schemas[int(i)], 0) for i in ids])
+        weights = self.attention.weights
+        return np.stack(
+            [
+                self.schema_update.target(self.schemas[int(i)], 0, w)
+                for i, w in zip(ids, weights, strict=True)
+            ]
+        )

@@ -207,7 +207,7 @@ def check_schema_update(schema_update: Any, dim: int, seed: int = 0) -> None:
     for _ in range(20):
         schema = schema_update.update(schema, w, rng.uniform(size=dim), 0.1)
     for step in (0, 1, 100):
-        t = np.asarray(schema_update.target(schema, step))
+        t = np.asarray(schema_update.target(schema, step, w))
         _require(t.shape == (dim,), f"schema target has shape {t.shape}, expected ({dim},)")
         _require(bool(np.isfinite(t).all()), "schema target holds NaN or inf")
 

@@ -11,22 +11,24 @@ from mirrorsim.config import ComponentConfig, require
 
 
 class SingleTarget:
-    """One representative target per node, updated exactly as its node is (paper, section 2.1).
+    """One representative target per node: the node vector itself (paper, section 2.1).
 
-    The schema starts as the node vector and moves towards each stimulus its node moves towards, at
-    the node's own rate, so it stays the node vector: the paper found that sufficient for both
-    tasks.
+    The paper found a single target sufficient for both tasks, and "such a representative is
+    already available in the system through the SOFM node vector". So the schema keeps no copy of
+    its own that would have to be moved in step with its node: it is created and deleted with the
+    node, and its target is always the node's current vector (``follows_node``).
     """
 
-    def create(self, weight: np.ndarray, x: np.ndarray) -> np.ndarray:
-        return weight.copy()
+    follows_node = True
 
-    def update(self, schema: np.ndarray, weight: np.ndarray, x: np.ndarray, rate: float):
-        schema += rate * (x - schema)
-        return schema
+    def create(self, weight: np.ndarray, x: np.ndarray) -> None:
+        return None
 
-    def target(self, schema: np.ndarray, step: int) -> np.ndarray:
-        return schema
+    def update(self, schema: None, weight: np.ndarray, x: np.ndarray, rate: float) -> None:
+        return None  # nothing to move: the target is read from the node
+
+    def target(self, schema: None, step: int, weight: np.ndarray) -> np.ndarray:
+        return weight
 
 
 @dataclass
@@ -75,7 +77,7 @@ class SequenceTargets:
             schema[nearest] += rate * (x - schema[nearest])
         return schema
 
-    def target(self, schema: list[np.ndarray], step: int) -> np.ndarray:
+    def target(self, schema: list[np.ndarray], step: int, weight: np.ndarray) -> np.ndarray:
         return schema[min(step // self.config.hold, len(schema) - 1)]
 
 

@@ -65,7 +65,7 @@ def test_sequence_schema_plays_its_targets_in_order():
     schema = seq.create(np.zeros(1), np.zeros(1))
     for x in (1.0, 2.0):  # each far from the last target: appended while there is room
         schema = seq.update(schema, np.zeros(1), np.array([x]), 0.1)
-    played = [float(seq.target(schema, s)[0]) for s in range(8)]
+    played = [float(seq.target(schema, s, np.zeros(1))[0]) for s in range(8)]
     assert played == [0.0, 0.0, 1.0, 1.0, 2.0, 2.0, 2.0, 2.0]
     assert len(schema) == 3
     # a full schema refines its nearest target instead of growing
