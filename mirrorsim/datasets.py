@@ -80,7 +80,7 @@ def save(path: Path, recording: Recording) -> Path:
     header = dict(recording.meta, format=FORMAT, version=VERSION, sha256=recording.checksum())
     return atomic.savez(
         path,
-        compress=False,  # read by every job of a sweep: a plain copy loads ~10x faster than inflating
+        compress=False,  # every job of a sweep reads it: a plain copy loads faster than inflating
         stimuli=recording.stimuli,
         in_context=recording.in_context,
         episode=recording.episode,
