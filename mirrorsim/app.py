@@ -264,13 +264,16 @@ def default_run_dir(world: str) -> Path:
     return Path("runs") / world / f"{stamp}-{os.getpid()}"
 
 
-def compose(overrides: list[str]) -> DictConfig:
-    """The config ``overrides`` select, composed with Hydra's compose API."""
+def compose(overrides: list[str], hydra: bool = False) -> DictConfig:
+    """The config ``overrides`` select, composed with Hydra's compose API (``hydra``: with the
+    ``hydra`` node, e.g. to read an experiment's sweep)."""
     from hydra import compose as hydra_compose
     from hydra import initialize_config_dir
 
     with initialize_config_dir(config_dir=str(conf_dir()), version_base=None):
-        return hydra_compose(config_name="config", overrides=list(overrides))
+        return hydra_compose(
+            config_name="config", overrides=list(overrides), return_hydra_config=hydra
+        )
 
 
 def run(overrides: list[str], run_dir: Path | None = None) -> RunResult:

@@ -83,12 +83,12 @@ def _jobs_to_check(overrides: list[str], reg: plugins.Registry) -> list[list[str
     return jobs
 
 
-def _compose(job: list[str]) -> DictConfig:
+def _compose(job: list[str], hydra: bool = False) -> DictConfig:
     from hydra.errors import HydraException
     from omegaconf.errors import OmegaConfBaseException
 
     try:
-        return app.compose(job)
+        return app.compose(job, hydra=hydra)
     except (HydraException, OmegaConfBaseException) as exc:
         cause = exc.__cause__
         message = _first_line(exc)
@@ -121,13 +121,25 @@ def name_inverse_model(overrides: list[str], reg: plugins.Registry) -> list[str]
     return [*overrides[:first], f"inverse_model={default}", *overrides[first:]]
 
 
+def _with_sweeper_params(overrides: list[str]) -> list[str]:
+    """The command line plus the sweep an experiment config declares (``hydra.sweeper.params``);
+    the command line wins for a key both name, as in Hydra's basic sweeper."""
+    try:
+        params = _compose(overrides, hydra=True).hydra.sweeper.get("params") or {}
+    except (ConfigError, AttributeError):
+        return overrides  # the plain compose below reports what is wrong
+    given = {o.lstrip("+~").split("=", 1)[0] for o in overrides}
+    return [*overrides, *(f"{k}={v}" for k, v in params.items() if k not in given)]
+
+
 def check_overrides(overrides: list[str], reg: plugins.Registry) -> DictConfig:
     """Compose the jobs ``overrides`` describe and check them; return the first job's config.
 
     Raises:
         ConfigError: one sentence that says which value is wrong.
     """
-    jobs = _jobs_to_check([o for o in overrides if o not in ("-m", "--multirun")], reg)
+    given = [o for o in overrides if o not in ("-m", "--multirun")]
+    jobs = _jobs_to_check(_with_sweeper_params(given), reg)
     configs = [_compose(job) for job in jobs]
     for cfg in configs:
         if cfg.get("world") is None:
@@ -174,9 +186,26 @@ def _task(cfg: DictConfig) -> dict:
     return m
 
 
+def _check_first_job_only(self, batch) -> None:
+    """Stand-in for Hydra's ``Sweeper.validate_batch_is_legal``.
+
+    Hydra composes every job of a batch in the launching process before any job starts: for the
+    1100 jobs of fig5_6 that is a minute with both cores idle. :func:`check_overrides` has already
+    composed and checked one job per distinct swept value (command line and experiment alike), and
+    every job composes its own config again where it runs, so one job per batch is enough here.
+    """
+    if batch:
+        self.config_loader_for_check().load_sweep_config(
+            master_config=self.config, sweep_overrides=list(batch[0])
+        )
+
+
 def _hydra_main():
     import hydra
+    from hydra.plugins.sweeper import Sweeper
 
+    Sweeper.config_loader_for_check = lambda self: self.hydra_context.config_loader
+    Sweeper.validate_batch_is_legal = _check_first_job_only
     return hydra.main(config_path=str(app.conf_dir()), config_name="config", version_base=None)(
         _task
     )

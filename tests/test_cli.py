@@ -45,6 +45,8 @@ def test_no_world_names_the_worlds(in_tmp, plugin_dir):
         (["+world=circle", "seed=abc"], "seed"),
         (["+world=circle", "no_such_option=1"], "no_such_option"),
         (["-m", "+world=circle", "attention.novelty=0.5,1.5"], "attention.novelty"),
+        # an experiment's own sweep is checked value by value before anything is launched
+        (["-m", "+experiment=fig9", 'hydra.sweeper.params.seed="0,abc"'], "seed"),
     ],
 )
 def test_bad_input_is_one_line_and_nonzero(in_tmp, plugin_dir, args, expected):
