@@ -195,7 +195,7 @@ def _check_first_job_only(self, batch) -> None:
     every job composes its own config again where it runs, so one job per batch is enough here.
     """
     if batch:
-        self.config_loader_for_check().load_sweep_config(
+        self.hydra_context.config_loader.load_sweep_config(
             master_config=self.config, sweep_overrides=list(batch[0])
         )
 
@@ -204,7 +204,6 @@ def _hydra_main():
     import hydra
     from hydra.plugins.sweeper import Sweeper
 
-    Sweeper.config_loader_for_check = lambda self: self.hydra_context.config_loader
     Sweeper.validate_batch_is_legal = _check_first_job_only
     return hydra.main(config_path=str(app.conf_dir()), config_name="config", version_base=None)(
         _task
