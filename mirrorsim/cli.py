@@ -20,7 +20,6 @@ from mirrorsim.progress import on_terminal
 
 #: Hydra flags after which nothing is run, so nothing needs checking.
 _INFO_FLAGS = {"--help", "-h", "--hydra-help", "--info", "-i", "--cfg", "-c", "--shell-completion"}
-_CHOICE_GROUPS = ("world", "attention", "schema", "perception", "inverse_model", "experiment")
 
 
 def _fail(message: str) -> int:
@@ -53,7 +52,11 @@ def _check_choice(key: str, value: str, reg: plugins.Registry) -> None:
 
 
 def _jobs_to_check(overrides: list[str], reg: plugins.Registry) -> list[list[str]]:
-    """The first job of a sweep, plus one job per other value of each swept key."""
+    """The first job of a sweep, plus one job per other value of each swept key.
+
+    Every value given to a component group (``attention=...``, swept or not) is checked to name a
+    registered component or a preset on the way, so a typo is named with the choices.
+    """
     from hydra.core.override_parser.overrides_parser import OverridesParser
     from hydra.errors import OverrideParseException
 
@@ -76,10 +79,9 @@ def _jobs_to_check(overrides: list[str], reg: plugins.Registry) -> list[list[str
             job[i] = f"{parsed[i].get_key_element()}={value}"
             jobs.append(job)
     for i, ov in enumerate(parsed):
-        key = ov.get_key_element()
-        for value in sweeps.get(i, [ov.value() if isinstance(ov.value(), str) else None]):
+        for value in sweeps.get(i, [ov.value()]):
             if isinstance(value, str):
-                _check_choice(key, value, reg)
+                _check_choice(ov.get_key_element(), value, reg)
     return jobs
 
 
