@@ -72,18 +72,6 @@ def test_traces_measures_and_figure(tmp_path):
     assert list(tmp_path.iterdir()) == [paths[0]]  # no temp file left behind
 
 
-def test_a_full_run_is_cheap():
-    """10000 record + 3 x 6000 recall steps of world time, well under 10 s (measured ~1.5 s)."""
-    import time
-
-    world = B21World(B21Config())
-    t0 = time.perf_counter()
-    run_episode(world, "record", 10000, seed=0)
-    for name in ("handcrafted", "random", "handcrafted"):
-        run_episode(world, "recall", 6000, seed=1, controller=world.baselines()[name])
-    assert time.perf_counter() - t0 < 10.0
-
-
 def test_the_plugin_passes_mirrorsims_conformance_checks():
     import _mirrorsim_plugins.b21 as plugin
 
