@@ -15,9 +15,32 @@ from mirrorsim.errors import ConfigError
 
 
 def require(condition: bool, option: str, message: str) -> None:
-    """Raise :class:`ConfigError` ``"<option> <message>"`` unless ``condition`` holds."""
+    """Raise :class:`ConfigError` ``"<option> <message>"`` unless ``condition`` holds.
+
+    ``option`` is the field's own name: the engine adds the path to it (``world.learn.steps``).
+    """
     if not condition:
         raise ConfigError(f"{option} {message}")
+
+
+def require_positive(config: Any, *names: str) -> None:
+    """Each named field of ``config`` must be > 0."""
+    for name in names:
+        value = getattr(config, name)
+        require(value > 0, name, f"must be positive, got {value}")
+
+
+def require_at_least(config: Any, low: float, *names: str) -> None:
+    """Each named field of ``config`` must be >= ``low``."""
+    for name in names:
+        value = getattr(config, name)
+        require(value >= low, name, f"must be at least {low}, got {value}")
+
+
+def require_choice(config: Any, name: str, choices: tuple[str, ...]) -> None:
+    """The named field of ``config`` must be one of ``choices``."""
+    value = getattr(config, name)
+    require(value in choices, name, f"must be one of {', '.join(choices)}, got {value!r}")
 
 
 @dataclass

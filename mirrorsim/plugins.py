@@ -161,6 +161,8 @@ def prefix_option(kind: str, message: str, config: type) -> str:
     """``"novelty must be ..."`` -> ``"attention.novelty must be ..."`` when it names a field."""
     first = message.split(" ", 1)[0]
     fields = getattr(config, "__dataclass_fields__", {})
+    if first.startswith(f"{kind}."):
+        return message  # already a full path
     if first.split(".", 1)[0] in fields:
         return f"{kind}.{message}"
     return f"{kind}: {message}"
@@ -181,7 +183,7 @@ def to_config_object(kind: str, schema: type, node: Any) -> Any:
             raise ConfigError(f"{kind}: {str(exc).splitlines()[0]}") from None
         where = _failing_child(merged) if merged is not None else ""
         message = str(cause)
-        if where and not message.startswith(where.rsplit(".", 1)[-1] + "."):
+        if where and not message.startswith((f"{where}.", f"{kind}.")):
             message = f"{where}.{message}"  # a nested dataclass's check knows only its own field
         raise ConfigError(prefix_option(kind, message, schema)) from None
 

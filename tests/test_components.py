@@ -52,3 +52,25 @@ def test_minmax_refuses_bad_stimuli(stimulus, match):
     p = MinMaxPerception(MinMaxConfig(name="minmax"), dim=2)
     with pytest.raises(StimulusError, match=match):
         p(np.array(stimulus), np.random.default_rng(0))
+
+
+def test_shared_range_checks_name_the_field():
+    from dataclasses import dataclass
+
+    from mirrorsim.config import require_at_least, require_choice, require_positive
+    from mirrorsim.errors import ConfigError
+
+    @dataclass
+    class C:
+        a: float = 1.0
+        b: int = 3
+        mode: str = "x"
+
+    require_positive(C(), "a")
+    require_at_least(C(), 3, "b")
+    with pytest.raises(ConfigError, match="^a must be positive, got -1"):
+        require_positive(C(a=-1), "a")
+    with pytest.raises(ConfigError, match="^b must be at least 4, got 3"):
+        require_at_least(C(), 4, "b")
+    with pytest.raises(ConfigError, match="^mode must be one of x, y, got 'z'"):
+        require_choice(C(mode="z"), "mode", ("x", "y"))

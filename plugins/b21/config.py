@@ -9,7 +9,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from mirrorsim.config import ComponentConfig, PhaseLengths, WorldConfig, require
+from mirrorsim.config import (
+    ComponentConfig,
+    PhaseLengths,
+    WorldConfig,
+    require,
+    require_at_least,
+    require_choice,
+    require_positive,
+)
 
 #: The sonar models: ``analytic`` intersects each ray with the four walls of the empty square arena
 #: in closed form (about 3x faster); ``raycast`` asks pymunk (``Space.segment_query_first``), so it
@@ -126,15 +134,8 @@ class B21Config(WorldConfig):
     wander_max_steps: int = 15
 
     def __post_init__(self) -> None:
-        def positive(name: str) -> None:
-            value = getattr(self, name)
-            require(value > 0, name, f"must be positive, got {value}")
-
-        def at_least(name: str, low: float) -> None:
-            value = getattr(self, name)
-            require(value >= low, name, f"must be at least {low}, got {value}")
-
-        for name in (
+        require_positive(
+            self,
             "arena_size",
             "robot_radius",
             "human_radius",
@@ -147,23 +148,23 @@ class B21Config(WorldConfig):
             "human_speed",
             "human_turn_rate_deg",
             "avoid_distance",
-        ):
-            positive(name)
-        for name in ("turn_forward_speed", "sonar_noise", "avoidance_penalty", "energy_band_min"):
-            at_least(name, 0)
-        for name in ("interrupt_turn_steps", "interrupt_forward_steps"):
-            at_least(name, 0)
-        for name in ("human_change_min_steps", "wander_min_steps"):
-            at_least(name, 1)
-        at_least("sonar_count", 8)
+        )
+        require_at_least(
+            self,
+            0,
+            "turn_forward_speed",
+            "sonar_noise",
+            "avoidance_penalty",
+            "energy_band_min",
+            "interrupt_turn_steps",
+            "interrupt_forward_steps",
+        )
+        require_at_least(self, 1, "human_change_min_steps", "wander_min_steps")
+        require_at_least(self, 8, "sonar_count")
         require(
             self.sonar_count <= 360, "sonar_count", f"must be at most 360, got {self.sonar_count}"
         )
-        require(
-            self.sonar_model in SONAR_MODELS,
-            "sonar_model",
-            f"must be one of {', '.join(SONAR_MODELS)}, got {self.sonar_model!r}",
-        )
+        require_choice(self, "sonar_model", SONAR_MODELS)
         require(
             self.arena_size > 4 * (self.robot_radius + self.wall_distance),
             "arena_size",
