@@ -306,6 +306,7 @@ class GrowWhenRequired:
             h[:n] = self._h[:n]
             ids[:n] = self._ids[:n]
         self._w, self._half_sq, self._h, self._ids = w, half_sq, h, ids
+        self._views(n)
         # Per-slot constants of one adaptation step: slot 0 is the winner, the rest neighbours.
         # Habituation h + (alpha*(h0 - h) - 1)/tau is applied as h * hab_a + hab_b.
         k = capacity + 1
@@ -422,11 +423,16 @@ class GrowWhenRequired:
         table = np.array(rows, dtype=np.int64).reshape(-1, 3)
         return table[:, :2].copy(), table[:, 2].copy()
 
+    def _views(self, n: int) -> None:
+        """Views of the live rows, for the winner search (slicing every step costs as much as a
+        small multiply); refreshed whenever the node count or the storage changes."""
+        self._w_live = self._w[:n]
+        self._half_sq_live = self._half_sq[:n]
+
     # -- one step ---------------------------------------------------------------------------------
     def _step(self, x: np.ndarray, xx: float) -> int:
         """Rules 1-8 for a network of at least two nodes."""
-        n = self._n
-        score = self._half_sq[:n] - self._w[:n].dot(x)  # as _scores, inlined: this is the hot path
+        score = self._half_sq_live - self._w_live.dot(x)  # as _scores, inlined: the hot path
         s = int(score.argmin())
         score_s = score.item(s)
         score[s] = math.inf  # (a fresh array) so the next argmin is the second best
@@ -554,6 +560,7 @@ class GrowWhenRequired:
         self._index_of[node_id] = n
         self._adj[node_id] = {}
         self._n = n + 1
+        self._views(n + 1)
         if self.listener is not None:
             self.listener.node_added(node_id, self._w[n].copy(), x)
         return n
@@ -569,6 +576,7 @@ class GrowWhenRequired:
         self._index_of[node_ids] = -1
         self._index_of[self._ids[:m]] = np.arange(m)
         self._n = m
+        self._views(m)
         for node_id in node_ids:
             del self._adj[node_id]
         if self.listener is not None:
@@ -664,6 +672,7 @@ class GrowWhenRequired:
         net._ids[:n] = ids
         net._index_of[ids] = np.arange(n)
         net._n, net._next_id, net._steps = n, next_id, steps
+        net._views(n)
         net._adj = {int(i): {} for i in ids}
         for (i, j), age in zip(edges.tolist(), ages.tolist(), strict=True):
             a, b = int(ids[i]), int(ids[j])
