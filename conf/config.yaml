@@ -27,6 +27,7 @@ hydra:
     dir: runs/sweeps/${mirrorsim_sweep:}
     subdir: ${hydra.job.override_dirname}
   job:
+    name: mirrorsim
     chdir: false
     config:
       override_dirname:
@@ -34,3 +35,14 @@ hydra:
   callbacks:
     report:
       _target_: mirrorsim.report.ReportCallback
+  help:
+    header: |-
+      mirrorsim: a mirror system that learns perception-action structures by watching a
+      demonstrator (Marom, Maistros & Hayes 2002). Choose a world with +world=<name>:
+
+        mirrorsim +world=b21 attention.novelty=0.3      one run: record, learn, recall
+        mirrorsim -m +experiment=fig9                   a paper sweep, with its figures
+        mirrorsim-plugins                               the plug-ins loaded, and from where
+
+    footer: |-
+      Runs write into ./runs/. More: the README, and `mirrorsim +world=b21 --cfg job`.
