@@ -51,8 +51,11 @@ def _check_choice(key: str, value: str, reg: plugins.Registry) -> None:
         raise ConfigError(f"unknown {group} {value!r}; available: {choices}")
 
 
-def _jobs_to_check(overrides: list[str], reg: plugins.Registry) -> list[list[str]]:
-    """The first job of a sweep, plus one job per other value of each swept key.
+def _sweep_plan(
+    overrides: list[str], reg: plugins.Registry
+) -> tuple[list[str], list[tuple[int, str, list[str]]]]:
+    """The first job of a sweep, and for each other value of each swept key ``(index, value,
+    that job's overrides)``.
 
     Every value given to a component group (``attention=...``, swept or not) is checked to name a
     registered component or a preset on the way, so a typo is named with the choices.
@@ -72,17 +75,33 @@ def _jobs_to_check(overrides: list[str], reg: plugins.Registry) -> list[list[str
         f"{ov.get_key_element()}={sweeps[i][0]}" if i in sweeps else overrides[i]
         for i, ov in enumerate(parsed)
     ]
-    jobs = [first]
+    others = []
     for i, values in sweeps.items():
         for value in values[1:]:
             job = list(first)
             job[i] = f"{parsed[i].get_key_element()}={value}"
-            jobs.append(job)
+            others.append((i, value, job))
     for i, ov in enumerate(parsed):
         for value in sweeps.get(i, [ov.value()]):
             if isinstance(value, str):
                 _check_choice(ov.get_key_element(), value, reg)
-    return jobs
+    return first, others
+
+
+def _set_value(cfg: DictConfig, override: str) -> DictConfig:
+    """``cfg`` with one plain ``key=value`` override applied; the typed nodes check the value."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+    from omegaconf import OmegaConf
+    from omegaconf.errors import OmegaConfBaseException
+
+    ov = OverridesParser.create().parse_override(override)
+    changed = cfg.copy()
+    try:
+        OmegaConf.update(changed, ov.key_or_group, ov.value(), merge=True)
+    except OmegaConfBaseException as exc:
+        key = getattr(exc, "full_key", None) or ov.key_or_group
+        raise ConfigError(f"{key}: {_first_line(exc)}") from None
+    return changed
 
 
 def _compose(job: list[str], hydra: bool = False) -> DictConfig:
@@ -141,13 +160,24 @@ def check_overrides(overrides: list[str], reg: plugins.Registry) -> DictConfig:
         ConfigError: one sentence that says which value is wrong.
     """
     given = [o for o in overrides if o not in ("-m", "--multirun")]
-    jobs = _jobs_to_check(_with_sweeper_params(given), reg)
-    configs = [_compose(job) for job in jobs]
-    for cfg in configs:
+    first_job, others = _sweep_plan(_with_sweeper_params(given), reg)
+    first = _compose(first_job)
+    for cfg in _variations(first, others):
         if cfg.get("world") is None:
             raise ConfigError(app.no_world_message(reg))
         check_config(cfg, reg)
-    return configs[0]
+    return first
+
+
+def _variations(first: DictConfig, others: list[tuple[int, str, list[str]]]):
+    """The first job's config, then one per other swept value: a plain value is set on a copy of
+    the first config (typed nodes check it, in microseconds); a group choice, an addition or a
+    deletion is composed afresh (Hydra takes ~0.1 s a compose, and fig5_6 sweeps 72 values)."""
+    yield first
+    for i, _value, job in others:
+        key = job[i].split("=", 1)[0]
+        plain = "." in key and not key.startswith(("+", "~", "hydra"))
+        yield _set_value(first, job[i]) if plain or key in ("seed", "figures") else _compose(job)
 
 
 def check_config(cfg: DictConfig, reg: plugins.Registry) -> None:
