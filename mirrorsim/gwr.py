@@ -432,7 +432,7 @@ class GrowWhenRequired:
     # -- one step ---------------------------------------------------------------------------------
     def _step(self, x: np.ndarray, xx: float) -> int:
         """Rules 1-8 for a network of at least two nodes."""
-        score = self._half_sq_live - self._w_live.dot(x)  # as _scores, inlined: the hot path
+        score = self._half_sq_live - self._w_live.dot(x)  # _scores, inlined: the hot path
         s = int(score.argmin())
         score_s = score.item(s)
         score[s] = math.inf  # (a fresh array) so the next argmin is the second best
@@ -444,8 +444,7 @@ class GrowWhenRequired:
 
     def _scores(self, x: np.ndarray) -> np.ndarray:
         """``0.5 * (||x - w_i||^2 - ||x||^2)`` for every live node: one matrix-vector product."""
-        n = self._n
-        return self._half_sq[:n] - self._w[:n].dot(x)
+        return self._half_sq_live - self._w_live.dot(x)
 
     def _insert(self, s: int, t: int, x: np.ndarray) -> int:
         """Rule 4: a node halfway between the winner and the input, wired to winner and second."""
