@@ -103,3 +103,29 @@ def test_summary_has_one_row_per_run_with_every_scalar():
     header, line = text.strip().splitlines()
     assert header == "world,novelty,seed,nodes,edges,energy"
     assert json.dumps(line) and line == "w,0.2,1,3,2,5.0"
+
+
+def test_each_world_gets_its_paper_figures(tmp_path):
+    rng = np.random.default_rng(0)
+    fake = {
+        "humanoid": {"wrist_distance": 0.05, "scaled_score": 0.9},
+        "b21": {"energy": 4000.0, "energy_handcrafted": 5000.0, "energy_random": 250.0},
+    }
+    for world, measures in fake.items():
+        for i in range(6):
+            run = tmp_path / world / f"job{i}"
+            run.mkdir(parents=True)
+            m = {k: v * rng.uniform(0.8, 1.2) for k, v in measures.items()}
+            m.update(
+                world=world,
+                novelty=0.1 * (i % 3 + 1),
+                seed=i,
+                nodes=5 + 10 * (i % 3),
+                edges=4,
+                complete=True,
+            )
+            (run / "metrics.json").write_text(json.dumps(m))
+    written = {p.name for p in report.make_report(tmp_path / "humanoid", quiet=True).written}
+    assert written == {"summary.csv", "fig5_distance.png", "fig6_score.png"}
+    written = {p.name for p in report.make_report(tmp_path / "b21", quiet=True).written}
+    assert written == {"summary.csv", "fig9_energy.png"}
