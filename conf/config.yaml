@@ -21,7 +21,8 @@ plugins:
 
 hydra:
   run:
-    dir: runs/${hydra:runtime.choices.world}/${now:%Y-%m-%d_%H-%M-%S}
+    # to the microsecond: two runs started in the same second must not share a folder
+    dir: runs/${hydra:runtime.choices.world}/${now:%Y-%m-%d_%H-%M-%S.%f}
   sweep:
     # The same sweep command always gets the same folder, so a re-run skips finished jobs.
     dir: runs/sweeps/${mirrorsim_sweep:}

@@ -14,6 +14,7 @@ from __future__ import annotations
 import fcntl
 import hashlib
 import json
+import sys
 import zipfile
 from collections.abc import Callable, Mapping
 from contextlib import contextmanager
@@ -145,7 +146,7 @@ def load_or_record(
             try:
                 return load(path, expect), False
             except DatasetError as exc:
-                print(f"mirrorsim: {exc}; recording it again")
+                print(f"mirrorsim: {exc}; recording it again", file=sys.stderr)
         recording = record()
         recording.meta.update(expect)
         save(path, recording)

@@ -171,3 +171,21 @@ def test_options_of_the_worlds_own_inverse_model_need_no_naming(circle, in_tmp):
     text = (res.run_dir / ".hydra" / "config.yaml").read_text()
     assert "name: circle_reach" in text and "gain: 0.05" in text
     assert res.metrics["inverse_model"] == "circle_reach"
+
+
+def test_a_corrupt_cached_recording_is_recorded_again_not_used(in_tmp, plugin_dir):
+    args = [
+        "+world=circle",
+        "attention.novelty=0.9",
+        f"plugins.paths=[{plugin_dir}]",
+        "figures=false",
+    ]
+    assert mirrorsim_cli(*args, cwd=in_tmp).returncode == 0
+    (cached,) = (in_tmp / "runs" / "datasets").glob("circle-*.npz")
+    cached.write_bytes(b"this is not a recording")
+    proc = mirrorsim_cli(*args, cwd=in_tmp)
+    assert proc.returncode == 0, proc.stderr
+    assert "is corrupt or not a recording" in proc.stderr and "recording it again" in proc.stderr
+    runs = sorted((in_tmp / "runs" / "circle").glob("*/metrics.json"))
+    first, second = (json.loads(p.read_text()) for p in runs[-2:])
+    assert second["dataset_recorded"] is True and second["distance"] == first["distance"]
