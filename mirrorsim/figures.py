@@ -11,6 +11,7 @@ import matplotlib
 matplotlib.use("Agg")
 import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
+from matplotlib.patches import Rectangle  # noqa: E402
 from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 from mirrorsim import atomic  # noqa: E402
@@ -42,11 +43,35 @@ def network_figure(
     labels: Sequence[str] | None = None,
     title: str = "",
 ) -> Path:
-    """The network's nodes and edges on the first two principal components, with node ids."""
+    """The network's nodes and edges on the first two principal components, with node ids.
+
+    When many nodes crowd one spot of the projection (the humanoid's table phases do), a second
+    panel shows that spot enlarged, so their ids can be read.
+    """
     proj, frac = principal_components(np.asarray(weights, dtype=float))
-    fig = Figure(figsize=(6.4, 5.2), layout="constrained")
-    ax = fig.subplots()
-    for i, j in np.asarray(edges, dtype=int).reshape(-1, 2):
+    edges = np.asarray(edges, dtype=int).reshape(-1, 2)
+    crowd = _crowded_box(proj)
+    fig = Figure(figsize=(11.5 if crowd else 6.4, 5.2), layout="constrained")
+    axes = fig.subplots(1, 2 if crowd else 1, squeeze=False)[0]
+    for ax in axes:
+        _draw_network(ax, proj, edges, labels)
+        ax.set_xlabel(f"PC 1 ({100 * frac[0]:.0f}% of variance)")
+        ax.set_ylabel(f"PC 2 ({100 * frac[1]:.0f}% of variance)")
+    axes[0].set_title(title or f"attention network: {len(proj)} nodes, {len(edges)} edges")
+    axes[0].legend(loc="best", fontsize=8)
+    if crowd:
+        (x0, x1), (y0, y1) = crowd
+        axes[1].set_xlim(x0, x1)
+        axes[1].set_ylim(y0, y1)
+        axes[1].set_title("close-up of the crowded region (dashed box)")
+        axes[0].add_patch(
+            Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, ls="--", lw=0.8, color="0.3")
+        )
+    return atomic.save_figure(path, fig, dpi=120)
+
+
+def _draw_network(ax, proj: np.ndarray, edges: np.ndarray, labels) -> None:
+    for i, j in edges:
         ax.plot(proj[[i, j], 0], proj[[i, j], 1], color="0.7", lw=0.8, zorder=1)
     if labels is None:
         ax.scatter(proj[:, 0], proj[:, 1], s=36, color="C0", zorder=2, label="node")
@@ -56,11 +81,22 @@ def network_figure(
             ax.scatter(proj[mask, 0], proj[mask, 1], s=36, color=f"C{k}", zorder=2, label=state)
     for i, (x, y) in enumerate(proj):
         ax.annotate(str(i), (x, y), xytext=(3, 3), textcoords="offset points", fontsize=7)
-    ax.set_xlabel(f"PC 1 ({100 * frac[0]:.0f}% of variance)")
-    ax.set_ylabel(f"PC 2 ({100 * frac[1]:.0f}% of variance)")
-    ax.set_title(title or f"attention network: {len(proj)} nodes, {len(edges)} edges")
-    ax.legend(loc="best", fontsize=8)
-    return atomic.save_figure(path, fig, dpi=120)
+
+
+def _crowded_box(proj: np.ndarray, radius: float = 0.12, crowd: int = 8):
+    """The box around the densest spot, if at least ``crowd`` nodes lie within ``radius`` (a
+    fraction of the projection's span) of one node; else None."""
+    if len(proj) < 2 * crowd:
+        return None
+    span = float(np.ptp(proj, axis=0).max()) or 1.0
+    near = np.linalg.norm(proj[:, None] - proj[None], axis=-1) < radius * span
+    centre = int(near.sum(1).argmax())
+    members = proj[near[centre]]
+    if len(members) < crowd:
+        return None
+    lo, hi = members.min(0), members.max(0)
+    pad = 0.25 * max(float((hi - lo).max()), 1e-9)
+    return (lo[0] - pad, hi[0] + pad), (lo[1] - pad, hi[1] + pad)
 
 
 def activation_figure(

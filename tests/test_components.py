@@ -74,3 +74,17 @@ def test_shared_range_checks_name_the_field():
         require_at_least(C(), 4, "b")
     with pytest.raises(ConfigError, match="^mode must be one of x, y, got 'z'"):
         require_choice(C(mode="z"), "mode", ("x", "y"))
+
+
+def test_network_figure_adds_a_close_up_only_when_nodes_crowd(tmp_path):
+    import matplotlib.image
+
+    from mirrorsim.figures import network_figure
+
+    rng = np.random.default_rng(0)
+    spread = rng.uniform(-1, 1, size=(20, 5))
+    crowded = np.vstack([spread, 0.01 * rng.standard_normal((12, 5))])
+    edges = np.array([[i, i + 1] for i in range(len(crowded) - 1)])
+    wide = matplotlib.image.imread(network_figure(tmp_path / "c.png", crowded, edges)).shape[1]
+    plain = matplotlib.image.imread(network_figure(tmp_path / "s.png", spread, edges[:19])).shape[1]
+    assert wide > 1.5 * plain  # the crowded network got a second, close-up panel
