@@ -67,3 +67,12 @@ def script(name: str) -> str:
 def _isolated_plugin_path(monkeypatch):
     """Loading a plug-in folder exports it in MIRRORSIM_PLUGIN_PATH; keep that inside one test."""
     monkeypatch.delenv("MIRRORSIM_PLUGIN_PATH", raising=False)
+
+
+def run_command(*args: str, cwd: Path, timeout: float = 300, command: str = "mirrorsim"):
+    """Run an installed mirrorsim command as a user types it; stdout and stderr captured as text."""
+    import subprocess
+
+    return subprocess.run(
+        [script(command), *args], cwd=cwd, capture_output=True, text=True, timeout=timeout
+    )

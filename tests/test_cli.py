@@ -3,19 +3,14 @@
 from __future__ import annotations
 
 import json
-import subprocess
 
 import pytest
 
 import mirrorsim
 from mirrorsim.errors import ConfigError
-from tests.conftest import script
+from tests.conftest import run_command
 
-
-def mirrorsim_cli(*args, cwd, env_extra=None, timeout=120):
-    return subprocess.run(
-        [script("mirrorsim"), *args], cwd=cwd, capture_output=True, text=True, timeout=timeout
-    )
+mirrorsim_cli = run_command
 
 
 def _one_line_error(proc):

@@ -6,28 +6,22 @@ Slow (each starts worker processes), and each needs its optional extra (`slurm`,
 from __future__ import annotations
 
 import json
-import subprocess
 
 import pytest
 
-from tests.conftest import script
+from tests.conftest import run_command
 
 SHORT = ["world.learn.steps=800", "world.recall.steps=400", "figures=false"]
 
 
 def _sweep(cwd, launcher):
-    return subprocess.run(
-        [
-            script("mirrorsim"),
-            "-m",
-            "+world=b21",
-            "attention.novelty=0.2,0.3",
-            *SHORT,
-            f"hydra/launcher={launcher}",
-        ],
+    return run_command(
+        "-m",
+        "+world=b21",
+        "attention.novelty=0.2,0.3",
+        *SHORT,
+        f"hydra/launcher={launcher}",
         cwd=cwd,
-        capture_output=True,
-        text=True,
         timeout=600,
     )
 

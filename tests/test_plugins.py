@@ -3,14 +3,13 @@
 from __future__ import annotations
 
 import importlib.metadata
-import subprocess
 import sys
 
 import pytest
 
 from mirrorsim import hookimpl, plugins
 from mirrorsim.errors import PluginError
-from tests.conftest import script
+from tests.conftest import run_command
 
 
 def test_builtins_come_through_the_entry_point_group():
@@ -117,12 +116,9 @@ def test_two_plugins_claiming_one_name_is_an_error():
 
 
 def test_mirrorsim_plugins_lists_sources_hooks_and_components(plugin_dir):
-    out = subprocess.run(
-        [script("mirrorsim-plugins"), f"plugins.paths=[{plugin_dir}]"],
-        capture_output=True,
-        text=True,
-        check=True,
-    ).stdout
+    proc = run_command(f"plugins.paths=[{plugin_dir}]", cwd=plugin_dir, command="mirrorsim-plugins")
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    out = proc.stdout
     assert "circle\n  from:       path " in out
     assert "world=circle" in out and "inverse_model=circle_reach" in out
     assert "attention=gwr" in out

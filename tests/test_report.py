@@ -4,30 +4,23 @@ from __future__ import annotations
 
 import csv
 import json
-import subprocess
 
 import numpy as np
 
 from mirrorsim import report
-from tests.conftest import script
+from tests.conftest import run_command
 
 
 def _sweep(cwd, plugin_dir, *extra):
-    return subprocess.run(
-        [
-            script("mirrorsim"),
-            "-m",
-            "+world=circle",
-            f"plugins.paths=[{plugin_dir}]",
-            "attention.novelty=0.5,0.9",
-            "seed=range(0,2)",
-            "figures=false",
-            *extra,
-        ],
+    return run_command(
+        "-m",
+        "+world=circle",
+        f"plugins.paths=[{plugin_dir}]",
+        "attention.novelty=0.5,0.9",
+        "seed=range(0,2)",
+        "figures=false",
+        *extra,
         cwd=cwd,
-        capture_output=True,
-        text=True,
-        timeout=300,
     )
 
 
@@ -72,9 +65,7 @@ def test_a_partial_sweep_is_reported_with_what_is_missing(in_tmp, plugin_dir, ca
 
 
 def test_report_of_a_missing_folder_is_one_line(tmp_path):
-    proc = subprocess.run(
-        [script("mirrorsim-report"), str(tmp_path / "nope")], capture_output=True, text=True
-    )
+    proc = run_command(str(tmp_path / "nope"), cwd=tmp_path, command="mirrorsim-report")
     assert proc.returncode == 2
     assert proc.stderr.strip().count("\n") == 0 and "does not exist" in proc.stderr
 

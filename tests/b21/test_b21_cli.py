@@ -3,25 +3,18 @@
 from __future__ import annotations
 
 import json
-import subprocess
 
-from tests.conftest import script
+from tests.conftest import run_command
 
 
 def test_b21_run_through_the_cli(in_tmp):
-    proc = subprocess.run(
-        [
-            script("mirrorsim"),
-            "+world=b21",
-            "attention.novelty=0.3",
-            "world.learn.steps=1500",
-            "world.recall.steps=1200",
-            "world.recall.interrupt_every=400",
-        ],
+    proc = run_command(
+        "+world=b21",
+        "attention.novelty=0.3",
+        "world.learn.steps=1500",
+        "world.recall.steps=1200",
+        "world.recall.interrupt_every=400",
         cwd=in_tmp,
-        capture_output=True,
-        text=True,
-        timeout=300,
     )
     assert proc.returncode == 0, proc.stderr
     (run_dir,) = (in_tmp / "runs" / "b21").iterdir()
@@ -44,20 +37,15 @@ def test_b21_run_through_the_cli(in_tmp):
 
 
 def test_fig9_experiment_shrunk_by_overrides(in_tmp):
-    proc = subprocess.run(
-        [
-            script("mirrorsim"),
-            "-m",
-            "+experiment=fig9",
-            "attention.novelty=0.2,0.4",
-            "seed=0",
-            "world.learn.steps=1500",
-            "world.recall.steps=800",
-            "hydra/launcher=basic",
-        ],
+    proc = run_command(
+        "-m",
+        "+experiment=fig9",
+        "attention.novelty=0.2,0.4",
+        "seed=0",
+        "world.learn.steps=1500",
+        "world.recall.steps=800",
+        "hydra/launcher=basic",
         cwd=in_tmp,
-        capture_output=True,
-        text=True,
         timeout=300,
     )
     assert proc.returncode == 0, proc.stderr

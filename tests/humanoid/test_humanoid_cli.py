@@ -3,10 +3,8 @@
 from __future__ import annotations
 
 import json
-import os
-import subprocess
 
-from tests.conftest import script
+from tests.conftest import run_command
 
 SHORT = [
     "world.learn.episodes=2",
@@ -17,15 +15,7 @@ SHORT = [
 
 
 def test_a_short_humanoid_run_writes_its_measures_and_figures(in_tmp):
-    env = {**os.environ, "MUJOCO_GL": "disable"}
-    proc = subprocess.run(
-        [script("mirrorsim"), "+world=humanoid", *SHORT],
-        cwd=in_tmp,
-        capture_output=True,
-        text=True,
-        timeout=120,
-        env=env,
-    )
+    proc = run_command("+world=humanoid", *SHORT, cwd=in_tmp)
     assert proc.returncode == 0, proc.stderr
     (metrics_file,) = (in_tmp / "runs" / "humanoid").glob("*/metrics.json")
     metrics = json.loads(metrics_file.read_text())
