@@ -37,6 +37,10 @@ class Attention(Protocol):
 
     Nodes carry stable ids (``node_ids``); a listener, if set, is told of every node added, moved
     or removed, which is how motor schemas follow their nodes.
+
+    Optional: ``learn_sequence(stimuli) -> winners`` learns the rows of a ``(T, dim)`` array in
+    order, as ``learn`` on each would (the learning phase uses it when present: one call instead
+    of T; the GWR runs it compiled).
     """
 
     weights: np.ndarray

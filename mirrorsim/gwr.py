@@ -129,7 +129,8 @@ class GrowWhenRequired:
         listener: ``None`` or an object with ``node_added(node_id, weight, x)``,
             ``node_updated(node_id, weight, x, rate)`` and ``node_removed(node_id)``; also settable
             later as the ``listener`` attribute. ``weight`` is a copy of the node's new weight and
-            ``rate`` the fraction ``eps * h`` it moved by.
+            ``rate`` the fraction ``eps * h`` it moved by. It is told once the step that made the
+            change is complete, so it always sees the network in a whole state.
 
     Step conventions (where Marsland's text leaves room):
 
@@ -249,6 +250,8 @@ class GrowWhenRequired:
         self._capacity = _integer("capacity", capacity, minimum=2)
         self._tell_updates = False
         self.listener = listener
+        # this step's node events, told to the listener once the step is complete
+        self._events: list[tuple] = []
 
         self._marom = variant == "marom"
         # Forgetting is part of the marom variant only.
@@ -261,6 +264,9 @@ class GrowWhenRequired:
         self._steps = 0  # learn() calls so far (drives forgetting)
         # Undirected graph by node id: id -> {neighbour id: age}; both directions hold the age.
         self._adj: dict[int, dict[int, int]] = {}
+        # The compiled loop's copy of the graph (neighbour lists per row), while it is the newer
+        # one: see learn_sequence and _sync_graph.
+        self._ks: _KernelGraph | None = None
         self._index_of = np.full(self._capacity, -1, dtype=np.intp)  # id -> row, -1 once removed
 
     @property
@@ -287,6 +293,8 @@ class GrowWhenRequired:
         self._novelty = value
         # exp(-d) < a_T  <=>  d^2 > (ln a_T)^2: the hot path compares squared distances.
         self._novel_sq = math.log(value) ** 2
+        if getattr(self, "_ks", None) is not None:
+            self._kernel_fp[0] = self._novel_sq
 
     @property
     def asymptote(self) -> float:
@@ -327,6 +335,8 @@ class GrowWhenRequired:
             StimulusError: (a ``ValueError``) if ``x`` is not a finite vector of length ``dim``.
         """
         x, xx = self._stimulus(x)
+        if self._ks is not None:  # the compiled loop ran last: take its graph back
+            self._sync_graph(drop=True)
         self._steps += 1
         if self._n < 2:  # the first two inputs become the two start nodes, unwired
             index = self._add_node(x, x)
@@ -334,7 +344,54 @@ class GrowWhenRequired:
             index = self._step(x, xx)
         if self._forget_period and self._steps % self._forget_period == 0:
             self._forget()
+        if self._events:
+            self._tell()
         return index
+
+    def learn_sequence(self, stimuli: np.ndarray) -> np.ndarray:
+        """``learn`` each row of ``stimuli`` in turn; returns the winning (or new) node per row.
+
+        The same network, node for node and bit for bit in weights and counters, as calling
+        :meth:`learn` on each row (the tests compare them), only ~10x faster: the loop runs compiled
+        (numba) when the listener needs no ``node_updated`` events. The listener is told of every
+        node added or removed at the step it happens, with the network as that step left it.
+
+        Raises:
+            StimulusError: (a ``ValueError``) if ``stimuli`` is not a finite ``(T, dim)`` array; no
+                row is learnt then.
+        """
+        X = self._stimuli(stimuli)
+        if _kernel is None or self._tell_updates or len(X) == 0:
+            return np.array([self.learn(x) for x in X], dtype=np.int64).reshape(len(X))
+        ks = self._kernel_graph()
+        winners = np.empty(len(X), dtype=np.int64)
+        state = np.array([self._n, self._next_id, self._steps, -1, 0], dtype=np.int64)
+        i = 0
+        while i < len(X):
+            i, code = _kernel.learn(
+                X, i, self._w, self._half_sq, self._h, self._ids, self._index_of,
+                ks.nbr, ks.age, ks.deg, state, self._kernel_fp, self._kernel_ip, winners,
+                ks.removed,
+            )  # fmt: skip
+            ks.dirty = True  # the dicts are behind now (a listener reading edges syncs them)
+            self._n, self._next_id, self._steps = (int(v) for v in state[:3])
+            self._views(self._n)
+            if code == _kernel.NEED_ROWS:
+                self._allocate(2 * len(self._h))
+                ks.grow_rows(len(self._h))
+            elif code == _kernel.NEED_IDS:
+                self._index_of = np.concatenate(
+                    [self._index_of, np.full(len(self._index_of), -1, dtype=np.intp)]
+                )
+            elif code == _kernel.NEED_DEGREE:
+                ks.grow_degree()
+            elif code == _kernel.ADDED and self.listener is not None:
+                row = int(state[_kernel.S_EVENT_ROW])
+                self.listener.node_added(int(self._ids[row]), self._w[row].copy(), X[i - 1])
+            elif code == _kernel.REMOVED and self.listener is not None:
+                for node_id in ks.removed[: state[_kernel.S_REMOVED]].tolist():
+                    self.listener.node_removed(node_id)
+        return winners
 
     def recognise(self, x: np.ndarray) -> int:
         """The index of the node that best matches ``x``, or -1 if the match is novel.
@@ -410,7 +467,33 @@ class GrowWhenRequired:
         """Number of ``learn`` calls so far."""
         return self._steps
 
+    def _kernel_graph(self) -> _KernelGraph:
+        """The compiled loop's graph, built from the dicts unless it is already the current one."""
+        if self._ks is None:
+            self._ks = _KernelGraph.from_adjacency(self._adj, self._index_of, len(self._h))
+            consts = (
+                self._novel_sq, self._firing_threshold, self._eps[0], self._eps[1],
+                self._hab_a[0], self._hab_b[0], self._hab_a[1], self._hab_b[1],
+                self._h_frozen, self._forget_rate, self._h0,
+            )  # fmt: skip
+            self._kernel_fp = np.array(consts, dtype=np.float64)
+            self._kernel_ip = np.array([self._max_age, self._forget_period], dtype=np.int64)
+        return self._ks
+
+    def _sync_graph(self, drop: bool = False) -> None:
+        """Bring the dicts up to date with the compiled loop's graph (``drop``: and forget it, as
+        the step-by-step code is about to change the dicts)."""
+        ks = self._ks
+        if ks is None:
+            return
+        if ks.dirty:
+            self._adj = ks.to_adjacency(self._ids, self._n)
+            ks.dirty = False
+        if drop:
+            self._ks = None
+
     def _edge_table(self) -> tuple[np.ndarray, np.ndarray]:
+        self._sync_graph()
         index_of = self._index_of
         # Ids grow with creation order and compaction keeps that order, so id a < id b exactly when
         # index a < index b: listing each edge from its lower id gives pairs i < j.
@@ -516,10 +599,10 @@ class GrowWhenRequired:
     def _tell_moved(self, rows: np.ndarray, w: np.ndarray, x: np.ndarray, rate: np.ndarray) -> None:
         # ``w`` is this step's own copy of the moved rows (``take``), never written again: its rows
         # can be handed out without copying.
-        ids, listener = self._ids, self.listener
+        ids, events = self._ids, self._events
         for i, (row, r) in enumerate(zip(rows.tolist(), rate.tolist(), strict=True)):
             if r:
-                listener.node_updated(ids.item(row), w[i], x, r)
+                events.append(("node_updated", ids.item(row), w[i], x, r))
 
     def _prune(self, sid: int, dead: list[int]) -> None:
         """The rest of rule 8: drop the winner's over-age edges, then nodes they left unwired."""
@@ -561,7 +644,7 @@ class GrowWhenRequired:
         self._n = n + 1
         self._views(n + 1)
         if self.listener is not None:
-            self.listener.node_added(node_id, self._w[n].copy(), x)
+            self._events.append(("node_added", node_id, self._w[n].copy(), x))
         return n
 
     def _remove(self, node_ids: list[int]) -> None:
@@ -579,8 +662,29 @@ class GrowWhenRequired:
         for node_id in node_ids:
             del self._adj[node_id]
         if self.listener is not None:
-            for node_id in node_ids:
-                self.listener.node_removed(node_id)
+            self._events.extend(("node_removed", node_id) for node_id in node_ids)
+
+    def _tell(self) -> None:
+        """Tell the listener this step's node events, in the order they happened."""
+        events, listener = self._events, self.listener
+        self._events = []
+        for name, *args in events:
+            getattr(listener, name)(*args)
+
+    def _stimuli(self, stimuli: Any) -> np.ndarray:
+        """Check a sequence of inputs; returns it as a C-contiguous float64 ``(T, dim)`` array."""
+        X = _as_vector(stimuli, self._dim)
+        if X.ndim != 2 or X.shape[1] != self._dim:
+            raise StimulusError(
+                f"the stimuli must be an array of shape (steps, {self._dim}); got shape {X.shape}."
+            )
+        if not np.isfinite(X).all():
+            row = int(np.flatnonzero(~np.isfinite(X).all(axis=1))[0])
+            try:
+                _check_finite(X[row])
+            except StimulusError as error:
+                raise StimulusError(f"stimulus {row}: {error}") from None
+        return np.ascontiguousarray(X)
 
     def _stimulus(self, x: Any) -> tuple[np.ndarray, float]:
         """Check an input; returns it as a float64 vector, and its squared norm."""
@@ -680,6 +784,7 @@ class GrowWhenRequired:
         return net
 
     def __repr__(self) -> str:
+        self._sync_graph()
         return (
             f"GrowWhenRequired(dim={self.dim}, novelty={self.novelty}, variant={self.variant!r}, "
             f"nodes={self._n}, edges={sum(map(len, self._adj.values())) // 2})"
@@ -687,6 +792,57 @@ class GrowWhenRequired:
 
 
 # -- helpers -------------------------------------------------------------------------------------
+try:
+    from mirrorsim import _gwr_kernel as _kernel
+except ImportError:  # pragma: no cover - numba missing: learn_sequence loops over learn
+    _kernel = None
+
+
+class _KernelGraph:
+    """The graph as the compiled loop keeps it: per row, neighbour ids and ages, in edge order."""
+
+    def __init__(self, rows: int, degree: int) -> None:
+        self.nbr = np.zeros((rows, degree), dtype=np.int64)
+        self.age = np.zeros((rows, degree), dtype=np.int64)
+        self.deg = np.zeros(rows, dtype=np.int64)
+        self.removed = np.zeros(degree, dtype=np.int64)  # the loop's scratch: dead, then removed
+        self.dirty = False
+
+    @classmethod
+    def from_adjacency(
+        cls, adj: dict[int, dict[int, int]], index_of: np.ndarray, rows: int
+    ) -> _KernelGraph:
+        most = max((len(nbrs) for nbrs in adj.values()), default=0)
+        graph = cls(rows, max(4, 1 << most.bit_length()))
+        for node_id, nbrs in adj.items():
+            row, d = int(index_of[node_id]), len(nbrs)
+            graph.deg[row] = d
+            graph.nbr[row, :d] = list(nbrs)
+            graph.age[row, :d] = list(nbrs.values())
+        return graph
+
+    def to_adjacency(self, ids: np.ndarray, n: int) -> dict[int, dict[int, int]]:
+        graph = {}
+        for r in range(n):
+            d = self.deg[r]
+            graph[int(ids[r])] = dict(
+                zip(self.nbr[r, :d].tolist(), self.age[r, :d].tolist(), strict=True)
+            )
+        return graph
+
+    def grow_rows(self, rows: int) -> None:
+        extra = rows - len(self.deg)
+        self.nbr = np.concatenate([self.nbr, np.zeros((extra, self.nbr.shape[1]), np.int64)])
+        self.age = np.concatenate([self.age, np.zeros((extra, self.age.shape[1]), np.int64)])
+        self.deg = np.concatenate([self.deg, np.zeros(extra, np.int64)])
+
+    def grow_degree(self) -> None:
+        k = self.nbr.shape[1]
+        self.nbr = np.concatenate([self.nbr, np.zeros_like(self.nbr)], axis=1)
+        self.age = np.concatenate([self.age, np.zeros_like(self.age)], axis=1)
+        self.removed = np.zeros(2 * k, dtype=np.int64)
+
+
 try:  # numpy >= 2.0: one gufunc call, the cheapest row-wise dot product at these sizes
     from numpy import vecdot as _row_dot
 except ImportError:  # pragma: no cover - numpy 1.26

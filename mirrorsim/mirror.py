@@ -76,6 +76,15 @@ class MirrorSystem:
         """One learning step; returns the index of the winning (or new) node."""
         return self.attention.learn(x)
 
+    def learn_sequence(self, stimuli: np.ndarray) -> np.ndarray:
+        """Learn each row of ``stimuli`` in order; the winning (or new) node's index per row.
+
+        Uses the network's own ``learn_sequence`` where it has one (the GWR's is compiled)."""
+        learn_sequence = getattr(self.attention, "learn_sequence", None)
+        if learn_sequence is not None:
+            return np.asarray(learn_sequence(stimuli))
+        return np.array([self.attention.learn(x) for x in stimuli], dtype=np.int64)
+
     def reset_recall(self) -> None:
         """Forget which node won last (call at the start of each recall episode)."""
         self._last_winner, self._run_length = -1, 0

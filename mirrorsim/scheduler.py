@@ -223,17 +223,28 @@ class Run:
         self.perception.fit(learnable)
         stimuli = self.perception(learnable, self.rng("learn/perception"))
         episodes = recording.episode[recording.in_context]
-        learn = self.mirror.learn
         step_end, episode_end = self.hooks.step_end, self.hooks.episode_end
         self.phase = "learn"
-        for i, x in enumerate(stimuli):
-            learn(x)
-            if step_end is not None:
-                step_end(run=self, phase="learn", episode=int(episodes[i]), step=i)
-            if episode_end is not None and (
-                i + 1 == len(stimuli) or episodes[i + 1] != episodes[i]
-            ):
-                episode_end(run=self, phase="learn", episode=int(episodes[i]))
+        if step_end is None:
+            # a whole episode per call (compiled for the GWR), episode_end between them
+            ends = [*np.flatnonzero(np.diff(episodes)) + 1, len(stimuli)]
+            start = 0
+            for end in ends:
+                self.episode = int(episodes[start])
+                self.mirror.learn_sequence(stimuli[start:end])
+                if episode_end is not None:
+                    episode_end(run=self, phase="learn", episode=self.episode)
+                start = end
+        else:
+            learn = self.mirror.learn
+            for i, x in enumerate(stimuli):
+                self.episode = int(episodes[i])
+                learn(x)
+                step_end(run=self, phase="learn", episode=self.episode, step=i)
+                if episode_end is not None and (
+                    i + 1 == len(stimuli) or episodes[i + 1] != episodes[i]
+                ):
+                    episode_end(run=self, phase="learn", episode=self.episode)
         self.timings["learn_s"] = time.perf_counter() - t0
         if self.progress is not None:
             self.progress.advance(self.lengths.learn_episodes * self.lengths.learn_steps, "learn")

@@ -127,3 +127,25 @@ def test_observer_hooks_see_every_phase_and_node_event(circle, in_tmp):
     ]
     assert seen["added"] - seen["removed"] == m["nodes"]
     assert seen["run_end"] == 1 and m["observed"] is True
+
+
+def test_learning_step_by_step_or_in_one_call_gives_the_same_run(circle, in_tmp):
+    # Without on_step_end the learning phase runs compiled, an episode per call; with it, it
+    # steps in Python so the hook sees every step. Same network and measures either way.
+    fast = mirrorsim.run([*OVERRIDES, "attention.novelty=0.9"], run_dir=in_tmp / "fast")
+
+    class StepObserver:
+        @hookimpl
+        def on_step_end(self, run, phase, episode, step):
+            pass
+
+    observer = StepObserver()
+    plugins.register(observer, name="step-observer")
+    try:
+        slow = mirrorsim.run([*OVERRIDES, "attention.novelty=0.9"], run_dir=in_tmp / "slow")
+    finally:
+        plugins.unregister(observer)
+    assert _strip(fast.metrics) == _strip(slow.metrics)
+    with np.load(fast.run_dir / "network.npz") as a, np.load(slow.run_dir / "network.npz") as b:
+        assert all(np.array_equal(a[k], b[k]) for k in a.files)
+        assert len(a["weights"]) > 3
