@@ -1,4 +1,5 @@
-"""Microseconds per ``GrowWhenRequired.learn`` step, beside a per-node-loop baseline.
+"""Microseconds per GWR learning step (``learn``, and compiled ``learn_sequence``) beside a
+per-node-loop baseline.
 
 Run ``python benchmarks/bench_gwr.py`` (about 30 s) or ``--quick`` (about 10 s).
 
@@ -14,8 +15,10 @@ For each network size N in {60, 500, 5000} and input dimension D in {20, 34}:
    adapts, nothing is inserted, and N stays put (``N end`` shows it). One untimed warm-up pass,
    then the best of several repeats, ``time.perf_counter``, garbage collector off.
 
-Columns: ``marom`` and ``marsland`` are this implementation's two variants (marom with its
-default forgetting, so part of the time nodes are frozen and skip the move); ``loop`` is the
+Columns: ``marom`` and ``marsland`` are this implementation's two variants, one ``learn`` call
+per step (marom with its default forgetting, so part of the time nodes are frozen and skip the
+move); ``seq m`` / ``seq M`` the same two through ``learn_sequence`` (the whole stream in one call,
+the compiled loop the learning phase uses; same final state, checked); ``loop`` is the
 baseline; ``x`` is ``loop / marsland`` (like for like: the baseline implements the marsland rules);
 ``deg`` is the mean node degree, which sets how many rows a step updates.
 
@@ -138,20 +141,25 @@ def restore(state: dict, **changes) -> GrowWhenRequired:
     return GrowWhenRequired.from_state_dict({**state, "novelty": 0.3, **changes})
 
 
-def timed(stream, repeats: int, fresh) -> tuple[float, int]:
-    """Best microseconds per ``learn`` over ``repeats`` passes of ``stream``, each on ``fresh()``.
+def timed(stream, repeats: int, fresh, sequence: bool = False) -> tuple[float, int]:
+    """Best microseconds per step over ``repeats`` passes of ``stream``, each on ``fresh()``:
+    a ``learn`` call per step, or (``sequence``) one ``learn_sequence`` call for the stream.
 
     Also returns the network size at the end of the last pass.
     """
     best = math.inf
+    array = np.array(stream)
     for attempt in range(repeats + 1):  # the first pass warms caches up and is not counted
         net = fresh()
         learn = net.learn
         gc.disable()
         try:
             start = time.perf_counter()
-            for x in stream:
-                learn(x)
+            if sequence:
+                net.learn_sequence(array)
+            else:
+                for x in stream:
+                    learn(x)
             elapsed = time.perf_counter() - start
         finally:
             gc.enable()
@@ -172,6 +180,19 @@ def measure(n: int, dim: int, quick: bool, seed: int = 0) -> dict:
     for variant in ("marom", "marsland"):
         fresh = lambda v=variant: restore(state, variant=v)  # noqa: E731
         row[variant], row[f"N end {variant}"] = timed(stream, repeats, fresh)
+        row[f"seq {variant}"], _ = timed(stream, repeats, fresh, sequence=True)
+        stepped, at_once = fresh(), fresh()
+        for x in stream:
+            stepped.learn(x)
+        at_once.learn_sequence(np.array(stream))
+        row[f"seq same {variant}"] = all(
+            np.array_equal(a, b)
+            for a, b in zip(
+                (stepped.weights, stepped.habituation, stepped.edges, stepped.edge_ages),
+                (at_once.weights, at_once.habituation, at_once.edges, at_once.edge_ages),
+                strict=True,
+            )
+        )
     # The baseline costs ~N x 2.5 us a step: give it fewer steps at large N.
     loop_steps = stream[: max(20, min(steps, 300_000 // n))]
     row["loop"], _ = timed(loop_steps, 1 if quick else 3, lambda: LoopGWR(restore(state)))
@@ -181,8 +202,11 @@ def measure(n: int, dim: int, quick: bool, seed: int = 0) -> dict:
     for x in loop_steps:
         ours.learn(x)
         theirs.learn(x)
-    row["same"] = len(ours) == len(theirs.weights) and np.allclose(
-        ours.weights, np.array(theirs.weights), rtol=1e-12, atol=1e-12
+    row["same"] = (
+        len(ours) == len(theirs.weights)
+        and np.allclose(ours.weights, np.array(theirs.weights), rtol=1e-12, atol=1e-12)
+        and row["seq same marom"]
+        and row["seq same marsland"]
     )
     return row
 
@@ -191,11 +215,11 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer steps and repeats")
     args = parser.parse_args(argv)
-    print(f"mirrorsim GWR learn() cost, us per step ({'quick' if args.quick else 'full'} run)")
+    print(f"mirrorsim GWR learning cost, us per step ({'quick' if args.quick else 'full'} run)")
     print(f"targets: {TARGETS}")
     header = (
-        f"{'N':>5} {'D':>3} {'deg':>5} {'marom':>8} {'marsland':>9} {'loop':>9} {'x':>7}"
-        f" {'N end m/M':>11} same"
+        f"{'N':>5} {'D':>3} {'deg':>5} {'marom':>8} {'marsland':>9} {'seq m':>7} {'seq M':>7}"
+        f" {'loop':>9} {'x':>7} {'N end m/M':>11} same"
     )
     print(header)
     print("-" * len(header))
@@ -207,17 +231,29 @@ def main(argv: list[str] | None = None) -> int:
             ends = f"{r['N end marom']}/{r['N end marsland']}"
             print(
                 f"{r['N']:>5} {r['D']:>3} {r['deg']:>5.2f} {r['marom']:>8.2f} {r['marsland']:>9.2f}"
-                f" {r['loop']:>9.1f} {r['x']:>6.1f}x {ends:>11} {'yes' if r['same'] else 'NO'}",
+                f" {r['seq marom']:>7.2f} {r['seq marsland']:>7.2f} {r['loop']:>9.1f}"
+                f" {r['x']:>6.1f}x {ends:>11} {'yes' if r['same'] else 'NO'}",
                 flush=True,
             )
     small, large = rows[60, 34], rows[5000, 34]
     checks = [
-        ("<= 10 us at N=60, D=34 (marom)", small["marom"] <= 10),
-        ("<= 10 us at N=60, D=34 (marsland)", small["marsland"] <= 10),
+        ("<= 10 us at N=60, D=34 (marom, learn per step)", small["marom"] <= 10),
+        ("<= 10 us at N=60, D=34 (marsland, learn per step)", small["marsland"] <= 10),
+        (
+            "<= 10 us at N=60, D=34 (learn_sequence, both)",
+            max(small["seq marom"], small["seq marsland"]) <= 10,
+        ),
+        (
+            "<= 60 us at N=5000, D=34 (learn_sequence, both)",
+            max(large["seq marom"], large["seq marsland"]) <= 60,
+        ),
         (">= 5x the loop baseline at N=60, D=34", small["x"] >= 5),
         ("<= 60 us at N=5000, D=34 (marom)", large["marom"] <= 60),
         ("<= 60 us at N=5000, D=34 (marsland)", large["marsland"] <= 60),
-        ("baseline and ours end in the same state", all(r["same"] for r in rows.values())),
+        (
+            "baseline, learn and learn_sequence end in the same state",
+            all(r["same"] for r in rows.values()),
+        ),
     ]
     print()
     for text, ok in checks:
