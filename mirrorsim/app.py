@@ -118,6 +118,41 @@ def world_hash(world_cfg: DictConfig) -> str:
     return datasets.config_hash(plain)
 
 
+def build_run(cfg: DictConfig, reg: plugins.Registry, progress: bool = False) -> Run:
+    """The :class:`~mirrorsim.scheduler.Run` that ``cfg`` describes, its components built (the
+    caller closes ``run.world``). ``progress`` draws a progress line on a terminal."""
+    if cfg.get("world") is None:
+        raise ConfigError(no_world_message(reg))
+    world = reg.create("world", cfg.world)
+    try:
+        dim = world.stimulus_dim
+        perception = reg.create("perception", cfg.perception, dim=dim)
+        seed = int(cfg.seed)
+        attention_seed = int(derive_rng(seed, "attention").integers(2**31))
+        attention = reg.create("attention", cfg.attention, dim=dim, seed=attention_seed)
+        schema = reg.create("schema", cfg.schema)
+        inverse_node: Any = cfg.inverse_model
+        if inverse_node.name == WORLD_DEFAULT:
+            inverse_node = world.default_inverse_model
+        inverse_model = reg.create("inverse_model", inverse_node, world=world)
+        w = world.config
+        return Run(
+            world,
+            perception,
+            attention,
+            schema,
+            inverse_model,
+            Lengths(w.learn.episodes, w.learn.steps, w.recall.episodes, w.recall.steps),
+            seed=seed,
+            record_seed=int(w.record_seed),
+            observers=reg.pm.hook,
+            progress=RunProgress(f"{world.name} seed {seed}") if progress else None,
+        )
+    except BaseException:
+        world.close()
+        raise
+
+
 def execute(
     cfg: DictConfig,
     reg: plugins.Registry,
@@ -140,34 +175,13 @@ def execute(
                 return RunResult(metrics, run_dir)
         except (OSError, ValueError):
             pass  # an unreadable metrics file is no result: run again
-    if cfg.get("world") is None:
-        raise ConfigError(no_world_message(reg))
     t0 = time.perf_counter()
-    world = reg.create("world", cfg.world)
+    run = build_run(cfg, reg, progress)
+    world, w, seed = run.world, run.world.config, run.seed
+    inverse_node: Any = cfg.inverse_model
+    if inverse_node.name == WORLD_DEFAULT:
+        inverse_node = world.default_inverse_model
     try:
-        dim = world.stimulus_dim
-        perception = reg.create("perception", cfg.perception, dim=dim)
-        seed = int(cfg.seed)
-        attention_seed = int(derive_rng(seed, "attention").integers(2**31))
-        attention = reg.create("attention", cfg.attention, dim=dim, seed=attention_seed)
-        schema = reg.create("schema", cfg.schema)
-        inverse_node: Any = cfg.inverse_model
-        if inverse_node.name == WORLD_DEFAULT:
-            inverse_node = world.default_inverse_model
-        inverse_model = reg.create("inverse_model", inverse_node, world=world)
-        w = world.config
-        run = Run(
-            world,
-            perception,
-            attention,
-            schema,
-            inverse_model,
-            Lengths(w.learn.episodes, w.learn.steps, w.recall.episodes, w.recall.steps),
-            seed=seed,
-            record_seed=int(w.record_seed),
-            observers=reg.pm.hook,
-            progress=RunProgress(f"{world.name} seed {seed}") if progress else None,
-        )
         h = world_hash(cfg.world)
         folder = Path(cfg.datasets_dir or datasets_dir or DEFAULT_DATASETS)
         path = datasets.cache_path(folder, world.name, h, int(w.record_seed))
@@ -176,9 +190,12 @@ def execute(
         baselines = len(world.baselines())
         if run.progress is not None:
             run.progress.start(2 * live + (1 + baselines) * w.recall.episodes * w.recall.steps)
-        recording, fresh = datasets.load_or_record(path, expect, run.record)
-        if run.progress is not None and not fresh:
-            run.progress.advance(live, "recording cached")
+        recording, recorded = datasets.load_or_record_episodes(
+            path, expect, run.record_episode, int(w.learn.episodes)
+        )
+        fresh = recorded > 0
+        if run.progress is not None and recorded < w.learn.episodes:
+            run.progress.advance(live - recorded * w.learn.steps, "recording cached")
         try:
             metrics = run.execute(recording)
         finally:

@@ -6,7 +6,8 @@ of the world config it was recorded under, the record seed and a SHA-256 of the 
 does not match or does not verify raises :class:`~mirrorsim.errors.DatasetError` in one sentence.
 
 Recordings are cached by (world name, config hash, record seed) so every job of a sweep replays the
-same demonstration; a lock file makes parallel jobs record it once.
+same demonstration; lock files make parallel jobs record it once, and share the work: each records
+the episodes nobody else is recording yet (:func:`load_or_record_episodes`).
 """
 
 from __future__ import annotations
@@ -123,12 +124,17 @@ def cache_path(folder: Path, world: str, hash_: str, record_seed: int) -> Path:
 
 
 @contextmanager
-def _locked(path: Path):
+def _locked(path: Path, wait: bool = True):
+    """Hold ``path``'s lock file; yields False instead of waiting if not ``wait`` and it is held."""
     path.parent.mkdir(parents=True, exist_ok=True)
     with open(path.with_suffix(path.suffix + ".lock"), "w") as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)
         try:
-            yield
+            fcntl.flock(lock, fcntl.LOCK_EX if wait else fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            yield False
+            return
+        try:
+            yield True
         finally:
             fcntl.flock(lock, fcntl.LOCK_UN)
 
@@ -151,3 +157,79 @@ def load_or_record(
         recording.meta.update(expect)
         save(path, recording)
         return recording, True
+
+
+def episode_path(path: Path, episode: int) -> Path:
+    """Where episode ``episode`` of the recording at ``path`` waits until the whole is assembled."""
+    path = Path(path)
+    return path.with_name(f"{path.stem}.episode{episode}{path.suffix}")
+
+
+def load_or_record_episodes(
+    path: Path,
+    expect: Mapping[str, Any],
+    record_episode: Callable[[int], Recording],
+    episodes: int,
+) -> tuple[Recording, int]:
+    """The cached recording at ``path``, or record it, sharing the work with other processes.
+
+    Every process of a sweep that finds the recording missing records the episodes nobody else
+    is recording yet (each episode has its own lock and file), waits for the rest, and the first
+    to have them all assembles ``path`` and deletes the episode files. A process that dies while
+    recording an episode frees its lock, and the episode is recorded again by whoever waits for
+    it. A corrupt or mismatched ``path`` is reported on stderr and recorded anew, never used.
+
+    Returns the recording and how many of its episodes this call recorded (0: from the cache).
+    """
+    path = Path(path)
+    with _locked(path):
+        if path.exists():
+            try:
+                return load(path, expect), 0
+            except DatasetError as exc:
+                print(f"mirrorsim: {exc}; recording it again", file=sys.stderr)
+                path.unlink()
+    recorded = 0
+    waiting = []
+    for ep in range(episodes):  # first pass: take what is free
+        with _locked(episode_path(path, ep), wait=False) as mine:
+            if not mine:
+                waiting.append(ep)
+            elif not path.exists():
+                recorded += _ensure_episode(path, expect, ep, record_episode)
+    for ep in waiting:  # then wait for the others' episodes (or record them, if they died)
+        with _locked(episode_path(path, ep)):
+            if not path.exists():
+                recorded += _ensure_episode(path, expect, ep, record_episode)
+    with _locked(path):
+        if path.exists():
+            return load(path, expect), recorded
+        parts = [load(episode_path(path, ep), {**expect, "episode": ep}) for ep in range(episodes)]
+        recording = Recording(
+            np.concatenate([p.stimuli for p in parts]),
+            np.concatenate([p.in_context for p in parts]),
+            np.concatenate([p.episode for p in parts]),
+            meta=dict(expect),
+        )
+        save(path, recording)
+        for ep in range(episodes):
+            episode_path(path, ep).unlink(missing_ok=True)
+            episode_path(path, ep).with_suffix(".npz.lock").unlink(missing_ok=True)
+        return recording, recorded
+
+
+def _ensure_episode(path: Path, expect: Mapping[str, Any], ep: int, record_episode) -> int:
+    """Record episode ``ep`` unless a valid file of it exists (call holding its lock); 1 if
+    it was recorded."""
+    part = episode_path(path, ep)
+    meta = {**expect, "episode": ep}
+    if part.exists():
+        try:
+            load(part, meta)
+            return 0
+        except DatasetError:
+            pass  # a torn or foreign file: record it again
+    recording = record_episode(ep)
+    recording.meta.update(meta)
+    save(part, recording)
+    return 1

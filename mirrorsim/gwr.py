@@ -361,7 +361,7 @@ class GrowWhenRequired:
                 row is learnt then.
         """
         X = self._stimuli(stimuli)
-        if _kernel is None or self._tell_updates or len(X) == 0:
+        if self._tell_updates or len(X) == 0 or _load_kernel() is None:
             return np.array([self.learn(x) for x in X], dtype=np.int64).reshape(len(X))
         ks = self._kernel_graph()
         winners = np.empty(len(X), dtype=np.int64)
@@ -792,10 +792,19 @@ class GrowWhenRequired:
 
 
 # -- helpers -------------------------------------------------------------------------------------
-try:
-    from mirrorsim import _gwr_kernel as _kernel
-except ImportError:  # pragma: no cover - numba missing: learn_sequence loops over learn
-    _kernel = None
+def _load_kernel() -> Any:
+    """The compiled loop's module (numba takes ~0.1 s to import: only once it is needed)."""
+    global _kernel
+    if _kernel is False:
+        try:
+            from mirrorsim import _gwr_kernel as module
+        except ImportError:  # pragma: no cover - numba missing: learn_sequence loops over learn
+            module = None
+        _kernel = module
+    return _kernel
+
+
+_kernel: Any = False  # not loaded yet
 
 
 class _KernelGraph:

@@ -192,22 +192,32 @@ class Run:
 
     def record(self) -> Recording:
         """Watch the demonstrator for the learning phase's length; return the recording."""
+        parts = [self.record_episode(ep) for ep in range(self.lengths.learn_episodes)]
+        return Recording(
+            np.concatenate([p.stimuli for p in parts]),
+            np.concatenate([p.in_context for p in parts]),
+            np.concatenate([p.episode for p in parts]),
+        )
+
+    def record_episode(self, episode: int) -> Recording:
+        """Watch episode ``episode`` of the demonstration; return its part of the recording.
+
+        Episodes are independent (each is seeded from the record seed and its index), so they
+        can be recorded in any order, or by different processes, and give the same recording.
+        """
         t0 = time.perf_counter()
         imitator = self.imitator
         imitator.watching = True
         imitator.recorded = []
-        episodes = []
-        for ep in range(self.lengths.learn_episodes):
-            imitator.innate = self.world.innate_behaviour("record")
-            imitator.rng = derive_rng(self.record_seed, f"record/innate/{ep}")
-            start = len(imitator.recorded)
-            self._episode("record", ep, self.lengths.learn_steps, imitator, self.record_seed, False)
-            episodes.append(np.full(len(imitator.recorded) - start, ep, dtype=np.int32))
-        stimuli = np.array([s for s, _ in imitator.recorded], dtype=float)
-        context = np.array([c for _, c in imitator.recorded], dtype=bool)
-        imitator.recorded = []
-        self.timings["record_s"] = time.perf_counter() - t0
-        return Recording(stimuli, context, np.concatenate(episodes))
+        imitator.innate = self.world.innate_behaviour("record")
+        imitator.rng = derive_rng(self.record_seed, f"record/innate/{episode}")
+        steps, seed = self.lengths.learn_steps, self.record_seed
+        self._episode("record", episode, steps, imitator, seed, False)
+        recorded, imitator.recorded = imitator.recorded, []
+        stimuli = np.array([s for s, _ in recorded], dtype=float)
+        context = np.array([c for _, c in recorded], dtype=bool)
+        self.timings["record_s"] = self.timings.get("record_s", 0.0) + time.perf_counter() - t0
+        return Recording(stimuli, context, np.full(len(recorded), episode, dtype=np.int32))
 
     def learn(self, recording: Recording) -> int:
         """Replay the recording's in-context stimuli into the mirror system; return steps learnt."""

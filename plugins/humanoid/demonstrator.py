@@ -42,7 +42,6 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
-from scipy.optimize import least_squares
 
 from . import model as M
 
@@ -124,6 +123,8 @@ class _Kinematics:
 
 def _solve(kin, q0, point, target, weight_ref=0.02, axis=None, weight_axis=0.0):
     """Right-arm angles putting ``point`` (forearm frame) at ``target`` (torso frame)."""
+    from scipy.optimize import least_squares  # 0.25 s to import; only when the IK is not cached
+
     lo, hi = (kin.m.jnt_range[3:7, i].copy() for i in (0, 1))
     q = q0.copy()
 
