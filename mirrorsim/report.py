@@ -19,6 +19,7 @@ import io
 import json
 import math
 import sys
+import threading
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -205,6 +206,17 @@ def make_report(sweep_dir: Path, quiet: bool = False) -> Report:
     return report
 
 
+def _import_for_report() -> None:
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.figure  # noqa: F401
+        import scipy.stats  # noqa: F401
+    except ImportError:  # pragma: no cover - scipy is optional; the report then says so
+        pass
+
+
 class ReportCallback(Callback):
     """Hydra callback: a progress bar while a multirun runs, the report when it ends (even when it
     ends early: a partial sweep is reported with what is missing)."""
@@ -216,6 +228,9 @@ class ReportCallback(Callback):
         return {k: v for k, v in self.__dict__.items() if k != "progress"}
 
     def on_multirun_start(self, config: Any, **kwargs: Any) -> None:
+        # The report's imports (matplotlib, scipy.stats: ~0.6 s) load while the jobs run, in a
+        # process that only waits for them: the report at the end then draws at once.
+        threading.Thread(target=_import_for_report, daemon=True).start()
         sweep_dir = Path(config.hydra.sweep.dir)
         total = sweep_jobs(config)
         jobs = f"{total} jobs" if total is not None else "jobs"
