@@ -1,17 +1,23 @@
 """A reduced paper sweep run two ways, side by side: naive live simulation vs the project's way.
 
-    python benchmarks/bench_sweep.py                      # fig5_6: 4 novelty values x 4 seeds
+    python benchmarks/bench_sweep.py                      # fig5_6: 4 novelty values x 10 seeds
+    python benchmarks/bench_sweep.py --seeds 4            # 4 x 4: fixed costs weigh more
     python benchmarks/bench_sweep.py --experiment fig9    # the B21 sweep instead
     python benchmarks/bench_sweep.py --novelty 0.15,0.3 --seeds 2
 
 * **naive**: a plain loop over the jobs in one process; each job simulates the demonstration live
   again (a fresh dataset folder per job, so nothing is reused), then learns and recalls.
 * **project**: ``mirrorsim -m +experiment=<name> ...`` as a user types it: the joblib launcher, one
-  job per core, the demonstration recorded once into the sweep folder and replayed by every job.
+  job per core, the demonstration recorded once into the sweep folder (its episodes shared out
+  between the workers) and replayed by every job.
 
 Both give the same networks and measures (same seeds, same recording): the script checks it. It
-prints both wall times, their ratio, and the full sweep's wall time extrapolated from the project's
-mean job duration (per core) plus its fixed costs (start-up, the one recording).
+prints both wall times and their ratio; then what does not depend on the sweep's size: a job's
+cost in each (the naive one includes its live recording; the project's is the median of the jobs
+that found the recording made, per core), the project's fixed costs (start-up, the one shared
+recording, the report), and from these the full sweep's wall time and its ratio. The fixed costs
+are a few seconds, so on a 16-job sweep they are a third of the project's time: the default is
+4 x 10 jobs, ``--seeds 4`` gives the 4 x 4 one.
 """
 
 from __future__ import annotations
@@ -80,7 +86,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--experiment", choices=sorted(FULL), default="fig5_6")
     parser.add_argument("--novelty", help="comma-separated novelty values")
-    parser.add_argument("--seeds", type=int, default=4)
+    parser.add_argument("--seeds", type=int, default=10)
     args = parser.parse_args(argv)
     world, full_jobs = FULL[args.experiment]
     novelties = (args.novelty or DEFAULT_NOVELTY[args.experiment]).split(",")
@@ -98,7 +104,9 @@ def main(argv: list[str] | None = None) -> int:
         for m in COMPARED
         if m in a[k]
     )
-    per_job = sum(float(r["duration_s"]) for r in b.values()) / len(b)
+    replayed = sorted(float(r["duration_s"]) for r in b.values() if r["dataset_recorded"] != "True")
+    per_job = replayed[len(replayed) // 2] if replayed else t_project / jobs
+    naive_job = t_naive / jobs
     fixed = max(t_project - jobs * per_job / cores, 0.0)
     full = fixed + full_jobs * per_job / cores
     print(
@@ -109,8 +117,15 @@ def main(argv: list[str] | None = None) -> int:
     print(f"  project (record once, replay, joblib)  : {t_project:8.1f} s")
     print(f"  ratio naive / project                  : {t_naive / t_project:8.2f}x  (target >= 5x)")
     print(f"  same networks and measures             : {'yes' if same else 'NO'}")
-    print(f"  project job: {per_job:.2f} s each, fixed costs {fixed:.1f} s")
-    print(f"  full {args.experiment} ({full_jobs} jobs) extrapolated: {full / 60:.1f} min wall")
+    print(
+        f"  a job: naive {naive_job:.2f} s, project {per_job:.2f} s on each of {cores} cores "
+        f"(ratio {naive_job * cores / per_job:.1f}x); project fixed costs {fixed:.1f} s"
+    )
+    naive_full = full_jobs * naive_job
+    print(
+        f"  full {args.experiment} ({full_jobs} jobs) extrapolated: project {full / 60:.1f} min "
+        f"wall, naive {naive_full / 60:.0f} min, ratio {naive_full / full:.1f}x"
+    )
     return 0 if same else 1
 
 

@@ -182,10 +182,13 @@ def load_or_record_episodes(
     Returns the recording and how many of its episodes this call recorded (0: from the cache).
     """
     path = Path(path)
+    cached = _cached(path, expect)
+    if cached is not None:
+        return cached, 0
     with _locked(path):
         if path.exists():
             try:
-                return load(path, expect), 0
+                return _remember(path, load(path, expect)), 0
             except DatasetError as exc:
                 print(f"mirrorsim: {exc}; recording it again", file=sys.stderr)
                 path.unlink()
@@ -205,6 +208,8 @@ def load_or_record_episodes(
         if path.exists():
             return load(path, expect), recorded
         parts = [load(episode_path(path, ep), {**expect, "episode": ep}) for ep in range(episodes)]
+        # (the assembled recording is not remembered: the file's identity is known only once
+        # it is written; the next call reads and remembers it)
         recording = Recording(
             np.concatenate([p.stimuli for p in parts]),
             np.concatenate([p.in_context for p in parts]),
@@ -233,3 +238,36 @@ def _ensure_episode(path: Path, expect: Mapping[str, Any], ep: int, record_episo
     recording.meta.update(meta)
     save(part, recording)
     return 1
+
+
+# The recording last read in this process, by file identity: a sweep's worker runs many jobs on
+# one recording, and reading and verifying 16 MB costs ~50 ms a job. Files are only ever replaced
+# whole (written aside, then renamed), so an unchanged identity means unchanged contents.
+_last: tuple[tuple, Recording] | None = None
+
+
+def _identity(path: Path) -> tuple | None:
+    try:
+        st = path.stat()
+    except OSError:
+        return None
+    return (str(path.resolve()), st.st_ino, st.st_size, st.st_mtime_ns)
+
+
+def _cached(path: Path, expect: Mapping[str, Any]) -> Recording | None:
+    if _last is None or _last[0] != _identity(path):
+        return None
+    recording = _last[1]
+    if any(recording.meta.get(k) != v for k, v in expect.items()):
+        return None
+    return recording
+
+
+def _remember(path: Path, recording: Recording) -> Recording:
+    global _last
+    for array in (recording.stimuli, recording.in_context, recording.episode):
+        array.flags.writeable = False  # shared by the jobs of this process: nobody may change it
+    identity = _identity(path)
+    if identity is not None:
+        _last = (identity, recording)
+    return recording

@@ -63,9 +63,13 @@ class MinMaxPerception:
             raise StimulusError(f"stimulus has {s.shape[-1]} dimensions, expected {self.dim}")
         if not np.isfinite(s).all():
             raise StimulusError("stimulus holds NaN or inf")
-        x = (s - self.lo) / self.span
+        # in place: the learning phase scales a whole recording (2M values) in one call
+        x = np.subtract(s, self.lo)
+        np.divide(x, self.span, out=x)
         if self.config.noise > 0:
-            x = x + self.config.noise * rng.standard_normal(x.shape)
+            noise = rng.standard_normal(x.shape)
+            noise *= self.config.noise
+            x += noise
         return x
 
     def to_world(self, vector: np.ndarray) -> np.ndarray:
