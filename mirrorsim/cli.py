@@ -20,6 +20,17 @@ from mirrorsim.progress import on_terminal
 
 #: Hydra flags after which nothing is run, so nothing needs checking.
 _INFO_FLAGS = {"--help", "-h", "--hydra-help", "--info", "-i", "--cfg", "-c", "--shell-completion"}
+#: Hydra's modes, of which a command may name one (Hydra would raise a traceback otherwise).
+_MODES = {
+    "--multirun": "--multirun",
+    "-m": "--multirun",
+    "--cfg": "--cfg",
+    "-c": "--cfg",
+    "--info": "--info",
+    "-i": "--info",
+    "--shell-completion": "--shell-completion",
+    "-sc": "--shell-completion",
+}
 
 
 def _fail(message: str) -> int:
@@ -264,6 +275,9 @@ def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     flags = {a.split("=", 1)[0] for a in argv}
     overrides = [a for a in argv if not a.startswith("-")]
+    modes = sorted({_MODES[f] for f in flags if f in _MODES})
+    if len(modes) > 1:
+        return _fail(f"{' and '.join(modes)} cannot be combined: give one of them")
     try:
         reg = app.registry(*app.plugin_options(overrides))
         named = name_inverse_model(overrides, reg)

@@ -42,6 +42,7 @@ def test_no_world_names_the_worlds(in_tmp, plugin_dir):
         (["-m", "+world=circle", "attention.novelty=0.5,1.5"], "attention.novelty"),
         # an experiment's own sweep is checked value by value before anything is launched
         (["-m", "+experiment=fig9", 'hydra.sweeper.params.seed="0,abc"'], "seed"),
+        (["-m", "+world=circle", "--cfg", "job"], "--cfg and --multirun cannot be combined"),
     ],
 )
 def test_bad_input_is_one_line_and_nonzero(in_tmp, plugin_dir, args, expected):

@@ -39,6 +39,7 @@ table and the floor); arms ``4/1`` (they touch only the table); torso and head t
 
 from __future__ import annotations
 
+import functools
 import os
 
 import numpy as np
@@ -209,6 +210,19 @@ def base_position(agent: str) -> np.ndarray:
     """World position of ``agent``'s torso frame (its waist)."""
     y = SEPARATION / 2 if agent == "demo" else -SEPARATION / 2
     return np.array([0.0, y, BASE_HEIGHT])
+
+
+@functools.lru_cache(maxsize=4)
+def _scene_xml(timestep: float) -> tuple[str, dict]:
+    root = build(timestep)
+    return root.to_xml_string(), root.get_assets()
+
+
+def physics(timestep: float = 0.002) -> mjcf.Physics:
+    """A fresh, compiled :func:`build` scene. The scene's XML is made once per process and
+    timestep (0.05 s a time): every job of a sweep compiles the same one."""
+    xml, assets = _scene_xml(float(timestep))
+    return mjcf.Physics.from_xml_string(xml_string=xml, assets=dict(assets))
 
 
 def build(timestep: float = 0.002) -> mjcf.RootElement:

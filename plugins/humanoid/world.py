@@ -22,7 +22,6 @@ import numpy as np
 
 os.environ.setdefault("MUJOCO_GL", "disable")
 
-from dm_control import mjcf  # noqa: E402
 
 from mirrorsim.world import Controller, Observation, Phase, SweepFigure, World  # noqa: E402
 
@@ -70,7 +69,7 @@ class HumanoidWorld(World):
     def __init__(self, config: HumanoidConfig | None = None) -> None:
         config = as_config(config, HumanoidConfig)
         super().__init__(config)
-        self.physics = mjcf.Physics.from_mjcf_model(model.build(config.timestep))
+        self.physics = model.physics(config.timestep)
         m = self.model = self.physics.model.ptr
         d = self.data = self.physics.data.ptr
         model.check_layout(m)
