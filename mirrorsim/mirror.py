@@ -45,6 +45,7 @@ class MirrorSystem:
         self._on_added, self._on_updated, self._on_removed = on_added, on_updated, on_removed
         self._last_winner = -1
         self._run_length = 0
+        self._nodes: tuple[np.ndarray, np.ndarray] | None = None  # (ids, weights) for recall
         #: Whether node_updated events are needed at all: not when schemas read their node's vector
         #: and nobody observes updates (the network then skips telling; the learning hot path).
         self.wants_updates = on_updated is not None or not getattr(
@@ -57,6 +58,7 @@ class MirrorSystem:
 
     # -- the network's lifecycle events ------------------------------------------------------
     def node_added(self, node_id: int, weight: np.ndarray, x: np.ndarray) -> None:
+        self._nodes = None
         self.schemas[node_id] = self.schema_update.create(weight, x)
         if self._on_added is not None:
             self._on_added(node_id=node_id, weight=weight)
@@ -67,6 +69,7 @@ class MirrorSystem:
             self._on_updated(node_id=node_id, weight=weight)
 
     def node_removed(self, node_id: int) -> None:
+        self._nodes = None
         del self.schemas[node_id]
         if self._on_removed is not None:
             self._on_removed(node_id=node_id)
@@ -74,12 +77,14 @@ class MirrorSystem:
     # -- learning and recall -------------------------------------------------------------------
     def learn(self, x: np.ndarray) -> int:
         """One learning step; returns the index of the winning (or new) node."""
+        self._nodes = None
         return self.attention.learn(x)
 
     def learn_sequence(self, stimuli: np.ndarray) -> np.ndarray:
         """Learn each row of ``stimuli`` in order; the winning (or new) node's index per row.
 
         Uses the network's own ``learn_sequence`` where it has one (the GWR's is compiled)."""
+        self._nodes = None
         learn_sequence = getattr(self.attention, "learn_sequence", None)
         if learn_sequence is not None:
             return np.asarray(learn_sequence(stimuli))
@@ -99,8 +104,11 @@ class MirrorSystem:
             self._run_length += 1
         else:
             self._last_winner, self._run_length = winner, 0
-        schema = self.schemas[int(self.attention.node_ids[winner])]
-        weight = self.attention.weights[winner]
+        if self._nodes is None:  # the network is fixed in recall: look its arrays up once
+            self._nodes = (self.attention.node_ids, self.attention.weights)
+        ids, weights = self._nodes
+        schema = self.schemas[int(ids[winner])]
+        weight = weights[winner]
         return winner, self.schema_update.target(schema, self._run_length, weight)
 
     def targets(self) -> np.ndarray:

@@ -170,14 +170,22 @@ class Run:
         self.schedule.add(learner)
         rows: list[dict[str, Any]] = []
         step_end = self.hooks.step_end
+        # bound once: the loop runs ~10^4 times an episode
+        observe, agents_step = world.observe, self.schedule.step
+        before, physics, after, world_trace = (
+            world.before_step,
+            world.step,
+            world.after_step,
+            world.trace,
+        )
         for step in range(steps):
-            self.observation = world.observe()
-            self.schedule.step()
-            world.before_step()
-            world.step()
-            world.after_step()
+            self.observation = observe()
+            agents_step()
+            before()
+            physics()
+            after()
             if trace:
-                row = world.trace()
+                row = world_trace()
                 row["winner"] = learner.winner
                 rows.append(row)
             if step_end is not None:

@@ -11,6 +11,7 @@ sees its own noise on the shared recording).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -61,7 +62,9 @@ class MinMaxPerception:
         s = np.asarray(stimulus, dtype=float)
         if s.shape[-1] != self.dim:
             raise StimulusError(f"stimulus has {s.shape[-1]} dimensions, expected {self.dim}")
-        if not np.isfinite(s).all():
+        flat = s.reshape(-1)
+        # a NaN or inf makes the sum of squares non-finite (one BLAS call); only then look closer
+        if not math.isfinite(flat.dot(flat)) and not np.isfinite(flat).all():
             raise StimulusError("stimulus holds NaN or inf")
         # in place: the learning phase scales a whole recording (2M values) in one call
         x = np.subtract(s, self.lo)

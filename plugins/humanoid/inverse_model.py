@@ -87,7 +87,9 @@ class PIDInverseModel:
 
     def posture(self, target: np.ndarray) -> np.ndarray:
         """The target's joint angles, clipped to the joint ranges (a new array)."""
-        return np.clip(np.asarray(target[perception.JOINT_ANGLES], dtype=float), self._lo, self._hi)
+        # np.maximum/minimum: np.clip's own overhead is ~3 us a call, every recall step
+        q = np.maximum(np.asarray(target[perception.JOINT_ANGLES], dtype=float), self._lo)
+        return np.minimum(q, self._hi, out=q)
 
     def hand_at_glass(self, target: np.ndarray) -> bool:
         """Whether ``target`` shows the demonstrator's right wrist at its glass."""

@@ -129,7 +129,13 @@ class View:
         self._gang = data.qvel[dof_adr + 3 : dof_adr + 6]
         self._gmat = data.xmat[glass_body].reshape(3, 3)
         self._base = np.asarray(base, dtype=float)
-        self._inv_scale = None if velocity_scale is None else 1.0 / velocity_scale[VELOCITIES]
+        if velocity_scale is None:
+            self._inv_scale = None
+        else:  # per slice of velocities: two slice operations are cheaper than fancy indexing
+            self._inv_scale = [
+                (part, 1.0 / velocity_scale[part])
+                for part in (JOINT_VELOCITIES, slice(GLASS_VELOCITY.start, DIM))
+            ]
 
     def __call__(self) -> np.ndarray:
         x = np.empty(DIM)
@@ -141,5 +147,8 @@ class View:
         # A free joint's angular velocity is in the body frame; turn it into the world frame.
         np.matmul(self._gmat, self._gang, out=x[GLASS_ANGULAR_VELOCITY])
         if self._inv_scale is not None:
-            x[VELOCITIES] = np.tanh(x[VELOCITIES] * self._inv_scale)
+            for part, inv_scale in self._inv_scale:
+                v = x[part]
+                np.multiply(v, inv_scale, out=v)
+                np.tanh(v, out=v)
         return x
