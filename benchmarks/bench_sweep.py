@@ -13,8 +13,9 @@
 
 Both give the same networks and measures (same seeds, same recording): the script checks it. It
 prints both wall times and their ratio; then what does not depend on the sweep's size: a job's
-cost in each (the naive one includes its live recording; the project's is the median of the jobs
-that found the recording made, per core), the project's fixed costs (start-up, the one shared
+cost in each (the naive one includes its live recording; the project's is the stretch of the sweep
+that the jobs replaying the recording took, times the cores, over their number: Hydra's work
+between jobs counts), the project's fixed costs (start-up, the one shared
 recording, the report), and from these the full sweep's wall time and its ratio. The fixed costs
 are a few seconds, so on a 16-job sweep they are a third of the project's time: the default is
 4 x 10 jobs, ``--seeds 4`` gives the 4 x 4 one.
@@ -79,6 +80,10 @@ def project(experiment: str, novelties: list[str], seeds: int, folder: Path):
     wall = time.perf_counter() - start
     (summary,) = folder.glob("runs/sweeps/*/summary.csv")
     rows = list(csv.DictReader(summary.open()))
+    # When each job that replayed the recording ran: its metrics.json is written last
+    for r in rows:
+        end = (summary.parent / r["run_dir"] / "metrics.json").stat().st_mtime
+        r["_span"] = (end - float(r["duration_s"]), end)
     return wall, {(float(r["novelty"]), int(r["seed"])): r for r in rows}
 
 
@@ -104,8 +109,14 @@ def main(argv: list[str] | None = None) -> int:
         for m in COMPARED
         if m in a[k]
     )
-    replayed = sorted(float(r["duration_s"]) for r in b.values() if r["dataset_recorded"] != "True")
-    per_job = replayed[len(replayed) // 2] if replayed else t_project / jobs
+    # A job's cost in the project: the replaying jobs' stretch of the sweep, times the cores,
+    # over their number, so Hydra's own work between jobs (~0.2 s: composing the job's config,
+    # saving it, the launcher's dispatch) counts too.
+    spans = [r["_span"] for r in b.values() if r["dataset_recorded"] != "True"]
+    if len(spans) > cores:
+        per_job = (max(e for _, e in spans) - min(s for s, _ in spans)) * cores / len(spans)
+    else:
+        per_job = t_project * cores / jobs
     naive_job = t_naive / jobs
     fixed = max(t_project - jobs * per_job / cores, 0.0)
     full = fixed + full_jobs * per_job / cores

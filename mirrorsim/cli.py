@@ -153,13 +153,30 @@ def name_inverse_model(overrides: list[str], reg: plugins.Registry) -> list[str]
     return [*overrides[:first], f"inverse_model={default}", *overrides[first:]]
 
 
-def _with_sweeper_params(overrides: list[str]) -> list[str]:
+_hydra_nodes: dict[tuple[str, ...], DictConfig | None] = {}
+
+
+def _hydra_node(overrides: list[str], reg: plugins.Registry) -> DictConfig | None:
+    """The ``hydra`` node of the command line's first job (None if it does not compose): its
+    sweeper's ``params`` and its launcher. Composed once per command line."""
+    key = tuple(overrides)
+    if key not in _hydra_nodes:
+        try:
+            # Hydra refuses to compose sweep lists: the first value of each stands for the job
+            first, _ = _sweep_plan(overrides, reg)
+            _hydra_nodes[key] = _compose(first, hydra=True).hydra
+        except (ConfigError, AttributeError):
+            _hydra_nodes[key] = None
+    return _hydra_nodes[key]
+
+
+def _with_sweeper_params(overrides: list[str], reg: plugins.Registry) -> list[str]:
     """The command line plus the sweep an experiment config declares (``hydra.sweeper.params``);
     the command line wins for a key both name, as in Hydra's basic sweeper."""
-    try:
-        params = _compose(overrides, hydra=True).hydra.sweeper.get("params") or {}
-    except (ConfigError, AttributeError):
+    node = _hydra_node(overrides, reg)
+    if node is None:
         return overrides  # the plain compose below reports what is wrong
+    params = node.sweeper.get("params") or {}
     given = {o.lstrip("+~").split("=", 1)[0] for o in overrides}
     return [*overrides, *(f"{k}={v}" for k, v in params.items() if k not in given)]
 
@@ -171,7 +188,7 @@ def check_overrides(overrides: list[str], reg: plugins.Registry) -> DictConfig:
         ConfigError: one sentence that says which value is wrong.
     """
     given = [o for o in overrides if o not in ("-m", "--multirun")]
-    first_job, others = _sweep_plan(_with_sweeper_params(given), reg)
+    first_job, others = _sweep_plan(_with_sweeper_params(given, reg), reg)
     first = _compose(first_job)
     for cfg in _variations(first, others):
         if cfg.get("world") is None:

@@ -42,6 +42,16 @@ def test_no_world_names_the_worlds(in_tmp, plugin_dir):
         (["-m", "+world=circle", "attention.novelty=0.5,1.5"], "attention.novelty"),
         # an experiment's own sweep is checked value by value before anything is launched
         (["-m", "+experiment=fig9", 'hydra.sweeper.params.seed="0,abc"'], "seed"),
+        # ... also when the command line sweeps a key of its own
+        (
+            [
+                "-m",
+                "+experiment=fig9",
+                "attention.novelty=0.2,0.3",
+                'hydra.sweeper.params.seed="0,abc"',
+            ],
+            "seed",
+        ),
         (["-m", "+world=circle", "--cfg", "job"], "--cfg and --multirun cannot be combined"),
     ],
 )
