@@ -193,6 +193,22 @@ def check_attention(factory: Any, dim: int, seed: int = 0, steps: int = 300) -> 
     _require(
         np.array_equal(net.weights, again.weights), "the network is not deterministic for a seed"
     )
+    if callable(getattr(net, "learn_sequence", None)):
+        # the learning phase calls learn_sequence when a network has it: it must be learn, faster
+        fast = factory(dim=dim, seed=seed)
+        ledger = _Ledger()
+        fast.listener = ledger
+        winners = np.asarray(fast.learn_sequence(stream))
+        _require(winners.shape == (steps,), f"learn_sequence returned shape {winners.shape}")
+        _require(
+            np.array_equal(fast.weights, net.weights)
+            and np.array_equal(np.asarray(fast.node_ids), np.asarray(net.node_ids)),
+            "learn_sequence(stimuli) gives another network than learn() on each row",
+        )
+        _require(
+            set(ledger.nodes) == {int(n) for n in fast.node_ids},
+            "learn_sequence's node events disagree with node_ids",
+        )
     before = np.array(net.weights)
     r = net.recognise(stream[0])
     _require(-1 <= r < len(net), f"recognise() returned {r}")

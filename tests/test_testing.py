@@ -55,6 +55,17 @@ def test_a_network_that_forgets_to_report_nodes_fails():
         check_attention(lambda dim, seed: Silent(dim=dim, novelty=0.9, seed=seed), dim=3)
 
 
+def test_a_network_whose_learn_sequence_is_not_learn_fails():
+    from mirrorsim.gwr import GrowWhenRequired
+
+    class Hasty(GrowWhenRequired):
+        def learn_sequence(self, stimuli):
+            return np.array([self.learn(x) for x in stimuli[::2]])  # skips every other row
+
+    with pytest.raises(ContractError, match="learn_sequence"):
+        check_attention(lambda dim, seed: Hasty(dim=dim, novelty=0.9, seed=seed), dim=3)
+
+
 def test_a_misspelt_hook_fails():
     import types
 
