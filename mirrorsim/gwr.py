@@ -20,6 +20,8 @@ Storage is array based so one step costs a few numpy calls, whatever the network
 live in a ``(capacity, dim)`` array that doubles when full, each row's half squared norm is cached
 so all distances come from one matrix-vector product, and edges are stored per node *id* (stable
 for life), so compacting the arrays after a deletion never has to rewrite the graph.
+``learn_sequence`` runs the same rules over many inputs in one compiled loop
+(:mod:`mirrorsim._gwr_kernel`); the learning phase of a run uses it.
 """
 
 from __future__ import annotations
