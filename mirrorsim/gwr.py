@@ -354,7 +354,7 @@ class GrowWhenRequired:
         """``learn`` each row of ``stimuli`` in turn; returns the winning (or new) node per row.
 
         The same network, node for node and bit for bit in weights and counters, as calling
-        :meth:`learn` on each row (the tests compare them), only ~10x faster: the loop runs compiled
+        :meth:`learn` on each row (the tests compare them), only ~20x faster: the loop runs compiled
         (numba) when the listener needs no ``node_updated`` events. The listener is told of every
         node added or removed at the step it happens, with the network as that step left it.
 
