@@ -206,6 +206,18 @@ def make_report(sweep_dir: Path, quiet: bool = False) -> Report:
     return report
 
 
+def _stop_idle_workers() -> None:
+    """Stop the joblib launcher's workers now that every job is done.
+
+    joblib keeps its worker processes for reuse until the interpreter exits, and then waits for
+    each to tear down mujoco, numba and the rest (~0.7 s after the report). They are idle here.
+    """
+    loky = sys.modules.get("joblib.externals.loky.reusable_executor")
+    executor = getattr(loky, "_executor", None)
+    if executor is not None:
+        executor.shutdown(wait=False, kill_workers=True)
+
+
 def _import_for_report() -> None:
     try:
         import matplotlib
@@ -241,6 +253,7 @@ class ReportCallback(Callback):
         if self.progress is not None:
             self.progress.close()
             self.progress = None
+        _stop_idle_workers()
         try:
             make_report(Path(config.hydra.sweep.dir))
         except MirrorsimError as exc:
