@@ -23,11 +23,13 @@ are scaled to the episode's length.
 12    start       back to the start posture                     350     no
 ====  ==========  ============================================  ======  =========
 
-The right arm's via points are found once per process by a small inverse-kinematics search
-(:func:`scipy.optimize.least_squares` over the four right-arm joints, on the model itself, with a
-light pull towards the previous via point and, for the put-down, towards the grasp's forearm
-direction so the glass lands upright); the neck and left arm angles are set by hand. The result is
-cached (:func:`via_points`).
+The right arm's via points come from a small inverse-kinematics search
+(:func:`solve_via_points`: :func:`scipy.optimize.least_squares` over the four right-arm joints,
+on the model itself, with a light pull towards the previous via point and, for the put-down,
+towards the grasp's forearm direction so the glass lands upright); the neck and left arm angles
+are set by hand. The solution is kept in :mod:`.via_points` (solving costs ~0.3 s in every
+process, every worker of a sweep); a test solves again and compares, and
+``python -m _mirrorsim_plugins.humanoid.demonstrator`` rewrites it after a change.
 
 Noise (per episode, from the episode's generator): every via point but the start gets Gaussian
 noise of ``posture_noise`` rad on each joint, and every segment's duration is scaled by
@@ -39,6 +41,7 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -147,7 +150,14 @@ def _solve(kin, q0, point, target, weight_ref=0.02, axis=None, weight_axis=0.0):
 
 @functools.cache
 def via_points() -> dict[str, np.ndarray]:
-    """The script's via points (11-vectors), solved once per process."""
+    """The script's via points (11-vectors), as :func:`solve_via_points` finds them."""
+    from .via_points import VIA_POINTS
+
+    return {name: np.array(q) for name, q in VIA_POINTS.items()}
+
+
+def solve_via_points() -> dict[str, np.ndarray]:
+    """Solve the script's via points on the model (inverse kinematics, ~0.3 s)."""
     kin = _Kinematics()
     spot = np.array(M.GLASS_SPOT)
     wrist = np.array([0.0, 0.0, -M.FOREARM])  # the wrist site in the forearm frame
@@ -209,3 +219,22 @@ def plan(
             desired[a:b] = want
         previous = goal
     return Plan(targets=targets, desired=desired)
+
+
+def write_via_points(path: Path | None = None) -> Path:
+    """Solve the via points and write them as the module :mod:`.via_points` (exact floats)."""
+    path = Path(path or Path(__file__).with_name("via_points.py"))
+    source = path.read_text() if path.exists() else '"""Via points."""\n\n# fmt: off'
+    body = ["# fmt: off", "VIA_POINTS: dict[str, tuple[float, ...]] = {"]
+    for name, q in solve_via_points().items():
+        values = [repr(float(x)) for x in q]
+        body.append(f"    {name!r}: (")
+        body += ["        " + ", ".join(values[i : i + 3]) + "," for i in range(0, len(values), 3)]
+        body.append("    ),")
+    body += ["}", "# fmt: on"]
+    path.write_text(source[: source.index("# fmt: off")] + "\n".join(body) + "\n")
+    return path
+
+
+if __name__ == "__main__":  # pragma: no cover
+    print(f"wrote {write_via_points()}")

@@ -68,3 +68,21 @@ def test_substeps_keep_the_episode_length_and_the_skill():
     goals = _perform(world, np.random.default_rng(0))
     np.testing.assert_array_equal(goals, [True, True, True])
     assert world.data.time == pytest.approx(6.0)
+
+
+def test_the_kept_via_points_are_what_the_inverse_kinematics_finds():
+    # plugins/humanoid/via_points.py keeps them so that no process solves them; after a change to
+    # the model or the script: python -m _mirrorsim_plugins.humanoid.demonstrator
+    solved, kept = D.solve_via_points(), D.via_points()
+    assert solved.keys() == kept.keys()
+    for name in solved:
+        np.testing.assert_allclose(kept[name], solved[name], rtol=0, atol=1e-9, err_msg=name)
+
+
+def test_writing_the_via_points_round_trips_them_exactly(tmp_path):
+    path = D.write_via_points(tmp_path / "via_points.py")
+    namespace: dict = {}
+    exec(path.read_text(), namespace)
+    solved = D.solve_via_points()
+    for name, q in namespace["VIA_POINTS"].items():
+        assert np.array_equal(np.array(q), solved[name]), name
