@@ -124,17 +124,12 @@ def cache_path(folder: Path, world: str, hash_: str, record_seed: int) -> Path:
 
 
 @contextmanager
-def _locked(path: Path, wait: bool = True):
-    """Hold ``path``'s lock file; yields False instead of waiting if not ``wait`` and it is held."""
+def _locked(path: Path):
     path.parent.mkdir(parents=True, exist_ok=True)
     with open(path.with_suffix(path.suffix + ".lock"), "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
         try:
-            fcntl.flock(lock, fcntl.LOCK_EX if wait else fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            yield False
-            return
-        try:
-            yield True
+            yield
         finally:
             fcntl.flock(lock, fcntl.LOCK_UN)
 
@@ -157,6 +152,25 @@ def load_or_record(
         recording.meta.update(expect)
         save(path, recording)
         return recording, True
+
+
+@contextmanager
+def _episode_locked(path: Path, episode: int, wait: bool = True):
+    """Hold the lock of one episode of the recording at ``path``: byte ``episode`` of one shared
+    lock file (POSIX record locks), so no lock file is made per episode or left behind."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path.with_suffix(path.suffix + ".episodes.lock"), "a") as lock:
+        try:
+            fcntl.lockf(lock, fcntl.LOCK_EX if wait else fcntl.LOCK_EX | fcntl.LOCK_NB, 1, episode)
+        except OSError as exc:  # held elsewhere: BlockingIOError, or EACCES on some systems
+            if wait or not isinstance(exc, BlockingIOError | PermissionError):
+                raise
+            yield False
+            return
+        try:
+            yield True
+        finally:
+            fcntl.lockf(lock, fcntl.LOCK_UN, 1, episode)
 
 
 def episode_path(path: Path, episode: int) -> Path:
@@ -195,13 +209,13 @@ def load_or_record_episodes(
     recorded = 0
     waiting = []
     for ep in range(episodes):  # first pass: take what is free
-        with _locked(episode_path(path, ep), wait=False) as mine:
+        with _episode_locked(path, ep, wait=False) as mine:
             if not mine:
                 waiting.append(ep)
             elif not path.exists():
                 recorded += _ensure_episode(path, expect, ep, record_episode)
     for ep in waiting:  # then wait for the others' episodes (or record them, if they died)
-        with _locked(episode_path(path, ep)):
+        with _episode_locked(path, ep):
             if not path.exists():
                 recorded += _ensure_episode(path, expect, ep, record_episode)
     with _locked(path):
@@ -219,7 +233,6 @@ def load_or_record_episodes(
         save(path, recording)
         for ep in range(episodes):
             episode_path(path, ep).unlink(missing_ok=True)
-            episode_path(path, ep).with_suffix(".npz.lock").unlink(missing_ok=True)
         return recording, recorded
 
 

@@ -75,7 +75,8 @@ def test_parallel_processes_share_the_episodes_and_record_each_once(tmp_path):
     whole = datasets.load(path, {"world": "w"})
     parts = [_episode(ep) for ep in range(6)]
     np.testing.assert_array_equal(whole.stimuli, np.concatenate([p.stimuli for p in parts]))
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["log.txt", "rec.npz", "rec.npz.lock"]
+    left = sorted(p.name for p in tmp_path.iterdir())
+    assert left == ["log.txt", "rec.npz", "rec.npz.episodes.lock", "rec.npz.lock"]
 
 
 def test_an_episode_left_torn_by_a_dead_recorder_is_recorded_again(tmp_path):
