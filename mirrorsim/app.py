@@ -131,10 +131,7 @@ def build_run(cfg: DictConfig, reg: plugins.Registry, progress: bool = False) ->
         attention_seed = int(derive_rng(seed, "attention").integers(2**31))
         attention = reg.create("attention", cfg.attention, dim=dim, seed=attention_seed)
         schema = reg.create("schema", cfg.schema)
-        inverse_node: Any = cfg.inverse_model
-        if inverse_node.name == WORLD_DEFAULT:
-            inverse_node = world.default_inverse_model
-        inverse_model = reg.create("inverse_model", inverse_node, world=world)
+        inverse_model = reg.create("inverse_model", _inverse_model(cfg, world), world=world)
         w = world.config
         return Run(
             world,
@@ -151,6 +148,12 @@ def build_run(cfg: DictConfig, reg: plugins.Registry, progress: bool = False) ->
     except BaseException:
         world.close()
         raise
+
+
+def _inverse_model(cfg: DictConfig, world) -> Any:
+    """The inverse model's config node, or the world's own inverse model's name for ``world``."""
+    node = cfg.inverse_model
+    return world.default_inverse_model if node.name == WORLD_DEFAULT else node
 
 
 def execute(
@@ -178,9 +181,7 @@ def execute(
     t0 = time.perf_counter()
     run = build_run(cfg, reg, progress)
     world, w, seed = run.world, run.world.config, run.seed
-    inverse_node: Any = cfg.inverse_model
-    if inverse_node.name == WORLD_DEFAULT:
-        inverse_node = world.default_inverse_model
+    inverse_node = _inverse_model(cfg, world)
     try:
         h = world_hash(cfg.world)
         folder = Path(cfg.datasets_dir or datasets_dir or DEFAULT_DATASETS)

@@ -153,21 +153,15 @@ def name_inverse_model(overrides: list[str], reg: plugins.Registry) -> list[str]
     return [*overrides[:first], f"inverse_model={default}", *overrides[first:]]
 
 
-_hydra_nodes: dict[tuple[str, ...], DictConfig | None] = {}
-
-
 def _hydra_node(overrides: list[str], reg: plugins.Registry) -> DictConfig | None:
-    """The ``hydra`` node of the command line's first job (None if it does not compose): its
-    sweeper's ``params`` and its launcher. Composed once per command line."""
-    key = tuple(overrides)
-    if key not in _hydra_nodes:
-        try:
-            # Hydra refuses to compose sweep lists: the first value of each stands for the job
-            first, _ = _sweep_plan(overrides, reg)
-            _hydra_nodes[key] = _compose(first, hydra=True).hydra
-        except (ConfigError, AttributeError):
-            _hydra_nodes[key] = None
-    return _hydra_nodes[key]
+    """The ``hydra`` node of the command line's first job (its sweeper's ``params``), or None
+    if it does not compose."""
+    try:
+        # Hydra refuses to compose sweep lists: the first value of each stands for the job
+        first, _ = _sweep_plan(overrides, reg)
+        return _compose(first, hydra=True).hydra
+    except (ConfigError, AttributeError):
+        return None
 
 
 def _with_sweeper_params(overrides: list[str], reg: plugins.Registry) -> list[str]:

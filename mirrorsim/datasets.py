@@ -137,21 +137,13 @@ def _locked(path: Path):
 def load_or_record(
     path: Path, expect: Mapping[str, Any], record: Callable[[], Recording]
 ) -> tuple[Recording, bool]:
-    """The cached recording at ``path``, recording (once, under a lock) if it is missing or bad.
+    """The cached recording at ``path``, recording it (once, under a lock) if it is missing or
+    bad: :func:`load_or_record_episodes` with the whole recording as one episode.
 
-    A cache file that is corrupt or mismatched is not used: it is recorded anew and replaced.
     Returns the recording and whether it was freshly recorded.
     """
-    with _locked(path):
-        if path.exists():
-            try:
-                return load(path, expect), False
-            except DatasetError as exc:
-                print(f"mirrorsim: {exc}; recording it again", file=sys.stderr)
-        recording = record()
-        recording.meta.update(expect)
-        save(path, recording)
-        return recording, True
+    recording, recorded = load_or_record_episodes(path, expect, lambda _: record(), 1)
+    return recording, recorded > 0
 
 
 @contextmanager
@@ -220,7 +212,7 @@ def load_or_record_episodes(
                 recorded += _ensure_episode(path, expect, ep, record_episode)
     with _locked(path):
         if path.exists():
-            return load(path, expect), recorded
+            return _remember(path, load(path, expect)), recorded
         parts = [load(episode_path(path, ep), {**expect, "episode": ep}) for ep in range(episodes)]
         # (the assembled recording is not remembered: the file's identity is known only once
         # it is written; the next call reads and remembers it)
