@@ -45,8 +45,9 @@ class Imitator(Agent):
 
     While ``watching`` (the record phase) it keeps what it perceives, with the social-context flag,
     and lets its innate behaviour (if the world has one: the B21 follows the human) move its body.
-    Otherwise it imitates: the winning node's schema target, mapped back into world units, goes to
-    the inverse model; no winner gives the inverse model ``None``.
+    Otherwise it imitates: its ``recaller`` (the mirror system, or a control standing in for it:
+    :mod:`mirrorsim.controls`) turns the perceived stimulus into the winning node and a target in
+    world units, which goes to the inverse model; no winner gives the inverse model ``None``.
     """
 
     def __init__(
@@ -66,6 +67,7 @@ class Imitator(Agent):
         self.innate: Controller | None = None
         self.recorded: list[tuple[np.ndarray, bool]] = []
         self.winner = -1
+        self.recaller: Any = None  # set by the run for each recall
 
     def step(self) -> None:
         obs = self.model.observation
@@ -76,8 +78,7 @@ class Imitator(Agent):
                 world.act_learner(self.innate(obs, self.rng))
             return
         x = self.perception(obs.stimulus, self.rng)
-        self.winner, target = self.mirror.recall(x)
-        goal = None if target is None else self.perception.to_world(target)
+        self.winner, goal = self.recaller(x)
         world.act_learner(self.inverse_model.command(goal, obs))
 
 

@@ -20,6 +20,7 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 from mirrorsim import atomic, datasets, plugins
+from mirrorsim import controls as ctl
 from mirrorsim.config import ComponentConfig, RunConfig
 from mirrorsim.errors import ConfigError, MirrorsimError
 from mirrorsim.progress import RunProgress
@@ -183,6 +184,7 @@ def execute(
     world, w, seed = run.world, run.world.config, run.seed
     inverse_node = _inverse_model(cfg, world)
     try:
+        controls = ctl.resolve(cfg.controls, world.constant_controls)
         h = world_hash(cfg.world)
         folder = Path(cfg.datasets_dir or datasets_dir or DEFAULT_DATASETS)
         path = datasets.cache_path(folder, world.name, h, int(w.record_seed))
@@ -190,15 +192,17 @@ def execute(
         live = w.learn.episodes * w.learn.steps
         baselines = len(world.baselines())
         if run.progress is not None:
-            run.progress.start(2 * live + (1 + baselines) * w.recall.episodes * w.recall.steps)
+            recalls = 1 + baselines + len(controls)
+            run.progress.start(2 * live + recalls * w.recall.episodes * w.recall.steps)
         recording, recorded = datasets.load_or_record_episodes(
             path, expect, run.record_episode, int(w.learn.episodes)
         )
         fresh = recorded > 0
         if run.progress is not None and recorded < w.learn.episodes:
             run.progress.advance(live - recorded * w.learn.steps, "recording cached")
+        shared = ctl.SharedResults(folder / "controls", shared_key(cfg, world))
         try:
-            metrics = run.execute(recording)
+            metrics = run.execute(recording, controls, shared)
         finally:
             if run.progress is not None:
                 run.progress.close()
@@ -210,11 +214,13 @@ def execute(
             attention=cfg.attention.name,
             schema=cfg.schema.name,
             inverse_model=inverse_node if isinstance(inverse_node, str) else inverse_node.name,
+            controls=controls,
+            baselines=list(world.baselines()),
             dataset=str(path),
             dataset_recorded=fresh,
             **{k: round(v, 4) for k, v in run.timings.items()},
         )
-        _write_outputs(run_dir, run, world, metrics, bool(cfg.figures))
+        _write_outputs(run_dir, run, world, metrics, bool(cfg.figures), bool(cfg.control_traces))
         metrics["duration_s"] = round(time.perf_counter() - t0, 3)
         metrics["complete"] = True
         atomic.write_json(done, metrics)  # last: its presence means the run is complete
@@ -227,7 +233,19 @@ def _maybe_float(value: Any) -> float | None:
     return None if value is None else float(value)
 
 
-def _write_outputs(run_dir: Path, run: Run, world, metrics: dict, with_figures: bool) -> None:
+def shared_key(cfg: DictConfig, world) -> str:
+    """The key of a run's per-seed shared results: everything they depend on but the network."""
+    parts = {"world": cfg.world, "perception": cfg.perception, "inverse_model": _inverse_model(cfg, world)}
+    plain = {
+        k: OmegaConf.to_container(v, resolve=True) if isinstance(v, DictConfig) else v
+        for k, v in parts.items()
+    }
+    return ctl.controls_hash({**plain, "seed": int(cfg.seed)})
+
+
+def _write_outputs(
+    run_dir: Path, run: Run, world, metrics: dict, with_figures: bool, with_references: bool
+) -> None:
     net = run.network
     targets = run.mirror.targets()
     atomic.savez(
@@ -244,10 +262,8 @@ def _write_outputs(run_dir: Path, run: Run, world, metrics: dict, with_figures: 
         else np.zeros((0, world.stimulus_dim)),
     )
     arrays = {}
-    for prefix, traces in [
-        ("", run.traces),
-        *[(f"{k}/", v) for k, v in run.baseline_traces.items()],
-    ]:
+    references = run.reference_traces.items() if with_references else ()
+    for prefix, traces in [("", run.traces), *[(f"{k}/", v) for k, v in references]]:
         for key in traces[0]:
             arrays[f"{prefix}{key}"] = np.stack([t[key] for t in traces])
     atomic.savez(run_dir / "recall_trace.npz", **arrays)

@@ -236,7 +236,8 @@ def _task(cfg: DictConfig) -> dict:
         raise SystemExit(2) from None
     m = result.metrics
     if not (sweep and on_terminal()):  # on a terminal a sweep shows its progress bar instead
-        print(f"mirrorsim: {result.run_dir}: " + ", ".join(f"{k}={m[k]}" for k in _headline(m)))
+        world_cls = reg.get("world", m["world"]).factory
+        print(f"mirrorsim: {result.run_dir}: {summary_line(m, world_cls)}")
     return m
 
 
@@ -264,21 +265,27 @@ def _hydra_main():
     )
 
 
-def _headline(metrics: dict) -> list[str]:
-    keys = [
-        "world",
-        "seed",
-        "novelty",
-        "nodes",
-        "edges",
-        "energy",
-        "energy_handcrafted",
-        "energy_random",
-        "scaled_score",
-        "wrist_distance",
-        "duration_s",
-    ]
-    return [k for k in keys if k in metrics]
+def summary_line(metrics: dict, world_cls: type | None = None) -> str:
+    """A run's one line: who it was, its network, and each of the world's headline measures
+    (:attr:`~mirrorsim.world.World.headline_measures`; else its sweep figures' measures) with
+    the controls and baselines beside it."""
+    fmt = lambda v: f"{v:.4g}" if isinstance(v, float) else str(v)  # noqa: E731
+    parts = [f"{k}={fmt(metrics[k])}" for k in ("world", "seed", "novelty", "nodes", "edges")]
+    headline = tuple(getattr(world_cls, "headline_measures", ()) or ()) or tuple(
+        spec.measure for spec in getattr(world_cls, "sweep_figures", {}).values()
+    )
+    references = [*metrics.get("baselines", ()), *metrics.get("controls", ())]
+    for key in headline:
+        if key not in metrics:
+            continue
+        beside = [
+            f"{name} {fmt(metrics[f'{key}_{name}'])}"
+            for name in references
+            if f"{key}_{name}" in metrics
+        ]
+        parts.append(f"{key}={fmt(metrics[key])}" + (f" ({', '.join(beside)})" if beside else ""))
+    parts.append(f"duration_s={fmt(metrics.get('duration_s', 0.0))}")
+    return ", ".join(parts)
 
 
 def main(argv: list[str] | None = None) -> int:

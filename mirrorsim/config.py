@@ -99,6 +99,13 @@ class RunConfig:
     """The top of the config tree (``conf/config.yaml`` fills it in).
 
     ``world`` is deliberately absent from the defaults list: a run names it with ``+world=...``.
+
+    Attributes:
+        controls: the controls run beside the learned network (:mod:`mirrorsim.controls`):
+            ``shuffled``, ``nearest``, ``snapshot`` and the world's constant targets by name,
+            ``world`` for all of those; ``[]`` for none.
+        control_traces: keep the controls' and baselines' per-step traces in the run's
+            ``recall_trace.npz`` (the paper's sweeps turn it off: 1100 runs of traces).
     """
 
     world: Any = None
@@ -110,3 +117,5 @@ class RunConfig:
     seed: int = 0
     figures: bool = True
     datasets_dir: str | None = None
+    controls: list[str] = field(default_factory=lambda: ["shuffled", "nearest", "snapshot", "world"])
+    control_traces: bool = True

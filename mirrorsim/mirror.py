@@ -94,8 +94,14 @@ class MirrorSystem:
         """Forget which node won last (call at the start of each recall episode)."""
         self._last_winner, self._run_length = -1, 0
 
-    def recall(self, x: np.ndarray) -> tuple[int, np.ndarray | None]:
-        """Recognise ``x``; return the winner's index (-1 for none) and its schema's target."""
+    def recall(
+        self, x: np.ndarray, coupling: np.ndarray | None = None
+    ) -> tuple[int, np.ndarray | None]:
+        """Recognise ``x``; return the winner's index (-1 for none) and its schema's target.
+
+        ``coupling`` (the ``shuffled`` control) rewires the nodes: node ``i`` activates the schema
+        of node ``coupling[i]`` (with that node's vector). None: the hard-wired one-to-one.
+        """
         winner = self.attention.recognise(x)
         if winner < 0:
             self._last_winner, self._run_length = -1, 0
@@ -107,9 +113,9 @@ class MirrorSystem:
         if self._nodes is None:  # the network is fixed in recall: look its arrays up once
             self._nodes = (self.attention.node_ids, self.attention.weights)
         ids, weights = self._nodes
-        schema = self.schemas[int(ids[winner])]
-        weight = weights[winner]
-        return winner, self.schema_update.target(schema, self._run_length, weight)
+        k = winner if coupling is None else int(coupling[winner])
+        schema = self.schemas[int(ids[k])]
+        return winner, self.schema_update.target(schema, self._run_length, weights[k])
 
     def targets(self) -> np.ndarray:
         """Every node's first target, in node order (for saving next to the weights)."""

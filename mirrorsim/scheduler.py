@@ -1,7 +1,7 @@
 """The scheduler: steps the world and the agents in a fixed, seeded order through the phases.
 
-A run goes record -> learn -> recall (then each of the world's baselines under the same recall
-protocol). Every step of a live phase is, in this order::
+A run goes record -> learn -> recall, then the controls (:mod:`mirrorsim.controls`) and each of
+the world's baselines under the same recall protocol. Every step of a live phase is, in this order::
 
     observation = world.observe()
     for agent in schedule.agents:      # demonstrator first, then the learner
@@ -18,16 +18,17 @@ from __future__ import annotations
 
 import time
 import zlib
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from mirrorsim import controls as ctl
 from mirrorsim.agent import Agent, Baseline, Demonstrator, Imitator
 from mirrorsim.components import InverseModel, Perception
 from mirrorsim.datasets import Recording
-from mirrorsim.errors import StimulusError
+from mirrorsim.errors import ConfigError, StimulusError
 from mirrorsim.mirror import MirrorSystem
 from mirrorsim.world import Observation, Phase, World
 
@@ -127,6 +128,9 @@ class Run:
         self.observation: Observation | None = None
         self.phase: Phase = "record"
         self.episode = 0
+        #: what drives the learner's body in recall: ``mirror`` (the learned mirror system), a
+        #: control's name or a baseline's (observer hooks see every one of those recalls)
+        self.driver = "mirror"
         self.timings: dict[str, float] = {}
         bind = self._bind_node_hook
         self.mirror = MirrorSystem(
@@ -240,6 +244,8 @@ class Run:
             )
         self.perception.fit(learnable)
         stimuli = self.perception(learnable, self.rng("learn/perception"))
+        # what was learnt, as the network saw it and in world units (the controls' targets)
+        self.learnt, self.learnable = stimuli, learnable
         episodes = recording.episode[recording.in_context]
         step_end, episode_end = self.hooks.step_end, self.hooks.episode_end
         self.phase = "learn"
@@ -268,25 +274,55 @@ class Run:
             self.progress.advance(self.lengths.learn_episodes * self.lengths.learn_steps, "learn")
         return len(stimuli)
 
-    def recall(self) -> list[dict[str, np.ndarray]]:
-        """The imitator imitates through its fixed mirror system; one trace per episode."""
+    def recall(
+        self, recaller: ctl.Recaller | None = None, name: str = "mirror"
+    ) -> list[dict[str, np.ndarray]]:
+        """The imitator imitates through its fixed mirror system (or ``recaller``, control
+        ``name`` standing in for it, under the same protocol and seeds); one trace per episode."""
         t0 = time.perf_counter()
         imitator = self.imitator
         imitator.watching = False
         imitator.innate = None
+        imitator.recaller = recaller or ctl.MirrorRecall(self.mirror, self.perception)
+        self.driver = name
         traces = []
         for ep in range(self.lengths.recall_episodes):
             imitator.rng = self.rng(f"recall/perception/{ep}")
             self.inverse_model.reset(self.rng(f"recall/inverse_model/{ep}"))
-            self.mirror.reset_recall()
+            imitator.recaller.reset(ep)
             traces.append(
                 self._episode("recall", ep, self.lengths.recall_steps, imitator, self.seed, True)
             )
-        self.timings["recall_s"] = time.perf_counter() - t0
+        if recaller is None:
+            self.timings["recall_s"] = time.perf_counter() - t0
         return traces
+
+    def control_recaller(self, name: str) -> ctl.Recaller:
+        """The recaller of control ``name`` (:mod:`mirrorsim.controls`), for this learnt run."""
+        if name == "shuffled":
+            perm = ctl.derangement(len(self.network), self.rng("controls/shuffled"))
+            return ctl.MirrorRecall(self.mirror, self.perception, perm)
+        if name == "nearest":
+            novelty = getattr(self.network, "novelty", None)
+            if novelty is None:
+                raise ConfigError("the nearest control needs a network with a novelty threshold")
+            return ctl.NearestRecall(self.learnt, float(novelty), self.perception)
+        if name == "snapshot":
+            return ctl.SnapshotRecall(
+                self.learnable, lambda ep: self.rng(f"recall/controls/snapshot/{ep}")
+            )
+        if name in self.world.constant_controls:
+            return ctl.ConstantRecall(self.world.constant_target(name))
+        raise ConfigError(f"controls: unknown control {name!r}")
+
+    def _add_reference(self, metrics: dict, name: str, measures: dict, traces) -> None:
+        self.reference_traces[name] = traces
+        for key, value in measures.items():
+            metrics[f"{key}_{name}"] = value
 
     def recall_baseline(self, name: str, controller) -> list[dict[str, np.ndarray]]:
         """Run a baseline behaviour under the same recall protocol and world seeds."""
+        self.driver = name
         traces = []
         for ep in range(self.lengths.recall_episodes):
             agent = Baseline(name, self, self.rng(f"recall/{name}/{ep}"), controller)
@@ -295,19 +331,47 @@ class Run:
             )
         return traces
 
-    def execute(self, recording: Recording) -> dict[str, Any]:
-        """Learn from ``recording``, recall, run the baselines and measure; return the metrics."""
+    def execute(
+        self,
+        recording: Recording,
+        controls: Sequence[str] = (),
+        shared: ctl.SharedResults | None = None,
+    ) -> dict[str, Any]:
+        """Learn from ``recording``, recall, run the ``controls`` and the baselines, measure;
+        return the metrics.
+
+        ``shared`` caches what depends only on the world, the seed and the inverse model (the
+        controls outside :data:`~mirrorsim.controls.PER_RUN`, the baselines) across a sweep.
+        """
         learnt = self.learn(recording)
         self.traces = self.recall()
-        metrics: dict[str, Any] = dict(self.world.measure(self.traces))
-        self.baseline_traces: dict[str, list[dict[str, np.ndarray]]] = {}
+        measure = self.world.measure
+        metrics: dict[str, Any] = dict(measure(self.traces))
+        shared = shared or ctl.SharedResults(None, "")
+        #: every reference behaviour's traces (controls, then baselines), by name
+        self.reference_traces: dict[str, list[dict[str, np.ndarray]]] = {}
+
+        def measured(traces):
+            return dict(measure(traces)), traces
+
+        t0 = time.perf_counter()
+        for name in controls:
+
+            def compute(name=name):
+                return measured(self.recall(self.control_recaller(name), name))
+
+            results = compute() if name in ctl.PER_RUN else shared.get(name, compute)
+            self._add_reference(metrics, name, *results)
+        self.timings["controls_s"] = time.perf_counter() - t0
         t0 = time.perf_counter()
         for name, controller in self.world.baselines().items():
-            traces = self.recall_baseline(name, controller)
-            self.baseline_traces[name] = traces
-            for key, value in self.world.measure(traces).items():
-                metrics[f"{key}_{name}"] = value
+            def compute_baseline(name=name, controller=controller):
+                return measured(self.recall_baseline(name, controller))
+
+            results = shared.get(name, compute_baseline)
+            self._add_reference(metrics, name, *results)
         self.timings["baselines_s"] = time.perf_counter() - t0
+        self.driver = "mirror"
         net = self.network
         winners = np.concatenate([t["winner"] for t in self.traces])
         metrics.update(

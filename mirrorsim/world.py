@@ -81,6 +81,10 @@ class World(ABC):
             or the learner acts alone (B21).
         figure_names: file stems for the network and activation figures.
         sweep_figures: what ``mirrorsim-report`` plots against network size for a sweep.
+        headline_measures: the measures the one-line summary of a run shows, each with its
+            controls and baselines beside it.
+        constant_controls: names of the world's constant-target controls (the inverse model's
+            own behaviour under one fixed target: no task); :meth:`constant_target` gives each.
 
     Args:
         config: the world's config node (its registered dataclass, filled in by Hydra).
@@ -95,6 +99,10 @@ class World(ABC):
     #: The sweep figures (measure against network size) the report draws for this world:
     #: file stem -> :class:`SweepFigure`.
     sweep_figures: Mapping[str, SweepFigure] = {}
+    #: What the run's one-line summary shows (``metrics.json`` keys), with their references.
+    headline_measures: tuple[str, ...] = ()
+    #: Constant-target controls this world names (``controls=[...]``; ``world`` means all).
+    constant_controls: tuple[str, ...] = ()
 
     def __init__(self, config: Any) -> None:
         self.config = config
@@ -161,6 +169,11 @@ class World(ABC):
     ) -> list[Path]:
         """Write the world's own PNG figures into ``out_dir``; return their paths."""
         return []
+
+    def constant_target(self, name: str) -> np.ndarray:
+        """The target, in the stimulus' world units, of constant control ``name`` (one of
+        :attr:`constant_controls`)."""
+        raise KeyError(f"{self.name} has no constant control {name!r}")
 
     def node_labels(self, vectors: np.ndarray) -> list[str] | None:
         """A state name per node vector (world units), to colour the network figure, or None."""

@@ -40,7 +40,7 @@ def test_derived_generators_are_independent_and_stable():
 
 
 def _strip(metrics):
-    volatile = ("duration_s", "record_s", "learn_s", "recall_s", "baselines_s", "dataset_recorded")
+    volatile = ("duration_s", "record_s", "learn_s", "recall_s", "baselines_s", "controls_s", "dataset_recorded")
     return {k: v for k, v in metrics.items() if k not in volatile}
 
 
@@ -91,7 +91,8 @@ def test_observer_hooks_see_every_phase_and_node_event(circle, in_tmp):
     class Observer:
         @hookimpl
         def on_step_end(self, run, phase, episode, step):
-            seen["steps"][phase] = seen["steps"].get(phase, 0) + 1
+            key = phase if phase != "recall" else f"recall/{run.driver}"
+            seen["steps"][key] = seen["steps"].get(key, 0) + 1
 
         @hookimpl
         def on_episode_end(self, run, phase, episode):
@@ -117,13 +118,16 @@ def test_observer_hooks_see_every_phase_and_node_event(circle, in_tmp):
     finally:
         plugins.unregister(observer)
     m = res.metrics
-    assert seen["steps"] == {"record": 800, "learn": m["gated_steps"], "recall": 400}
+    # every recall the learner's body makes: the mirror system's, then each control's
+    recalls = {f"recall/{name}": 400 for name in ["mirror", *m["controls"]]}
+    assert m["controls"] == ["shuffled", "nearest", "snapshot"]  # the circle names no constants
+    assert seen["steps"] == {"record": 800, "learn": m["gated_steps"], **recalls}
     assert seen["episodes"] == [
         ("record", 0),
         ("record", 1),
         ("learn", 0),
         ("learn", 1),
-        ("recall", 0),
+        *[("recall", 0)] * len(recalls),
     ]
     assert seen["added"] - seen["removed"] == m["nodes"]
     assert seen["run_end"] == 1 and m["observed"] is True

@@ -22,7 +22,7 @@ SMALL = [
     "world.recall.interrupt_every=250",
     "figures=false",
 ]
-VOLATILE = {"duration_s", "record_s", "learn_s", "recall_s", "baselines_s", "dataset"}
+VOLATILE = {"duration_s", "record_s", "learn_s", "recall_s", "baselines_s", "controls_s", "dataset"}
 VOLATILE |= {"dataset_recorded"}
 
 

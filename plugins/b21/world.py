@@ -51,6 +51,10 @@ class B21World(World):
     stimulus_dim = 20
     default_inverse_model = "b21_rules"
     has_demonstrator_in_recall = False
+    headline_measures = ("energy",)
+    #: ``nowall``: every sonar hears nothing; ``wallleft``: a wall on the left at the
+    #: demonstrator's distance, the robot parallel to it (noise-free sonar)
+    constant_controls = ("nowall", "wallleft")
     figure_names = {"network": "fig8a_network", "activation": "fig8b_activation"}
     sweep_figures = {
         "fig9_energy": SweepFigure(
@@ -307,6 +311,16 @@ class B21World(World):
         """``handcrafted``: the demonstrator's wall-following rules on the robot's sonar;
         ``random``: the wandering the rule inverse model falls back on."""
         return dict(self._baselines)
+
+    def constant_target(self, name: str) -> np.ndarray:
+        c = self.config
+        if name == "nowall":
+            return np.full(c.sonar_count, float(c.sonar_max_range))
+        if name == "wallleft":
+            # mid-way along the top wall, heading east: the wall on the left, parallel
+            x, y = c.arena_size / 2, c.arena_size - c.wall_distance
+            return self.sonar.analytic(x, y, 0.0, c.arena_size)
+        return super().constant_target(name)
 
     # -- evaluation ----------------------------------------------------------------------------
     def trace(self) -> dict[str, float]:

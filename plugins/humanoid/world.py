@@ -40,6 +40,9 @@ class HumanoidWorld(World):
     stimulus_dim = perception.DIM
     default_inverse_model = "humanoid_pid"
     has_demonstrator_in_recall = True
+    headline_measures = ("scaled_score", "wrist_distance")
+    #: ``rest``: the demonstrator's start posture, still, its glass on the table
+    constant_controls = ("rest",)
     figure_names = {"network": "fig3a_network", "activation": "fig3b_activation"}
     sweep_figures = {
         "fig5_distance": SweepFigure(
@@ -108,6 +111,7 @@ class HumanoidWorld(World):
         }
         # a valid start state (and the plan, the generator, the flags) before any episode
         self.initialize_episode("record", 0, np.random.default_rng(config.record_seed))
+        self._rest = self._view().copy()  # what the imitator sees of the demonstrator at rest
 
     # -- lifecycle -----------------------------------------------------------------------------
     def initialize_episode(self, phase: Phase, episode: int, rng: np.random.Generator) -> None:
@@ -179,6 +183,11 @@ class HumanoidWorld(World):
         self._pid.target[NJ:] = command.posture
         self._desired[1] = command.grasp
         self._holding = False
+
+    def constant_target(self, name: str) -> np.ndarray:
+        if name == "rest":
+            return self._rest.copy()
+        return super().constant_target(name)
 
     # -- evaluation ----------------------------------------------------------------------------
     def trace(self) -> dict[str, float | np.ndarray]:

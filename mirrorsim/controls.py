@@ -1,0 +1,237 @@
+"""Controls: recall driven by something other than the learned structures (DESIGN.md section 6).
+
+The inverse models are innate and task-blind, so whatever the imitator does that resembles the
+demonstration must come from what it learned. A control replaces the learned node -> schema
+mapping and runs under the very same recall protocol (world seeds, perception noise, inverse model
+generator); its measures land in ``metrics.json`` as ``<measure>_<control>``:
+
+==============  ===========================================================  ==================
+ control        each recall step's target                                    depends on
+==============  ===========================================================  ==================
+ ``shuffled``   the same network, its node -> schema coupling permuted        the network
+                (a seeded derangement): does the mirror coupling matter?
+ ``nearest``    no GWR: the recorded in-context stimulus nearest to the       novelty, seed
+                perception (as the network learnt it: scaled, with the
+                run's noise), recognised with the same novelty threshold
+                (every stimulus a node)
+ ``snapshot``   no network: a random recorded in-context stimulus             seed
+ a world name   one constant target all along (:attr:`World.constant_        seed
+                controls`: b21 ``nowall``, ``wallleft``; humanoid ``rest``)
+==============  ===========================================================  ==================
+
+Controls that depend only on the world, the seed and the inverse model (``snapshot``, the
+constants, and the world's baselines) are computed once per seed and shared by a sweep's jobs
+(:class:`SharedResults`).
+
+A *recaller* is what the imitator asks each recall step: ``recaller(x) -> (winner, goal)`` with
+``x`` the perceived stimulus (network units) and ``goal`` the target in world units, or None for
+no command. ``reset(episode)`` starts each recall episode.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Callable, Iterable, Sequence
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+
+from mirrorsim import atomic
+from mirrorsim.errors import ConfigError
+
+#: Controls built into the engine, in the order they run.
+BUILTIN = ("shuffled", "nearest", "snapshot")
+#: Controls that need this run's network or novelty threshold: run by every job.
+PER_RUN = ("shuffled", "nearest")
+#: In ``controls=[...]``: every constant target the world names.
+WORLD_CONSTANTS = "world"
+#: Bump when a control's or a baseline's behaviour changes, so cached results are not reused.
+VERSION = 1
+
+
+class Recaller(Protocol):
+    """What chooses the imitator's target each recall step."""
+
+    def reset(self, episode: int) -> None: ...
+
+    def __call__(self, x: np.ndarray) -> tuple[int, np.ndarray | None]: ...
+
+
+def resolve(names: Iterable[str], constants: Sequence[str]) -> list[str]:
+    """The controls ``names`` asks for, in run order, ``world`` expanded to the world's constants.
+
+    Raises:
+        ConfigError: for a name that is neither built in nor one of the world's constants.
+    """
+    names = list(names)
+    known = [*BUILTIN, *constants]
+    wanted = set()
+    for name in names:
+        if name == WORLD_CONSTANTS:
+            wanted.update(constants)
+        elif name in known:
+            wanted.add(name)
+        else:
+            choices = ", ".join([*known, WORLD_CONSTANTS])
+            raise ConfigError(f"controls: unknown control {name!r}; available: {choices}")
+    return [n for n in known if n in wanted]
+
+
+def derangement(n: int, rng: np.random.Generator) -> np.ndarray:
+    """A random permutation of ``range(n)`` that moves every element (identity for n < 2)."""
+    if n < 2:
+        return np.arange(n)
+    while True:  # a random permutation is a derangement with probability ~1/e
+        perm = rng.permutation(n)
+        if not np.any(perm == np.arange(n)):
+            return perm
+
+
+class MirrorRecall:
+    """The learned mirror system (``coupling`` None), or its nodes wired to other schemas.
+
+    Args:
+        mirror: the :class:`~mirrorsim.mirror.MirrorSystem`.
+        perception: maps the schema's target back into world units.
+        coupling: ``coupling[i]`` is the node whose schema node ``i`` activates.
+    """
+
+    def __init__(self, mirror, perception, coupling: np.ndarray | None = None) -> None:
+        self.mirror, self.coupling = mirror, coupling
+        self.to_world = perception.to_world
+
+    def reset(self, episode: int) -> None:
+        self.mirror.reset_recall()
+
+    def __call__(self, x: np.ndarray) -> tuple[int, np.ndarray | None]:
+        winner, target = self.mirror.recall(x, self.coupling)
+        return winner, None if target is None else self.to_world(target)
+
+
+class NearestRecall:
+    """Every learnt stimulus a node: the nearest one, if it is not novel (``-ln(novelty)``).
+
+    ``winner`` is the stimulus' row in ``points``. The search is exact and compiled
+    (:mod:`mirrorsim._nearest_kernel`).
+    """
+
+    def __init__(self, points: np.ndarray, novelty: float, perception) -> None:
+        from mirrorsim._nearest_kernel import chunks
+
+        self.points = np.ascontiguousarray(points, dtype=float)
+        self.centres, self.radii = chunks(self.points)
+        self.radius_sq = math.log(novelty) ** 2
+        self.to_world = perception.to_world
+        self.last = -1
+
+    def reset(self, episode: int) -> None:
+        self.last = -1
+
+    def __call__(self, x: np.ndarray) -> tuple[int, np.ndarray | None]:
+        from mirrorsim._nearest_kernel import CHUNK, nearest
+
+        x = np.ascontiguousarray(x, dtype=float)
+        # no nearer point lies beyond the last step's match, which is usually close: a tight start
+        bound = self.radius_sq
+        if self.last >= 0:
+            gap = self.points[self.last] - x
+            bound = min(bound, float(gap @ gap) * (1 + 1e-9))  # the slack: rounding
+        i, _ = nearest(self.points, self.centres, self.radii, CHUNK, x, bound)
+        self.last = int(i)
+        if i < 0:
+            return -1, None
+        return self.last, self.to_world(self.points[i])
+
+
+class SnapshotRecall:
+    """No network: each step a random recorded in-context stimulus (world units) is the target.
+
+    Args:
+        stimuli: the recorded in-context stimuli, world units.
+        rng: ``rng(episode)`` gives each episode's generator.
+    """
+
+    def __init__(self, stimuli: np.ndarray, rng: Callable[[int], np.random.Generator]) -> None:
+        self.stimuli, self._rng = stimuli, rng
+        self.rng = rng(0)
+
+    def reset(self, episode: int) -> None:
+        self.rng = self._rng(episode)
+
+    def __call__(self, x: np.ndarray) -> tuple[int, np.ndarray | None]:
+        return -1, self.stimuli[self.rng.integers(len(self.stimuli))]
+
+
+class ConstantRecall:
+    """One fixed target (world units) every step."""
+
+    def __init__(self, target: np.ndarray) -> None:
+        self.target = np.asarray(target, dtype=float)
+
+    def reset(self, episode: int) -> None:
+        pass
+
+    def __call__(self, x: np.ndarray) -> tuple[int, np.ndarray | None]:
+        return -1, self.target
+
+
+Traces = list[dict[str, np.ndarray]]
+
+
+class SharedResults:
+    """Per-seed results (controls that ignore the network, baselines) cached in one folder.
+
+    A file per result, ``<name>-<key>.npz``: the measures (a JSON header) and the stacked traces.
+    Every job of a sweep with the same world, perception, inverse model and seed asks for the same
+    key, so the first computes it and the rest read it. Without a lock two jobs may compute the
+    same result at once; both write the same numbers (atomically), so nothing is lost but time:
+    a sweep's jobs run seed after seed, so that is rare.
+
+    Args:
+        folder: where the files go (None: compute every time, keep nothing).
+        key: a hash of everything but the control's name that the results depend on.
+    """
+
+    def __init__(self, folder: Path | None, key: str) -> None:
+        self.folder, self.key = (None if folder is None else Path(folder)), key
+
+    def path(self, name: str) -> Path | None:
+        return None if self.folder is None else self.folder / f"{name}-{self.key}.npz"
+
+    def get(self, name: str, compute: Callable[[], tuple[dict, Traces]]) -> tuple[dict, Traces]:
+        """The cached ``(measures, traces)`` of ``name``, computed and saved if missing."""
+        path = self.path(name)
+        if path is not None and path.is_file():
+            cached = _load(path)
+            if cached is not None:
+                return cached
+        measures, traces = compute()
+        if path is not None:
+            arrays = {f"{k}/{i}": v for i, t in enumerate(traces) for k, v in t.items()}
+            header = json.dumps({"measures": measures, "episodes": len(traces)})
+            atomic.savez(path, header=np.array(header), **arrays)
+        return measures, traces
+
+
+def _load(path: Path) -> tuple[dict, Traces] | None:
+    """A cached result, or None when the file does not read (it is then computed again)."""
+    try:
+        with np.load(path) as z:
+            header = json.loads(str(z["header"]))
+            traces: Traces = [{} for _ in range(int(header["episodes"]))]
+            for name in z.files:
+                if name != "header":
+                    key, _, i = name.rpartition("/")
+                    traces[int(i)][key] = z[name]
+        return dict(header["measures"]), traces
+    except (OSError, ValueError, KeyError, IndexError):
+        return None
+
+
+def controls_hash(parts: dict[str, Any]) -> str:
+    """The shared-results key of ``parts`` (plain values) and :data:`VERSION`."""
+    from mirrorsim.datasets import config_hash
+
+    return config_hash({**parts, "controls_version": VERSION})
