@@ -235,7 +235,11 @@ def _maybe_float(value: Any) -> float | None:
 
 def shared_key(cfg: DictConfig, world) -> str:
     """The key of a run's per-seed shared results: everything they depend on but the network."""
-    parts = {"world": cfg.world, "perception": cfg.perception, "inverse_model": _inverse_model(cfg, world)}
+    parts = {
+        "world": cfg.world,
+        "perception": cfg.perception,
+        "inverse_model": _inverse_model(cfg, world),
+    }
     plain = {
         k: OmegaConf.to_container(v, resolve=True) if isinstance(v, DictConfig) else v
         for k, v in parts.items()

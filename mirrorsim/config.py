@@ -117,5 +117,7 @@ class RunConfig:
     seed: int = 0
     figures: bool = True
     datasets_dir: str | None = None
-    controls: list[str] = field(default_factory=lambda: ["shuffled", "nearest", "snapshot", "world"])
+    controls: list[str] = field(
+        default_factory=lambda: ["shuffled", "nearest", "snapshot", "world"]
+    )
     control_traces: bool = True

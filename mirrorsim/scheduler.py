@@ -365,6 +365,7 @@ class Run:
         self.timings["controls_s"] = time.perf_counter() - t0
         t0 = time.perf_counter()
         for name, controller in self.world.baselines().items():
+
             def compute_baseline(name=name, controller=controller):
                 return measured(self.recall_baseline(name, controller))
 

@@ -40,7 +40,15 @@ def test_derived_generators_are_independent_and_stable():
 
 
 def _strip(metrics):
-    volatile = ("duration_s", "record_s", "learn_s", "recall_s", "baselines_s", "controls_s", "dataset_recorded")
+    volatile = (
+        "duration_s",
+        "record_s",
+        "learn_s",
+        "recall_s",
+        "baselines_s",
+        "controls_s",
+        "dataset_recorded",
+    )
     return {k: v for k, v in metrics.items() if k not in volatile}
 
 
