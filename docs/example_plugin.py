@@ -32,6 +32,8 @@ class CircleWorld(World):
     has_demonstrator_in_recall = True
     # what `mirrorsim-report` plots against network size for a sweep of this world
     sweep_figures = {"distance": SweepFigure("distance", "distance to the demonstrator")}
+    headline_measures = ("distance",)  # the run's one-line summary shows it, with its controls
+    constant_controls = ("centre",)  # a control: the learner aims at one fixed target all along
 
     def initialize_episode(self, phase, episode, rng):
         self.t, self.rng = 0, rng
@@ -58,6 +60,9 @@ class CircleWorld(World):
 
     def step(self):
         self.t += 1
+
+    def constant_target(self, name):
+        return np.zeros(2)  # "centre": the learner stays at the circle's centre
 
     def trace(self):
         return {"demo": self.demo.copy(), "learner": self.learner.copy()}

@@ -14,7 +14,7 @@ from pathlib import Path
 
 from omegaconf import DictConfig
 
-from mirrorsim import app, plugins
+from mirrorsim import app, controls, plugins
 from mirrorsim.errors import ConfigError, MirrorsimError
 from mirrorsim.progress import on_terminal
 
@@ -206,6 +206,7 @@ def check_config(cfg: DictConfig, reg: plugins.Registry) -> None:
     """Build the cheap components once, so range errors surface before anything runs."""
     world_cls = reg.get("world", cfg.world.name)
     plugins.to_config_object("world", world_cls.config, cfg.world)
+    controls.resolve(cfg.controls, getattr(world_cls.factory, "constant_controls", ()))
     dim = int(getattr(world_cls.factory, "stimulus_dim", 0) or 2)
     reg.create("perception", cfg.perception, dim=dim)
     reg.create("attention", cfg.attention, dim=dim, seed=0)

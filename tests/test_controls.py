@@ -1,0 +1,170 @@
+"""Controls: what the imitator does when something other than its learned structures chooses the
+target, under the same recall protocol (mirrorsim.controls)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import mirrorsim
+from mirrorsim import controls as ctl
+from mirrorsim.errors import ConfigError
+from mirrorsim.gwr import GrowWhenRequired
+from mirrorsim.mirror import MirrorSystem
+from tests.conftest import run_command
+
+OVERRIDES = ["+world=circle", "attention.novelty=0.9", "figures=false"]
+
+
+class Identity:
+    """A perception that leaves vectors as they are."""
+
+    def to_world(self, v):
+        return np.asarray(v, dtype=float)
+
+
+@given(st.integers(0, 60), st.integers(0, 2**31))
+def test_a_derangement_moves_every_node(n, seed):
+    perm = ctl.derangement(n, np.random.default_rng(seed))
+    assert sorted(perm.tolist()) == list(range(n))
+    if n >= 2:
+        assert not np.any(perm == np.arange(n))
+    again = ctl.derangement(n, np.random.default_rng(seed))
+    assert np.array_equal(perm, again)  # seeded
+
+
+def test_a_shuffled_coupling_activates_another_nodes_schema():
+    net = GrowWhenRequired(dim=2, novelty=0.5, seed=0)
+    for x in [(0, 0), (5, 0), (0, 5), (5, 5)] * 3:
+        net.learn(np.array(x, dtype=float))
+    from _mirrorsim_plugins.schemas import SingleTarget
+
+    mirror = MirrorSystem(net, SingleTarget())
+    perm = ctl.derangement(len(net), np.random.default_rng(1))
+    learned = ctl.MirrorRecall(mirror, Identity())
+    shuffled = ctl.MirrorRecall(mirror, Identity(), perm)
+    for k, w in enumerate(net.weights):
+        winner, target = learned(w)
+        assert winner == k and np.array_equal(target, w)
+        winner, target = shuffled(w)
+        assert winner == k  # the same node is recognised ...
+        assert np.array_equal(target, net.weights[perm[k]])  # ... and drives another's target
+    assert shuffled(np.array([100.0, 100.0])) == (-1, None)  # novel stays novel
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    st.integers(1, 300),
+    st.integers(1, 6),
+    st.floats(0.05, 0.95),
+    st.integers(0, 2**31),
+)
+def test_nearest_is_the_exact_nearest_learnt_stimulus_unless_novel(n, dim, novelty, seed):
+    rng = np.random.default_rng(seed)
+    # a random walk, like a demonstration (so the search's chunks are tight), plus a few jumps
+    points = np.cumsum(rng.normal(0, 0.05, (n, dim)), axis=0)
+    points[rng.integers(n, size=3)] += rng.normal(0, 2, (3, dim))
+    recall = ctl.NearestRecall(points, novelty, Identity())
+    radius = -math.log(novelty)
+    queries = np.vstack([points[rng.integers(n, size=20)] + rng.normal(0, 0.3, (20, dim))])
+    for x in queries:  # in order: each step starts from the last step's match
+        winner, target = recall(x)
+        d = np.linalg.norm(points - x, axis=1)
+        if d.min() > radius:
+            assert (winner, target) == (-1, None)
+        else:
+            assert d[winner] == pytest.approx(d.min(), rel=1e-12, abs=1e-15)
+            assert np.array_equal(target, points[winner])
+
+
+def test_nearest_recognises_as_a_network_of_every_stimulus_would():
+    rng = np.random.default_rng(3)
+    points = rng.uniform(0, 1, (40, 3))
+    net = GrowWhenRequired(dim=3, novelty=0.6, seed=0)
+    recall = ctl.NearestRecall(points, 0.6, Identity())
+    for x in rng.uniform(-0.5, 1.5, (200, 3)):
+        winner, _ = recall(x)
+        # the network's rule: novel when exp(-distance) < novelty
+        novel = math.exp(-np.linalg.norm(points - x, axis=1).min()) < net.novelty
+        assert (winner < 0) == novel
+
+
+def test_resolve_expands_world_and_names_the_choices():
+    assert ctl.resolve(["world", "shuffled"], ("nowall", "wallleft")) == [
+        "shuffled",
+        "nowall",
+        "wallleft",
+    ]
+    assert ctl.resolve([], ("nowall",)) == []
+    with pytest.raises(ConfigError, match="unknown control 'shufled'.*shuffled, nearest"):
+        ctl.resolve(["shufled"], ())
+
+
+def test_every_control_lands_beside_the_learned_measure(circle, in_tmp):
+    res = mirrorsim.run(OVERRIDES, run_dir=in_tmp / "r")
+    m = res.metrics
+    assert m["controls"] == ["shuffled", "nearest", "snapshot", "centre"]
+    for name in m["controls"]:
+        assert isinstance(m[f"distance_{name}"], float)
+    # the circle's learner follows the demonstrator through its nodes; the controls cannot
+    assert m["distance"] < 0.5 * m["distance_snapshot"]
+    assert m["distance"] < 0.5 * m["distance_centre"]
+    assert m["distance_centre"] == pytest.approx(1.0, abs=0.05)  # it stays at the centre
+    with np.load(res.run_dir / "recall_trace.npz") as trace:
+        assert trace["centre/learner"].shape == trace["learner"].shape
+        assert np.allclose(trace["centre/learner"], 0.0, atol=1e-9)
+
+
+def test_controls_can_be_chosen_or_turned_off(circle, in_tmp):
+    none = mirrorsim.run([*OVERRIDES, "controls=[]"], run_dir=in_tmp / "none").metrics
+    assert none["controls"] == [] and not [k for k in none if k.startswith("distance_")]
+    one = mirrorsim.run([*OVERRIDES, "controls=[snapshot]"], run_dir=in_tmp / "one").metrics
+    assert one["controls"] == ["snapshot"]
+    assert [k for k in one if k.startswith("distance_")] == ["distance_snapshot"]
+    assert one["distance"] == none["distance"]  # controls never change the learned run
+
+
+def test_controls_that_ignore_the_network_are_computed_once_per_seed(circle, in_tmp):
+    a = mirrorsim.run([*OVERRIDES, "attention.novelty=0.8"], run_dir=in_tmp / "a").metrics
+    cache = sorted(p.name.split("-")[0] for p in (in_tmp / "runs/datasets/controls").iterdir())
+    assert cache == ["centre", "snapshot"]  # the per-run controls are not cached
+    b = mirrorsim.run([*OVERRIDES, "attention.novelty=0.95"], run_dir=in_tmp / "b").metrics
+    assert a["nodes"] != b["nodes"]
+    assert a["distance_snapshot"] == b["distance_snapshot"]  # read back for another network
+    assert a["distance_shuffled"] != b["distance_shuffled"]
+    # the same numbers as computing it afresh in a folder of its own
+    fresh = mirrorsim.run(
+        [*OVERRIDES, "attention.novelty=0.95", f"datasets_dir={in_tmp / 'other'}"],
+        run_dir=in_tmp / "c",
+    ).metrics
+    assert fresh["distance_snapshot"] == b["distance_snapshot"]
+    other_seed = mirrorsim.run([*OVERRIDES, "seed=1"], run_dir=in_tmp / "d").metrics
+    assert other_seed["distance_snapshot"] != a["distance_snapshot"]
+
+
+def test_a_corrupt_shared_result_is_computed_again(circle, in_tmp):
+    a = mirrorsim.run(OVERRIDES, run_dir=in_tmp / "a").metrics
+    for path in (in_tmp / "runs/datasets/controls").iterdir():
+        path.write_bytes(b"not an npz")
+    b = mirrorsim.run(OVERRIDES, run_dir=in_tmp / "b").metrics
+    assert b["distance_snapshot"] == a["distance_snapshot"]
+
+
+def test_the_one_line_summary_shows_the_controls_and_a_bad_name_is_one_line(plugin_dir, tmp_path):
+    args = ["+world=circle", f"plugins.paths=[{plugin_dir}]", "attention.novelty=0.9"]
+    ok = run_command(*args, "figures=false", cwd=tmp_path)
+    assert ok.returncode == 0, ok.stderr
+    line = ok.stdout.strip().splitlines()[-1]
+    assert "distance=" in line and "(shuffled " in line and "centre " in line
+    before = sorted((tmp_path / "runs" / "circle").iterdir())
+    bad = run_command(*args, "controls=[shufled]", cwd=tmp_path)
+    assert bad.returncode == 2
+    assert bad.stderr.strip().splitlines() == [
+        "mirrorsim: error: controls: unknown control 'shufled'; available: shuffled, nearest, "
+        "snapshot, centre, world"
+    ]
+    assert sorted((tmp_path / "runs" / "circle").iterdir()) == before  # no folder left behind
