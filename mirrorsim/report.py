@@ -29,6 +29,7 @@ import numpy as np
 from hydra.experimental.callback import Callback
 
 from mirrorsim import atomic
+from mirrorsim.controls import PER_RUN
 from mirrorsim.errors import MirrorsimError
 from mirrorsim.progress import SweepProgress, sweep_jobs
 from mirrorsim.world import SweepFigure
@@ -135,7 +136,7 @@ def sweep_figure(path: Path, rows: Sequence[dict[str, Any]], spec: SweepFigure, 
     usable = [r for r in rows if isinstance(r.get(spec.measure), int | float)]
     nodes = np.array([r["nodes"] for r in usable], dtype=int)
     values = np.array([r[spec.measure] for r in usable], dtype=float) * spec.scale
-    fig = Figure(figsize=(7, 4.6), layout="constrained")
+    fig = Figure(figsize=(10, 4.8), layout="constrained")
     ax = fig.subplots()
     rng = np.random.default_rng(0)  # jitter only spreads overlapping raw points, seeded
     ax.scatter(
@@ -147,31 +148,80 @@ def sweep_figure(path: Path, rows: Sequence[dict[str, Any]], spec: SweepFigure, 
         lw=0,
         label=f"runs (n={len(values)})",
     )
+    bins = size_bins(nodes)
+    _binned_curve(ax, bins, nodes, values, "C0", "o-", "mean per network size, 95% interval")
+    colour = 1
+    for key, label, per_run in figure_references(rows, spec):
+        if per_run:  # it depends on the network: a curve against size like the learned one
+            sel = [r for r in usable if isinstance(r.get(key), int | float)]
+            if sel:
+                n = np.array([r["nodes"] for r in sel], dtype=int)
+                v = np.array([r[key] for r in sel], dtype=float) * spec.scale
+                _binned_curve(ax, size_bins(n), n, v, f"C{colour}", "s--", label)
+        else:  # the same for every run of a seed: one value per seed, a level with its interval
+            per_seed = {
+                (r.get("seed"), r[key]) for r in rows if isinstance(r.get(key), int | float)
+            }
+            ref = np.array([v for _, v in sorted(per_seed)], dtype=float) * spec.scale
+            if len(ref):
+                m, h = mean_interval(ref)
+                ax.axhline(m, color=f"C{colour}", lw=1.5, label=f"{label} (mean)")
+                ax.axhspan(m - h, m + h, color=f"C{colour}", alpha=0.15, lw=0)
+        colour += 1
+    ax.set_xlabel("network size (nodes)")
+    ax.set_ylabel(spec.label)
+    if spec.from_zero:  # from zero, or lower where a control goes below it
+        ax.set_ylim(bottom=min(0.0, ax.get_ylim()[0]))
+    ax.set_title(f"{spec.title}\n{note}" if spec.title else note, fontsize=10)
+    fig.legend(*ax.get_legend_handles_labels(), fontsize=8, loc="outside right upper")
+    ax.grid(alpha=0.3)
+    return atomic.save_figure(path, fig, dpi=130)
+
+
+def _binned_curve(ax, bins, nodes, values, colour, style, label) -> None:
+    """Mean and 95% interval of ``values`` per network-size bin."""
     centres, means, halves = [], [], []
-    for lo, hi in size_bins(nodes):
+    for lo, hi in bins:
         sel = (nodes >= lo) & (nodes <= hi)
         m, h = mean_interval(values[sel])
         centres.append(float(np.mean(nodes[sel])))
         means.append(m)
         halves.append(h)
-    centres, means, halves = map(np.asarray, (centres, means, halves))
-    if len(centres):
-        ax.fill_between(centres, means - halves, means + halves, color="C0", alpha=0.2, lw=0)
-        ax.plot(centres, means, "o-", color="C0", ms=4, label="mean per network size, 95% interval")
-    for k, (key, label) in enumerate(spec.references, start=1):
-        ref = np.array([r[key] for r in rows if isinstance(r.get(key), int | float)]) * spec.scale
-        if len(ref):
-            m, h = mean_interval(ref)
-            ax.axhline(m, color=f"C{k}", lw=1.5, label=f"{label} (mean)")
-            ax.axhspan(m - h, m + h, color=f"C{k}", alpha=0.15, lw=0)
-    ax.set_xlabel("network size (nodes)")
-    ax.set_ylabel(spec.label)
-    if spec.from_zero:
-        ax.set_ylim(bottom=0)
-    ax.set_title(f"{spec.title}\n{note}" if spec.title else note, fontsize=10)
-    ax.legend(fontsize=8, loc="best")
-    ax.grid(alpha=0.3)
-    return atomic.save_figure(path, fig, dpi=130)
+    if centres:
+        centres, means, halves = map(np.asarray, (centres, means, halves))
+        ax.fill_between(centres, means - halves, means + halves, color=colour, alpha=0.2, lw=0)
+        ax.plot(centres, means, style, color=colour, ms=4, label=label)
+
+
+#: How the sweep figures name each built-in control.
+CONTROL_LABELS = {
+    "shuffled": "control: shuffled node-schema coupling",
+    "nearest": "control: nearest learnt stimulus (no network)",
+    "snapshot": "control: random snapshot targets (no network)",
+}
+
+
+def figure_references(
+    rows: Sequence[dict[str, Any]], spec: SweepFigure
+) -> list[tuple[str, str, bool]]:
+    """What a sweep figure draws beside the learned runs: ``(metrics key, label, per_run)`` for
+    the world's references (its baselines), then every control the runs hold for the figure's
+    measure, in run order. ``per_run`` controls depend on the network and are drawn against
+    network size; the rest are the same for every run of a seed and are drawn as levels."""
+    names: list[str] = []
+    for row in rows:
+        for name in row.get("controls") or ():
+            if name not in names and f"{spec.measure}_{name}" in row:
+                names.append(name)
+    controls = [
+        (
+            f"{spec.measure}_{n}",
+            CONTROL_LABELS.get(n, f"control: constant target '{n}'"),
+            n in PER_RUN,
+        )
+        for n in names
+    ]
+    return [*((key, label, False) for key, label in spec.references), *controls]
 
 
 def _world_figures(world: str) -> dict[str, SweepFigure]:

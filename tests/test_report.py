@@ -120,3 +120,25 @@ def test_each_world_gets_its_paper_figures(tmp_path):
     assert written == {"summary.csv", "fig5_distance.png", "fig6_score.png"}
     written = {p.name for p in report.make_report(tmp_path / "b21", quiet=True).written}
     assert written == {"summary.csv", "fig9_energy.png"}
+
+
+def test_sweep_figures_draw_the_baselines_and_every_control():
+    spec = report.SweepFigure("energy", "energy", references=(("energy_handcrafted", "hand"),))
+    rows = [
+        {
+            "energy": 1.0,
+            "energy_handcrafted": 2.0,
+            "controls": ["shuffled", "nowall"],
+            "energy_shuffled": 0.5,
+            "energy_nowall": 0.1,
+        },
+        {"energy": 1.0, "controls": ["snapshot"], "energy_snapshot": 0.3},
+    ]
+    drawn = report.figure_references(rows, spec)
+    assert [(key, per_run) for key, _, per_run in drawn] == [
+        ("energy_handcrafted", False),
+        ("energy_shuffled", True),  # depends on the network: a curve against size
+        ("energy_nowall", False),  # the same for every run of a seed: a level
+        ("energy_snapshot", False),
+    ]
+    assert "constant target 'nowall'" in drawn[2][1]

@@ -12,6 +12,7 @@ defaults:
   - _self_
 
 figures: false   # the per-run figures; the sweep's own figures are always drawn
+control_traces: false   # every control runs and is measured; its per-step traces are not kept
 
 hydra:
   sweeper:
