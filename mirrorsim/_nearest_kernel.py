@@ -1,13 +1,20 @@
 """Exact nearest-neighbour search for the ``nearest`` control, compiled (numba).
 
 Every learnt stimulus is a candidate (60000 of them in 34 dimensions for the humanoid), and a
-recall perception often lies far from all of them, where a k-d tree visits most of its cells
-(~300 us a query). The learnt stimuli come in the order they were perceived, so runs of
-consecutive ones (*chunks*) lie close together: each chunk keeps its centre and the radius of the
-ball round it that holds all its points, which bounds the distance from any query to any of them
-from below (``|x - c| - r``). Chunks are searched nearest bound first, and the search stops at
-the first chunk whose bound is past the best distance found. The answer is the point a full scan
-finds (ties: the lowest row).
+recall perception often lies far from all of them (~0.3 in network units), where a k-d tree visits
+most of its cells (~300 us a query). Two lower bounds on a distance prune the search instead:
+
+* a point's projection on the data's leading principal axes (``AXES``): projecting never
+  lengthens a vector, so the projected distance is at most the true one;
+* the learnt stimuli come in the order they were perceived, so runs of consecutive ones
+  (*chunks* of ``CHUNK``) lie close together: the ball round a chunk's projected centre that holds
+  all its projected points bounds the distance to each of them (``|x - c| - r``).
+
+Chunks are searched nearest bound first, and the search stops at the first chunk whose bound is
+past the best distance found; a point's full distance is summed only when its projected one is
+below the best. The caller's starting bound (the novelty radius, or the distance to the last
+step's match) prunes from the start. The answer is the point a full scan finds (ties: the lowest
+row). About 110 us a query on the humanoid's 60000 stimuli, against ~300 us for a k-d tree.
 """
 
 from __future__ import annotations
@@ -16,30 +23,55 @@ import numpy as np
 from numba import njit
 
 #: consecutive learnt stimuli per chunk
-CHUNK = 32
+CHUNK = 64
+#: principal axes of the projection
+AXES = 16
 
 
-def chunks(points: np.ndarray, size: int = CHUNK) -> tuple[np.ndarray, np.ndarray]:
+class Index:
+    """The projection and the chunks of ``points`` (an ``(N, D)`` array, kept as given)."""
+
+    def __init__(self, points: np.ndarray) -> None:
+        self.points = np.ascontiguousarray(points, dtype=float)
+        self.mean = self.points.mean(axis=0)
+        centred = self.points - self.mean
+        # the axes from a subsample: any orthonormal axes keep the bound valid
+        _, _, vt = np.linalg.svd(centred[:: max(1, len(centred) // 5000)], full_matrices=False)
+        self.axes = np.ascontiguousarray(vt[:AXES].T)
+        self.projected = np.ascontiguousarray(centred @ self.axes)
+        self.centres, self.radii = chunks(self.projected, CHUNK)
+
+    def nearest(self, x: np.ndarray, bound_sq: float) -> tuple[int, float]:
+        """Row of the point nearest to ``x`` within ``sqrt(bound_sq)``, or -1; its squared
+        distance."""
+        x = np.ascontiguousarray(x, dtype=float)
+        xp = np.ascontiguousarray((x - self.mean) @ self.axes)
+        return nearest(
+            self.points, self.projected, self.centres, self.radii, CHUNK, x, xp, bound_sq
+        )
+
+
+def chunks(points: np.ndarray, size: int) -> tuple[np.ndarray, np.ndarray]:
     """Each chunk's centre and radius (a little over, for rounding): ``(M, D)`` and ``(M,)``."""
     n = len(points)
     starts = np.arange(0, n, size)
-    centres = np.add.reduceat(points, starts, axis=0) / np.diff(np.r_[starts, n])[:, None]
-    gaps = points - np.repeat(centres, np.diff(np.r_[starts, n]), axis=0)
+    counts = np.diff(np.r_[starts, n])
+    centres = np.add.reduceat(points, starts, axis=0) / counts[:, None]
+    gaps = points - np.repeat(centres, counts, axis=0)
     radii = np.sqrt(np.maximum.reduceat((gaps * gaps).sum(axis=1), starts))
     return np.ascontiguousarray(centres), radii * (1 + 1e-9) + 1e-12
 
 
 @njit(cache=True, nogil=True)
-def nearest(points, centres, radii, size, x, bound_sq):
-    """Row of the point nearest to ``x`` with squared distance <= ``bound_sq``, or -1; and its
-    squared distance."""
+def nearest(points, projected, centres, radii, size, x, xp, bound_sq):
     n, d = points.shape
+    k = projected.shape[1]
     m = centres.shape[0]
     lower = np.empty(m)
     for c in range(m):
         s = 0.0
-        for j in range(d):
-            t = centres[c, j] - x[j]
+        for j in range(k):
+            t = centres[c, j] - xp[j]
             s += t * t
         lower[c] = max(np.sqrt(s) - radii[c], 0.0)
     order = np.argsort(lower)
@@ -48,6 +80,14 @@ def nearest(points, centres, radii, size, x, bound_sq):
         if lower[c] * lower[c] > best:
             break
         for i in range(c * size, min((c + 1) * size, n)):
+            s = 0.0
+            for j in range(k):
+                t = projected[i, j] - xp[j]
+                s += t * t
+                if s > best:
+                    break
+            if s > best:
+                continue
             s = 0.0
             for j in range(d):
                 t = points[i, j] - x[j]

@@ -118,10 +118,10 @@ class NearestRecall:
     """
 
     def __init__(self, points: np.ndarray, novelty: float, perception) -> None:
-        from mirrorsim._nearest_kernel import chunks
+        from mirrorsim._nearest_kernel import Index
 
-        self.points = np.ascontiguousarray(points, dtype=float)
-        self.centres, self.radii = chunks(self.points)
+        self.index = Index(points)
+        self.points = self.index.points
         self.radius_sq = math.log(novelty) ** 2
         self.to_world = perception.to_world
         self.last = -1
@@ -130,15 +130,12 @@ class NearestRecall:
         self.last = -1
 
     def __call__(self, x: np.ndarray) -> tuple[int, np.ndarray | None]:
-        from mirrorsim._nearest_kernel import CHUNK, nearest
-
-        x = np.ascontiguousarray(x, dtype=float)
         # no nearer point lies beyond the last step's match, which is usually close: a tight start
         bound = self.radius_sq
         if self.last >= 0:
             gap = self.points[self.last] - x
             bound = min(bound, float(gap @ gap) * (1 + 1e-9))  # the slack: rounding
-        i, _ = nearest(self.points, self.centres, self.radii, CHUNK, x, bound)
+        i, _ = self.index.nearest(x, bound)
         self.last = int(i)
         if i < 0:
             return -1, None
