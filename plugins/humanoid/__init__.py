@@ -1,8 +1,10 @@
 """The humanoid object-interactions world (paper section 4) as a mirrorsim plug-in.
 
 Registers the world ``humanoid`` (:class:`~.world.HumanoidWorld`, options
-:class:`~.config.HumanoidConfig`) and the inverse model ``humanoid_pid``
-(:class:`~.inverse_model.PIDInverseModel`, options :class:`~.config.PIDConfig`). See ``README.md``
+:class:`~.config.HumanoidConfig`), the paper's inverse model ``humanoid_pid`` (the world's default;
+:class:`~.inverse_model.PIDInverseModel`, options :class:`~.config.PIDConfig`) and, beyond the
+paper, ``humanoid_reach`` (:class:`~.inverse_model.ReachInverseModel`, options
+:class:`~.config.ReachConfig`). See ``README.md``
 beside this file for the model, the joint names, the 34-D stimulus and the measures.
 """
 
@@ -14,11 +16,18 @@ os.environ.setdefault("MUJOCO_GL", "disable")
 
 from mirrorsim import hookimpl  # noqa: E402
 
-from .config import HumanoidConfig, PIDConfig  # noqa: E402
-from .inverse_model import PIDInverseModel  # noqa: E402
+from .config import HumanoidConfig, PIDConfig, ReachConfig  # noqa: E402
+from .inverse_model import PIDInverseModel, ReachInverseModel  # noqa: E402
 from .world import HumanoidWorld  # noqa: E402
 
-__all__ = ["HumanoidConfig", "HumanoidWorld", "PIDConfig", "PIDInverseModel"]
+__all__ = [
+    "HumanoidConfig",
+    "HumanoidWorld",
+    "PIDConfig",
+    "PIDInverseModel",
+    "ReachConfig",
+    "ReachInverseModel",
+]
 
 
 @hookimpl
@@ -29,3 +38,4 @@ def register_worlds(register):
 @hookimpl
 def register_inverse_models(register):
     register("humanoid_pid", PIDInverseModel, config=PIDConfig)
+    register("humanoid_reach", ReachInverseModel, config=ReachConfig)

@@ -1,4 +1,4 @@
-"""The humanoid world's and the PID inverse model's options (structured configs).
+"""The humanoid world's and its inverse models' options (structured configs).
 
 ``+world=humanoid world.posture_noise=0.05`` sets a field; ranges are checked in ``__post_init__``
 with one sentence naming the option.
@@ -37,8 +37,8 @@ class HumanoidConfig(WorldConfig):
             it is in at that step; the paper's "maintains its current posture") or ``target``
             (the last target it was given).
         velocity_encoding: how the stimulus holds the velocities (see ``perception.py``):
-            ``tanh`` (``tanh(v / scale)``, a direction-of-motion percept; the default) or ``raw``
-            (rad/s, m/s).
+            ``raw`` (rad/s, m/s: the paper's input; the default) or ``tanh`` (``tanh(v / scale)``,
+            a direction-of-motion percept, beyond the paper).
         joint_velocity_scale: the tanh encoding's scale for the demonstrator's joint velocities,
             rad/s.
         glass_velocity_scale: the same for its glass's linear velocity, m/s.
@@ -60,7 +60,7 @@ class HumanoidConfig(WorldConfig):
     bonus: float = 1.0
     distance_window: int = 100
     hold_posture: str = "current"
-    velocity_encoding: str = "tanh"
+    velocity_encoding: str = "raw"
     joint_velocity_scale: float = 0.1
     glass_velocity_scale: float = 0.03
     glass_angular_velocity_scale: float = 0.2
@@ -109,33 +109,49 @@ class HumanoidConfig(WorldConfig):
 
 @dataclass
 class PIDConfig(ComponentConfig):
-    """The humanoid's inverse model: PID posture control plus the object boundary conditions.
+    """The paper's inverse model (``humanoid_pid``): PID posture control plus the attachment wish.
 
-    See ``inverse_model.py`` for the rules these options tune.
+    Innate and task-blind: the posture targets are the target's joint angles, and attachment is
+    desired exactly while the target shows the demonstrator's hand at its glass; the world's
+    boundary conditions (``world.radius``) decide whether the glass attaches and where it releases.
+    See ``inverse_model.py``.
 
     Attributes:
         hold_radius: a target shows the demonstrator's hand *at its glass* when the right wrist of
             the target's posture (forward kinematics) is within this of the target's glass
             centre, m.
+    """
+
+    name: str = "humanoid_pid"
+    hold_radius: float = 0.04
+
+    def __post_init__(self) -> None:
+        for option in ("hold_radius",):
+            value = getattr(self, option)
+            require(
+                0 < value < 0.5, f"inverse_model.{option}", f"must be in (0, 0.5) m, got {value}"
+            )
+
+
+@dataclass
+class ReachConfig(PIDConfig):
+    """``humanoid_reach``: the paper's model plus a reach and grasp rules (beyond the paper).
+
+    See ``inverse_model.ReachInverseModel``.
+
+    Attributes:
         grasp_distance: the imitator closes its hand on its glass (wishes attachment) once its own
             wrist is within this of its glass centre, m (the world attaches within ``radius``).
         rearm_distance: after a release the imitator grasps again only once its wrist has been
             this far from its glass, m.
-        reach: while a target shows the hand at the glass and the imitator holds none, correct
-            the target's right-arm angles (inverse kinematics) so the wrist goes to its own glass,
-            and close the hand only within ``grasp_distance``. Off: plain posture imitation,
-            attachment wished whenever the target shows the hand at the glass (the world attaches
-            within ``radius``).
         carry: (off by default) while the imitator holds its glass and the target shows the hand
             at the glass, correct the right-arm angles so its glass goes where the target's glass
             is, whatever the grip.
     """
 
-    name: str = "humanoid_pid"
-    hold_radius: float = 0.04
+    name: str = "humanoid_reach"
     grasp_distance: float = 0.02
     rearm_distance: float = 0.08
-    reach: bool = True
     carry: bool = False
 
     def __post_init__(self) -> None:

@@ -1,41 +1,50 @@
-"""The imitator's inverse model: PID posture control plus boundary conditions (paper section 4).
+"""The imitator's inverse models: turn a 34-D target into a :class:`~.pid.PostureCommand`.
 
-``command(target, observation)`` turns a 34-D target in world units (a node vector mapped back by
-the perception) into a :class:`~.pid.PostureCommand` for ``HumanoidWorld.act_learner``:
+``command(target, observation)`` gets a target in world units (a node vector mapped back by the
+perception) and returns the PID posture targets and the attachment wish that
+``HumanoidWorld.act_learner`` takes. A ``None`` target (no node won) gives ``None``: the world's
+'no command', under which the imitator holds its posture and its grip.
+
+**The paper's model** (:class:`PIDInverseModel`, ``humanoid_pid``, the world's default). Paper
+section 4: "the inverse model consists of 2 parts: (1) the PID controller is used for posture
+control ... (2) a set of boundary conditions for object-interactions". It is innate and task-blind:
 
 * **posture**: the target's joint angles (entries 0:11, the demonstrator's posture the node stands
   for), clipped to the joint ranges, are the imitator's PID targets; the world's PID turns them
-  into torques with the imitator's joint feedback.
-* **what the target shows**: the target shows the demonstrator's hand *at its glass* when the right
-  wrist of the target's posture (forward kinematics: the imitator perceives the demonstrator as it
-  perceives itself, and their bodies are alike) is within ``hold_radius`` (4 cm) of the target's
-  glass centre (entries 22:25). That holds for the grasp, for all of the carrying (the glass hangs
-  at the wrist), and for the put-down; not for the approach, the retreat and the rest.
-* **attachment desired** (the world's boundary conditions then attach within ~4 cm of the glass
-  and release only within ~4 cm of the table spot):
+  into torques with the imitator's own joint feedback (proprioception).
+* **attachment desired** exactly while the target *shows the demonstrator's hand at its glass*:
+  the right wrist of the target's posture (forward kinematics: the imitator perceives the
+  demonstrator as it perceives itself, and their bodies are alike) is within ``hold_radius``
+  (4 cm) of the target's glass centre (entries 22:25). That holds for the grasp, for all of the
+  carrying (the glass hangs at the wrist) and for the put-down; not for the approach, the retreat
+  and the rest.
+* the world's **boundary conditions** (``interaction.py``, spheres of ~4 cm) then attach the glass
+  when it is desired and the wrist is close enough, release it when it is no longer desired and the
+  glass is at the table, and count the drink at the mouth ("the object is merely attached to (or
+  detached from) the wrist, as long as this is desired and the wrist is close enough").
 
-  - *free hand*: desired while the target shows the hand at the glass and (with ``reach``) the
-    imitator's own wrist is within ``grasp_distance`` (2 cm) of its own glass: it closes its hand
-    once the hand is on the glass, not at the first touch of the 4 cm sphere, so the glass sits in
-    the hand as it sat in the demonstrator's. After a release it grasps again only once its wrist
-    has been ``rearm_distance`` (8 cm) away from the glass: a hand that has just let go withdraws
-    before it takes hold again.
-  - *holding*: desired while the target shows the hand at the glass, and in any case until the
-    glass has been carried out of the table spot's sphere (a put-down follows a carry: letting go
-    of a glass that never left the table is no put-down).
+Nothing in it reads the imitator's own glass or wrist: the command is a function of the target
+alone (the PID's feedback is the imitator's joint state).
 
-* **reach** (``reach``, on; the paper's innate skill "moving a hand to particular positions"):
-  while the target shows the hand at the glass and the hand is free, the target's right-arm angles
-  are corrected by inverse kinematics (4 joints, pulled towards the target's own angles; the rest
-  of the posture as the target says) so that the imitator's wrist goes to its own glass. A node
-  stands for a stretch of the demonstration and its posture is a blend of it, so the posture alone
-  brings the wrist only to 2-5 cm of the glass, at the edge of the boundary condition.
-  ``carry`` (off by default) does the same while holding, so the held glass goes where the
-  target's glass is; it changes the scores little (see the README). With ``reach`` off this is
-  plain PID posture imitation.
+**Beyond the paper** (:class:`ReachInverseModel`, ``humanoid_reach``, chosen with
+``inverse_model=humanoid_reach``): the same plus an innate *reach* that knows where the imitator's
+own glass is, and grasp rules that read it.
 
-A ``None`` target (no node won) gives ``None``: the world's 'no command', under which the imitator
-holds its posture and its grip. Corrections are cached per target (the same node gives the same
+* *reach*: while the target shows the hand at the glass and the hand is free, the target's
+  right-arm angles are corrected by inverse kinematics (4 joints, pulled towards the target's own
+  angles; the rest of the posture as the target says) so that the imitator's wrist goes to its own
+  glass, and the hand closes only once the wrist is within ``grasp_distance`` (2 cm) of it (so the
+  glass sits in the hand as it sat in the demonstrator's). A node stands for a stretch of the
+  demonstration and its posture is a blend of it, so the posture alone may bring the wrist only to
+  the edge of the boundary condition.
+* *hold until carried*: attachment stays desired until the glass has been carried out of the table
+  spot's sphere (letting go of a glass that never left the table is no put-down).
+* *re-arm*: after a release it grasps again only once its wrist has been ``rearm_distance`` (8 cm)
+  away from the glass.
+* ``carry`` (off by default): while holding, the arm is corrected so the held glass goes where the
+  target's glass is.
+
+What the target shows, and the corrections, are cached per target (the same node gives the same
 target vector), so the kinematics runs once per change of winner.
 """
 
@@ -46,13 +55,13 @@ import numpy as np
 from mirrorsim.world import Observation
 
 from . import perception
-from .config import PIDConfig, as_config
+from .config import PIDConfig, ReachConfig, as_config
 from .kinematics import WRIST_IN_FOREARM, Kinematics
 from .pid import PostureCommand
 
 
 class PIDInverseModel:
-    """PID posture targets and the grasp wish from a 34-D target.
+    """The paper's inverse model: PID posture targets and the grasp wish from the target alone.
 
     Args:
         config: its options (:class:`~.config.PIDConfig`).
@@ -61,8 +70,10 @@ class PIDInverseModel:
             scene of its own with the default radius.
     """
 
+    config_class = PIDConfig
+
     def __init__(self, config: PIDConfig | None = None, world=None) -> None:
-        self.config = as_config(config, PIDConfig)
+        self.config = as_config(config, self.config_class)
         if world is not None:
             mj_model, self._radius = world.model, float(world.config.radius)
         else:
@@ -74,16 +85,11 @@ class PIDInverseModel:
             mj_model, self._radius = self._physics.model.ptr, 0.04
         self.kinematics = Kinematics(mj_model)
         self._lo, self._hi = self.kinematics.lo, self.kinematics.hi
+        self._at_glass: dict[bytes, bool] = {}
         self.reset(None)
 
     def reset(self, rng: np.random.Generator | None) -> None:
-        """Start an episode: a free hand, ready to grasp; forget the cached corrections."""
-        self._at_glass: dict[bytes, bool] = {}
-        self._reached: dict[bytes, np.ndarray] = {}
-        self._carried: dict[bytes, np.ndarray] = {}
-        self._grip: np.ndarray | None = None  # the held glass's centre in the forearm frame
-        self._carried_off = False  # the held glass has left the table spot's sphere
-        self._armed = True  # may grasp
+        """Start an episode (the paper's model keeps no state between steps)."""
 
     def posture(self, target: np.ndarray) -> np.ndarray:
         """The target's joint angles, clipped to the joint ranges (a new array)."""
@@ -100,6 +106,34 @@ class PIDInverseModel:
             gap = wrist - np.asarray(target[perception.GLASS_POSITION], dtype=float)
             at = self._at_glass[key] = bool(gap @ gap <= self.config.hold_radius**2)
         return at
+
+    def command(self, target: np.ndarray | None, observation: Observation) -> PostureCommand | None:
+        """The target's posture, and attachment desired iff the target shows the hand at the
+        glass; ``observation`` is not read (the world's PID has the joint feedback)."""
+        if target is None:
+            return None
+        target = np.asarray(target, dtype=float)
+        return PostureCommand(self.posture(target), self.hand_at_glass(target))
+
+
+class ReachInverseModel(PIDInverseModel):
+    """``humanoid_reach``: the paper's model plus a reach onto the imitator's own glass and grasp
+    rules that read it (beyond the paper; see the module docstring).
+
+    Args:
+        config: its options (:class:`~.config.ReachConfig`).
+        world: as for :class:`PIDInverseModel`.
+    """
+
+    config_class = ReachConfig
+
+    def reset(self, rng: np.random.Generator | None) -> None:
+        """Start an episode: a free hand, ready to grasp; forget the cached corrections."""
+        self._reached: dict[bytes, np.ndarray] = {}
+        self._carried: dict[bytes, np.ndarray] = {}
+        self._grip: np.ndarray | None = None  # the held glass's centre in the forearm frame
+        self._carried_off = False  # the held glass has left the table spot's sphere
+        self._armed = True  # may grasp
 
     def command(self, target: np.ndarray | None, observation: Observation) -> PostureCommand | None:
         if target is None:
@@ -133,14 +167,14 @@ class PIDInverseModel:
             if distance > self.config.rearm_distance:
                 self._armed = True
             reaching = at_glass and self._armed
-            if reaching and self.config.reach:
+            if reaching:
                 rkey = key + np.round(glass, 3).tobytes()
                 posture = self._reached.get(rkey)
                 if posture is None:
                     posture = self.kinematics.reach(self.posture(target), WRIST_IN_FOREARM, glass)
                     self._reached[rkey] = posture
-            # with the reach the hand goes on to the glass: close it there, not at the first touch
-            desired = reaching and (not self.config.reach or distance <= self.config.grasp_distance)
+            # the hand goes on to the glass: close it there, not at the first touch
+            desired = reaching and distance <= self.config.grasp_distance
         if posture is None:
             posture = self.posture(target)
         return PostureCommand(posture.copy(), bool(desired))

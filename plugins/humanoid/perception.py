@@ -12,18 +12,18 @@
  31:34     3     its glass's angular velocity, world frame, perceived
 =========  ====  ==========================================================================
 
-**Perceived velocities.** With ``velocity_encoding="tanh"`` (the default) every velocity entry is
-``tanh(v / scale)``: 0 for a still joint, close to +-1 once it moves faster than a few times its
-``scale`` (``world.joint_velocity_scale`` 0.1 rad/s, ``world.glass_velocity_scale`` 0.03 m/s,
-``world.glass_angular_velocity_scale`` 0.2 rad/s, about 2-5 % of the demonstration's peak speeds).
-The imitator sees *which way* each joint and the glass move, and whether they move at all, more
-than how fast. Why: the perception plug-in scales each entry by its range over the recording, so
-with raw velocities the fast transport (the lift to the mouth, up to 5 rad/s) takes the whole range
-and the slow phases at the table (approach, grasp, put-down, release), where the boundary conditions
-decide the score, are squeezed into a few per cent of it; the network then spends its nodes on the
-transport and cuts the corners at the table. (A linear change of units, rad/s or deg/step, changes
-nothing after min-max scaling.) ``velocity_encoding="raw"`` gives the physical values, rad/s, m/s.
-:func:`decode_velocities` inverts the encoding (up to its saturation).
+**Velocities.** With ``velocity_encoding="raw"`` (the default, the paper's input) the velocity
+entries are the physical values, rad/s and m/s. ``velocity_encoding="tanh"`` (beyond the paper)
+turns every velocity entry into ``tanh(v / scale)``: 0 for a still joint, close to +-1 once it
+moves faster than a few times its ``scale`` (``world.joint_velocity_scale`` 0.1 rad/s,
+``world.glass_velocity_scale`` 0.03 m/s, ``world.glass_angular_velocity_scale`` 0.2 rad/s, about
+2-5 % of the demonstration's peak speeds): the imitator sees *which way* each joint and the glass
+move, and whether they move at all, more than how fast. Why one might: the perception plug-in
+scales each entry by its range over the recording, so with raw velocities the fast transport (the
+lift to the mouth, up to 5 rad/s) takes the whole range and the slow phases at the table
+(approach, grasp, put-down, release), where the boundary conditions decide the score, are squeezed
+into a few per cent of it. (A linear change of units, rad/s or deg/step, changes nothing after
+min-max scaling.) :func:`decode_velocities` inverts the encoding (up to its saturation).
 
 The vector is noise-free; the perception plug-in adds scaled noise at replay. The imitator's
 own state (``Observation.state``) uses the same conventions for itself: ``qpos`` and ``qvel`` (its
@@ -72,10 +72,13 @@ def velocity_scales(joint: float, glass: float, glass_angular: float) -> np.ndar
     return scale
 
 
-def encode_velocities(stimulus: np.ndarray, scale: np.ndarray) -> np.ndarray:
+def encode_velocities(stimulus: np.ndarray, scale: np.ndarray | None) -> np.ndarray:
     """``stimulus`` (raw units, ``(..., 34)``) with every velocity entry turned into
-    ``tanh(v / scale)``; positions unchanged. Returns a new array."""
+    ``tanh(v / scale)``; positions unchanged (``scale`` None: raw velocities, unchanged). Returns
+    a new array."""
     out = np.array(stimulus, dtype=float)
+    if scale is None:
+        return out
     out[..., VELOCITIES] = np.tanh(out[..., VELOCITIES] / scale[VELOCITIES])
     return out
 

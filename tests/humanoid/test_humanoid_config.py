@@ -1,7 +1,7 @@
 """Config defaults and validation."""
 
 import pytest
-from _mirrorsim_plugins.humanoid import HumanoidConfig, PIDConfig
+from _mirrorsim_plugins.humanoid import HumanoidConfig, PIDConfig, ReachConfig
 
 from mirrorsim.config import WorldConfig
 from mirrorsim.errors import ConfigError
@@ -14,7 +14,8 @@ def test_defaults_are_the_papers():
     assert (cfg.recall.episodes, cfg.recall.steps) == (3, 3000)
     assert cfg.radius == 0.04 and cfg.record_seed == 0
     assert cfg.timestep * cfg.substeps * cfg.learn.steps == pytest.approx(6.0)
-    assert PIDConfig().name == "humanoid_pid"
+    assert PIDConfig().name == "humanoid_pid" and ReachConfig().name == "humanoid_reach"
+    assert cfg.velocity_encoding == "raw"  # the paper's input: velocities as they are
 
 
 @pytest.mark.parametrize(
@@ -46,19 +47,31 @@ def test_bad_values_fail_in_one_sentence(option, value):
     assert message.startswith(f"world.{option} ") and "\n" not in message
 
 
-@pytest.mark.parametrize("option", ["hold_radius", "grasp_distance", "rearm_distance"])
+@pytest.mark.parametrize(
+    "cls, option",
+    [
+        (PIDConfig, "hold_radius"),
+        (ReachConfig, "hold_radius"),
+        (ReachConfig, "grasp_distance"),
+        (ReachConfig, "rearm_distance"),
+    ],
+)
 @pytest.mark.parametrize("value", [0.0, 0.5])
-def test_inverse_model_config_validated(option, value):
+def test_inverse_model_config_validated(cls, option, value):
     with pytest.raises(ConfigError, match=f"inverse_model.{option}"):
-        PIDConfig(**{option: value})
+        cls(**{option: value})
 
 
 def test_inverse_model_defaults():
-    cfg = PIDConfig()
+    from dataclasses import fields
+
+    # the paper's model has one option, what "the target shows the hand at the glass" means
+    assert [f.name for f in fields(PIDConfig)] == ["name", "hold_radius"]
+    assert PIDConfig().hold_radius == 0.04
+    cfg = ReachConfig()
     assert (cfg.hold_radius, cfg.grasp_distance, cfg.rearm_distance) == (0.04, 0.02, 0.08)
-    assert cfg.reach is True and cfg.carry is False
-    world = HumanoidConfig()
-    assert world.velocity_encoding == "tanh"
+    assert cfg.carry is False
+    world = HumanoidConfig(velocity_encoding="tanh")
     assert (
         world.joint_velocity_scale,
         world.glass_velocity_scale,
@@ -75,7 +88,7 @@ def test_world_accepts_an_omegaconf_node_or_a_mapping():
     world = HumanoidWorld(node)
     assert isinstance(world.config, HumanoidConfig) and world.config.pid.kp_elbow == 100.0
     assert HumanoidWorld({"posture_noise": 0.0}).config.posture_noise == 0.0
-    inverse = PIDInverseModel(OmegaConf.create({"hold_radius": 0.03, "reach": False}), world)
-    assert inverse.config.hold_radius == 0.03 and inverse.config.reach is False
+    inverse = PIDInverseModel(OmegaConf.create({"hold_radius": 0.03}), world)
+    assert inverse.config.hold_radius == 0.03
     with pytest.raises(ConfigError, match="world.radius"):
         HumanoidWorld({"radius": -1.0})

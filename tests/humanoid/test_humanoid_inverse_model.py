@@ -1,4 +1,5 @@
-"""The PID inverse model: posture from the target, the grasp wish from what the target shows."""
+"""The inverse models: the paper's (``humanoid_pid``: posture from the target, the grasp wish from
+what the target shows, nothing else) and ``humanoid_reach`` (beyond the paper)."""
 
 import os
 
@@ -6,7 +7,13 @@ os.environ.setdefault("MUJOCO_GL", "disable")
 
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
-from _mirrorsim_plugins.humanoid import HumanoidWorld, PIDConfig, PIDInverseModel  # noqa: E402
+from _mirrorsim_plugins.humanoid import (  # noqa: E402
+    HumanoidWorld,
+    PIDConfig,
+    PIDInverseModel,
+    ReachConfig,
+    ReachInverseModel,
+)
 from _mirrorsim_plugins.humanoid import model as M  # noqa: E402
 from _mirrorsim_plugins.humanoid import perception as P  # noqa: E402
 from _mirrorsim_plugins.humanoid.demonstrator import via_points  # noqa: E402
@@ -69,8 +76,84 @@ def test_hand_at_glass_reads_the_targets_posture_and_glass(world):
     assert not inverse.hand_at_glass(_target(lift, SPOT))  # the hand went up, the glass did not
 
 
-def test_reach_brings_the_wrist_onto_its_glass_and_grasps_only_there(world):
+# -- the paper's model: innate and task-blind ---------------------------------------------------
+
+
+def _imitator_states(world):
+    """Imitator states that differ in everything but what the paper's model may read: its own
+    glass moved about, held or not, its wrist on the glass or far from it."""
+    spot = world.observe().state["spot"]
+    rng = np.random.default_rng(3)
+    for _ in range(6):
+        glass = spot + rng.uniform(-0.1, 0.1, 3)
+        wrist = glass + rng.uniform(-0.05, 0.05, 3)
+        yield dict(glass=glass, wrist=wrist, attached=bool(rng.integers(2)))
+    yield dict(glass=spot, wrist=spot + (0.005, 0, 0), attached=False)
+    yield dict(glass=spot + (0, 0, 0.3), wrist=spot + (0, 0, 0.31), attached=True)
+
+
+@pytest.mark.parametrize("name", ["start", "pregrasp", "grasp", "lift", "drink", "retreat"])
+def test_the_papers_command_depends_on_the_target_alone(world, name):
+    """Moving the imitator's own glass (or its wrist, or holding it) changes nothing."""
     inverse = PIDInverseModel(PIDConfig(), world)
+    inverse.reset(np.random.default_rng(0))
+    kin = Kinematics(world.model)
+    q = via_points()[name]
+    # the target's glass where the demonstrator's hand holds it (grasp onwards) or on its spot
+    glass = SPOT if name in ("start", "pregrasp", "grasp", "retreat") else None
+    if glass is None:
+        glass = kin.wrist(q) + (SPOT - kin.wrist(via_points()["grasp"]))
+    target = _target(q, glass)
+    first = inverse.command(target, world.observe())
+    np.testing.assert_array_equal(first.posture, inverse.posture(target))
+    assert first.grasp is inverse.hand_at_glass(target)
+    for state in _imitator_states(world):
+        again = inverse.command(target, _observation(world, **state))
+        np.testing.assert_array_equal(again.posture, first.posture)
+        assert again.grasp is first.grasp
+
+
+def test_the_papers_grasp_wish_is_what_the_target_shows(world):
+    inverse = PIDInverseModel(PIDConfig(), world)
+    kin = Kinematics(world.model)
+    grasp, lift = via_points()["grasp"], via_points()["lift"]
+    held = kin.wrist(lift) + (SPOT - kin.wrist(grasp))
+    shows = {
+        "grasp": (_target(grasp), True),
+        "lift, glass in the hand": (_target(lift, held), True),
+        "lift, glass left behind": (_target(lift), False),
+        "start": (_target(M.START_POSTURE), False),
+        "pregrasp": (_target(via_points()["pregrasp"]), False),
+    }
+    for what, (target, wished) in shows.items():
+        assert inverse.command(target, world.observe()).grasp is wished, what
+    # ... also when the imitator already holds its glass: a target away from the glass lets go
+    holding = _observation(world, attached=True, glass=world.observe().state["spot"])
+    assert inverse.command(_target(M.START_POSTURE), holding).grasp is False
+
+
+def test_the_papers_model_is_the_worlds_default_and_grasps_within_the_boundary_condition():
+    """Posture control to the grasp posture: the world attaches within its 4 cm of the glass."""
+    world = HumanoidWorld()  # its own: this one moves
+    assert world.default_inverse_model == "humanoid_pid"
+    inverse = PIDInverseModel(PIDConfig(), world)
+    grasp = _target(via_points()["grasp"])
+    world.initialize_episode("recall", 0, np.random.default_rng(0))
+    for _ in range(400):
+        world.act_learner(inverse.command(grasp, world.observe()))
+        world.step()
+    assert world.hands[1].attached
+    state = world.observe().state
+    assert np.linalg.norm(state["wrist"] - state["glass"]) <= 0.04 + 1e-6
+    world.close()
+
+
+# -- humanoid_reach: beyond the paper -----------------------------------------------------------
+
+
+def test_reach_brings_the_wrist_onto_its_glass_and_grasps_only_there(world):
+    inverse = ReachInverseModel(ReachConfig(), world)
+    assert inverse.config.name == "humanoid_reach"
     target = _target(via_points()["grasp"])
     far = inverse.command(target, world.observe())  # the imitator's hand is at its start
     assert far.grasp is False
@@ -83,15 +166,13 @@ def test_reach_brings_the_wrist_onto_its_glass_and_grasps_only_there(world):
     assert np.linalg.norm(pos + rot @ WRIST_IN_FOREARM - glass) < 0.005
     on_glass = _observation(world, wrist=glass + (0.01, 0, 0))
     assert inverse.command(target, on_glass).grasp is True
-    # without the reach: the target's posture as it is, grasp wished wherever the hand is
-    plain = PIDInverseModel(PIDConfig(reach=False), world)
-    command = plain.command(target, world.observe())
-    np.testing.assert_allclose(command.posture, target[:11])
-    assert command.grasp is True
+    # the reach reads the imitator's own glass: moved, the commanded arm follows it
+    moved = _observation(world, glass=glass + (0.03, 0.02, 0))
+    assert np.abs(inverse.command(target, moved).posture - far.posture).max() > 1e-3
 
 
 def test_a_held_glass_is_kept_until_carried_and_released_when_the_hand_leaves(world):
-    inverse = PIDInverseModel(PIDConfig(), world)
+    inverse = ReachInverseModel(ReachConfig(), world)
     away = _target(M.START_POSTURE)  # shows the hand away from the glass
     at = _target(via_points()["grasp"])
     spot = world.observe().state["spot"]
@@ -111,7 +192,7 @@ def test_a_held_glass_is_kept_until_carried_and_released_when_the_hand_leaves(wo
 
 
 def test_carry_moves_the_held_glass_to_the_targets_glass(world):
-    inverse = PIDInverseModel(PIDConfig(carry=True), world)
+    inverse = ReachInverseModel(ReachConfig(carry=True), world)
     kin = Kinematics(world.model)
     grasp, lift = via_points()["grasp"], via_points()["lift"]
     pos, rot = kin.forearm(grasp)
@@ -122,6 +203,6 @@ def test_carry_moves_the_held_glass_to_the_targets_glass(world):
     command = inverse.command(_target(lift, glass), _observation(world, **state))
     pos, rot = kin.forearm(command.posture)
     assert np.linalg.norm(pos + rot @ grip - glass) < 0.005
-    uncorrected = PIDInverseModel(PIDConfig(), world)
+    uncorrected = ReachInverseModel(ReachConfig(), world)
     plain = uncorrected.command(_target(lift, glass), _observation(world, **state))
     np.testing.assert_allclose(plain.posture, lift)

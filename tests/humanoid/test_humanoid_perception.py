@@ -89,9 +89,9 @@ def test_angular_velocity_in_world_frame(world):
     np.testing.assert_allclose(world.observe().stimulus[31:34], [0, -1, 0], atol=1e-12)
 
 
-def test_velocities_are_perceived_through_tanh_by_default():
-    raw, seen = _world(velocity_encoding="raw"), _world()
-    assert seen.config.velocity_encoding == "tanh"
+def test_velocities_are_raw_by_default_and_tanh_on_request():
+    raw, seen = _world(), _world(velocity_encoding="tanh")
+    assert raw.config.velocity_encoding == "raw" and raw.velocity_scale is None
     speeds = np.linspace(-3, 3, 11)
     for w in (raw, seen):
         w.data.qvel[: M.NJ] = speeds

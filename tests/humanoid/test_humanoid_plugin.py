@@ -20,6 +20,7 @@ def test_hooks_register_world_and_inverse_model():
     plugin.register_inverse_models(register)
     assert seen["humanoid"] == (plugin.HumanoidWorld, plugin.HumanoidConfig)
     assert seen["humanoid_pid"] == (plugin.PIDInverseModel, plugin.PIDConfig)
+    assert seen["humanoid_reach"] == (plugin.ReachInverseModel, plugin.ReachConfig)
     world = seen["humanoid"][0](seen["humanoid"][1]())
     inverse = seen["humanoid_pid"][0](seen["humanoid_pid"][1](), world)
     assert inverse.command(None, world.observe()) is None
