@@ -79,6 +79,19 @@ _NECK = {  # neck (x, y, z) at each via point: look down at the glass, tilt back
 }
 
 
+#: Where each via point puts the hand (``wrist``) or the held glass (``glass``): an offset from the
+#: glass's table spot, or for ``drink`` from the mouth, torso frame, m.
+TARGETS = {
+    "pregrasp": (-0.07, 0.0, 0.09),
+    "grasp": (-0.01, 0.0, 0.0),
+    "lift": (-0.03, 0.0, 0.15),
+    "drink": (0.015, 0.0, -0.01),
+    "above": (0.0, 0.0, 0.08),
+    "putdown": (0.0, 0.0, 0.012),
+    "retreat": (-0.08, 0.0, 0.10),
+}
+
+
 @dataclass(frozen=True)
 class Plan:
     """One episode's script: a posture target and an attachment wish per step."""
@@ -168,24 +181,24 @@ def solve_via_points() -> dict[str, np.ndarray]:
         out[0:3] = _NECK[name]
         return out
 
-    q["pregrasp"] = _solve(kin, with_neck(q["start"], "pregrasp"), wrist, spot + (-0.07, 0, 0.09))
-    q["grasp"] = _solve(kin, with_neck(q["pregrasp"], "grasp"), wrist, spot + (-0.01, 0, 0.0))
+    at = {name: np.array(offset) for name, offset in TARGETS.items()}
+    q["pregrasp"] = _solve(kin, with_neck(q["start"], "pregrasp"), wrist, spot + at["pregrasp"])
+    q["grasp"] = _solve(kin, with_neck(q["pregrasp"], "grasp"), wrist, spot + at["grasp"])
     # The glass centre in the forearm frame once grasped, and the forearm's direction then.
     kin.set(q["grasp"])
     pos, rot = kin.forearm()
     glass = rot.T @ (spot - pos)
     axis = rot[:, 2].copy()
-    q["lift"] = _solve(kin, with_neck(q["grasp"], "lift"), glass, spot + (-0.03, 0, 0.15))
+    q["lift"] = _solve(kin, with_neck(q["grasp"], "lift"), glass, spot + at["lift"])
     drink = with_neck(q["lift"], "drink")
     kin.set(drink)
-    q["drink"] = _solve(kin, drink, glass, kin.mouth() + (0.015, 0, -0.01))
+    q["drink"] = _solve(kin, drink, glass, kin.mouth() + at["drink"])
     upright = {"axis": axis, "weight_axis": 0.05}
-    q["above"] = _solve(kin, with_neck(q["grasp"], "above"), glass, spot + (0, 0, 0.08), **upright)
-    upright["weight_axis"] = 0.05
+    q["above"] = _solve(kin, with_neck(q["grasp"], "above"), glass, spot + at["above"], **upright)
     q["putdown"] = _solve(
-        kin, with_neck(q["grasp"], "putdown"), glass, spot + (0, 0, 0.012), **upright
+        kin, with_neck(q["grasp"], "putdown"), glass, spot + at["putdown"], **upright
     )
-    q["retreat"] = _solve(kin, with_neck(q["putdown"], "retreat"), wrist, spot + (-0.08, 0, 0.10))
+    q["retreat"] = _solve(kin, with_neck(q["putdown"], "retreat"), wrist, spot + at["retreat"])
     return q
 
 
