@@ -48,3 +48,14 @@ def test_paper_length_learning_with_a_network_of_30_or_more_nodes(in_tmp):
     assert m["inverse_model"] == "humanoid_pid"
     assert 30 <= m["nodes"] <= 80
     assert m["wrist_distance"] < 0.06
+
+
+def test_humanoid_reach_is_selected_by_name(in_tmp):
+    """``inverse_model=humanoid_reach`` (beyond the paper) runs; the default is the paper's."""
+    import mirrorsim
+
+    for overrides, name in (([], "humanoid_pid"), (["inverse_model=humanoid_reach"], None)):
+        result = mirrorsim.run(
+            ["+world=humanoid", "figures=false", *overrides, *SHORT], run_dir=in_tmp / str(name)
+        )
+        assert result.metrics["inverse_model"] == (name or "humanoid_reach")

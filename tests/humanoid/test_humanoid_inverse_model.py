@@ -132,20 +132,33 @@ def test_the_papers_grasp_wish_is_what_the_target_shows(world):
     assert inverse.command(_target(M.START_POSTURE), holding).grasp is False
 
 
-def test_the_papers_model_is_the_worlds_default_and_grasps_within_the_boundary_condition():
-    """Posture control to the grasp posture: the world attaches within its 4 cm of the glass."""
+def _grip(inverse, target):
+    """Drive a fresh world's imitator with ``inverse`` towards ``target`` from its start posture:
+    the wrist-to-glass distance when the hand closed (None: it never did)."""
     world = HumanoidWorld()  # its own: this one moves
-    assert world.default_inverse_model == "humanoid_pid"
-    inverse = PIDInverseModel(PIDConfig(), world)
-    grasp = _target(via_points()["grasp"])
+    inverse.reset(np.random.default_rng(0))
     world.initialize_episode("recall", 0, np.random.default_rng(0))
+    gap = None
     for _ in range(400):
-        world.act_learner(inverse.command(grasp, world.observe()))
+        world.act_learner(inverse.command(target, world.observe()))
         world.step()
-    assert world.hands[1].attached
-    state = world.observe().state
-    assert np.linalg.norm(state["wrist"] - state["glass"]) <= 0.04 + 1e-6
+        if gap is None and world.hands[1].attached:
+            state = world.observe().state
+            gap = float(np.linalg.norm(state["wrist"] - state["glass"]))
     world.close()
+    return gap
+
+
+def test_the_papers_model_closes_the_hand_at_the_boundary_condition_the_reach_on_the_glass(world):
+    """Posture control towards the grasp posture: the paper's model takes hold as the wrist enters
+    the world's 4 cm sphere; humanoid_reach steers the wrist on to the glass and closes within its
+    2 cm, so the glass sits in its hand as in the demonstrator's."""
+    assert world.default_inverse_model == "humanoid_pid"
+    grasp = _target(via_points()["grasp"])
+    paper = _grip(PIDInverseModel(PIDConfig(), world), grasp)
+    reach = _grip(ReachInverseModel(ReachConfig(), world), grasp)
+    assert paper is not None and 0.03 < paper <= 0.04 + 1e-3
+    assert reach is not None and reach <= 0.02 + 1e-3
 
 
 # -- humanoid_reach: beyond the paper -----------------------------------------------------------
