@@ -11,7 +11,7 @@ cached there and shared by all runs), and prints one row per novelty value, mean
     .venv/bin/python benchmarks/humanoid_sweep_probe.py -o world.velocity_encoding=raw
 
 ``-o`` passes any further override to every run (e.g. ``attention.max_age=200``; the inverse
-model's options need it named: ``-o inverse_model=humanoid_pid -o inverse_model.reach=false``).
+model's options need it named: ``-o inverse_model=humanoid_reach -o inverse_model.carry=true``).
 ``--dir`` keeps the runs (and the cached recording) in a folder of your choice instead of a
 temporary one; a run whose folder already holds a complete ``metrics.json`` is not run again.
 """
