@@ -138,8 +138,8 @@ def name_inverse_model(overrides: list[str], reg: plugins.Registry) -> list[str]
     """Options of the world's own inverse model work without naming it first.
 
     ``inverse_model: world`` stands for the world's inverse model, but its fields are only known
-    once it is named: ``+world=humanoid inverse_model.reach=false`` becomes
-    ``+world=humanoid inverse_model=humanoid_pid inverse_model.reach=false``.
+    once it is named: ``+world=humanoid inverse_model.hold_radius=0.03`` becomes
+    ``+world=humanoid inverse_model=humanoid_pid inverse_model.hold_radius=0.03``.
     """
     keys = [o.lstrip("+~").split("=", 1)[0] for o in overrides]
     if "inverse_model" in keys or not any(k.startswith("inverse_model.") for k in keys):
