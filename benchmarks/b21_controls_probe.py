@@ -102,9 +102,9 @@ def one_seed(overrides: list[str], novelties: list[float], seed: int, tmp: str) 
                 wall_rim = w.wall_distance - w.robot_radius
                 nowall, wallleft = control_targets(stimuli, model, wall_rim)
                 picks = {
-                    "nowall": lambda rng: nowall,
-                    "wallleft": lambda rng: wallleft,
-                    "snapshot": lambda rng: stimuli[rng.integers(len(stimuli))],
+                    "nowall": lambda rng, x=nowall: x,
+                    "wallleft": lambda rng, x=wallleft: x,
+                    "snapshot": lambda rng, x=stimuli: x[rng.integers(len(x))],
                 }
                 for name in CONTROLS:
                     ctl = FixedTarget(model, picks[name], run.rng(f"recall/inverse_model/{name}"))
@@ -143,8 +143,10 @@ def main() -> None:
                     )
     keys = ("nodes", "energy", "nowall", "wallleft", "snapshot", "handcrafted", "random", "no_node")
     print(f"overrides: {' '.join(args.overrides) or '(none)'}; seeds 0-{args.seeds - 1}")
-    print("novelty  nodes  learned  nowall  wallleft  snapshot  handcrafted  random  no-node  "
-          "learned/snapshot  nowall/hand")
+    print(
+        "novelty  nodes  learned  nowall  wallleft  snapshot  handcrafted  random  no-node  "
+        "learned/snapshot  nowall/hand"
+    )
     for novelty in novelties:
         sel = [r for r in rows if r["novelty"] == novelty]
         mean = {k: float(np.mean([r[k] for r in sel])) for k in keys}
