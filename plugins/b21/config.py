@@ -246,6 +246,8 @@ class RulesConfig(ComponentConfig):
             than the target ...
         max_approach_deg: ... that extra angle capped at this ...
         tolerance_deg: ... and goes forward while within this of it, else turns.
+        ahead_tolerance: with a wall ahead and a wall-ahead target, drive on while the range
+            ahead exceeds the target's by more than this, else turn toward the open side.
     """
 
     wall_range: float = 1.2
@@ -256,6 +258,7 @@ class RulesConfig(ComponentConfig):
     approach_gain_deg: float = 60.0
     max_approach_deg: float = 40.0
     tolerance_deg: float = 5.0
+    ahead_tolerance: float = 0.05
 
     def __post_init__(self) -> None:
         for name in (
@@ -266,6 +269,7 @@ class RulesConfig(ComponentConfig):
             "approach_gain_deg",
             "max_approach_deg",
             "tolerance_deg",
+            "ahead_tolerance",
         ):
             value = getattr(self, name)
             require(value > 0, name, f"must be positive, got {value}")

@@ -110,6 +110,16 @@ def _open_side(sonar: SonarArray, ranges) -> int:
     return 1 if sum(ranges[i] for i in sonar.left) >= sum(ranges[i] for i in sonar.right) else -1
 
 
+def _steer(c: float, want: float, s: int, tol: float) -> int:
+    """Turn toward the wall on ``s`` if the convergence ``c`` is below ``want - tol``, away if
+    above ``want + tol``, else FORWARD."""
+    if c < want - tol:
+        return toward(s)
+    if c > want + tol:
+        return away(s)
+    return FORWARD
+
+
 def decide(
     current: State,
     target: State,
@@ -118,47 +128,47 @@ def decide(
     config: RulesConfig,
     current_wall: SideWall | None = None,
     target_wall: SideWall | None = None,
+    target_front: float | None = None,
 ) -> int:
-    """The rules table (module docstring): the action from ``current`` toward ``target``.
+    """The rules table (module docstring): the action that takes ``current`` toward ``target``.
 
-    ``current_wall`` / ``target_wall`` are the side walls behind ``current`` / ``target`` (needed
-    when both are on the same side)."""
+    ``current_wall`` / ``target_wall`` are the side walls behind ``current`` / ``target``;
+    ``target_front`` is the target's range ahead (for a ``wall-ahead`` target)."""
+    gain = math.radians(config.approach_gain_deg)
+    limit = math.radians(config.max_approach_deg)
+    tol = math.radians(config.tolerance_deg)
     if current.side == "ahead":
         if target.side == "left":
             return RIGHT
         if target.side == "right":
             return LEFT
+        if target.side == "ahead" and target_front is not None:
+            if front_range(sonar, ranges) > target_front + config.ahead_tolerance:
+                return FORWARD
         return toward(_open_side(sonar, ranges))
     if current.side == "none":
         return FORWARD
     s = 1 if current.side == "left" else -1
-    o = current.orient
+    d, c = current_wall.distance, current_wall.convergence
     if target.side == "none":
-        return away(s) if o == 2 else FORWARD
+        # leave: steer for the convergence that takes the wall beyond wall_range, never toward it
+        want = max(-limit, gain * (d - config.wall_range))
+        return away(s) if c > want + tol else FORWARD
     if target.side == "ahead":
-        return FORWARD if o == 2 else toward(s)
-    if target.side != current.side and current.dist < 2:
-        # rotate the wall round toward the target's side, the short way: the bearing of the
-        # wall's nearest point goes from current to target (turning left lowers every bearing)
+        return FORWARD if current.orient == 2 else toward(s)
+    if target.side != current.side:
+        # rotate the wall round to the target's side, the short way: the bearing of the wall's
+        # nearest point goes from current to target (turning left lowers every bearing)
         t = 1 if target.side == "left" else -1
-        turn = s * (math.pi / 2 - current_wall.convergence) - t * (
-            math.pi / 2 - target_wall.convergence
-        )
+        turn = s * (math.pi / 2 - c) - t * (math.pi / 2 - target_wall.convergence)
         turn = math.atan2(math.sin(turn), math.cos(turn))
         if abs(abs(turn) - math.pi) < 1e-9:
             return away(s)
         return LEFT if turn > 0 else RIGHT
-    gain = math.radians(config.approach_gain_deg)
-    limit = math.radians(config.max_approach_deg)
-    tol = math.radians(config.tolerance_deg)
-    set_point = min(max(target_wall.distance, config.near), config.far)
-    want = max(-limit, min(limit, gain * (current_wall.distance - set_point)))
-    delta = current_wall.convergence - want
-    if delta < -tol:
-        return toward(s)
-    if delta > tol:
-        return away(s)
-    return FORWARD
+    # same side: the target's convergence, corrected toward the target's distance
+    want = target_wall.convergence + gain * (d - target_wall.distance)
+    want = max(-limit, min(limit, want))
+    return _steer(c, want, s, tol)
 
 
 @functools.lru_cache(maxsize=8)
@@ -212,4 +222,7 @@ class RuleInverseModel:
         target = target.tolist() if hasattr(target, "tolist") else list(target)
         current, current_wall = perceive(self.sonar, ranges, self.config)
         goal, goal_wall = perceive(self.sonar, target, self.config)
-        return decide(current, goal, self.sonar, ranges, self.config, current_wall, goal_wall)
+        front = front_range(self.sonar, target) if goal.side == "ahead" else None
+        return decide(
+            current, goal, self.sonar, ranges, self.config, current_wall, goal_wall, front
+        )
