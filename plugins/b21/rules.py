@@ -166,7 +166,7 @@ def decide(
             return away(s)
         return LEFT if turn > 0 else RIGHT
     # same side: the target's convergence, corrected toward the target's distance
-    want = target_wall.convergence + gain * (d - target_wall.distance)
+    want = gain * (d - target_wall.distance)
     want = max(-limit, min(limit, want))
     return _steer(c, want, s, tol)
 
