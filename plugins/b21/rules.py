@@ -151,9 +151,8 @@ def decide(
     s = 1 if current.side == "left" else -1
     d, c = current_wall.distance, current_wall.convergence
     if target.side == "none":
-        # leave: steer for the convergence that takes the wall beyond wall_range, never toward it
-        want = max(-limit, gain * (d - config.wall_range))
-        return away(s) if c > want + tol else FORWARD
+        # leave: head away from the wall at max_approach, never turn toward it
+        return away(s) if c > tol - limit else FORWARD
     if target.side == "ahead":
         return FORWARD if current.orient == 2 else toward(s)
     if target.side != current.side:

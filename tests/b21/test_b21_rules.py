@@ -83,9 +83,10 @@ def test_at_the_target_keep_parallel():
     assert command(left_wall(0.3, -20), left_wall(0.3)) == LEFT  # drifting off it
 
 
-def test_a_far_target_is_approached_to_the_good_band():
-    """The set point is the target's distance clamped to [near, far]: 'far' is never kept."""
-    assert command(left_wall(0.9), left_wall(0.95)) == LEFT
+def test_a_far_target_is_held_at_its_distance():
+    """Task-blind: the set point is the target's own distance, far or not."""
+    assert command(left_wall(0.9), left_wall(0.95)) == FORWARD
+    assert command(left_wall(0.3), left_wall(0.9)) == RIGHT
 
 
 def test_target_wall_on_the_other_side_swings_it_round():
@@ -113,7 +114,9 @@ def test_no_wall_drive_on_until_one_shows_up():
 
 def test_no_wall_target_leave_the_wall():
     assert command(left_wall(0.3, 20), MIDDLE) == RIGHT  # heading into it: turn away
-    assert command(left_wall(0.3), MIDDLE) == FORWARD
+    assert command(left_wall(0.3), MIDDLE) == RIGHT  # parallel: turn away too
+    assert command(left_wall(0.3, -45), MIDDLE) == FORWARD  # heading away: drive off
+    assert command(right_wall(0.3), MIDDLE) == LEFT
 
 
 def test_the_model_never_says_none():
