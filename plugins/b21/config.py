@@ -241,10 +241,11 @@ class RulesConfig(ComponentConfig):
         far: ... farther than this ``far``, in between ``good``.
         parallel_deg: the heading within this angle of the wall's line is ``parallel``; else it
             is ``toward`` or ``away`` from the wall.
-        approach_gain_deg: with the wall on the target's side, the robot steers for the target's
-            convergence angle plus this many degrees per metre that it is farther from the wall
-            than the target ...
-        max_approach_deg: ... that extra angle capped at this ...
+        approach_gain_deg: with the wall on the target's side, the robot steers for a
+            convergence of this many degrees per metre that it is farther from the wall than the
+            target (negative: nearer) ...
+        max_approach_deg: ... capped at +- this (a no-wall target: it leaves the wall at this
+            angle) ...
         tolerance_deg: ... and goes forward while within this of it, else turns.
         ahead_tolerance: with a wall ahead and a wall-ahead target, drive on while the range
             ahead exceeds the target's by more than this, else turn toward the open side.

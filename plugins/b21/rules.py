@@ -15,31 +15,45 @@ convergence ``c``, the heading's angle into the wall) if ``d`` < ``wall_range`` 
 0.5 m) and ``orient``: toward (c > ``parallel_deg``, 10 deg) / parallel / away (c < -10 deg).
 2 sides x 3 x 3 + wall-ahead + no-wall = 20 states; :func:`state_label` gives the side only.
 
-**Rules** (``s``: the current wall's side; *toward s* is LEFT for a left wall and RIGHT for a right
-one, *away from s* the other turn):
+**Rules**: innate and task-blind. Each takes the current state toward the target's state and
+nothing else: the rules know how to reach a wall state (turn to face the wall, turn parallel to
+it, keep parallel at a distance, swing it round to the other side) and how to leave one, but not
+that walls are to be followed. Driven by a constant no-wall target the robot keeps away from the
+walls; by a constant wall-on-the-left target it keeps a wall on its left. ``s``: the current
+wall's side; *toward s* is LEFT for a left wall and RIGHT for a right one, *away from s* the other
+turn; ``d`` / ``c``: the current wall's distance and convergence, ``d_t`` / ``c_t`` the target's.
 
 | current | target | action |
 |---|---|---|
 | wall-ahead | wall-left / wall-right | RIGHT / LEFT (the wall ends on the target's side) |
-| wall-ahead | no-wall / wall-ahead | turn toward the more open half of the sonar ring |
-| no-wall | any | FORWARD (drive on until a wall shows up) |
-| wall-s | no-wall | turn away from s if orient is toward, else FORWARD |
-| wall-s | wall-ahead | FORWARD if orient is toward, else turn toward s |
-| wall-s, near/good | wall on the other side | (a) |
-| wall-s | wall-s (or the other side while far) | (b) |
+| wall-ahead | wall-ahead | (c) |
+| wall-ahead | no-wall | turn toward the more open half of the sonar ring |
+| no-wall | any | FORWARD (stay in no-wall; or drive on until a wall shows up) |
+| wall-s | no-wall | (d): leave the wall, never turn toward it |
+| wall-s | wall-ahead | turn to face the wall: FORWARD if orient is toward, else turn toward s |
+| wall-s | wall on the other side | (a) |
+| wall-s | wall-s | (b) |
 
-(a) Turn the short way that brings the bearing of the wall's nearest point round to the target's
-(LEFT lowers every bearing); exactly opposite: turn away from s.
+(a) Swing the wall round: turn the short way that brings the bearing of the wall's nearest point
+(``s (90 deg - c)``) round to the target's (``t (90 deg - c_t)``; LEFT lowers every bearing);
+exactly opposite: turn away from s.
 
-(b) Steer for the convergence ``want = clip(gain * (d - d*), +-max_approach)``, with the set point
-``d* = clip(d_target, near, far)``: turn toward s if ``c < want - tol``, away from s if
-``c > want + tol``, else FORWARD.
+(b) Keep the side, steer to the target's distance: ``want = clip(gain * (d - d_t),
++-max_approach)``; turn toward s if ``c < want - tol``, away from s if ``c > want + tol``, else
+FORWARD (at ``d = d_t``: keep parallel). Any ``d_t`` is held, far or near: no distance is
+preferred.
+
+(c) FORWARD while the range ahead exceeds the target's by more than ``ahead_tolerance``
+(0.05 m), else as for a no-wall target.
+
+(d) Turn away from s until heading away at ``max_approach`` (``c <= tol - max_approach``), then
+FORWARD: the robot leaves at 35-45 deg, so it crosses the energy band's +-20 deg only while
+turning.
 
 ``gain`` = ``approach_gain_deg`` (60 deg per metre), ``max_approach_deg`` (40), ``tol`` =
-``tolerance_deg`` (5). The target sets the side to keep the wall on and the distance to keep it at;
-how to get there (turn to face the wall, turn parallel, keep parallel) is the robot's innate skill,
-as in the paper's discussion. A target farther than ``far`` is approached to ``far``: a far wall is
-a passing state while following, never one to hold.
+``tolerance_deg`` (5). The target's convergence ``c_t`` is used only to swing a wall round (a):
+steering for it on the same side made the blurred vectors of small networks (that read as walls
+heading away at 0.6-1 m) push the robot off the wall (README, "what the controls showed").
 """
 
 from __future__ import annotations
@@ -164,7 +178,7 @@ def decide(
         if abs(abs(turn) - math.pi) < 1e-9:
             return away(s)
         return LEFT if turn > 0 else RIGHT
-    # same side: the target's convergence, corrected toward the target's distance
+    # same side: keep the side, steer to the target's distance
     want = gain * (d - target_wall.distance)
     want = max(-limit, min(limit, want))
     return _steer(c, want, s, tol)
