@@ -15,31 +15,45 @@ convergence ``c``, the heading's angle into the wall) if ``d`` < ``wall_range`` 
 0.5 m) and ``orient``: toward (c > ``parallel_deg``, 10 deg) / parallel / away (c < -10 deg).
 2 sides x 3 x 3 + wall-ahead + no-wall = 20 states; :func:`state_label` gives the side only.
 
-**Rules** (``s``: the current wall's side; *toward s* is LEFT for a left wall and RIGHT for a right
-one, *away from s* the other turn):
+**Rules**: innate and task-blind. Each takes the current state toward the target's state and
+nothing else: the rules know how to reach a wall state (turn to face the wall, turn parallel to
+it, keep parallel at a distance, swing it round to the other side) and how to leave one, but not
+that walls are to be followed. Driven by a constant no-wall target the robot keeps away from the
+walls; by a constant wall-on-the-left target it keeps a wall on its left. ``s``: the current
+wall's side; *toward s* is LEFT for a left wall and RIGHT for a right one, *away from s* the other
+turn; ``d`` / ``c``: the current wall's distance and convergence, ``d_t`` / ``c_t`` the target's.
 
 | current | target | action |
 |---|---|---|
 | wall-ahead | wall-left / wall-right | RIGHT / LEFT (the wall ends on the target's side) |
-| wall-ahead | no-wall / wall-ahead | turn toward the more open half of the sonar ring |
-| no-wall | any | FORWARD (drive on until a wall shows up) |
-| wall-s | no-wall | turn away from s if orient is toward, else FORWARD |
-| wall-s | wall-ahead | FORWARD if orient is toward, else turn toward s |
-| wall-s, near/good | wall on the other side | (a) |
-| wall-s | wall-s (or the other side while far) | (b) |
+| wall-ahead | wall-ahead | (c) |
+| wall-ahead | no-wall | turn toward the more open half of the sonar ring |
+| no-wall | any | FORWARD (stay in no-wall; or drive on until a wall shows up) |
+| wall-s | no-wall | (d): leave the wall, never turn toward it |
+| wall-s | wall-ahead | turn to face the wall: FORWARD if orient is toward, else turn toward s |
+| wall-s | wall on the other side | (a) |
+| wall-s | wall-s | (b) |
 
-(a) Turn the short way that brings the bearing of the wall's nearest point round to the target's
-(LEFT lowers every bearing); exactly opposite: turn away from s.
+(a) Swing the wall round: turn the short way that brings the bearing of the wall's nearest point
+(``s (90 deg - c)``) round to the target's (``t (90 deg - c_t)``; LEFT lowers every bearing);
+exactly opposite: turn away from s.
 
-(b) Steer for the convergence ``want = clip(gain * (d - d*), +-max_approach)``, with the set point
-``d* = clip(d_target, near, far)``: turn toward s if ``c < want - tol``, away from s if
-``c > want + tol``, else FORWARD.
+(b) Keep the side, steer to the target's distance: ``want = clip(gain * (d - d_t),
++-max_approach)``; turn toward s if ``c < want - tol``, away from s if ``c > want + tol``, else
+FORWARD (at ``d = d_t``: keep parallel). Any ``d_t`` is held, far or near: no distance is
+preferred.
+
+(c) FORWARD while the range ahead exceeds the target's by more than ``ahead_tolerance``
+(0.05 m), else as for a no-wall target.
+
+(d) Turn away from s until heading away at ``max_approach`` (``c <= tol - max_approach``), then
+FORWARD: the robot leaves at 35-45 deg, so it crosses the energy band's +-20 deg only while
+turning.
 
 ``gain`` = ``approach_gain_deg`` (60 deg per metre), ``max_approach_deg`` (40), ``tol`` =
-``tolerance_deg`` (5). The target sets the side to keep the wall on and the distance to keep it at;
-how to get there (turn to face the wall, turn parallel, keep parallel) is the robot's innate skill,
-as in the paper's discussion. A target farther than ``far`` is approached to ``far``: a far wall is
-a passing state while following, never one to hold.
+``tolerance_deg`` (5). The target's convergence ``c_t`` is used only to swing a wall round (a):
+steering for it on the same side made the blurred vectors of small networks (that read as walls
+heading away at 0.6-1 m) push the robot off the wall (README, "what the controls showed").
 """
 
 from __future__ import annotations
@@ -110,6 +124,16 @@ def _open_side(sonar: SonarArray, ranges) -> int:
     return 1 if sum(ranges[i] for i in sonar.left) >= sum(ranges[i] for i in sonar.right) else -1
 
 
+def _steer(c: float, want: float, s: int, tol: float) -> int:
+    """Turn toward the wall on ``s`` if the convergence ``c`` is below ``want - tol``, away if
+    above ``want + tol``, else FORWARD."""
+    if c < want - tol:
+        return toward(s)
+    if c > want + tol:
+        return away(s)
+    return FORWARD
+
+
 def decide(
     current: State,
     target: State,
@@ -118,47 +142,46 @@ def decide(
     config: RulesConfig,
     current_wall: SideWall | None = None,
     target_wall: SideWall | None = None,
+    target_front: float | None = None,
 ) -> int:
-    """The rules table (module docstring): the action from ``current`` toward ``target``.
+    """The rules table (module docstring): the action that takes ``current`` toward ``target``.
 
-    ``current_wall`` / ``target_wall`` are the side walls behind ``current`` / ``target`` (needed
-    when both are on the same side)."""
+    ``current_wall`` / ``target_wall`` are the side walls behind ``current`` / ``target``;
+    ``target_front`` is the target's range ahead (for a ``wall-ahead`` target)."""
+    gain = math.radians(config.approach_gain_deg)
+    limit = math.radians(config.max_approach_deg)
+    tol = math.radians(config.tolerance_deg)
     if current.side == "ahead":
         if target.side == "left":
             return RIGHT
         if target.side == "right":
             return LEFT
+        if target.side == "ahead" and target_front is not None:
+            if front_range(sonar, ranges) > target_front + config.ahead_tolerance:
+                return FORWARD
         return toward(_open_side(sonar, ranges))
     if current.side == "none":
         return FORWARD
     s = 1 if current.side == "left" else -1
-    o = current.orient
+    d, c = current_wall.distance, current_wall.convergence
     if target.side == "none":
-        return away(s) if o == 2 else FORWARD
+        # leave: head away from the wall at max_approach, never turn toward it
+        return away(s) if c > tol - limit else FORWARD
     if target.side == "ahead":
-        return FORWARD if o == 2 else toward(s)
-    if target.side != current.side and current.dist < 2:
-        # rotate the wall round toward the target's side, the short way: the bearing of the
-        # wall's nearest point goes from current to target (turning left lowers every bearing)
+        return FORWARD if current.orient == 2 else toward(s)
+    if target.side != current.side:
+        # rotate the wall round to the target's side, the short way: the bearing of the wall's
+        # nearest point goes from current to target (turning left lowers every bearing)
         t = 1 if target.side == "left" else -1
-        turn = s * (math.pi / 2 - current_wall.convergence) - t * (
-            math.pi / 2 - target_wall.convergence
-        )
+        turn = s * (math.pi / 2 - c) - t * (math.pi / 2 - target_wall.convergence)
         turn = math.atan2(math.sin(turn), math.cos(turn))
         if abs(abs(turn) - math.pi) < 1e-9:
             return away(s)
         return LEFT if turn > 0 else RIGHT
-    gain = math.radians(config.approach_gain_deg)
-    limit = math.radians(config.max_approach_deg)
-    tol = math.radians(config.tolerance_deg)
-    set_point = min(max(target_wall.distance, config.near), config.far)
-    want = max(-limit, min(limit, gain * (current_wall.distance - set_point)))
-    delta = current_wall.convergence - want
-    if delta < -tol:
-        return toward(s)
-    if delta > tol:
-        return away(s)
-    return FORWARD
+    # same side: keep the side, steer to the target's distance
+    want = gain * (d - target_wall.distance)
+    want = max(-limit, min(limit, want))
+    return _steer(c, want, s, tol)
 
 
 @functools.lru_cache(maxsize=8)
@@ -212,4 +235,7 @@ class RuleInverseModel:
         target = target.tolist() if hasattr(target, "tolist") else list(target)
         current, current_wall = perceive(self.sonar, ranges, self.config)
         goal, goal_wall = perceive(self.sonar, target, self.config)
-        return decide(current, goal, self.sonar, ranges, self.config, current_wall, goal_wall)
+        front = front_range(self.sonar, target) if goal.side == "ahead" else None
+        return decide(
+            current, goal, self.sonar, ranges, self.config, current_wall, goal_wall, front
+        )
