@@ -56,7 +56,8 @@ DEVIATIONS = [
     ),
     Deviation(
         "noise-free",
-        "both: no perception noise (perception=minmax_clean); the paper adds noise",
+        "b21: no perception noise at replay (perception=minmax_clean): the paper's B21 runs all "
+        "learnt from one dataset, their repetitions' difference unstated; ours add fresh noise",
         "fig9",
         B21,
         on=("perception=minmax_clean",),
@@ -97,6 +98,10 @@ HEADLINE = {"fig5_6": ("scaled_score", "wrist_distance"), "fig9": ("energy",)}
 BINS = ((1, 9), (10, 19), (20, 29), (30, 44), (45, 1000))
 
 
+def _fmt(v: float) -> str:
+    return f"{v:.0f}" if abs(v) >= 100 else f"{v:.3f}"
+
+
 def table(dev: Deviation, off: list[dict], on: list[dict]) -> None:
     print(f"\n{dev.name}: {dev.what}")
     measures = HEADLINE[dev.experiment]
@@ -111,7 +116,7 @@ def table(dev: Deviation, off: list[dict], on: list[dict]) -> None:
         for m in measures:
             va = np.mean([r[m] for r in a]) if a else float("nan")
             vb = np.mean([r[m] for r in b]) if b else float("nan")
-            cells.append(f"{va:.3g} / {vb:.3g}")
+            cells.append(f"{_fmt(va)} / {_fmt(vb)}")
         label = f"{lo}-{hi}" if hi < 1000 else f"{lo}+"
         print(f"| {label} | {len(a)} / {len(b)} | " + " | ".join(cells) + " |")
 
