@@ -30,6 +30,11 @@ class HumanoidConfig(WorldConfig):
         proprio_vel_noise: std of the noise on its perceived joint velocities, rad/s.
         radius: the boundary conditions: radius of the spheres round the glass, the mouth and the
             table spot, m (the paper's ~4 cm).
+        grip: how the attach boundary condition puts the glass in the hand (the same for both
+            humanoids; see ``interaction.py``): ``where`` (welded in its current pose relative to
+            the forearm, wherever in the 4 cm sphere the wrist is) or ``hand`` (snapped into one
+            fixed grip, the pose the demonstrator's noise-free scripted grasp gives: the glass
+            upright, its centre ~1 cm in front of the wrist).
         drink_steps: steps in all with the held glass at the mouth that count as a drink (goal B).
         bonus: points for achieving all three goals, on top of one point for each.
         distance_window: W, the short-term memory window of ``wrist_distance_window``, steps.
@@ -56,6 +61,7 @@ class HumanoidConfig(WorldConfig):
     proprio_noise: float = 0.005
     proprio_vel_noise: float = 0.02
     radius: float = 0.04
+    grip: str = "where"
     drink_steps: int = 20
     bonus: float = 1.0
     distance_window: int = 100
@@ -77,6 +83,11 @@ class HumanoidConfig(WorldConfig):
             value = getattr(self, option)
             require(value >= 0, f"world.{option}", f"must be non-negative, got {value}")
         require(0 < self.radius <= 0.5, "world.radius", f"must be in (0, 0.5] m, got {self.radius}")
+        require(
+            self.grip in ("hand", "where"),
+            "world.grip",
+            f"must be 'hand' or 'where', got {self.grip!r}",
+        )
         require(
             self.drink_steps >= 1,
             "world.drink_steps",

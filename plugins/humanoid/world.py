@@ -79,7 +79,8 @@ class HumanoidWorld(World):
         self._qpos, self._qvel = d.qpos, d.qvel
         self._pid = PID(config.pid, config.timestep, d.qpos[: 2 * NJ], d.qvel[: 2 * NJ], d.ctrl)
         self.hands = tuple(
-            Hand(m, d, agent, config.radius, config.drink_steps) for agent in model.AGENTS
+            Hand(m, d, agent, config.radius, config.drink_steps, config.grip)
+            for agent in model.AGENTS
         )
         self._base = {agent: model.base_position(agent) for agent in model.AGENTS}
         site = lambda name: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, name)  # noqa: E731
