@@ -144,7 +144,7 @@ class Hand:
             mujoco.mj_forward(m, d)  # positions (and the constraint) current after the snap
 
     def _snap(self, rel_pos: np.ndarray, rel_quat: np.ndarray) -> None:
-        """Put the glass in the pose ``rel_pos, rel_quat`` relative to the forearm, moving with it."""
+        """Put the glass at ``rel_pos, rel_quat`` relative to the forearm, moving with it."""
         m, d = self._m, self._d
         f = self.forearm
         rot = d.xmat[f].reshape(3, 3)

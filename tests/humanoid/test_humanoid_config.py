@@ -16,6 +16,7 @@ def test_defaults_are_the_papers():
     assert cfg.timestep * cfg.substeps * cfg.learn.steps == pytest.approx(6.0)
     assert PIDConfig().name == "humanoid_pid" and ReachConfig().name == "humanoid_reach"
     assert cfg.velocity_encoding == "raw"  # the paper's input: velocities as they are
+    assert cfg.grip == "where"  # the glass welded where it is when the boundary condition fires
 
 
 @pytest.mark.parametrize(
@@ -34,6 +35,7 @@ def test_defaults_are_the_papers():
         ("bonus", -1.0),
         ("distance_window", 0),
         ("hold_posture", "wander"),
+        ("grip", "fist"),
         ("velocity_encoding", "log"),
         ("joint_velocity_scale", 0.0),
         ("glass_velocity_scale", -0.1),

@@ -10,6 +10,7 @@ import pytest  # noqa: E402
 from _mirrorsim_plugins.humanoid import HumanoidConfig, HumanoidWorld  # noqa: E402
 from _mirrorsim_plugins.humanoid import model as M  # noqa: E402
 from _mirrorsim_plugins.humanoid.demonstrator import via_points  # noqa: E402
+from _mirrorsim_plugins.humanoid.interaction import grip_pose  # noqa: E402
 from _mirrorsim_plugins.humanoid.pid import PostureCommand  # noqa: E402
 
 
@@ -93,3 +94,81 @@ def test_no_attachment_from_afar_and_a_detached_glass_falls(world):
     mujoco.mj_forward(world.model, d)
     _run(world, M.START_POSTURE, False, 400)
     assert world.observe().state["glass"][2] == pytest.approx(M.GLASS_HALF_HEIGHT, abs=1e-3)
+
+
+def _place_glass(world, hand, offset):
+    """Put ``hand``'s glass, upright and still, at ``offset`` (world frame) from its wrist."""
+    d = world.data
+    jnt = world.model.body_jntadr[hand.glass]
+    q, v = world.model.jnt_qposadr[jnt], world.model.jnt_dofadr[jnt]
+    d.qpos[q : q + 3] = hand._wrist + offset
+    d.qpos[q + 3 : q + 7] = (1, 0, 0, 0)
+    d.qvel[v : v + 6] = 0
+    mujoco.mj_forward(world.model, d)
+
+
+def _hold_both(world, posture, steps):
+    for _ in range(steps):
+        world.act_demonstrator(PostureCommand(posture, True))
+        world.act_learner(PostureCommand(posture, True))
+        world.step()
+
+
+_OFFSETS = [(0.005, 0, 0), (0.0, 0.02, -0.01), (-0.02, -0.01, 0.03), (0, 0, -0.039)]
+
+
+@pytest.mark.parametrize("agent", [0, 1])
+@pytest.mark.parametrize("offset", _OFFSETS)
+def test_grip_hand_snaps_the_glass_into_one_fixed_grip(agent, offset):
+    """``grip=hand``: wherever within 4 cm the wrist takes the glass, it sits in the one grip
+    pose of the demonstrator's scripted grasp relative to the forearm, for both humanoids, and
+    stays there as the arm moves."""
+    world = HumanoidWorld(HumanoidConfig(grip="hand"))
+    world.initialize_episode("recall", 0, np.random.default_rng(0))
+    hand = world.hands[agent]
+    points = via_points()
+    _run(world, points["pregrasp"], False, 300)
+    _place_glass(world, hand, np.array(offset))
+    assert np.linalg.norm(hand._wrist - world.data.xpos[hand.glass]) < world.config.radius
+    hand.update(True)
+    assert hand.attached
+    pos, quat = grip_pose()
+    np.testing.assert_allclose(_rel(world, hand), pos, atol=1e-9)  # snapped, at once
+    rel_quat = np.empty(4)
+    mujoco.mju_mulQuat(
+        rel_quat, _inverse(world.data.xquat[hand.forearm]), world.data.xquat[hand.glass]
+    )
+    np.testing.assert_allclose(np.abs(rel_quat @ quat), 1.0, atol=1e-9)
+    np.testing.assert_allclose(world.model.eq_data[hand.eq, 3:6], pos)
+    _hold_both(world, points["drink"], 400)
+    np.testing.assert_allclose(_rel(world, hand), pos, atol=2e-3)  # held in the grip
+
+
+def test_grip_pose_is_the_scripted_grasp():
+    """The grip: the glass upright on its spot with the arm at the ``grasp`` via point; its
+    centre ~1 cm from the wrist site (the script's grasp target)."""
+    pos, _ = grip_pose()
+    assert 0.005 < np.linalg.norm(pos - (0, 0, -M.FOREARM)) < 0.02
+
+
+@pytest.mark.parametrize("offset", _OFFSETS[1:])
+def test_grip_where_welds_the_glass_where_it_is(offset):
+    world = HumanoidWorld(HumanoidConfig(grip="where"))
+    world.initialize_episode("recall", 0, np.random.default_rng(0))
+    hand = world.hands[1]
+    points = via_points()
+    _run(world, points["pregrasp"], False, 300)
+    _place_glass(world, hand, np.array(offset))
+    before = _rel(world, hand)
+    hand.update(True)
+    assert hand.attached
+    np.testing.assert_allclose(world.model.eq_data[hand.eq, 3:6], before, atol=1e-12)
+    _hold_both(world, points["drink"], 400)
+    np.testing.assert_allclose(_rel(world, hand), before, atol=2e-3)
+    assert np.linalg.norm(before - grip_pose()[0]) > 0.01  # not the fixed grip
+
+
+def _inverse(quat):
+    out = np.empty(4)
+    mujoco.mju_negQuat(out, quat)
+    return out
