@@ -128,7 +128,7 @@ def test_observer_hooks_see_every_phase_and_node_event(circle, in_tmp):
     m = res.metrics
     # every recall the learner's body makes: the mirror system's, then each control's
     recalls = {f"recall/{name}": 400 for name in ["mirror", *m["controls"]]}
-    assert m["controls"] == ["shuffled", "nearest", "snapshot"]  # the circle names no constants
+    assert m["controls"] == ["shuffled", "nearest", "snapshot", "centre"]  # + the circle's constant
     assert seen["steps"] == {"record": 800, "learn": m["gated_steps"], **recalls}
     assert seen["episodes"] == [
         ("record", 0),
