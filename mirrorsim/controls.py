@@ -114,32 +114,67 @@ class NearestRecall:
     """Every learnt stimulus a node: the nearest one, if it is not novel (``-ln(novelty)``).
 
     ``winner`` is the stimulus' row in ``points``. The search is exact and compiled
-    (:mod:`mirrorsim._nearest_kernel`).
+    (:mod:`mirrorsim._nearest_kernel`), and remembered: ``memo`` holds, per recall episode, the
+    perceptions of an earlier recall with the same learnt stimuli and their nearest rows and
+    squared distances (:meth:`memo_out`). A step whose perception equals the remembered one bit
+    for bit takes the remembered answer; any other is searched. Where the perception does not
+    depend on the imitator's actions (the humanoid watches the demonstrator) every job of a
+    sweep with the same seed then shares one search, whatever its novelty threshold.
     """
 
-    def __init__(self, points: np.ndarray, novelty: float, perception) -> None:
+    def __init__(
+        self, points: np.ndarray, novelty: float, perception, memo: dict | None = None
+    ) -> None:
         from mirrorsim._nearest_kernel import Index
 
         self.index = Index(points)
         self.points = self.index.points
         self.radius_sq = math.log(novelty) ** 2
         self.to_world = perception.to_world
-        self.last = -1
+        self.memo = dict(memo or {})
+        self.searched = 0  # steps this recall had to search (not remembered)
+        self._out: dict[int, tuple[list, list, list]] = {}
+        self.reset(0)
 
     def reset(self, episode: int) -> None:
-        self.last = -1
+        self.last, self.t, self.episode = -1, 0, episode
+        self._seen = tuple(self.memo.get(f"{k}/{episode}") for k in "xid")
+        self._out[episode] = ([], [], [])
 
     def __call__(self, x: np.ndarray) -> tuple[int, np.ndarray | None]:
-        # no nearer point lies beyond the last step's match, which is usually close: a tight start
-        bound = self.radius_sq
-        if self.last >= 0:
-            gap = self.points[self.last] - x
-            bound = min(bound, float(gap @ gap) * (1 + 1e-9))  # the slack: rounding
-        i, _ = self.index.nearest(x, bound)
+        t = self.t
+        self.t += 1
+        xs, rows, dists = self._seen
+        if xs is not None and t < len(xs) and np.array_equal(xs[t], x):
+            i, d2 = int(rows[t]), float(dists[t])
+        else:
+            # the nearest of all (the threshold is applied below, so the answer serves every
+            # threshold); no nearer point lies beyond the last step's match, which is usually
+            # close: a tight start (a little past it: rounding)
+            bound = math.inf
+            if self.last >= 0:
+                gap = self.points[self.last] - x
+                bound = float(gap @ gap) * (1 + 1e-9)
+            i, d2 = self.index.nearest(x, bound)
+            self.searched += 1
+        out = self._out[self.episode]
+        out[0].append(np.array(x, dtype=float))
+        out[1].append(i)
+        out[2].append(d2)
         self.last = int(i)
-        if i < 0:
+        if not d2 <= self.radius_sq:
             return -1, None
         return self.last, self.to_world(self.points[i])
+
+    def memo_out(self) -> dict[str, np.ndarray]:
+        """What this recall perceived and found, per episode: the next recall's ``memo``."""
+        arrays = {}
+        for ep, (xs, rows, dists) in self._out.items():
+            if xs:
+                arrays[f"x/{ep}"] = np.stack(xs)
+                arrays[f"i/{ep}"] = np.asarray(rows, dtype=np.int64)
+                arrays[f"d/{ep}"] = np.asarray(dists, dtype=float)
+        return arrays
 
 
 class SnapshotRecall:
@@ -210,6 +245,23 @@ class SharedResults:
             header = json.dumps({"measures": measures, "episodes": len(traces)})
             atomic.savez(path, header=np.array(header), **arrays)
         return measures, traces
+
+
+    def arrays(self, name: str) -> dict[str, np.ndarray] | None:
+        """The arrays saved as ``name`` (:meth:`save_arrays`), or None."""
+        path = self.path(name)
+        if path is None or not path.is_file():
+            return None
+        try:
+            with np.load(path) as z:
+                return {k: z[k] for k in z.files}
+        except (OSError, ValueError):
+            return None
+
+    def save_arrays(self, name: str, arrays: dict[str, np.ndarray]) -> None:
+        path = self.path(name)
+        if path is not None:
+            atomic.savez(path, **arrays)
 
 
 def _load(path: Path) -> tuple[dict, Traces] | None:

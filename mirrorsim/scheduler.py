@@ -32,6 +32,9 @@ from mirrorsim.errors import ConfigError, StimulusError
 from mirrorsim.mirror import MirrorSystem
 from mirrorsim.world import Observation, Phase, World
 
+#: The shared file that remembers the ``nearest`` control's search (per seed).
+NEAREST_MEMO = "nearest-search"
+
 
 def derive_rng(seed: int, name: str) -> np.random.Generator:
     """A generator for component ``name`` of the run seeded ``seed`` (stable across versions)."""
@@ -131,6 +134,7 @@ class Run:
         #: what drives the learner's body in recall: ``mirror`` (the learned mirror system), a
         #: control's name or a baseline's (observer hooks see every one of those recalls)
         self.driver = "mirror"
+        self.shared = ctl.SharedResults(None, "")  # per-seed results; execute() is given its own
         self.timings: dict[str, float] = {}
         bind = self._bind_node_hook
         self.mirror = MirrorSystem(
@@ -306,7 +310,8 @@ class Run:
             novelty = getattr(self.network, "novelty", None)
             if novelty is None:
                 raise ConfigError("the nearest control needs a network with a novelty threshold")
-            return ctl.NearestRecall(self.learnt, float(novelty), self.perception)
+            memo = self.shared.arrays(NEAREST_MEMO)
+            return ctl.NearestRecall(self.learnt, float(novelty), self.perception, memo)
         if name == "snapshot":
             return ctl.SnapshotRecall(
                 self.learnable, lambda ep: self.rng(f"recall/controls/snapshot/{ep}")
@@ -347,7 +352,7 @@ class Run:
         self.traces = self.recall()
         measure = self.world.measure
         metrics: dict[str, Any] = dict(measure(self.traces))
-        shared = shared or ctl.SharedResults(None, "")
+        shared = self.shared = shared or ctl.SharedResults(None, "")
         #: every reference behaviour's traces (controls, then baselines), by name
         self.reference_traces: dict[str, list[dict[str, np.ndarray]]] = {}
 
@@ -358,7 +363,11 @@ class Run:
         for name in controls:
 
             def compute(name=name):
-                return measured(self.recall(self.control_recaller(name), name))
+                recaller = self.control_recaller(name)
+                results = measured(self.recall(recaller, name))
+                if getattr(recaller, "searched", 0):  # the nearest search: keep it for others
+                    shared.save_arrays(NEAREST_MEMO, recaller.memo_out())
+                return results
 
             results = compute() if name in ctl.PER_RUN else shared.get(name, compute)
             self._add_reference(metrics, name, *results)

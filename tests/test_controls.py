@@ -131,7 +131,8 @@ def test_controls_can_be_chosen_or_turned_off(circle, in_tmp):
 def test_controls_that_ignore_the_network_are_computed_once_per_seed(circle, in_tmp):
     a = mirrorsim.run([*OVERRIDES, "attention.novelty=0.8"], run_dir=in_tmp / "a").metrics
     cache = sorted(p.name.split("-")[0] for p in (in_tmp / "runs/datasets/controls").iterdir())
-    assert cache == ["centre", "snapshot"]  # the per-run controls are not cached
+    # the per-run controls are not cached, only the nearest control's search ("nearest-search")
+    assert cache == ["centre", "nearest", "snapshot"]
     b = mirrorsim.run([*OVERRIDES, "attention.novelty=0.95"], run_dir=in_tmp / "b").metrics
     assert a["nodes"] != b["nodes"]
     assert a["distance_snapshot"] == b["distance_snapshot"]  # read back for another network
@@ -168,3 +169,49 @@ def test_the_one_line_summary_shows_the_controls_and_a_bad_name_is_one_line(plug
         "snapshot, centre, world"
     ]
     assert sorted((tmp_path / "runs" / "circle").iterdir()) == before  # no folder left behind
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 2**31), st.floats(0.05, 0.95), st.floats(0.05, 0.95))
+def test_the_remembered_nearest_search_answers_as_a_fresh_one(seed, first, second):
+    rng = np.random.default_rng(seed)
+    points = np.cumsum(rng.normal(0, 0.05, (200, 4)), axis=0)
+    episodes = [points[rng.integers(200, size=30)] + rng.normal(0, 0.2, (30, 4)) for _ in "ab"]
+
+    def recall(recaller, queries=episodes):
+        out = []
+        for ep, xs in enumerate(queries):
+            recaller.reset(ep)
+            out.append([recaller(x)[0] for x in xs])
+        return out
+
+    earlier = ctl.NearestRecall(points, first, Identity())
+    recall(earlier)
+    memo = earlier.memo_out()
+    # another threshold, the same perceptions: nothing searched, the same answers as afresh
+    again = ctl.NearestRecall(points, second, Identity(), memo)
+    assert recall(again) == recall(ctl.NearestRecall(points, second, Identity()))
+    assert again.searched == 0
+    # a perception that differs in the last bit is searched, not taken from memory
+    moved = [xs.copy() for xs in episodes]
+    moved[1][7, 0] = np.nextafter(moved[1][7, 0], np.inf)
+    changed = ctl.NearestRecall(points, second, Identity(), memo)
+    assert recall(changed, moved) == recall(ctl.NearestRecall(points, second, Identity()), moved)
+    assert changed.searched == 1
+
+
+def test_a_sweeps_jobs_share_one_nearest_search_per_seed(circle, in_tmp):
+    a = mirrorsim.run([*OVERRIDES, "attention.novelty=0.8"], run_dir=in_tmp / "a").metrics
+    memo = list((in_tmp / "runs/datasets/controls").glob("nearest-search-*.npz"))
+    assert len(memo) == 1
+    written = memo[0].stat().st_mtime_ns
+    b = mirrorsim.run([*OVERRIDES, "attention.novelty=0.5"], run_dir=in_tmp / "b").metrics
+    # the circle's learner sees the demonstrator, whatever it does itself: every perception was
+    # remembered, nothing searched, nothing written again
+    assert memo[0].stat().st_mtime_ns == written
+    fresh = mirrorsim.run(
+        [*OVERRIDES, "attention.novelty=0.5", f"datasets_dir={in_tmp / 'other'}"],
+        run_dir=in_tmp / "c",
+    ).metrics
+    assert b["distance_nearest"] == fresh["distance_nearest"]
+    assert b["nodes"] != a["nodes"]  # another threshold, another network
