@@ -34,7 +34,7 @@ class Deviation:
     novelty_on: str | None = None
 
 
-HUMANOID = "0.5,0.6,0.7,0.75,0.8,0.85"
+HUMANOID = "0.2,0.3,0.4,0.45,0.5,0.52"
 B21 = "0.05,0.1,0.2,0.3,0.4,0.5"
 DEVIATIONS = [
     Deviation(
@@ -53,6 +53,14 @@ DEVIATIONS = [
         HUMANOID,
         on=("world.velocity_encoding=tanh",),
         novelty_on="0.11,0.15,0.2,0.25,0.28,0.3",
+    ),
+    Deviation(
+        "grip",
+        "humanoid: at attach the glass snaps into one fixed grip in the hand (world.grip=hand); "
+        "the default welds it where it is",
+        "fig5_6",
+        HUMANOID,
+        on=("world.grip=hand",),
     ),
     Deviation(
         "noise-free",
