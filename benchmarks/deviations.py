@@ -13,13 +13,13 @@ The table gives, per network-size bin, the headline measure's mean with the devi
 from __future__ import annotations
 
 import argparse
-import csv
 import subprocess
 import sys
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from paper_findings import load  # beside this script
 
 
 @dataclass(frozen=True)
@@ -89,17 +89,7 @@ def sweep(dev: Deviation, seeds: int, on: bool) -> Path:
 
 
 def rows(folder: Path) -> list[dict]:
-    with open(folder / "summary.csv") as f:
-        out = []
-        for row in csv.DictReader(f):
-            parsed = {}
-            for k, v in row.items():
-                try:
-                    parsed[k] = float(v)
-                except (TypeError, ValueError):
-                    parsed[k] = v
-            out.append(parsed)
-        return out
+    return load(folder, seeds=10**9)  # every run of the reduced sweep
 
 
 HEADLINE = {"fig5_6": ("scaled_score", "wrist_distance"), "fig9": ("energy",)}
