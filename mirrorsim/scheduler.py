@@ -365,7 +365,10 @@ class Run:
             def compute(name=name):
                 recaller = self.control_recaller(name)
                 results = measured(self.recall(recaller, name))
-                if getattr(recaller, "searched", 0):  # the nearest search: keep it for others
+                # the nearest control's search, kept for the seed's other jobs (once: where the
+                # perception follows the learner's own actions, as the B21's does, later jobs
+                # miss it after a few steps anyway)
+                if getattr(recaller, "searched", 0) and not recaller.memo:
                     shared.save_arrays(NEAREST_MEMO, recaller.memo_out())
                 return results
 
