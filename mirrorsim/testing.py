@@ -20,6 +20,8 @@ import numpy as np
 import pluggy
 
 from mirrorsim import hookspecs
+from mirrorsim.controls import BUILTIN as BUILTIN_CONTROLS
+from mirrorsim.controls import WORLD_CONSTANTS
 from mirrorsim.components import NodeListener
 from mirrorsim.plugins import KINDS
 from mirrorsim.world import PHASES, Observation, World
@@ -138,6 +140,19 @@ def check_world(world: World, steps: int = 50, seed: int = 0) -> None:
     for name, controller in world.baselines().items():
         _require(callable(controller), f"{world.name}: baseline {name!r} is not callable")
         rollout(world, "recall", min(steps, 10), seed, controller, check=True)
+    for key in world.headline_measures:
+        _require(key in measures, f"{world.name}: headline measure {key!r} is not measured")
+    for name in world.constant_controls:
+        _require(
+            name not in BUILTIN_CONTROLS and name != WORLD_CONSTANTS,
+            f"{world.name}: constant control {name!r} has the name of a built-in control",
+        )
+        target = np.asarray(world.constant_target(name), dtype=float)
+        _require(
+            target.shape == (world.stimulus_dim,) and np.isfinite(target).all(),
+            f"{world.name}: constant_target({name!r}) must be a finite vector of "
+            f"stimulus_dim ({world.stimulus_dim}) values, got shape {target.shape}",
+        )
 
 
 def check_perception(perception: Any, dim: int, seed: int = 0) -> None:

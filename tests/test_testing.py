@@ -39,6 +39,27 @@ def test_a_world_with_a_wrong_stimulus_shape_fails(circle):
         check_world(Short(circle.CircleConfig(name="circle")))
 
 
+def test_a_world_whose_constant_control_is_not_a_stimulus_fails(circle):
+    class Wrong(circle.CircleWorld):
+        def constant_target(self, name):
+            return np.zeros(3)
+
+    with pytest.raises(ContractError, match=r"constant_target\('centre'\) must be a finite"):
+        check_world(Wrong(circle.CircleConfig(name="circle")))
+
+    class Clash(circle.CircleWorld):
+        constant_controls = ("snapshot",)
+
+    with pytest.raises(ContractError, match="name of a built-in control"):
+        check_world(Clash(circle.CircleConfig(name="circle")))
+
+    class Unmeasured(circle.CircleWorld):
+        headline_measures = ("energy",)
+
+    with pytest.raises(ContractError, match="headline measure 'energy' is not measured"):
+        check_world(Unmeasured(circle.CircleConfig(name="circle")))
+
+
 def test_a_network_that_forgets_to_report_nodes_fails():
     from mirrorsim.gwr import GrowWhenRequired
 

@@ -103,3 +103,11 @@ def test_a_short_run_through_the_whole_engine(tmp_path):
     assert m["energy_handcrafted"] > m["energy_random"]
     assert (tmp_path / "run" / "b21_trajectory.png").exists()
     assert json.loads((tmp_path / "run" / "metrics.json").read_text())["world"] == "b21"
+
+
+def test_the_constant_controls_are_the_states_they_are_named_after():
+    from _mirrorsim_plugins.b21.rules import state_name
+
+    world = B21World()
+    assert state_name(world.constant_target("nowall")) == "no-wall"
+    assert state_name(world.constant_target("wallleft")) == "wall-left/good/parallel"

@@ -160,3 +160,11 @@ def test_node_labels_name_the_task_phases(world):
         vector(q["retreat"], dq=-towards),
     ]
     assert world.node_labels(np.array(vectors)) == list(world.PHASES)
+
+
+def test_the_rest_control_is_what_the_imitator_sees_of_the_demonstrator_at_rest():
+    world = HumanoidWorld()
+    rest = world.constant_target("rest")
+    world.initialize_episode("recall", 0, np.random.default_rng(3))
+    assert np.array_equal(world.observe().stimulus, rest)  # at the start: still, glass on its spot
+    assert not np.any(rest[11:22]) and not np.any(rest[28:34])  # no velocities
