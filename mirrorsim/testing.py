@@ -20,9 +20,9 @@ import numpy as np
 import pluggy
 
 from mirrorsim import hookspecs
+from mirrorsim.components import NodeListener
 from mirrorsim.controls import BUILTIN as BUILTIN_CONTROLS
 from mirrorsim.controls import WORLD_CONSTANTS
-from mirrorsim.components import NodeListener
 from mirrorsim.plugins import KINDS
 from mirrorsim.world import PHASES, Observation, World
 
