@@ -324,7 +324,8 @@ def run(overrides: list[str], run_dir: Path | None = None) -> RunResult:
     reg = registry(*plugin_options(overrides))
     overrides = name_inverse_model(list(overrides), reg)
     cfg = check_overrides(overrides, reg)
-    run_dir = Path(run_dir) if run_dir else default_run_dir(cfg.world.name)
+    # absolute, as the command line prints it
+    run_dir = (Path(run_dir) if run_dir else default_run_dir(cfg.world.name)).absolute()
     # the same record of the config that a Hydra job leaves in its run folder
     atomic.write_bytes(run_dir / ".hydra" / "config.yaml", OmegaConf.to_yaml(cfg).encode())
     atomic.write_bytes(

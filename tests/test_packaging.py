@@ -52,7 +52,8 @@ def test_the_wheel_carries_config_and_plugins_privately(tmp_path):
 
 @pytest.mark.slow
 def test_a_regular_install_runs_from_any_folder(tmp_path):
-    """`pip install .` (not editable) into a fresh venv, then run from an unrelated folder."""
+    """`pip install .` (not editable, no extras) into a fresh venv, then a run and a 2-job paper
+    experiment from an unrelated folder."""
     venv = tmp_path / "venv"
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
     pip = venv / "bin" / "pip"
@@ -74,6 +75,24 @@ def test_a_regular_install_runs_from_any_folder(tmp_path):
     )
     assert proc.returncode == 0, proc.stderr
     assert list((work / "runs").rglob("metrics.json"))
+    # the paper's experiments run on the joblib launcher: it comes with a plain install
+    sweep = subprocess.run(
+        [
+            str(venv / "bin" / "mirrorsim"),
+            "-m",
+            "+experiment=fig9",
+            "attention.novelty=0.3",
+            "seed=range(0,2)",
+            "world.learn.steps=300",
+            "world.recall.steps=200",
+        ],
+        cwd=work,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert sweep.returncode == 0, sweep.stderr
+    assert len(list((work / "runs" / "sweeps").rglob("metrics.json"))) == 2
     plugins_import = subprocess.run(
         [str(venv / "bin" / "python"), "-c", "import plugins"], cwd=work, capture_output=True
     )

@@ -87,6 +87,14 @@ def test_run_writes_its_artifacts(circle, in_tmp):
     assert not list(res.run_dir.glob(".*.tmp"))
 
 
+def test_run_returns_the_absolute_run_folder_the_command_line_prints(circle, in_tmp):
+    res = mirrorsim.run(OVERRIDES)
+    assert res.run_dir.is_absolute() and (res.run_dir / "metrics.json").is_file()
+    assert res.run_dir.parent == (in_tmp / "runs" / "circle").resolve()
+    given = mirrorsim.run(OVERRIDES, run_dir="here")
+    assert given.run_dir == (in_tmp / "here").resolve()
+
+
 def test_a_complete_run_is_not_run_again(circle, in_tmp):
     first = mirrorsim.run(OVERRIDES, run_dir=in_tmp / "r")
     again = mirrorsim.run(OVERRIDES, run_dir=in_tmp / "r")
