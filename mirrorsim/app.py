@@ -200,7 +200,7 @@ def execute(
         fresh = recorded > 0
         if run.progress is not None and recorded < w.learn.episodes:
             run.progress.advance(live - recorded * w.learn.steps, "recording cached")
-        shared = ctl.SharedResults(folder / "controls", shared_key(cfg, world))
+        shared = ctl.SharedResults(folder / "controls", shared_key(cfg, run))
         try:
             metrics = run.execute(recording, controls, shared)
         finally:
@@ -233,18 +233,20 @@ def _maybe_float(value: Any) -> float | None:
     return None if value is None else float(value)
 
 
-def shared_key(cfg: DictConfig, world) -> str:
-    """The key of a run's per-seed shared results: everything they depend on but the network."""
+def shared_key(cfg: DictConfig, run: Run) -> str:
+    """The key of a run's per-seed shared results: everything they depend on but the network
+    (the configs, the seed, and the code of the world, the inverse model and the perception)."""
     parts = {
         "world": cfg.world,
         "perception": cfg.perception,
-        "inverse_model": _inverse_model(cfg, world),
+        "inverse_model": _inverse_model(cfg, run.world),
     }
     plain = {
         k: OmegaConf.to_container(v, resolve=True) if isinstance(v, DictConfig) else v
         for k, v in parts.items()
     }
-    return ctl.controls_hash({**plain, "seed": int(cfg.seed)})
+    code = [type(run.world), type(run.inverse_model), type(run.perception)]
+    return ctl.controls_hash({**plain, "seed": int(cfg.seed)}, code)
 
 
 def _write_outputs(

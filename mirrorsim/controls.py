@@ -30,8 +30,11 @@ no command. ``reset(episode)`` starts each recall episode.
 
 from __future__ import annotations
 
+import functools
+import hashlib
 import json
 import math
+import sys
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 from typing import Any, Protocol
@@ -279,8 +282,36 @@ def _load(path: Path) -> tuple[dict, Traces] | None:
         return None
 
 
-def controls_hash(parts: dict[str, Any]) -> str:
-    """The shared-results key of ``parts`` (plain values) and :data:`VERSION`."""
+def controls_hash(parts: dict[str, Any], code: Iterable[type] = ()) -> str:
+    """The shared-results key of ``parts`` (plain values), :data:`VERSION` and the source code
+    of ``code`` (the world's and the inverse model's classes) and of the engine's recall: a
+    cached result made by other code is never taken for this code's."""
     from mirrorsim.datasets import config_hash
 
-    return config_hash({**parts, "controls_version": VERSION})
+    return config_hash({**parts, "controls_version": VERSION, "code": code_fingerprint(code)})
+
+
+def code_fingerprint(classes: Iterable[type]) -> str:
+    """A hash of the source files behind ``classes`` (a plug-in package: all its modules) and of
+    the engine's recall loop; computed once per process for the same files."""
+    files: set[Path] = set()
+    for cls in [*classes, MirrorRecall]:
+        module = sys.modules.get(getattr(cls, "__module__", ""))
+        path = Path(getattr(module, "__file__", None) or "")
+        if not path.is_file():
+            continue
+        package = path.parent
+        # a package's every module (a world's rules may live beside its class); else the file
+        files.update(package.glob("*.py") if (package / "__init__.py").is_file() else [path])
+    engine = Path(__file__).parent
+    files.update(engine / name for name in ("scheduler.py", "agent.py", "controls.py"))
+    return _fingerprint(tuple(sorted(files)))
+
+
+@functools.cache
+def _fingerprint(files: tuple[Path, ...]) -> str:
+    h = hashlib.sha256()
+    for f in files:
+        h.update(f.name.encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()[:16]

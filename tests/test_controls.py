@@ -215,3 +215,24 @@ def test_a_sweeps_jobs_share_one_nearest_search_per_seed(circle, in_tmp):
     ).metrics
     assert b["distance_nearest"] == fresh["distance_nearest"]
     assert b["nodes"] != a["nodes"]  # another threshold, another network
+
+
+def test_shared_results_made_by_other_code_are_not_reused(tmp_path):
+    mine = tmp_path / "mine.py"
+    mine.write_text("class Rules:\n    pass\n")
+    import importlib.util
+    import sys
+
+    spec = importlib.util.spec_from_file_location("mine_rules", mine)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules["mine_rules"] = module
+    spec.loader.exec_module(module)
+    try:
+        before = ctl.controls_hash({"seed": 0}, [module.Rules])
+        assert ctl.controls_hash({"seed": 0}, [module.Rules]) == before
+        assert ctl.controls_hash({"seed": 1}, [module.Rules]) != before
+        mine.write_text("class Rules:\n    turn = 'left'\n")  # the rules changed
+        ctl._fingerprint.cache_clear()
+        assert ctl.controls_hash({"seed": 0}, [module.Rules]) != before
+    finally:
+        sys.modules.pop("mine_rules", None)
