@@ -204,6 +204,9 @@ def _variations(first: DictConfig, others: list[tuple[int, str, list[str]]]):
 
 def check_config(cfg: DictConfig, reg: plugins.Registry) -> None:
     """Build the cheap components once, so range errors surface before anything runs."""
+    for key, value in (("seed", cfg.seed), ("world.record_seed", cfg.world.get("record_seed", 0))):
+        if int(value) < 0:  # numpy's generators take non-negative seeds only
+            raise ConfigError(f"{key} must be a non-negative integer, got {value}")
     world_cls = reg.get("world", cfg.world.name)
     plugins.to_config_object("world", world_cls.config, cfg.world)
     controls.resolve(cfg.controls, getattr(world_cls.factory, "constant_controls", ()))

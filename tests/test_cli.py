@@ -38,6 +38,12 @@ def test_no_world_names_the_worlds(in_tmp, plugin_dir):
         (["+world=circle", "world.radius=-1"], "world.radius must be positive"),
         (["+world=circle", "world.learn.steps=0"], "world.learn.steps must be at least 1"),
         (["+world=circle", "seed=abc"], "seed"),
+        (["+world=circle", "seed=-1"], "seed must be a non-negative integer, got -1"),
+        (
+            ["+world=circle", "world.record_seed=-1"],
+            "world.record_seed must be a non-negative integer, got -1",
+        ),
+        (["-m", "+world=circle", "seed=0,-2"], "seed must be a non-negative integer, got -2"),
         (["+world=circle", "no_such_option=1"], "no_such_option"),
         (["-m", "+world=circle", "attention.novelty=0.5,1.5"], "attention.novelty"),
         # an experiment's own sweep is checked value by value before anything is launched
@@ -58,7 +64,10 @@ def test_no_world_names_the_worlds(in_tmp, plugin_dir):
 def test_bad_input_is_one_line_and_nonzero(in_tmp, plugin_dir, args, expected):
     line = _one_line_error(mirrorsim_cli(*args, f"plugins.paths=[{plugin_dir}]", cwd=in_tmp))
     assert expected in line
-    assert not (in_tmp / "runs").exists() or not list((in_tmp / "runs").rglob("metrics.json"))
+    # checked before any work starts: no run folder, empty or not, is left behind
+    assert not (in_tmp / "runs").exists() or not [
+        p for p in (in_tmp / "runs").rglob("*") if p.is_dir() and p.name != "datasets"
+    ]
 
 
 def test_a_run_writes_into_runs_of_the_current_folder(in_tmp, plugin_dir):
