@@ -328,6 +328,9 @@ def run(overrides: list[str], run_dir: Path | None = None) -> RunResult:
     cfg = check_overrides(overrides, reg)
     # absolute, as the command line prints it
     run_dir = (Path(run_dir) if run_dir else default_run_dir(cfg.world.name)).absolute()
+    from mirrorsim.locations import check_folder
+
+    check_folder(run_dir, "the run folder")
     # the same record of the config that a Hydra job leaves in its run folder
     atomic.write_bytes(run_dir / ".hydra" / "config.yaml", OmegaConf.to_yaml(cfg).encode())
     atomic.write_bytes(

@@ -12,7 +12,7 @@ import sys
 from itertools import islice
 from pathlib import Path
 
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 
 from mirrorsim import app, controls, plugins
 from mirrorsim.errors import ConfigError, MirrorsimError
@@ -175,8 +175,14 @@ def _with_sweeper_params(overrides: list[str], reg: plugins.Registry) -> list[st
     return [*overrides, *(f"{k}={v}" for k, v in params.items() if k not in given)]
 
 
-def check_overrides(overrides: list[str], reg: plugins.Registry) -> DictConfig:
+def check_overrides(
+    overrides: list[str], reg: plugins.Registry, multirun: bool | None = None
+) -> DictConfig:
     """Compose the jobs ``overrides`` describe and check them; return the first job's config.
+
+    With ``multirun`` (True / False: as the ``mirrorsim`` command runs them) the folders Hydra will
+    write are checked too: the sweep's or the run's, and the recordings'. None checks the
+    recordings' folder only (:func:`mirrorsim.run` checks its own run folder).
 
     Raises:
         ConfigError: one sentence that says which value is wrong.
@@ -188,7 +194,32 @@ def check_overrides(overrides: list[str], reg: plugins.Registry) -> DictConfig:
         if cfg.get("world") is None:
             raise ConfigError(app.no_world_message(reg))
         check_config(cfg, reg)
+    check_locations(first, first_job, reg, multirun)
     return first
+
+
+def check_locations(
+    cfg: DictConfig, job: list[str], reg: plugins.Registry, multirun: bool | None
+) -> None:
+    """The folders a run of ``cfg`` writes can be written (:mod:`mirrorsim.locations`)."""
+    from mirrorsim import datasets, locations
+
+    if multirun is not None:
+        hydra = OmegaConf.to_container(_compose(job, hydra=True).hydra, resolve=False)
+        # the folder's name is known only once Hydra runs (a date, the sweep's hash): its
+        # fixed part is what can be checked now
+        template = str(hydra["sweep" if multirun else "run"]["dir"])
+        what = "the sweep folder's location" if multirun else "the run folder's location"
+        locations.check_folder(locations.static_prefix(template), what)
+    folder = cfg.get("datasets_dir")
+    if folder is None and multirun:
+        return  # <sweep folder>/datasets: within the folder just checked
+    folder = Path(folder or app.DEFAULT_DATASETS)
+    locations.check_folder(folder, "the recordings' folder (datasets_dir)")
+    path = datasets.cache_path(
+        folder, cfg.world.name, app.world_hash(cfg.world), int(cfg.world.record_seed)
+    )
+    locations.check_file_slot(path, "the recording")
 
 
 def _variations(first: DictConfig, others: list[tuple[int, str, list[str]]]):
@@ -308,7 +339,7 @@ def main(argv: list[str] | None = None) -> int:
             argv = [*argv[:i], *[a for a in argv[i:] if a.startswith("-")], *named]
             overrides = named
         if not flags & _INFO_FLAGS:
-            check_overrides(overrides, reg)
+            check_overrides(overrides, reg, multirun="--multirun" in modes)
     except MirrorsimError as exc:
         return _fail(str(exc))
     sys.argv = [sys.argv[0] if sys.argv else "mirrorsim", *argv]

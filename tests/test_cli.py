@@ -204,3 +204,38 @@ def test_a_corrupt_cached_recording_is_recorded_again_not_used(in_tmp, plugin_di
     runs = sorted((in_tmp / "runs" / "circle").glob("*/metrics.json"))
     first, second = (json.loads(p.read_text()) for p in runs[-2:])
     assert second["dataset_recorded"] is True and second["distance"] == first["distance"]
+
+
+@pytest.mark.parametrize(
+    ("setup", "args", "expected"),
+    [
+        (None, ["hydra.run.dir=/proc/mirrorsim"], "the run folder's location /proc/mirrorsim"),
+        (None, ["datasets_dir=/proc/mirrorsim"], "datasets_dir) /proc/mirrorsim cannot be"),
+        ("runs", [], "runs cannot be made: it is a file, not a folder"),
+        ("runs/datasets", [], "datasets cannot be made: it is a file, not a folder"),
+        (None, ["-m", "seed=0,1", "hydra.sweep.dir=/proc/x"], "the sweep folder's location"),
+        ("runs", ["-m", "seed=0,1"], "runs/sweeps cannot be made: /"),
+    ],
+)
+def test_an_unusable_output_location_is_one_line_before_any_work(
+    in_tmp, plugin_dir, setup, args, expected
+):
+    if setup:  # a file where a folder must go
+        (in_tmp / setup).parent.mkdir(parents=True, exist_ok=True)
+        (in_tmp / setup).write_text("")
+    proc = mirrorsim_cli("+world=circle", *args, f"plugins.paths=[{plugin_dir}]", cwd=in_tmp)
+    assert proc.returncode == 2
+    assert expected in _one_line_error(proc)
+    made = [p for p in in_tmp.rglob("*") if p.is_dir() and "my_plugins" not in p.parts]
+    assert made == [] or made == [in_tmp / "runs"]  # nothing was run, nothing left behind
+
+
+def test_a_folder_where_the_recording_goes_is_one_line(in_tmp, plugin_dir):
+    args = ["+world=circle", f"plugins.paths=[{plugin_dir}]", "attention.novelty=0.9"]
+    assert mirrorsim_cli(*args, "figures=false", cwd=in_tmp).returncode == 0
+    (recording,) = (in_tmp / "runs" / "datasets").glob("circle-*.npz")
+    recording.unlink()
+    recording.mkdir()
+    proc = mirrorsim_cli(*args, cwd=in_tmp)
+    assert proc.returncode == 2
+    assert f"the recording {recording.relative_to(in_tmp)} is a folder" in _one_line_error(proc)
