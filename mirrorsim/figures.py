@@ -122,7 +122,8 @@ def activation_figure(
         top = max(int(np.max(np.concatenate(winners))) if len(winners) else 0, 0)
         ax.set_ylim(-1.8, top + 0.8)
         ax.yaxis.set_major_locator(MaxNLocator(integer=True))
-    whole.set_xlabel("recall step (dashed lines: a new episode)")
+    episodes = f"{len(winners)} episodes; dashed lines: a new one" if len(winners) > 1 else ""
+    whole.set_xlabel(f"recall step ({episodes})" if episodes else "recall step")
     close.set_xlabel(f"recall step, the first {len(first)} of episode 0")
     whole.set_title(title or "node activation in recall")
     return atomic.save_figure(path, fig, dpi=120)
