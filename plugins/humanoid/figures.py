@@ -2,8 +2,10 @@
 
 Both wrists are drawn in their own torso frames, so the two trajectories share one set of axes:
 the demonstrator's bold, the imitator's normal, with black spheres round the subgoals (the glass on
-its table spot, the mouth) whose radii are the boundary conditions. Matplotlib's Agg backend; no
-display needed.
+its table spot, the mouth) whose radii are the boundary conditions. Beside it, the two distances
+the paper measures, step by step: wrist to wrist, and with the short-term memory window (to the
+nearest of the demonstrator's last W positions), with the steps at which each goal was reached.
+Matplotlib's Agg backend; no display needed.
 """
 
 from __future__ import annotations
@@ -14,12 +16,12 @@ from pathlib import Path
 import numpy as np
 
 
-def _sphere(ax, centre, radius, **kw) -> None:
+def _sphere(ax, centre, radius, **kw):
     u, v = np.mgrid[0 : 2 * np.pi : 16j, 0 : np.pi : 9j]
     x = centre[0] + radius * np.cos(u) * np.sin(v)
     y = centre[1] + radius * np.sin(u) * np.sin(v)
     z = centre[2] + radius * np.cos(v)
-    ax.plot_wireframe(x, y, z, color="black", linewidth=0.5, **kw)
+    return ax.plot_wireframe(x, y, z, color="black", linewidth=0.5, **kw)
 
 
 def wrist_trajectories(
@@ -28,8 +30,10 @@ def wrist_trajectories(
     spot: np.ndarray,
     radius: float,
     name: str = "fig4_wrist_trajectories.png",
+    window: int = 100,
 ) -> Path:
-    """Fig. 4 for one recall episode's stacked trace; returns the PNG's path."""
+    """Fig. 4 for one recall episode's stacked trace, with its distances per step (``window``:
+    the short-term memory window, steps); returns the PNG's path."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -38,11 +42,13 @@ def wrist_trajectories(
 
     demo = np.asarray(trace["demo_wrist"], float)
     imit = np.asarray(trace["imit_wrist"], float)
-    fig = plt.figure(figsize=(6, 5))
-    ax = fig.add_subplot(projection="3d")
+    from .score import distances, windowed_distances
+
+    fig = plt.figure(figsize=(11, 5))
+    ax = fig.add_subplot(1, 2, 1, projection="3d")
     ax.plot(*demo.T, color="black", linewidth=2.5, label="demonstrator")
     ax.plot(*imit.T, color="tab:blue", linewidth=1.0, label="imitator")
-    _sphere(ax, spot, radius)
+    _sphere(ax, spot, radius, label=f"subgoals (glass, mouth); radius {100 * radius:g} cm")
     if "demo_mouth" in trace and "demo_glass" in trace:
         mouth = np.asarray(trace["demo_mouth"], float)
         glass = np.asarray(trace["demo_glass"], float)
@@ -58,8 +64,51 @@ def wrist_trajectories(
     ax.set_xlim(centre[0] - half, centre[0] + half)
     ax.set_ylim(centre[1] - half, centre[1] + half)
     ax.set_zlim(centre[2] - half, centre[2] + half)
-    ax.legend(loc="upper left")
+    ax.legend(loc="upper left", fontsize=8)
     ax.set_title("Right-wrist trajectories in one recall episode")
+    side = fig.add_subplot(1, 2, 2)
+    steps = np.arange(len(demo))
+    plain = distances(demo, imit)
+    side.plot(
+        steps,
+        100 * plain,
+        color="tab:blue",
+        lw=1,
+        label=f"wrist to wrist (mean {100 * plain.mean():.1f} cm)",
+    )
+    windowed = windowed_distances(demo, imit, window)
+    side.plot(
+        steps,
+        100 * windowed,
+        color="tab:orange",
+        lw=1,
+        label=f"within a {window}-step window (mean {100 * windowed.mean():.1f} cm)",
+    )
+    for who, style in (("demo", "k"), ("imit", "tab:blue")):
+        goals = np.asarray(trace.get(f"{who}_goals", np.zeros((0, 3))), bool)
+        for k, goal in enumerate("ABC"):
+            hit = np.flatnonzero(goals[:, k]) if len(goals) else []
+            if len(hit):
+                side.axvline(hit[0], color=style, ls="--" if who == "imit" else ":", lw=0.8)
+                side.annotate(
+                    f"{goal} ({'demonstrator' if who == 'demo' else 'imitator'})",
+                    (hit[0], 1.0),
+                    xycoords=("data", "axes fraction"),
+                    rotation=90,
+                    va="top",
+                    ha="right",
+                    fontsize=7,
+                    color=style,
+                )
+    side.set_xlabel("recall step")
+    side.set_ylabel("distance (cm)")
+    side.set_ylim(bottom=0)
+    side.set_title(
+        "Distances per step; goals reached (dotted: demonstrator, dashed: imitator)", fontsize=9
+    )
+    side.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2, fontsize=8)
+    side.grid(alpha=0.3)
+    fig.tight_layout()
     out_dir.mkdir(parents=True, exist_ok=True)
     path = out_dir / name
     tmp = path.with_name(path.stem + ".tmp.png")

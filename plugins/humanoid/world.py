@@ -218,7 +218,10 @@ class HumanoidWorld(World):
         if not traces:
             return []
         spot = np.array(model.GLASS_SPOT)
-        return [wrist_trajectories(Path(out_dir), traces[0], spot, self.config.radius)]
+        window = self.config.distance_window
+        return [
+            wrist_trajectories(Path(out_dir), traces[0], spot, self.config.radius, window=window)
+        ]
 
     def node_labels(self, vectors: np.ndarray) -> list[str]:
         """The task phase each node vector (world units, the stimulus layout) stands for.
