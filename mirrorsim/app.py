@@ -106,10 +106,12 @@ def plugin_options(overrides: list[str]) -> tuple[tuple[str, ...], bool]:
 
 @dataclass
 class RunResult:
-    """What a run returns: its metrics and the folder it wrote."""
+    """What a run returns: its metrics and the folder it wrote (``reused``: the folder held a
+    complete run already, read back instead of run again)."""
 
     metrics: dict[str, Any]
     run_dir: Path
+    reused: bool = False
 
 
 def world_hash(world_cfg: DictConfig) -> str:
@@ -176,7 +178,7 @@ def execute(
         try:
             metrics = json.loads(done.read_text())
             if metrics.get("complete"):
-                return RunResult(metrics, run_dir)
+                return RunResult(metrics, run_dir, reused=True)
         except (OSError, ValueError):
             pass  # an unreadable metrics file is no result: run again
     t0 = time.perf_counter()

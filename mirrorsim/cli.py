@@ -270,7 +270,9 @@ def _task(cfg: DictConfig) -> dict:
         print(f"mirrorsim: error: {exc}", file=sys.stderr)
         raise SystemExit(2) from None
     m = result.metrics
-    if not (sweep and on_terminal()):  # on a terminal a sweep shows its progress bar instead
+    # on a terminal a sweep shows its progress bar instead; a job a resumed sweep had already
+    # finished is counted when the sweep starts, not printed again
+    if not (sweep and on_terminal()) and not (sweep and result.reused):
         world_cls = reg.get("world", m["world"]).factory
         print(f"mirrorsim: {result.run_dir}: {summary_line(m, world_cls)}")
     return m

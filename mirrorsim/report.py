@@ -296,7 +296,12 @@ class ReportCallback(Callback):
         sweep_dir = Path(config.hydra.sweep.dir)
         total = sweep_jobs(config)
         jobs = f"{total} jobs" if total is not None else "jobs"
-        print(f"mirrorsim: sweep of {jobs} into {sweep_dir}", file=sys.stderr)
+        done = len(collect(sweep_dir)) if sweep_dir.is_dir() else 0
+        resumed = ""
+        if done:
+            left = f", running {total - done}" if total is not None else ""
+            resumed = f": {done} of {jobs} already done{left}"
+        print(f"mirrorsim: sweep of {jobs} into {sweep_dir}{resumed}", file=sys.stderr)
         self.progress = SweepProgress(sweep_dir, total)
 
     def on_multirun_end(self, config: Any, **kwargs: Any) -> None:

@@ -52,6 +52,10 @@ def test_a_sweep_leaves_summary_and_figures_and_a_rerun_skips_finished_jobs(in_t
         if path != done[0]:
             assert path.stat().st_mtime_ns == stamp  # untouched: skipped
     assert done[0].is_file()
+    # it says how many were done already, and prints a line for the one job it ran, not the rest
+    assert "3 of 4 jobs already done, running 1" in again.stderr
+    ran = [line for line in again.stdout.splitlines() if line.startswith("mirrorsim: /")]
+    assert len(ran) == 1 and done[0].parent.name in ran[0]
 
 
 def test_a_partial_sweep_is_reported_with_what_is_missing(in_tmp, plugin_dir, capsys):
