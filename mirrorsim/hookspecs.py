@@ -75,7 +75,9 @@ def register_inverse_models(register):
 # -- observers -----------------------------------------------------------------------------------
 @hookspec
 def on_step_end(run: Any, phase: str, episode: int, step: int) -> None:
-    """After every step of the record, learn and recall phases (and each baseline's recall).
+    """After every step of the record, learn and recall phases (and each control's and each
+    baseline's recall: ``run.driver`` says what drives the learner's body, ``mirror`` for the
+    learned mirror system, else the control's or baseline's name).
 
     Only called when some plug-in implements it, so an unobserved run pays nothing for it.
     """
