@@ -16,8 +16,11 @@ from mirrorsim.errors import ConfigError
 def static_prefix(template: str) -> Path:
     """The part of a Hydra path template before its first interpolation (``runs/`` of
     ``runs/${hydra:runtime.choices.world}/${now:...}``), which is what can be checked early."""
+    if "${" not in template:
+        return Path(template)
     head = template.split("${", 1)[0]
-    return Path(head if "${" not in template else head.rsplit("/", 1)[0] or ".")
+    # the folders before the first interpolated name: "runs/x_${now:%H}" -> "runs"
+    return Path(head.rsplit("/", 1)[0] or "/") if "/" in head else Path(".")
 
 
 def check_folder(path: Path | str, what: str) -> None:

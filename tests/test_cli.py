@@ -239,3 +239,12 @@ def test_a_folder_where_the_recording_goes_is_one_line(in_tmp, plugin_dir):
     proc = mirrorsim_cli(*args, cwd=in_tmp)
     assert proc.returncode == 2
     assert f"the recording {recording.relative_to(in_tmp)} is a folder" in _one_line_error(proc)
+
+
+def test_the_fixed_part_of_an_output_template_is_what_is_checked():
+    from mirrorsim.locations import static_prefix
+
+    assert str(static_prefix("runs/${hydra:runtime.choices.world}/${now:%Y}")) == "runs"
+    assert str(static_prefix("runs/x_${now:%H}")) == "runs"
+    assert str(static_prefix("out_${now:%H}")) == "."
+    assert str(static_prefix("/proc/foo")) == "/proc/foo"
