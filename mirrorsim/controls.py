@@ -160,17 +160,19 @@ class NearestRecall:
                 bound = float(gap @ gap) * (1 + 1e-9)
             i, d2 = self.index.nearest(x, bound)
             self.searched += 1
-        out = self._out[self.episode]
-        out[0].append(np.array(x, dtype=float))
-        out[1].append(i)
-        out[2].append(d2)
+        if not self.memo:  # keep what a first recall found, for the next (memo_out)
+            out = self._out[self.episode]
+            out[0].append(np.array(x, dtype=float))
+            out[1].append(i)
+            out[2].append(d2)
         self.last = int(i)
         if not d2 <= self.radius_sq:
             return -1, None
         return self.last, self.to_world(self.points[i])
 
     def memo_out(self) -> dict[str, np.ndarray]:
-        """What this recall perceived and found, per episode: the next recall's ``memo``."""
+        """What this recall perceived and found, per episode: the next recall's ``memo``
+        (empty for a recall that was given one: a memo is made once)."""
         arrays = {}
         for ep, (xs, rows, dists) in self._out.items():
             if xs:

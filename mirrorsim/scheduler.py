@@ -365,11 +365,12 @@ class Run:
             def compute(name=name):
                 recaller = self.control_recaller(name)
                 results = measured(self.recall(recaller, name))
-                # the nearest control's search, kept for the seed's other jobs (once: where the
-                # perception follows the learner's own actions, as the B21's does, later jobs
+                # the nearest control's search, kept for the seed's other jobs (made once: where
+                # the perception follows the learner's own actions, as the B21's does, later jobs
                 # miss it after a few steps anyway)
-                if getattr(recaller, "searched", 0) and not recaller.memo:
-                    shared.save_arrays(NEAREST_MEMO, recaller.memo_out())
+                memo = recaller.memo_out() if hasattr(recaller, "memo_out") else None
+                if memo:
+                    shared.save_arrays(NEAREST_MEMO, memo)
                 return results
 
             results = compute() if name in ctl.PER_RUN else shared.get(name, compute)
