@@ -21,6 +21,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from mirrorsim import atomic, datasets, plugins
 from mirrorsim import controls as ctl
+from mirrorsim import render as rendering
 from mirrorsim.config import ComponentConfig, RunConfig
 from mirrorsim.errors import ConfigError, MirrorsimError
 from mirrorsim.progress import RunProgress
@@ -203,6 +204,8 @@ def execute(
         if run.progress is not None and recorded < w.learn.episodes:
             run.progress.advance(live - recorded * w.learn.steps, "recording cached")
         shared = ctl.SharedResults(folder / "controls", shared_key(cfg, run))
+        if cfg.get("render", True):
+            run.frames = rendering.keeper(world)  # None where the world cannot draw here
         try:
             metrics = run.execute(recording, controls, shared)
         finally:
@@ -275,6 +278,7 @@ def _write_outputs(
         for key in traces[0]:
             arrays[f"{prefix}{key}"] = np.stack([t[key] for t in traces])
     atomic.savez(run_dir / "recall_trace.npz", **arrays)
+    rendering.write(run_dir, run, metrics)  # fig 2 / fig 7 and recall.mp4, when frames were kept
     if not with_figures:
         return
     from mirrorsim import figures  # matplotlib is slow to import: only when drawing

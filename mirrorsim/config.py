@@ -106,6 +106,9 @@ class RunConfig:
             ``world`` for all of those; ``[]`` for none.
         control_traces: keep the controls' and baselines' per-step traces in the run's
             ``recall_trace.npz`` (the paper's sweeps turn it off: 1100 runs of traces).
+        render: draw the world's pictures of the run (:mod:`mirrorsim.render`: the humanoid's
+            ``fig2_demonstration.png``, the B21's ``fig7_arena.png``, ``recall.mp4``); the
+            paper's sweeps turn it off.
     """
 
     world: Any = None
@@ -121,3 +124,4 @@ class RunConfig:
         default_factory=lambda: ["shuffled", "nearest", "snapshot", "world"]
     )
     control_traces: bool = True
+    render: bool = True

@@ -136,6 +136,8 @@ class Run:
         self.driver = "mirror"
         self.shared = ctl.SharedResults(None, "")  # per-seed results; execute() is given its own
         self.timings: dict[str, float] = {}
+        #: a :class:`~mirrorsim.frames.FrameKeeper` while rendering (``render=true``), else None
+        self.frames: Any = None
         bind = self._bind_node_hook
         self.mirror = MirrorSystem(
             attention,
@@ -178,6 +180,7 @@ class Run:
         self.schedule.add(learner)
         rows: list[dict[str, Any]] = []
         step_end = self.hooks.step_end
+        keep = None if self.frames is None else self.frames.keeper(self, phase, episode, learner)
         # bound once: the loop runs ~10^4 times an episode
         observe, agents_step = world.observe, self.schedule.step
         before, physics, after, world_trace = (
@@ -196,6 +199,8 @@ class Run:
                 row = world_trace()
                 row["winner"] = learner.winner
                 rows.append(row)
+            if keep is not None and step % keep.every == 0:
+                keep(step)
             if step_end is not None:
                 step_end(run=self, phase=phase, episode=episode, step=step)
         if self.hooks.episode_end is not None:

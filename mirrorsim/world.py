@@ -85,6 +85,9 @@ class World(ABC):
             controls and baselines beside it.
         constant_controls: names of the world's constant-target controls (the inverse model's
             own behaviour under one fixed target: no task); :meth:`constant_target` gives each.
+        render_every: steps between the frames kept for :meth:`render`, per phase (``record``:
+            the demonstration's first episode, ``recall``: the mirror system's recall); empty:
+            the world draws nothing.
 
     Args:
         config: the world's config node (its registered dataclass, filled in by Hydra).
@@ -103,6 +106,8 @@ class World(ABC):
     headline_measures: tuple[str, ...] = ()
     #: Constant-target controls this world names (``controls=[...]``; ``world`` means all).
     constant_controls: tuple[str, ...] = ()
+    #: Steps between kept frames per phase (:mod:`mirrorsim.render`); empty: no rendering.
+    render_every: Mapping[str, int] = {}
 
     def __init__(self, config: Any) -> None:
         self.config = config
@@ -178,6 +183,28 @@ class World(ABC):
     def node_labels(self, vectors: np.ndarray) -> list[str] | None:
         """A state name per node vector (world units), to colour the network figure, or None."""
         return None
+
+    # -- rendering (optional: ``render=true`` runs, see :mod:`mirrorsim.render`) ----------------
+    def render_state(self) -> Mapping[str, Any]:
+        """What a picture of this moment needs beyond :meth:`trace` (copies, never views).
+
+        Called after the physics of every ``render_every[phase]``-th step while rendering."""
+        return {}
+
+    def demonstration_complete(self) -> bool:
+        """After a record episode: whether the demonstrator did the whole task in it (the
+        demonstration's figure shows the first episode that did)."""
+        return True
+
+    def render_unavailable(self) -> str | None:
+        """Why this world cannot draw here, as one sentence that says how to enable it; None
+        when it can. Asked once per run before any frame is kept."""
+        return None
+
+    def render(self, out_dir: Path, rendering: Any) -> list[Path]:
+        """Draw the kept frames (a :class:`~mirrorsim.frames.Rendering`) into ``out_dir``: the
+        paper's demonstration and environment figures, ``recall.mp4``; return the paths."""
+        return []
 
     def close(self) -> None:
         """Release engine resources."""

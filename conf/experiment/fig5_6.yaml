@@ -15,6 +15,7 @@ defaults:
 
 figures: false   # the per-run figures; the sweep's own figures are always drawn
 control_traces: false   # every control runs and is measured; its per-step traces are not kept
+render: false   # no pictures per run (the sweep's report renders the runs it picks)
 
 hydra:
   sweeper:

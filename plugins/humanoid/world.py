@@ -26,6 +26,7 @@ os.environ.setdefault("MUJOCO_GL", "disable")
 from mirrorsim.world import Controller, Observation, Phase, SweepFigure, World  # noqa: E402
 
 from . import demonstrator, model, perception, score  # noqa: E402
+from . import render as drawing  # noqa: E402
 from .config import HumanoidConfig, as_config  # noqa: E402
 from .interaction import Hand  # noqa: E402
 from .pid import PID, PostureCommand  # noqa: E402
@@ -58,6 +59,7 @@ class HumanoidWorld(World):
             title="Fig 6: task success against network size",
         ),
     }
+    render_every = drawing.RENDER_EVERY  # the frames kept for rendering (``render.py``)
     #: The task phases :meth:`node_labels` tells apart, in the order of the task.
     PHASES = (
         "rest",
@@ -264,6 +266,20 @@ class HumanoidWorld(World):
             speed = kin.wrist_velocity(q, v[perception.JOINT_VELOCITIES]) @ towards / distance
             labels.append("approach" if speed > 0.01 else "move away" if speed < -0.01 else "rest")
         return labels
+
+    # -- rendering (``render.py``) ---------------------------------------------------------------
+    def render_state(self) -> dict[str, np.ndarray]:
+        return {"qpos": self._qpos.copy()}  # both bodies and both glasses
+
+    def render_unavailable(self) -> str | None:
+        return drawing.gl_problem()
+
+    def demonstration_complete(self) -> bool:
+        return bool(self.hands[0].goals().all())  # picked up, drunk, put down
+
+    def render(self, out_dir: Path, rendering) -> list[Path]:
+        dt = self.config.timestep * self.config.substeps
+        return drawing.render(out_dir, self.config.timestep, rendering, self.node_labels, dt)
 
     def close(self) -> None:
         self.physics.free()

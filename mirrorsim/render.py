@@ -1,0 +1,173 @@
+"""Rendering a run: the demonstration's figure, the environment's, and the recall as a video.
+
+With ``render=true`` (the default; the paper's sweeps turn it off) :func:`keeper` gives the run a
+:class:`~mirrorsim.frames.FrameKeeper` before its recall, so the mirror system's recall keeps a
+frame every ``world.render_every["recall"]`` steps (the controls' and baselines' recalls keep
+none), and :func:`write` then replays the demonstration's first episode (from the record seed: the
+same episode the recording holds, cached or not) keeping its frames, and hands everything to the
+world's :meth:`~mirrorsim.world.World.render`. A world that cannot draw here (the humanoid without
+OpenGL) says so in one line and the run goes on without its pictures.
+
+:func:`render_run` renders a finished run folder again from its saved config: it learns from the
+same recording with the same seed, recalls keeping frames, checks that the recall is the saved
+one step for step, and draws.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from mirrorsim.errors import MirrorsimError
+from mirrorsim.frames import FrameKeeper, Rendering
+
+
+def keeper(world: Any) -> FrameKeeper | None:
+    """A frame keeper for the mirror system's recall in ``world``, or None (with one line on
+    stderr saying why) when the world cannot draw here; None, silently, when it draws nothing."""
+    every = dict(world.render_every)
+    if not every:
+        return None
+    problem = world.render_unavailable()
+    if problem:
+        print(f"mirrorsim: {world.name} rendering skipped: {problem}", file=sys.stderr)
+        return None
+    return FrameKeeper({k: v for k, v in every.items() if k == "recall"})
+
+
+@contextlib.contextmanager
+def _aside(run: Any):
+    """Step ``run`` again without telling anyone: no observer hooks, no progress, no timings."""
+    from mirrorsim.scheduler import Observers
+
+    saved = run.hooks, run.progress, dict(run.timings), run.frames
+    run.hooks, run.progress = Observers(None), None
+    try:
+        yield
+    finally:
+        run.hooks, run.progress, run.frames = saved[0], saved[1], saved[3]
+        run.timings.clear()
+        run.timings.update(saved[2])
+
+
+#: How many of the demonstration's episodes :func:`demonstration` tries for one that shows the
+#: whole task (each costs one episode of physics).
+DEMONSTRATION_TRIES = 3
+
+
+def demonstration(run: Any) -> tuple[list, np.ndarray]:
+    """The frames and stimuli of a demonstration episode, stepped again from the record seed (an
+    episode is fixed by its seed and index, so it is the recorded one): the first of the first
+    :data:`DEMONSTRATION_TRIES` in which the world says the demonstrator did the whole task
+    (:meth:`~mirrorsim.world.World.demonstration_complete`), else the first."""
+    every = run.world.render_every.get("record")
+    if every is None:
+        return [], np.zeros((0, run.world.stimulus_dim))
+    first = None
+    for episode in range(min(DEMONSTRATION_TRIES, run.lengths.learn_episodes)):
+        frames = FrameKeeper({"record": int(every)}, episodes={"record": (episode,)})
+        with _aside(run):
+            run.frames = frames
+            part = run.record_episode(episode)
+        if run.world.demonstration_complete():
+            return frames.frames, part.stimuli
+        first = first or (frames.frames, part.stimuli)
+    return first
+
+
+def write(run_dir: Path, run: Any, metrics: dict) -> list[Path]:
+    """Draw ``run``'s kept frames (and its demonstration's) into ``run_dir``; return the paths.
+
+    Adds ``render_s`` (the drawing's wall time) to ``metrics``. Nothing is drawn when the run
+    kept no frames (no keeper: ``render=false``, or a world that cannot draw here).
+    """
+    if run.frames is None:
+        return []
+    t0 = time.perf_counter()
+    recall_frames = run.frames.of("recall")
+    run.frames = None
+    demo_frames, stimuli = demonstration(run)
+    world, net = run.world, run.network
+    labels = None
+    if len(net):
+        labels = world.node_labels(run.perception.to_world(net.weights))
+    rendering = Rendering(demo_frames, stimuli, recall_frames, run.traces, metrics, labels)
+    paths = list(world.render(Path(run_dir), rendering))
+    metrics["render_s"] = round(time.perf_counter() - t0, 3)
+    return paths
+
+
+def render_run(run_dir: Path | str) -> list[Path]:
+    """Render the finished run in ``run_dir`` again, from its saved config; return the paths.
+
+    The run is learnt and recalled again (the same recording, seed and config give the same
+    network and recall); the recall's winners are checked against the saved
+    ``recall_trace.npz`` before anything is drawn. The recording is read from where the run
+    found it, or recorded again into a temporary folder when it is gone.
+
+    Raises:
+        MirrorsimError: the folder holds no complete run, its config cannot be read, or the
+            recall no longer matches the saved one (the code changed since).
+    """
+    from omegaconf import OmegaConf
+
+    from mirrorsim import app, datasets
+
+    run_dir = Path(run_dir)
+    try:
+        metrics = json.loads((run_dir / "metrics.json").read_text())
+        cfg = OmegaConf.load(run_dir / ".hydra" / "config.yaml")
+    except (OSError, ValueError) as exc:
+        raise MirrorsimError(f"{run_dir} holds no finished run to render: {exc}") from None
+    if not metrics.get("complete"):
+        raise MirrorsimError(f"{run_dir} holds no finished run to render (metrics incomplete)")
+    paths = cfg.get("plugins", {}).get("paths", []) or []
+    reg = app.registry(tuple(paths), bool(cfg.get("plugins", {}).get("strict", False)))
+    run = app.build_run(cfg, reg)
+    try:
+        frames = keeper(run.world)
+        if frames is None:
+            return []
+        w = run.world.config
+        expect = {
+            "world": run.world.name,
+            "config_hash": app.world_hash(cfg.world),
+            "record_seed": int(w.record_seed),
+        }
+        with tempfile.TemporaryDirectory() as spare:
+            path = Path(str(metrics.get("dataset", "")))
+            if not path.is_file():
+                path = datasets.cache_path(
+                    Path(spare), run.world.name, expect["config_hash"], expect["record_seed"]
+                )
+            recording, _ = datasets.load_or_record_episodes(
+                path, expect, run.record_episode, int(w.learn.episodes)
+            )
+        run.learn(recording)
+        run.frames = frames
+        run.traces = run.recall()
+        _check_same_recall(run_dir, run.traces)
+        return write(run_dir, run, dict(metrics))
+    finally:
+        run.world.close()
+
+
+def _check_same_recall(run_dir: Path, traces: list[dict]) -> None:
+    saved = run_dir / "recall_trace.npz"
+    if not saved.is_file():
+        return
+    with np.load(saved) as data:
+        winners = data["winner"] if "winner" in data.files else None
+    again = np.stack([t["winner"] for t in traces])
+    if winners is not None and (winners.shape != again.shape or (winners != again).any()):
+        raise MirrorsimError(
+            f"{run_dir}: the recall run again differs from the saved one (the code or the "
+            "recording changed since the run); run it again instead of rendering it"
+        )

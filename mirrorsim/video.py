@@ -1,0 +1,119 @@
+"""Browser-playable H.264 video from RGB frames, through the ffmpeg that imageio-ffmpeg carries.
+
+Every video is H.264 in yuv420p with even dimensions and the index at the front of the file
+(``+faststart``), which is what browsers' ``<video>`` elements play; the file appears atomically
+(written beside its final name, then moved).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterable
+from pathlib import Path
+
+import numpy as np
+
+
+def even(n: int) -> int:
+    """``n`` rounded down to an even number (yuv420p halves both dimensions)."""
+    return n - n % 2
+
+
+def write_mp4(path: Path, frames: Iterable[np.ndarray], fps: float, crf: int = 23) -> Path:
+    """Encode ``frames`` (``(height, width, 3)`` uint8 arrays of one size) as ``path``.
+
+    Args:
+        path: the ``.mp4`` to write.
+        frames: the frames in order; odd dimensions are cropped by one pixel.
+        fps: frames per second of the video.
+        crf: x264's constant rate factor (lower: better and larger).
+
+    Returns:
+        ``path``.
+
+    Raises:
+        ValueError: when there are no frames, or they change size.
+    """
+    import imageio_ffmpeg
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp.mp4")
+    writer = None
+    size = None
+    try:
+        for frame in frames:
+            frame = np.asarray(frame)
+            h, w = even(frame.shape[0]), even(frame.shape[1])
+            if writer is None:
+                size = (w, h)
+                writer = imageio_ffmpeg.write_frames(
+                    str(tmp),
+                    size,
+                    fps=fps,
+                    codec="libx264",
+                    pix_fmt_in="rgb24",
+                    pix_fmt_out="yuv420p",
+                    macro_block_size=1,  # the dimensions are even already: no rescaling
+                    quality=None,
+                    ffmpeg_log_level="error",
+                    output_params=[
+                        "-crf",
+                        str(crf),
+                        "-preset",
+                        "veryfast",
+                        "-movflags",
+                        "+faststart",
+                    ],
+                )
+                writer.send(None)  # start ffmpeg
+            elif (w, h) != size:
+                raise ValueError(f"frame of {w}x{h} in a video of {size[0]}x{size[1]}")
+            writer.send(np.ascontiguousarray(frame[:h, :w, :3], dtype=np.uint8))
+        if writer is None:
+            raise ValueError("a video needs at least one frame")
+        writer.close()
+        writer = None
+        os.replace(tmp, path)
+    finally:
+        if writer is not None:
+            writer.close()
+        tmp.unlink(missing_ok=True)
+    return path
+
+
+def probe(path: Path) -> dict[str, str]:
+    """The first video stream's codec, pixel format, size and frame count, from ffmpeg's own
+    reading of ``path`` (for tests and checks: ``{"codec": "h264", "pix_fmt": "yuv420p", ...}``)."""
+    import re
+    import subprocess
+
+    import imageio_ffmpeg
+
+    out = subprocess.run(
+        [
+            imageio_ffmpeg.get_ffmpeg_exe(),
+            "-hide_banner",
+            "-i",
+            str(path),
+            "-map",
+            "0:v:0",
+            "-f",
+            "null",
+            "-",
+        ],
+        capture_output=True,
+        text=True,
+        check=False,
+    ).stderr
+    stream = re.search(r"Video: (\w+)[^,]*, (\w+)[^,]*, (\d+)x(\d+)", out)
+    frames = re.findall(r"frame=\s*(\d+)", out)
+    if stream is None:
+        raise ValueError(f"{path} holds no video stream")
+    return {
+        "codec": stream.group(1),
+        "pix_fmt": stream.group(2),
+        "width": stream.group(3),
+        "height": stream.group(4),
+        "frames": frames[-1] if frames else "0",
+    }

@@ -1,0 +1,250 @@
+"""Pictures of the humanoid world with MuJoCo's own renderer: Fig 2 and the recall video.
+
+``fig2_demonstration.png`` is the paper's Fig 2: snapshots of one demonstration episode (reach,
+lift the glass to the mouth, drink, put it down), left to right and top to bottom, each labelled
+with its step and the task phase the world names for that moment (the phases of Fig 3a's node
+colours). ``recall.mp4`` is the mirror system's recall, both humanoids in view (the imitator on
+the left, the demonstrator on the right), with the winning node and its phase, the goals each has
+reached and the right-wrist distance written over it.
+
+The pictures are drawn from kept joint and glass poses (``qpos``) on a private ``MjData``, so
+drawing never touches the world's physics. ``mujoco.Renderer`` needs OpenGL: headless it is EGL
+(``MUJOCO_GL=egl``) or OSMesa (``MUJOCO_GL=osmesa``); the world imports MuJoCo with
+``MUJOCO_GL=disable`` unless told otherwise, and then :func:`gl_problem` says so.
+"""
+
+from __future__ import annotations
+
+import functools
+import os
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from mirrorsim.frames import Frame, Rendering
+
+from . import model
+
+#: Off values of ``MUJOCO_GL`` (MuJoCo's own list).
+_OFF = ("disable", "disabled", "off", "false", "0")
+#: Steps between kept frames: the filmstrip picks among the demonstration's; the video shows
+#: every recall one (30 steps = 60 ms of motion: 25 frames a second is 1.5 x real time).
+RENDER_EVERY = {"record": 10, "recall": 30}
+VIDEO_FPS = 25
+FILMSTRIP = (3, 4)  # rows, columns
+VIDEO_SIZE = (640, 400)  # width, height (even; within the model's 640 x 480 offscreen buffer)
+STILL_SIZE = (480, 360)
+GOALS = ("A picked up", "B drunk", "C put down")
+
+
+@functools.cache
+def gl_problem() -> str | None:
+    """Why ``mujoco.Renderer`` cannot work in this process (one sentence with the fix), or None.
+
+    Cached: MuJoCo picks its OpenGL back end once, when it is imported."""
+    backend = os.environ.get("MUJOCO_GL", "").strip().lower()
+    fix = "set MUJOCO_GL=egl (or MUJOCO_GL=osmesa) to render fig2_demonstration.png and recall.mp4"
+    if backend in _OFF:
+        return f"no OpenGL (MUJOCO_GL={backend}); {fix}"
+    try:
+        renderer = mujoco.Renderer(mujoco.MjModel.from_xml_string("<mujoco/>"), 8, 8)
+        renderer.close()
+    except Exception as exc:  # any back end's failure: missing library, no device
+        first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+        return f"OpenGL did not start (MUJOCO_GL={backend or 'unset'}: {first}); {fix}"
+    return None
+
+
+@functools.cache
+def render_model(timestep: float = 0.002) -> mujoco.MjModel:
+    """The world's scene compiled for drawing only: the same bodies, joints and ``qpos`` layout,
+    plus a sky behind them and an offscreen buffer for the sizes drawn here (the world's own
+    model, and so its physics, stays as it is)."""
+    root = model.build(timestep)
+    root.asset.add(
+        "texture",
+        name="sky",
+        type="skybox",
+        builtin="gradient",
+        rgb1=(0.93, 0.95, 0.98),
+        rgb2=(0.62, 0.7, 0.8),
+        width=64,
+        height=64,
+    )
+    root.visual.get_children("global").offwidth = 1280
+    root.visual.get_children("global").offheight = 720
+    return mujoco.MjModel.from_xml_string(root.to_xml_string(), root.get_assets())
+
+
+class Scene:
+    """Draws the two humanoids, the table and the glasses at kept poses.
+
+    Args:
+        timestep: the world's physics time step (the drawing model is compiled with it).
+        width, height: the image size in pixels.
+    """
+
+    def __init__(self, timestep: float, width: int, height: int) -> None:
+        self.model = mj_model = render_model(timestep)
+        self.data = mujoco.MjData(mj_model)
+        self.renderer = mujoco.Renderer(mj_model, height, width)
+        # shadows and reflections cost ~7x the frame in software OpenGL and show nothing new
+        self.flags = {mujoco.mjtRndFlag.mjRND_SHADOW: 0, mujoco.mjtRndFlag.mjRND_REFLECTION: 0}
+        cam = self.camera = mujoco.MjvCamera()
+        # in front of the table, a little to the demonstrator's side and above: both bodies,
+        # both glasses and the demonstrator's glass at its mouth in view
+        cam.lookat[:] = (0.2, 0.0, model.BASE_HEIGHT + 0.3)
+        cam.distance = 1.75
+        cam.azimuth = 200.0
+        cam.elevation = -12.0
+
+    def image(self, qpos: np.ndarray) -> np.ndarray:
+        """The scene with ``qpos`` (the model's full position vector) as an RGB array."""
+        d = self.data
+        d.qpos[:] = qpos
+        mujoco.mj_kinematics(self.model, d)
+        r = self.renderer
+        r.update_scene(d, self.camera)
+        for flag, value in self.flags.items():
+            r.scene.flags[flag] = value
+        return r.render()
+
+    def close(self) -> None:
+        self.renderer.close()
+
+
+def render(
+    out_dir: Path, timestep: float, rendering: Rendering, label: Callable, dt: float
+) -> list[Path]:
+    """Fig 2 and the recall video into ``out_dir``; ``label(stimuli)`` names each stimulus'
+    task phase (the world's :meth:`node_labels`), ``dt`` is a world step in seconds. Returns
+    the paths written."""
+    out_dir = Path(out_dir)
+    paths = []
+    if rendering.demonstration:
+        scene = Scene(timestep, *STILL_SIZE)
+        try:
+            paths.append(filmstrip(out_dir / "fig2_demonstration.png", scene, rendering, label))
+        finally:
+            scene.close()
+    if rendering.recall:
+        scene = Scene(timestep, *VIDEO_SIZE)
+        try:
+            paths.append(recall_video(out_dir / "recall.mp4", scene, rendering, dt))
+        finally:
+            scene.close()
+    return paths
+
+
+def _picks(frames: Sequence[Frame], count: int) -> list[Frame]:
+    """``count`` frames evenly spread over the episode, first and last included."""
+    index = np.unique(np.rint(np.linspace(0, len(frames) - 1, count)).astype(int))
+    return [frames[i] for i in index]
+
+
+def filmstrip(path: Path, scene: Scene, rendering: Rendering, label: Callable) -> Path:
+    """The paper's Fig 2 from the demonstration's frames; returns ``path``."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    rows, cols = FILMSTRIP
+    frames = _picks(rendering.demonstration, rows * cols)
+    stimuli = np.asarray(rendering.demonstration_stimuli)
+    steps = [f.step for f in frames]
+    phases = label(stimuli[steps]) if len(stimuli) else [""] * len(frames)
+    fig = Figure(figsize=(3.2 * cols, 2.55 * rows + 0.5))
+    FigureCanvasAgg(fig)
+    for k, (frame, phase) in enumerate(zip(frames, phases, strict=True)):
+        ax = fig.add_subplot(rows, cols, k + 1)
+        ax.imshow(scene.image(frame.state["qpos"]))
+        ax.set_axis_off()
+        ax.set_title(f"({k + 1}) step {frame.step}: {phase}", fontsize=9)
+    fig.suptitle(
+        f"Fig 2: the demonstration (episode {frames[0].episode} of the recording): the "
+        "demonstrator (right) reaches, lifts its glass to the mouth, drinks, puts it down; "
+        "the imitator (left) watches",
+        fontsize=10,
+    )
+    fig.subplots_adjust(left=0.01, right=0.99, bottom=0.01, top=0.91, wspace=0.03, hspace=0.14)
+    return _save(fig, path)
+
+
+def _save(fig, path: Path) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp.png")
+    fig.savefig(tmp, format="png", dpi=100)
+    os.replace(tmp, path)
+    return path
+
+
+def recall_video(path: Path, scene: Scene, rendering: Rendering, dt: float) -> Path:
+    """The recall as ``path`` (H.264), with its overlay; returns ``path``."""
+    from mirrorsim.video import write_mp4
+
+    overlay = _Overlay(rendering, *VIDEO_SIZE, dt)
+    frames = (overlay(scene.image(f.state["qpos"]), f) for f in rendering.recall)
+    return write_mp4(path, frames, VIDEO_FPS)
+
+
+class _Overlay:
+    """Writes one recall frame's facts over its picture (PIL: ~0.2 ms a frame)."""
+
+    def __init__(self, rendering: Rendering, width: int, height: int, dt: float) -> None:
+        from PIL import ImageFont
+
+        self.traces = rendering.traces
+        self.labels = rendering.node_labels or []
+        self.episodes = len(rendering.traces)
+        self.font = ImageFont.load_default(size=14)
+        self.small = ImageFont.load_default(size=12)
+        self.width, self.height, self.dt = width, height, dt
+
+    def _node(self, winner: int) -> str:
+        if winner < 0:
+            return "no node wins: holds its posture"
+        phase = self.labels[winner] if winner < len(self.labels) else ""
+        return f"winning node {winner}: {phase}" if phase else f"winning node {winner}"
+
+    @staticmethod
+    def _goals(goals: np.ndarray) -> str:
+        return "   ".join(
+            f"{name} {'yes' if hit else 'no'}" for name, hit in zip(GOALS, goals, strict=True)
+        )
+
+    def __call__(self, image: np.ndarray, frame: Frame) -> np.ndarray:
+        from PIL import Image, ImageDraw
+
+        trace = self.traces[frame.episode]
+        t = min(frame.step, len(trace["winner"]) - 1)
+        gap = 100 * float(np.linalg.norm(trace["demo_wrist"][t] - trace["imit_wrist"][t]))
+        picture = Image.fromarray(image)
+        draw = ImageDraw.Draw(picture, "RGBA")
+        w, h = self.width, self.height
+        draw.rectangle((0, 0, w, 44), fill=(0, 0, 0, 170))
+        draw.rectangle((0, h - 46, w, h), fill=(0, 0, 0, 170))
+        white, blue, sand = (255, 255, 255), (150, 190, 255), (235, 205, 160)
+        draw.text(
+            (8, 4),
+            f"recall episode {frame.episode + 1}/{self.episodes}   step {frame.step}"
+            f"   t = {frame.step * self.dt:.2f} s",
+            fill=white,
+            font=self.font,
+        )
+        draw.text((8, 24), f"imitator: {self._node(frame.winner)}", fill=blue, font=self.font)
+        draw.text((w - 130, 24), "demonstrator", fill=sand, font=self.font)
+        draw.text(
+            (8, h - 42),
+            "imitator:  " + self._goals(trace["imit_goals"][t]),
+            fill=blue,
+            font=self.small,
+        )
+        draw.text(
+            (8, h - 26),
+            "demonstrator:  " + self._goals(trace["demo_goals"][t]),
+            fill=sand,
+            font=self.small,
+        )
+        draw.text((w - 200, h - 34), f"wrist distance {gap:5.1f} cm", fill=white, font=self.font)
+        return np.asarray(picture)
