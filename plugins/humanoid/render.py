@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import functools
 import os
+import warnings
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -30,12 +31,13 @@ from . import model
 #: Off values of ``MUJOCO_GL`` (MuJoCo's own list).
 _OFF = ("disable", "disabled", "off", "false", "0")
 #: Steps between kept frames: the filmstrip picks among the demonstration's; the video shows
-#: every recall one (30 steps = 60 ms of motion: 25 frames a second is 1.5 x real time).
-RENDER_EVERY = {"record": 10, "recall": 30}
-VIDEO_FPS = 25
+#: every recall one (45 steps = 90 ms of motion: 20 frames a second is 1.8 x real time).
+RENDER_EVERY = {"record": 10, "recall": 45}
+VIDEO_FPS = 20
 FILMSTRIP = (3, 4)  # rows, columns
 VIDEO_SIZE = (640, 400)  # width, height (even; within the model's 640 x 480 offscreen buffer)
 STILL_SIZE = (480, 360)
+SKY = ((0.93, 0.95, 0.98), (0.62, 0.7, 0.8))  # top and horizon colours of the sky
 GOALS = ("A picked up", "B drunk", "C put down")
 
 
@@ -48,9 +50,13 @@ def gl_problem() -> str | None:
     fix = "set MUJOCO_GL=egl (or MUJOCO_GL=osmesa) to render fig2_demonstration.png and recall.mp4"
     if backend in _OFF:
         return f"no OpenGL (MUJOCO_GL={backend}); {fix}"
+    if backend in ("", "glfw") and not os.environ.get("DISPLAY"):
+        return f"no display for MuJoCo's window back end (MUJOCO_GL={backend or 'unset'}); {fix}"
     try:
-        renderer = mujoco.Renderer(mujoco.MjModel.from_xml_string("<mujoco/>"), 8, 8)
-        renderer.close()
+        with warnings.catch_warnings():  # a failing back end warns on the way too: one line
+            warnings.simplefilter("ignore")
+            renderer = mujoco.Renderer(mujoco.MjModel.from_xml_string("<mujoco/>"), 8, 8)
+            renderer.close()
     except Exception as exc:  # any back end's failure: missing library, no device
         first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
         return f"OpenGL did not start (MUJOCO_GL={backend or 'unset'}: {first}); {fix}"
@@ -58,23 +64,29 @@ def gl_problem() -> str | None:
 
 
 @functools.cache
-def render_model(timestep: float = 0.002) -> mujoco.MjModel:
-    """The world's scene compiled for drawing only: the same bodies, joints and ``qpos`` layout,
-    plus a sky behind them and an offscreen buffer for the sizes drawn here (the world's own
-    model, and so its physics, stays as it is)."""
+def render_model(timestep: float, still: bool) -> mujoco.MjModel:
+    """The world's scene compiled for drawing only: the same bodies, joints and ``qpos`` layout
+    with an offscreen buffer of the sizes drawn here (the world's own model, and so its physics,
+    stays as it is). ``still``: for the figure, with a sky and anti-aliasing; else for the
+    video, without both (each would double the cost of a frame in software OpenGL: the video
+    gets its sky painted in behind the bodies, :func:`_sky`)."""
     root = model.build(timestep)
-    root.asset.add(
-        "texture",
-        name="sky",
-        type="skybox",
-        builtin="gradient",
-        rgb1=(0.93, 0.95, 0.98),
-        rgb2=(0.62, 0.7, 0.8),
-        width=64,
-        height=64,
-    )
-    root.visual.get_children("global").offwidth = 1280
-    root.visual.get_children("global").offheight = 720
+    if still:
+        root.asset.add(
+            "texture",
+            name="sky",
+            type="skybox",
+            builtin="gradient",
+            rgb1=SKY[0],
+            rgb2=SKY[1],
+            width=64,
+            height=64,
+        )
+    # the offscreen buffer is cleared every frame: as small as the largest picture (software GL)
+    size = STILL_SIZE if still else VIDEO_SIZE
+    root.visual.get_children("global").offwidth = size[0]
+    root.visual.get_children("global").offheight = size[1]
+    root.visual.get_children("quality").offsamples = 4 if still else 0
     return mujoco.MjModel.from_xml_string(root.to_xml_string(), root.get_assets())
 
 
@@ -83,11 +95,13 @@ class Scene:
 
     Args:
         timestep: the world's physics time step (the drawing model is compiled with it).
-        width, height: the image size in pixels.
+        still: a figure's picture (sky, anti-aliased) rather than a video frame.
     """
 
-    def __init__(self, timestep: float, width: int, height: int) -> None:
-        self.model = mj_model = render_model(timestep)
+    def __init__(self, timestep: float, still: bool) -> None:
+        width, height = STILL_SIZE if still else VIDEO_SIZE
+        self.model = mj_model = render_model(timestep, still)
+        self.sky = None if still else _sky(width, height)
         self.data = mujoco.MjData(mj_model)
         self.renderer = mujoco.Renderer(mj_model, height, width)
         # shadows and reflections cost ~7x the frame in software OpenGL and show nothing new
@@ -109,10 +123,23 @@ class Scene:
         r.update_scene(d, self.camera)
         for flag, value in self.flags.items():
             r.scene.flags[flag] = value
-        return r.render()
+        image = r.render()
+        if self.sky is not None:
+            # nothing is drawn pure black (every surface is lit): that is the empty background
+            empty = ~image.any(axis=2)
+            image[empty] = self.sky[empty]
+        return image
 
     def close(self) -> None:
         self.renderer.close()
+
+
+def _sky(width: int, height: int) -> np.ndarray:
+    """A vertical gradient from the sky's top colour to its horizon colour, RGB uint8."""
+    top, horizon = (np.array(c) * 255 for c in SKY)
+    s = np.linspace(0.0, 1.0, height)[:, None]
+    column = (top * (1 - s) + horizon * s).astype(np.uint8)
+    return np.repeat(column[:, None, :], width, axis=1)
 
 
 def render(
@@ -124,13 +151,13 @@ def render(
     out_dir = Path(out_dir)
     paths = []
     if rendering.demonstration:
-        scene = Scene(timestep, *STILL_SIZE)
+        scene = Scene(timestep, still=True)
         try:
             paths.append(filmstrip(out_dir / "fig2_demonstration.png", scene, rendering, label))
         finally:
             scene.close()
     if rendering.recall:
-        scene = Scene(timestep, *VIDEO_SIZE)
+        scene = Scene(timestep, still=False)
         try:
             paths.append(recall_video(out_dir / "recall.mp4", scene, rendering, dt))
         finally:
@@ -189,7 +216,9 @@ def recall_video(path: Path, scene: Scene, rendering: Rendering, dt: float) -> P
 
 
 class _Overlay:
-    """Writes one recall frame's facts over its picture (PIL: ~0.2 ms a frame)."""
+    """Writes one recall frame's facts over its picture. Each distinct line of text is drawn
+    once and pasted after (the goals and the winner change seldom; drawing glyphs costs more
+    than the rest of the overlay)."""
 
     def __init__(self, rendering: Rendering, width: int, height: int, dt: float) -> None:
         from PIL import ImageFont
@@ -197,9 +226,9 @@ class _Overlay:
         self.traces = rendering.traces
         self.labels = rendering.node_labels or []
         self.episodes = len(rendering.traces)
-        self.font = ImageFont.load_default(size=14)
-        self.small = ImageFont.load_default(size=12)
+        self.fonts = {14: ImageFont.load_default(size=14), 12: ImageFont.load_default(size=12)}
         self.width, self.height, self.dt = width, height, dt
+        self._texts: dict = {}
 
     def _node(self, winner: int) -> str:
         if winner < 0:
@@ -209,42 +238,45 @@ class _Overlay:
 
     @staticmethod
     def _goals(goals: np.ndarray) -> str:
-        return "   ".join(
-            f"{name} {'yes' if hit else 'no'}" for name, hit in zip(GOALS, goals, strict=True)
-        )
+        marks = zip(GOALS, goals, strict=True)
+        return "   ".join(f"{name} {'yes' if hit else 'no'}" for name, hit in marks)
+
+    def _text(self, text: str, size: int, colour: tuple[int, int, int]):
+        key = (text, size, colour)
+        image = self._texts.get(key)
+        if image is None:
+            from PIL import Image, ImageDraw
+
+            font = self.fonts[size]
+            box = font.getbbox(text)
+            image = Image.new("RGBA", (box[2] + 2, box[3] + 2), (0, 0, 0, 0))
+            ImageDraw.Draw(image).text((0, 0), text, fill=colour, font=font)
+            self._texts[key] = image
+        return image
 
     def __call__(self, image: np.ndarray, frame: Frame) -> np.ndarray:
-        from PIL import Image, ImageDraw
+        from PIL import Image
 
         trace = self.traces[frame.episode]
         t = min(frame.step, len(trace["winner"]) - 1)
         gap = 100 * float(np.linalg.norm(trace["demo_wrist"][t] - trace["imit_wrist"][t]))
-        picture = Image.fromarray(image)
-        draw = ImageDraw.Draw(picture, "RGBA")
         w, h = self.width, self.height
-        draw.rectangle((0, 0, w, 44), fill=(0, 0, 0, 170))
-        draw.rectangle((0, h - 46, w, h), fill=(0, 0, 0, 170))
+        # darker bands behind the text, so it reads on the sky and on the table alike
+        image = image.copy()
+        for rows in (slice(0, 44), slice(h - 46, h)):
+            image[rows] = (image[rows] * 0.35).astype(np.uint8)
+        picture = Image.fromarray(image)
         white, blue, sand = (255, 255, 255), (150, 190, 255), (235, 205, 160)
-        draw.text(
-            (8, 4),
-            f"recall episode {frame.episode + 1}/{self.episodes}   step {frame.step}"
-            f"   t = {frame.step * self.dt:.2f} s",
-            fill=white,
-            font=self.font,
-        )
-        draw.text((8, 24), f"imitator: {self._node(frame.winner)}", fill=blue, font=self.font)
-        draw.text((w - 130, 24), "demonstrator", fill=sand, font=self.font)
-        draw.text(
-            (8, h - 42),
-            "imitator:  " + self._goals(trace["imit_goals"][t]),
-            fill=blue,
-            font=self.small,
-        )
-        draw.text(
-            (8, h - 26),
-            "demonstrator:  " + self._goals(trace["demo_goals"][t]),
-            fill=sand,
-            font=self.small,
-        )
-        draw.text((w - 200, h - 34), f"wrist distance {gap:5.1f} cm", fill=white, font=self.font)
+        lines = [
+            ((8, 4), f"recall episode {frame.episode + 1}/{self.episodes}", 14, white),
+            ((190, 4), f"step {frame.step}   t = {frame.step * self.dt:.2f} s", 14, white),
+            ((8, 24), f"imitator (left): {self._node(frame.winner)}", 14, blue),
+            ((w - 160, 24), "demonstrator (right)", 14, sand),
+            ((8, h - 42), "imitator:  " + self._goals(trace["imit_goals"][t]), 12, blue),
+            ((8, h - 24), "demonstrator:  " + self._goals(trace["demo_goals"][t]), 12, sand),
+            ((w - 200, h - 34), f"wrist distance {gap:5.1f} cm", 14, white),
+        ]
+        for position, text, size, colour in lines:
+            label = self._text(text, size, colour)
+            picture.paste(label, position, label)
         return np.asarray(picture)
