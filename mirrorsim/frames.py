@@ -13,6 +13,11 @@ from dataclasses import dataclass, field
 from typing import Any
 
 
+class EnoughFrames(Exception):
+    """Raised out of the step loop by a keeper that has kept all it was asked for (``until``):
+    the episode stepped only for its pictures stops there."""
+
+
 @dataclass(frozen=True)
 class Frame:
     """One kept moment of an episode.
@@ -41,10 +46,13 @@ class FrameKeeper:
         episodes: per phase, the episodes to keep (absent: all of them).
         driver: keep recalls driven by this only (``mirror``: the learned mirror system, not
             the controls or baselines that recall under the same protocol).
+        until: per phase, stop the episode (:class:`EnoughFrames`) at this step: only for an
+            episode stepped for its pictures alone.
     """
 
     every: Mapping[str, int]
     episodes: Mapping[str, tuple[int, ...]] = field(default_factory=dict)
+    until: Mapping[str, int] = field(default_factory=dict)
     driver: str = "mirror"
     frames: list[Frame] = field(default_factory=list)
 
@@ -56,7 +64,9 @@ class FrameKeeper:
         chosen = self.episodes.get(phase)
         if chosen is not None and episode not in chosen:
             return None
-        return _Keep(int(every), phase, episode, run.world.render_state, learner, self.frames)
+        until = self.until.get(phase)
+        state = run.world.render_state
+        return _Keep(int(every), phase, episode, state, learner, self.frames, until)
 
     def of(self, phase: str) -> list[Frame]:
         """The kept frames of ``phase``, in the order they were kept."""
@@ -71,8 +81,11 @@ class _Keep:
     state: Callable[[], Mapping[str, Any]]
     learner: Any
     out: list[Frame]
+    until: int | None = None
 
     def __call__(self, step: int) -> None:
+        if self.until is not None and step >= self.until:
+            raise EnoughFrames(self.phase)
         winner = getattr(self.learner, "winner", -1)
         self.out.append(Frame(self.phase, self.episode, step, int(winner), self.state()))
 

@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from mirrorsim.errors import MirrorsimError
-from mirrorsim.frames import FrameKeeper, Rendering
+from mirrorsim.frames import EnoughFrames, FrameKeeper, Rendering
 
 
 def keeper(world: Any) -> FrameKeeper | None:
@@ -66,19 +66,27 @@ def demonstration(run: Any) -> tuple[list, np.ndarray]:
     """The frames and stimuli of a demonstration episode, stepped again from the record seed (an
     episode is fixed by its seed and index, so it is the recorded one): the first of the first
     :data:`DEMONSTRATION_TRIES` in which the world says the demonstrator did the whole task
-    (:meth:`~mirrorsim.world.World.demonstration_complete`), else the first."""
-    every = run.world.render_every.get("record")
+    (:meth:`~mirrorsim.world.World.demonstration_complete`), else the first. A world whose
+    pictures need only the start of it (``render_record_steps``) gets the first episode's
+    start, without its stimuli."""
+    world = run.world
+    every = world.render_every.get("record")
+    none = np.zeros((0, world.stimulus_dim))
     if every is None:
-        return [], np.zeros((0, run.world.stimulus_dim))
+        return [], none
+    until = {} if world.render_record_steps is None else {"record": world.render_record_steps}
     first = None
     for episode in range(min(DEMONSTRATION_TRIES, run.lengths.learn_episodes)):
-        frames = FrameKeeper({"record": int(every)}, episodes={"record": (episode,)})
+        frames = FrameKeeper({"record": int(every)}, episodes={"record": (episode,)}, until=until)
         with _aside(run):
             run.frames = frames
-            part = run.record_episode(episode)
-        if run.world.demonstration_complete():
-            return frames.frames, part.stimuli
-        first = first or (frames.frames, part.stimuli)
+            try:
+                stimuli = run.record_episode(episode).stimuli
+            except EnoughFrames:  # the pictures need no more of the episode
+                return frames.frames, none
+        if world.demonstration_complete():
+            return frames.frames, stimuli
+        first = first or (frames.frames, stimuli)
     return first
 
 

@@ -82,6 +82,47 @@ def write_mp4(path: Path, frames: Iterable[np.ndarray], fps: float, crf: int = 2
     return path
 
 
+class TextStamp:
+    """Writes lines of text onto frames, each distinct line drawn once and pasted after.
+
+    A video's overlay changes a few characters a frame; drawing glyphs is what costs, so a line
+    seen before costs a paste. Uses Pillow's own font (no font files needed).
+
+    Args:
+        sizes: the font sizes to offer, in pixels.
+    """
+
+    def __init__(self, sizes: tuple[int, ...] = (12, 14)) -> None:
+        from PIL import ImageFont
+
+        self.fonts = {size: ImageFont.load_default(size=size) for size in sizes}
+        self._lines: dict = {}
+
+    def line(self, text: str, size: int, colour: tuple[int, int, int]):
+        """The line as an RGBA image (cached)."""
+        key = (text, size, colour)
+        image = self._lines.get(key)
+        if image is None:
+            from PIL import Image, ImageDraw
+
+            font = self.fonts[size]
+            box = font.getbbox(text or " ")
+            image = Image.new("RGBA", (box[2] + 2, box[3] + 2), (0, 0, 0, 0))
+            ImageDraw.Draw(image).text((0, 0), text, fill=colour, font=font)
+            self._lines[key] = image
+        return image
+
+    def stamp(self, frame: np.ndarray, lines) -> np.ndarray:
+        """``frame`` with each ``((x, y), text, size, colour)`` of ``lines`` written on it."""
+        from PIL import Image
+
+        picture = Image.fromarray(frame)
+        for position, text, size, colour in lines:
+            label = self.line(text, size, colour)
+            picture.paste(label, position, label)
+        return np.asarray(picture)
+
+
 def probe(path: Path) -> dict[str, str]:
     """The first video stream's codec, pixel format, size and frame count, from ffmpeg's own
     reading of ``path`` (for tests and checks: ``{"codec": "h264", "pix_fmt": "yuv420p", ...}``)."""

@@ -88,6 +88,8 @@ class World(ABC):
         render_every: steps between the frames kept for :meth:`render`, per phase (``record``:
             the demonstration's first episode, ``recall``: the mirror system's recall); empty:
             the world draws nothing.
+        render_record_steps: how many steps of the demonstration's episode the pictures need
+            (None: all; fewer spare stepping the rest again).
 
     Args:
         config: the world's config node (its registered dataclass, filled in by Hydra).
@@ -108,6 +110,8 @@ class World(ABC):
     constant_controls: tuple[str, ...] = ()
     #: Steps between kept frames per phase (:mod:`mirrorsim.render`); empty: no rendering.
     render_every: Mapping[str, int] = {}
+    #: Steps of the demonstration's episode the pictures need (None: all of it).
+    render_record_steps: int | None = None
 
     def __init__(self, config: Any) -> None:
         self.config = config

@@ -31,6 +31,7 @@ import numpy as np
 
 from mirrorsim.world import Controller, Observation, Phase, SweepFigure, World
 
+from . import render as drawing
 from .actions import ACTIONS, FORWARD, LEFT, RIGHT
 from .arena import Arena
 from .config import B21Config
@@ -68,6 +69,9 @@ class B21World(World):
             from_zero=True,
         )
     }
+
+    render_every = drawing.RENDER_EVERY  # the frames kept for rendering (``render.py``)
+    render_record_steps = drawing.RECORD_STEPS
 
     def __init__(self, config: B21Config | None = None) -> None:
         super().__init__(config if config is not None else B21Config())
@@ -355,6 +359,20 @@ class B21World(World):
 
         path = Path(out_dir) / "b21_trajectory.png"
         return [trajectory_figure(path, traces, self.config, metrics)]
+
+    # -- rendering (``render.py``) ---------------------------------------------------------------
+    def render_state(self) -> dict[str, Any]:
+        arena = self.arena
+        human = None if arena.human is None else arena.pose(arena.human)
+        return {
+            "pose": self._pose,
+            "ranges": np.array(self._ranges_list),
+            "human": human,
+            "in_sight": self._in_sight,
+        }
+
+    def render(self, out_dir: Path, rendering) -> list[Path]:
+        return drawing.render(out_dir, rendering, self.config)
 
     def close(self) -> None:
         self.arena = None

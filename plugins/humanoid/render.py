@@ -216,19 +216,16 @@ def recall_video(path: Path, scene: Scene, rendering: Rendering, dt: float) -> P
 
 
 class _Overlay:
-    """Writes one recall frame's facts over its picture. Each distinct line of text is drawn
-    once and pasted after (the goals and the winner change seldom; drawing glyphs costs more
-    than the rest of the overlay)."""
+    """Writes one recall frame's facts over its picture."""
 
     def __init__(self, rendering: Rendering, width: int, height: int, dt: float) -> None:
-        from PIL import ImageFont
+        from mirrorsim.video import TextStamp
 
         self.traces = rendering.traces
         self.labels = rendering.node_labels or []
         self.episodes = len(rendering.traces)
-        self.fonts = {14: ImageFont.load_default(size=14), 12: ImageFont.load_default(size=12)}
+        self.text = TextStamp((12, 14))
         self.width, self.height, self.dt = width, height, dt
-        self._texts: dict = {}
 
     def _node(self, winner: int) -> str:
         if winner < 0:
@@ -241,22 +238,7 @@ class _Overlay:
         marks = zip(GOALS, goals, strict=True)
         return "   ".join(f"{name} {'yes' if hit else 'no'}" for name, hit in marks)
 
-    def _text(self, text: str, size: int, colour: tuple[int, int, int]):
-        key = (text, size, colour)
-        image = self._texts.get(key)
-        if image is None:
-            from PIL import Image, ImageDraw
-
-            font = self.fonts[size]
-            box = font.getbbox(text)
-            image = Image.new("RGBA", (box[2] + 2, box[3] + 2), (0, 0, 0, 0))
-            ImageDraw.Draw(image).text((0, 0), text, fill=colour, font=font)
-            self._texts[key] = image
-        return image
-
     def __call__(self, image: np.ndarray, frame: Frame) -> np.ndarray:
-        from PIL import Image
-
         trace = self.traces[frame.episode]
         t = min(frame.step, len(trace["winner"]) - 1)
         gap = 100 * float(np.linalg.norm(trace["demo_wrist"][t] - trace["imit_wrist"][t]))
@@ -265,7 +247,6 @@ class _Overlay:
         image = image.copy()
         for rows in (slice(0, 44), slice(h - 46, h)):
             image[rows] = (image[rows] * 0.35).astype(np.uint8)
-        picture = Image.fromarray(image)
         white, blue, sand = (255, 255, 255), (150, 190, 255), (235, 205, 160)
         lines = [
             ((8, 4), f"recall episode {frame.episode + 1}/{self.episodes}", 14, white),
@@ -276,7 +257,4 @@ class _Overlay:
             ((8, h - 24), "demonstrator:  " + self._goals(trace["demo_goals"][t]), 12, sand),
             ((w - 200, h - 34), f"wrist distance {gap:5.1f} cm", 14, white),
         ]
-        for position, text, size, colour in lines:
-            label = self._text(text, size, colour)
-            picture.paste(label, position, label)
-        return np.asarray(picture)
+        return self.text.stamp(image, lines)
