@@ -9,8 +9,9 @@ the perceptual state it stands for (or "wandering" when no node wins: the rule i
 wanders), what moves the robot this step (the command, or the world's interrupt or obstacle
 avoidance), and the interrupts and avoidance triggers so far, marked where they happened.
 
-The video's frames are drawn by blitting: the arena is drawn once and every frame redraws only
-what moves, so a frame costs a few milliseconds.
+The video's frames are drawn by blitting: the arena is drawn once, the path and its marks are
+added to it frame by frame, and every frame draws only the robot and its sonar on top, so a frame
+costs a few milliseconds.
 """
 
 from __future__ import annotations
@@ -223,7 +224,7 @@ class _VideoFrames:
         ax.tick_params(labelsize=7)
         ax.xaxis.label.set_size(8)
         ax.yaxis.label.set_size(8)
-        (path_line,) = ax.plot([], [], color=ROBOT, lw=0.8, alpha=0.7, animated=True)
+        (path_line,) = ax.plot([], [], color="#6fa8d6", lw=0.8, animated=True)
         (interrupts,) = ax.plot([], [], "D", color="tab:purple", ms=5, animated=True)
         (avoids,) = ax.plot([], [], "x", color="tab:red", ms=6, mew=1.5, animated=True)
         rays = LineCollection([], colors="tab:red", lw=0.8, animated=True)
@@ -244,18 +245,26 @@ class _VideoFrames:
         )
         fig.suptitle("B21 recall, from above", x=0.38, y=0.99, fontsize=10)
         canvas.draw()
-        background = canvas.copy_from_bbox(fig.bbox)
+        arena = canvas.copy_from_bbox(fig.bbox)
         episodes = len(r.traces)
+        episode, shown = -1, 0
         for frame in r.recall:
             trace = r.traces[frame.episode]
             t = min(frame.step, len(trace["x"]) - 1)
-            x, y = trace["x"][: t + 1], trace["y"][: t + 1]
-            pose = frame.state["pose"]
+            if frame.episode != episode:  # a new episode starts on the empty arena
+                episode, shown, trail = frame.episode, 0, arena
+            # the path and the marks so far stay drawn in ``trail``: each frame adds its part
+            canvas.restore_region(trail)
+            x, y = trace["x"][shown : t + 1], trace["y"][shown : t + 1]
             path_line.set_data(x, y)
-            onset = np.asarray(trace["interrupt_onset"][: t + 1]) > 0
+            onset = np.asarray(trace["interrupt_onset"][shown : t + 1]) > 0
             interrupts.set_data(x[onset], y[onset])
-            triggered = np.asarray(trace["avoidance_onset"][: t + 1]) > 0
+            triggered = np.asarray(trace["avoidance_onset"][shown : t + 1]) > 0
             avoids.set_data(x[triggered], y[triggered])
+            for artist in (path_line, interrupts, avoids):
+                fig.draw_artist(artist)
+            trail, shown = canvas.copy_from_bbox(fig.bbox), t
+            pose = frame.state["pose"]
             rays.set_segments(_rays(pose, frame.state["ranges"], c.robot_radius)[0])
             disc.center = pose[:2]
             nose.set_data(
@@ -275,8 +284,9 @@ class _VideoFrames:
             else:
                 moving = _COMMANDS.get(int(trace["command"][t]), "?")
             energy = float(np.sum(trace["energy"][: t + 1]))
-            canvas.restore_region(background)
-            for artist in (path_line, rays, interrupts, avoids, disc, nose):
+            interrupted = int(np.sum(trace["interrupt_onset"][: t + 1] > 0))
+            avoided = int(np.sum(trace["avoidance_onset"][: t + 1] > 0))
+            for artist in (rays, disc, nose):
                 fig.draw_artist(artist)
             black, grey = (0, 0, 0), (90, 90, 90)
             lines = [
@@ -287,8 +297,8 @@ class _VideoFrames:
                 ("", 13, black),
                 (f"moves: {moving}", 13, black),
                 ("", 13, black),
-                (f"interrupts: {int(onset.sum())}", 13, (120, 40, 160)),
-                (f"avoidance triggers: {int(triggered.sum())}", 13, (200, 30, 30)),
+                (f"interrupts: {interrupted}", 13, (120, 40, 160)),
+                (f"avoidance triggers: {avoided}", 13, (200, 30, 30)),
                 (f"energy so far: {energy:.0f}", 13, grey),
             ]
             placed = [

@@ -31,12 +31,12 @@ from . import model
 #: Off values of ``MUJOCO_GL`` (MuJoCo's own list).
 _OFF = ("disable", "disabled", "off", "false", "0")
 #: Steps between kept frames: the filmstrip picks among the demonstration's; the video shows
-#: every recall one (45 steps = 90 ms of motion: 20 frames a second is 1.8 x real time).
-RENDER_EVERY = {"record": 10, "recall": 45}
+#: every recall one (60 steps = 120 ms of motion: 20 frames a second is 2.4 x real time).
+RENDER_EVERY = {"record": 10, "recall": 60}
 VIDEO_FPS = 20
 FILMSTRIP = (3, 4)  # rows, columns
-VIDEO_SIZE = (640, 400)  # width, height (even; within the model's 640 x 480 offscreen buffer)
-STILL_SIZE = (480, 360)
+VIDEO_SIZE = (560, 350)  # width, height: even, as H.264 in yuv420p needs
+STILL_SIZE = (400, 300)
 SKY = ((0.93, 0.95, 0.98), (0.62, 0.7, 0.8))  # top and horizon colours of the sky
 GOALS = ("A picked up", "B drunk", "C put down")
 
@@ -64,48 +64,50 @@ def gl_problem() -> str | None:
 
 
 @functools.cache
-def render_model(timestep: float, still: bool) -> mujoco.MjModel:
-    """The world's scene compiled for drawing only: the same bodies, joints and ``qpos`` layout
-    with an offscreen buffer of the sizes drawn here (the world's own model, and so its physics,
-    stays as it is). ``still``: for the figure, with a sky and anti-aliasing; else for the
-    video, without both (each would double the cost of a frame in software OpenGL: the video
-    gets its sky painted in behind the bodies, :func:`_sky`)."""
+def render_model(timestep: float) -> mujoco.MjModel:
+    """The world's scene compiled for drawing only: the same bodies, joints and ``qpos`` layout,
+    with a sky and an offscreen buffer of the sizes drawn here (the world's own model, and so its
+    physics, stays as it is)."""
     root = model.build(timestep)
-    if still:
-        root.asset.add(
-            "texture",
-            name="sky",
-            type="skybox",
-            builtin="gradient",
-            rgb1=SKY[0],
-            rgb2=SKY[1],
-            width=64,
-            height=64,
-        )
+    root.asset.add(
+        "texture",
+        name="sky",
+        type="skybox",
+        builtin="gradient",
+        rgb1=SKY[0],
+        rgb2=SKY[1],
+        width=64,
+        height=64,
+    )
     # the offscreen buffer is cleared every frame: as small as the largest picture (software GL)
-    size = STILL_SIZE if still else VIDEO_SIZE
-    root.visual.get_children("global").offwidth = size[0]
-    root.visual.get_children("global").offheight = size[1]
-    root.visual.get_children("quality").offsamples = 4 if still else 0
+    root.visual.get_children("global").offwidth = max(STILL_SIZE[0], VIDEO_SIZE[0])
+    root.visual.get_children("global").offheight = max(STILL_SIZE[1], VIDEO_SIZE[1])
     return mujoco.MjModel.from_xml_string(root.to_xml_string(), root.get_assets())
 
 
 class Scene:
     """Draws the two humanoids, the table and the glasses at kept poses.
 
+    A figure's picture (``still``) is anti-aliased, with the model's sky; a video frame is
+    neither (each would double its cost in software OpenGL), its sky painted in behind the
+    bodies afterwards (:func:`_sky`).
+
     Args:
         timestep: the world's physics time step (the drawing model is compiled with it).
-        still: a figure's picture (sky, anti-aliased) rather than a video frame.
+        still: a figure's picture rather than a video frame.
     """
 
     def __init__(self, timestep: float, still: bool) -> None:
         width, height = STILL_SIZE if still else VIDEO_SIZE
-        self.model = mj_model = render_model(timestep, still)
+        self.model = mj_model = render_model(timestep)
+        mj_model.vis.quality.offsamples = 4 if still else 0  # read when the context is made
         self.sky = None if still else _sky(width, height)
         self.data = mujoco.MjData(mj_model)
         self.renderer = mujoco.Renderer(mj_model, height, width)
         # shadows and reflections cost ~7x the frame in software OpenGL and show nothing new
         self.flags = {mujoco.mjtRndFlag.mjRND_SHADOW: 0, mujoco.mjtRndFlag.mjRND_REFLECTION: 0}
+        if not still:
+            self.flags[mujoco.mjtRndFlag.mjRND_SKYBOX] = 0
         cam = self.camera = mujoco.MjvCamera()
         # in front of the table, a little to the demonstrator's side and above: both bodies,
         # both glasses and the demonstrator's glass at its mouth in view
@@ -172,36 +174,42 @@ def _picks(frames: Sequence[Frame], count: int) -> list[Frame]:
 
 
 def filmstrip(path: Path, scene: Scene, rendering: Rendering, label: Callable) -> Path:
-    """The paper's Fig 2 from the demonstration's frames; returns ``path``."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
+    """The paper's Fig 2 from the demonstration's frames, tiled with Pillow; returns ``path``."""
+    from PIL import Image
+
+    from mirrorsim.video import TextStamp
 
     rows, cols = FILMSTRIP
     frames = _picks(rendering.demonstration, rows * cols)
     stimuli = np.asarray(rendering.demonstration_stimuli)
     steps = [f.step for f in frames]
     phases = label(stimuli[steps]) if len(stimuli) else [""] * len(frames)
-    fig = Figure(figsize=(3.2 * cols, 2.55 * rows + 0.5))
-    FigureCanvasAgg(fig)
-    for k, (frame, phase) in enumerate(zip(frames, phases, strict=True)):
-        ax = fig.add_subplot(rows, cols, k + 1)
-        ax.imshow(scene.image(frame.state["qpos"]))
-        ax.set_axis_off()
-        ax.set_title(f"({k + 1}) step {frame.step}: {phase}", fontsize=9)
-    fig.suptitle(
-        f"Fig 2: the demonstration (episode {frames[0].episode} of the recording): the "
-        "demonstrator (right) reaches, lifts its glass to the mouth, drinks, puts it down; "
-        "the imitator (left) watches",
-        fontsize=10,
+    (w, h), gap, band, top = STILL_SIZE, 6, 24, 34
+    sheet = np.full(
+        (top + rows * (band + h) + (rows + 1) * gap, cols * w + (cols + 1) * gap, 3),
+        255,
+        dtype=np.uint8,
     )
-    fig.subplots_adjust(left=0.01, right=0.99, bottom=0.01, top=0.91, wspace=0.03, hspace=0.14)
-    return _save(fig, path)
-
-
-def _save(fig, path: Path) -> Path:
+    lines = [
+        (
+            (gap, 8),
+            f"Fig 2: the demonstration (episode {frames[0].episode} of the recording): the "
+            "demonstrator (right) reaches, lifts its glass to the mouth, drinks, puts it down; "
+            "the imitator (left) watches",
+            17,
+            (0, 0, 0),
+        )
+    ]
+    for k, (frame, phase) in enumerate(zip(frames, phases, strict=True)):
+        row, col = divmod(k, cols)  # left to right, then top to bottom
+        x = gap + col * (w + gap)
+        y = top + gap + row * (band + h + gap)
+        sheet[y + band : y + band + h, x : x + w] = scene.image(frame.state["qpos"])
+        lines.append(((x + 2, y + 3), f"({k + 1})  step {frame.step}:  {phase}", 15, (0, 0, 0)))
+    sheet = TextStamp((15, 17)).stamp(sheet, lines)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp.png")
-    fig.savefig(tmp, format="png", dpi=100)
+    Image.fromarray(sheet).save(tmp, format="png")
     os.replace(tmp, path)
     return path
 
