@@ -107,7 +107,16 @@ def write(run_dir: Path, run: Any, metrics: dict) -> list[Path]:
     if len(net):
         labels = world.node_labels(run.perception.to_world(net.weights))
     rendering = Rendering(demo_frames, stimuli, recall_frames, run.traces, metrics, labels)
-    paths = list(world.render(Path(run_dir), rendering))
+    try:
+        paths = list(world.render(Path(run_dir), rendering))
+    except Exception as exc:  # the run's results stand without its pictures: say so, go on
+        first = (str(exc).strip().splitlines() or [""])[0]
+        print(
+            f"mirrorsim: {world.name} rendering failed ({type(exc).__name__}: {first}); "
+            "the run's results are complete without its pictures",
+            file=sys.stderr,
+        )
+        return []
     metrics["render_s"] = round(time.perf_counter() - t0, 3)
     return paths
 
@@ -118,7 +127,8 @@ def render_run(run_dir: Path | str) -> list[Path]:
     The run is learnt and recalled again (the same recording, seed and config give the same
     network and recall); the recall's winners are checked against the saved
     ``recall_trace.npz`` before anything is drawn. The recording is read from where the run
-    found it, or recorded again into a temporary folder when it is gone.
+    found it (or its sweep's ``datasets/``), or recorded again into a temporary folder when it
+    is gone.
 
     Raises:
         MirrorsimError: the folder holds no complete run, its config cannot be read, or the
@@ -151,6 +161,8 @@ def render_run(run_dir: Path | str) -> list[Path]:
         }
         with tempfile.TemporaryDirectory() as spare:
             path = Path(str(metrics.get("dataset", "")))
+            if not path.is_file():  # a relative path from elsewhere: a sweep keeps it beside
+                path = run_dir.parent / "datasets" / path.name
             if not path.is_file():
                 path = datasets.cache_path(
                     Path(spare), run.world.name, expect["config_hash"], expect["record_seed"]

@@ -208,3 +208,19 @@ def test_humanoid_renders_both_bodies_and_the_glasses_with_egl(in_tmp):
     assert (video["codec"], video["pix_fmt"]) == ("h264", "yuv420p")
     assert int(video["frames"]) == 600 // 60
     assert out["metrics"]["render_s"] > 0
+
+
+def test_a_failing_drawing_leaves_a_complete_run_and_one_line(in_tmp, monkeypatch, capfd):
+    from _mirrorsim_plugins.b21.world import B21World
+
+    def broken(self, out_dir, rendering):
+        raise OSError("No space left on device\nmore detail")
+
+    monkeypatch.setattr(B21World, "render", broken)
+    res = mirrorsim.run(B21, run_dir=in_tmp / "r")
+    assert json.loads((res.run_dir / "metrics.json").read_text())["complete"]
+    lines = [line for line in capfd.readouterr().err.splitlines() if "rendering" in line]
+    assert lines == [
+        "mirrorsim: b21 rendering failed (OSError: No space left on device); "
+        "the run's results are complete without its pictures"
+    ]

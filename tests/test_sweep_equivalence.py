@@ -23,7 +23,7 @@ SMALL = [
     "figures=false",
 ]
 VOLATILE = {"duration_s", "record_s", "learn_s", "recall_s", "baselines_s", "controls_s", "dataset"}
-VOLATILE |= {"dataset_recorded"}
+VOLATILE |= {"dataset_recorded", "render_s"}
 
 
 def test_sweep_jobs_equal_single_runs(in_tmp):
