@@ -65,6 +65,23 @@ SCRIPT: tuple[tuple[str, int, bool], ...] = (
     ("start", 350, False),
 )
 NOMINAL_STEPS = sum(s for _, s, _ in SCRIPT)
+#: What each segment of ``SCRIPT`` shows, in the task's words (the demonstration figure's labels).
+SEGMENT_PHASES = (
+    "rest",
+    "reach",
+    "reach the glass",
+    "grasp",
+    "lift",
+    "to the mouth",
+    "drink",
+    "lower",
+    "put down",
+    "put down",
+    "release",
+    "move away",
+    "back to rest",
+)
+assert len(SEGMENT_PHASES) == len(SCRIPT)
 
 ARM = slice(3, 7)  # the right arm's joints in a humanoid's 11-vector
 _NECK = {  # neck (x, y, z) at each via point: look down at the glass, tilt back to drink
@@ -98,6 +115,7 @@ class Plan:
 
     targets: np.ndarray  # (steps, 11) joint-angle targets, rad
     desired: np.ndarray  # (steps,) bool
+    segment: np.ndarray | None = None  # (steps,) index into SCRIPT of the segment each step is in
 
 
 class _Kinematics:
@@ -224,14 +242,16 @@ def plan(
     edges = edges.astype(int)
     targets = np.empty((steps, M.NJ))
     desired = np.zeros(steps, dtype=bool)
+    segment = np.zeros(steps, dtype=np.int8)
     previous = noisy["start"]
-    for (name, _, want), a, b in zip(SCRIPT, edges[:-1], edges[1:], strict=True):
+    for k, ((name, _, want), a, b) in enumerate(zip(SCRIPT, edges[:-1], edges[1:], strict=True)):
         goal = noisy[name]
         if b > a:
             targets[a:b] = previous + np.outer(_min_jerk(b - a), goal - previous)
             desired[a:b] = want
+            segment[a:b] = k
         previous = goal
-    return Plan(targets=targets, desired=desired)
+    return Plan(targets=targets, desired=desired, segment=segment)
 
 
 def write_via_points(path: Path | None = None) -> Path:

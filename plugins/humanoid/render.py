@@ -18,7 +18,7 @@ from __future__ import annotations
 import functools
 import os
 import warnings
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 
 import mujoco
@@ -27,6 +27,7 @@ import numpy as np
 from mirrorsim.frames import Frame, Rendering
 
 from . import model
+from .demonstrator import SEGMENT_PHASES
 
 #: Off values of ``MUJOCO_GL`` (MuJoCo's own list).
 _OFF = ("disable", "disabled", "off", "false", "0")
@@ -144,18 +145,15 @@ def _sky(width: int, height: int) -> np.ndarray:
     return np.repeat(column[:, None, :], width, axis=1)
 
 
-def render(
-    out_dir: Path, timestep: float, rendering: Rendering, label: Callable, dt: float
-) -> list[Path]:
-    """Fig 2 and the recall video into ``out_dir``; ``label(stimuli)`` names each stimulus'
-    task phase (the world's :meth:`node_labels`), ``dt`` is a world step in seconds. Returns
+def render(out_dir: Path, timestep: float, rendering: Rendering, dt: float) -> list[Path]:
+    """Fig 2 and the recall video into ``out_dir``; ``dt`` is a world step in seconds. Returns
     the paths written."""
     out_dir = Path(out_dir)
     paths = []
     if rendering.demonstration:
         scene = Scene(timestep, still=True)
         try:
-            paths.append(filmstrip(out_dir / "fig2_demonstration.png", scene, rendering, label))
+            paths.append(filmstrip(out_dir / "fig2_demonstration.png", scene, rendering))
         finally:
             scene.close()
     if rendering.recall:
@@ -168,22 +166,31 @@ def render(
 
 
 def _picks(frames: Sequence[Frame], count: int) -> list[Frame]:
-    """``count`` frames evenly spread over the episode, first and last included."""
-    index = np.unique(np.rint(np.linspace(0, len(frames) - 1, count)).astype(int))
-    return [frames[i] for i in index]
+    """``count`` frames that show the task: the middle frame of each segment of the
+    demonstrator's script (the longest ones when there are more segments than ``count``; evenly
+    spread frames fill up when there are fewer), in the order of the episode."""
+    segments: dict[int, list[int]] = {}
+    for i, frame in enumerate(frames):
+        segments.setdefault(frame.state["segment"], []).append(i)
+    middles = sorted(segments.values(), key=len, reverse=True)[:count]
+    chosen = {run[len(run) // 2] for run in middles}
+    for i in np.rint(np.linspace(0, len(frames) - 1, count)).astype(int):
+        if len(chosen) >= count:
+            break
+        chosen.add(int(i))
+    return [frames[i] for i in sorted(chosen)]
 
 
-def filmstrip(path: Path, scene: Scene, rendering: Rendering, label: Callable) -> Path:
-    """The paper's Fig 2 from the demonstration's frames, tiled with Pillow; returns ``path``."""
+def filmstrip(path: Path, scene: Scene, rendering: Rendering) -> Path:
+    """The paper's Fig 2 from the demonstration's frames, tiled with Pillow, each labelled with
+    its step and its segment of the demonstrator's script; returns ``path``."""
     from PIL import Image
 
     from mirrorsim.video import TextStamp
 
     rows, cols = FILMSTRIP
     frames = _picks(rendering.demonstration, rows * cols)
-    stimuli = np.asarray(rendering.demonstration_stimuli)
-    steps = [f.step for f in frames]
-    phases = label(stimuli[steps]) if len(stimuli) else [""] * len(frames)
+    phases = [SEGMENT_PHASES[f.state["segment"]] for f in frames]
     (w, h), gap, band, top = STILL_SIZE, 6, 24, 34
     sheet = np.full(
         (top + rows * (band + h) + (rows + 1) * gap, cols * w + (cols + 1) * gap, 3),
@@ -260,7 +267,12 @@ class _Overlay:
             ((8, 4), f"recall episode {frame.episode + 1}/{self.episodes}", 14, white),
             ((190, 4), f"step {frame.step}   t = {frame.step * self.dt:.2f} s", 14, white),
             ((8, 24), f"imitator (left): {self._node(frame.winner)}", 14, blue),
-            ((w - 160, 24), "demonstrator (right)", 14, sand),
+            (
+                (w - 250, 24),
+                f"demonstrator (right): {SEGMENT_PHASES[frame.state['segment']]}",
+                14,
+                sand,
+            ),
             ((8, h - 42), "imitator:  " + self._goals(trace["imit_goals"][t]), 12, blue),
             ((8, h - 24), "demonstrator:  " + self._goals(trace["demo_goals"][t]), 12, sand),
             ((w - 200, h - 34), f"wrist distance {gap:5.1f} cm", 14, white),

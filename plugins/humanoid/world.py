@@ -268,8 +268,11 @@ class HumanoidWorld(World):
         return labels
 
     # -- rendering (``render.py``) ---------------------------------------------------------------
-    def render_state(self) -> dict[str, np.ndarray]:
-        return {"qpos": self._qpos.copy()}  # both bodies and both glasses
+    def render_state(self) -> dict[str, Any]:
+        segments = self.plan.segment
+        segment = segments[min(max(self._t - 1, 0), len(segments) - 1)]  # the step just done
+        # both bodies and both glasses; the demonstrator's script segment (its task phase)
+        return {"qpos": self._qpos.copy(), "segment": int(segment)}
 
     def render_unavailable(self) -> str | None:
         return drawing.gl_problem()
@@ -279,7 +282,7 @@ class HumanoidWorld(World):
 
     def render(self, out_dir: Path, rendering) -> list[Path]:
         dt = self.config.timestep * self.config.substeps
-        return drawing.render(out_dir, self.config.timestep, rendering, self.node_labels, dt)
+        return drawing.render(out_dir, self.config.timestep, rendering, dt)
 
     def close(self) -> None:
         self.physics.free()
