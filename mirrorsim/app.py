@@ -278,8 +278,8 @@ def _write_outputs(
         for key in traces[0]:
             arrays[f"{prefix}{key}"] = np.stack([t[key] for t in traces])
     atomic.savez(run_dir / "recall_trace.npz", **arrays)
-    rendering.write(run_dir, run, metrics)  # fig 2 / fig 7 and recall.mp4, when frames were kept
     if not with_figures:
+        rendering.write(run_dir, run, metrics)  # fig 2 / fig 7 and recall.mp4, if frames were kept
         return
     from mirrorsim import figures  # matplotlib is slow to import: only when drawing
 
@@ -298,6 +298,7 @@ def _write_outputs(
         title=f"{world.name}: winning node per recall step",
     )
     world.figures(run_dir, net, run.traces, metrics)
+    rendering.write(run_dir, run, metrics)  # after the figures: matplotlib is imported by now
 
 
 def no_world_message(reg: plugins.Registry) -> str:

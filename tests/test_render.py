@@ -62,7 +62,7 @@ def test_rendering_changes_no_result_and_draws_the_b21(in_tmp):
     video = probe(drawn.run_dir / "recall.mp4")
     assert (video["codec"], video["pix_fmt"]) == ("h264", "yuv420p")
     assert int(video["width"]) % 2 == 0 and int(video["height"]) % 2 == 0
-    assert int(video["frames"]) == 400 // 20  # one frame every 20 recall steps
+    assert int(video["frames"]) == 400 // 25  # one frame every 25 recall steps
     head = (drawn.run_dir / "recall.mp4").read_bytes()
     assert head.index(b"moov") < head.index(b"mdat")  # +faststart: playable while loading
 
@@ -206,7 +206,7 @@ def test_humanoid_renders_both_bodies_and_the_glasses_with_egl(in_tmp):
     assert _has_colour(fig2, (105, 128, 150), tol=35, least=500)
     video = probe(run_dir / "recall.mp4")
     assert (video["codec"], video["pix_fmt"]) == ("h264", "yuv420p")
-    assert int(video["frames"]) == 600 // 60
+    assert int(video["frames"]) == 600 // 75
     assert out["metrics"]["render_s"] > 0
 
 

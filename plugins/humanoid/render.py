@@ -32,8 +32,8 @@ from .demonstrator import SEGMENT_PHASES
 #: Off values of ``MUJOCO_GL`` (MuJoCo's own list).
 _OFF = ("disable", "disabled", "off", "false", "0")
 #: Steps between kept frames: the filmstrip picks among the demonstration's; the video shows
-#: every recall one (60 steps = 120 ms of motion: 20 frames a second is 2.4 x real time).
-RENDER_EVERY = {"record": 10, "recall": 60}
+#: every recall one (75 steps = 150 ms of motion: 20 frames a second is 3 x real time).
+RENDER_EVERY = {"record": 10, "recall": 75}
 VIDEO_FPS = 20
 FILMSTRIP = (3, 4)  # rows, columns
 VIDEO_SIZE = (560, 350)  # width, height: even, as H.264 in yuv420p needs
@@ -129,8 +129,9 @@ class Scene:
         image = r.render()
         if self.sky is not None:
             # nothing is drawn pure black (every surface is lit): that is the empty background
-            empty = ~image.any(axis=2)
-            image[empty] = self.sky[empty]
+            # (or-ing the channels and copyto: ~4x faster than boolean indexing)
+            empty = (image[:, :, 0] | image[:, :, 1] | image[:, :, 2]) == 0
+            np.copyto(image, self.sky, where=empty[:, :, None])
         return image
 
     def close(self) -> None:
