@@ -224,3 +224,30 @@ def test_a_failing_drawing_leaves_a_complete_run_and_one_line(in_tmp, monkeypatc
         "mirrorsim: b21 rendering failed (OSError: No space left on device); "
         "the run's results are complete without its pictures"
     ]
+
+
+def test_the_plan_knows_its_script_segment_at_every_step():
+    from _mirrorsim_plugins.humanoid import demonstrator as demo
+
+    plan = demo.plan(3000, np.random.default_rng(3), posture_noise=0.02, timing_noise=0.1)
+    segment = plan.segment
+    assert segment[0] == 0 and segment[-1] == len(demo.SCRIPT) - 1
+    assert (np.diff(segment) >= 0).all()  # the script runs in order
+    assert set(segment) == set(range(len(demo.SCRIPT)))
+    wants = np.array([want for _, _, want in demo.SCRIPT])
+    assert np.array_equal(plan.desired, wants[segment])  # the grasp wish is the segment's own
+
+
+def test_fig2_picks_the_middle_of_each_script_segment():
+    from _mirrorsim_plugins.humanoid.render import _picks
+
+    from mirrorsim.frames import Frame
+
+    segments = [0] * 3 + [1] * 8 + [2] * 5 + [3]  # the segment of each kept frame
+    frames = [Frame("record", 0, 10 * i, -1, {"segment": k}) for i, k in enumerate(segments)]
+    picked = _picks(frames, 3)  # the three longest segments, in the episode's order
+    assert [f.state["segment"] for f in picked] == [0, 1, 2]
+    assert [f.step for f in picked] == [10, 70, 130]  # each one's middle frame
+    more = _picks(frames, 6)  # fewer segments than frames: evenly spread ones fill up
+    assert len(more) == 6 and {f.state["segment"] for f in more} == {0, 1, 2, 3}
+    assert [f.step for f in more] == sorted(f.step for f in more)
