@@ -8,10 +8,15 @@ Socially-Mediated Skills". See the README for the command line; from Python::
     result.metrics["energy"], result.run_dir
 """
 
+from mirrorsim.envs.registration import register_on_import
 from mirrorsim.hookspecs import hookimpl
 
 __version__ = "0.1.0"
-__all__ = ["hookimpl", "run", "__version__"]
+__all__ = ["hookimpl", "policy", "run", "__version__"]
+
+# gymnasium.make("mirrorsim/B21-v0") and ("mirrorsim/Humanoid-v0"): registered now if Gymnasium
+# is imported, else when it is (importing Gymnasium here would cost every command ~0.15 s)
+register_on_import()
 
 
 def run(overrides=None, *, run_dir=None):
@@ -19,3 +24,11 @@ def run(overrides=None, *, run_dir=None):
     from mirrorsim.app import run as _run
 
     return _run(overrides or [], run_dir=run_dir)
+
+
+def policy(run_dir, *, action=None):
+    """The learned mirror system of the finished run in ``run_dir`` as a Gymnasium policy
+    (:class:`mirrorsim.envs.policy.MirrorPolicy`): ``policy(run_dir).act(observation)``."""
+    from mirrorsim.envs.policy import MirrorPolicy
+
+    return MirrorPolicy(run_dir, action=action)

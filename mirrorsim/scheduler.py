@@ -162,8 +162,12 @@ class Run:
         return derive_rng(self.seed, name)
 
     # -- live phases ---------------------------------------------------------------------------
-    def _episode(self, phase: Phase, episode: int, steps: int, learner: Agent, seed: int, trace):
-        """Step one live episode; return the stacked trace (or None)."""
+    def begin_episode(self, phase: Phase, episode: int, learner: Agent, seed: int) -> None:
+        """Start live episode ``episode`` of ``phase``: the world in its start state, seeded as
+        the protocol seeds it, and the schedule (the world's demonstrator, then ``learner``).
+
+        The step loop is :meth:`_episode`'s; :mod:`mirrorsim.envs` steps it from outside.
+        """
         world = self.world
         self.phase, self.episode = phase, episode
         world.initialize_episode(phase, episode, derive_rng(seed, f"{phase}/world/{episode}"))
@@ -176,6 +180,17 @@ class Run:
                 )
             )
         self.schedule.add(learner)
+
+    def seed_recall_episode(self, episode: int) -> None:
+        """Seed the imitator's perception noise and the inverse model for recall ``episode``
+        (every recall, the mirror system's, a control's, a Gymnasium loop's, seeds them so)."""
+        self.imitator.rng = self.rng(f"recall/perception/{episode}")
+        self.inverse_model.reset(self.rng(f"recall/inverse_model/{episode}"))
+
+    def _episode(self, phase: Phase, episode: int, steps: int, learner: Agent, seed: int, trace):
+        """Step one live episode; return the stacked trace (or None)."""
+        world = self.world
+        self.begin_episode(phase, episode, learner, seed)
         rows: list[dict[str, Any]] = []
         step_end = self.hooks.step_end
         # bound once: the loop runs ~10^4 times an episode
@@ -291,8 +306,7 @@ class Run:
         self.driver = name
         traces = []
         for ep in range(self.lengths.recall_episodes):
-            imitator.rng = self.rng(f"recall/perception/{ep}")
-            self.inverse_model.reset(self.rng(f"recall/inverse_model/{ep}"))
+            self.seed_recall_episode(ep)
             imitator.recaller.reset(ep)
             traces.append(
                 self._episode("recall", ep, self.lengths.recall_steps, imitator, self.seed, True)
