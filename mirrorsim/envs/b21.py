@@ -43,6 +43,7 @@ class B21Env(MirrorsimEnv):
 
     world_name = "b21"
     actions = ("target", "motor")
+    trace_omit = ("human_x", "human_y")  # NaN: the human is not in the arena in recall
     metadata = {"render_modes": ["rgb_array"], "render_fps": 4}  # a world step is 0.24 s
 
     def __init__(self, *args, **kwargs) -> None:

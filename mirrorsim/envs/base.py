@@ -66,6 +66,8 @@ class MirrorsimEnv(gymnasium.Env):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
     world_name = ""
     actions: tuple[str, ...] = ()
+    #: trace entries left out of ``info["trace"]`` (those that mean nothing in recall)
+    trace_omit: tuple[str, ...] = ()
 
     def __init__(
         self,
@@ -167,11 +169,12 @@ class MirrorsimEnv(gymnasium.Env):
         world.before_step()
         world.step()
         world.after_step()
-        trace = {k: _copy(v) for k, v in world.trace().items()}
+        omit = self.trace_omit
+        trace = {k: _copy(v) for k, v in world.trace().items() if k not in omit}
         self._t += 1
         reward = float(self.reward(trace))
         self._observation = run.observation = world.observe()
-        info = {"step": self._t, "trace": trace}
+        info = {"step": self._t, "trace": trace}  # the world's trace row of this step
         return self.observation(self._observation), reward, False, self._t >= self.steps, info
 
     def render(self) -> np.ndarray | None:
