@@ -138,11 +138,13 @@ class MirrorsimEnv(gymnasium.Env):
 
     # -- Gymnasium -----------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        if seed is not None and (
+            isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0
+        ):
+            raise ConfigError(f"seed must be a non-negative integer, got {seed!r}")
         super().reset(seed=seed)
         episode = None if options is None else options.get("episode")
         if seed is not None:
-            if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-                raise ConfigError(f"seed must be a non-negative integer, got {seed!r}")
             self.run_seed = int(seed)
             episode = 0 if episode is None else episode
         if episode is None:

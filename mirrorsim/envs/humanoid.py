@@ -26,11 +26,11 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from gymnasium import spaces
-
 from _mirrorsim_plugins.humanoid import model, score
 from _mirrorsim_plugins.humanoid.kinematics import Kinematics
 from _mirrorsim_plugins.humanoid.pid import PostureCommand
+from gymnasium import spaces
+
 from mirrorsim.envs.b21 import no_target
 from mirrorsim.envs.base import MirrorsimEnv
 from mirrorsim.errors import MirrorsimError
@@ -70,7 +70,9 @@ class HumanoidEnv(MirrorsimEnv):
         size = self.action_space.shape[0]
         vector = None if action is None else np.asarray(action, dtype=np.float64)
         if vector is not None and vector.shape != (size,):
-            raise ValueError(f"a humanoid {self.action} action is {size} values; got {vector.shape}")
+            raise ValueError(
+                f"a humanoid {self.action} action is {size} values; got {vector.shape}"
+            )
         if self.action == "target":
             return self.inverse_model.command(None if no_target(vector) else vector, observation)
         if no_target(vector):

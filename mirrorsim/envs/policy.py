@@ -72,7 +72,9 @@ class MirrorPolicy:
         world = cfg.world.get("name") if cfg.get("world") is not None else None
         if world not in WORLD_ENVS:
             known = ", ".join(WORLD_ENVS)
-            raise MirrorsimError(f"no Gymnasium environment for world {world!r} (there are: {known})")
+            raise MirrorsimError(
+                f"no Gymnasium environment for world {world!r} (there are: {known})"
+            )
         self.env_id, env_path = WORLD_ENVS[world]
         self.env_class = _env_class(env_path)
         action = self.env_class.actions[0] if action is None else action
