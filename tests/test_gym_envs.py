@@ -364,3 +364,12 @@ def test_bad_actions_fail_with_one_sentence():
     motor.reset()
     with pytest.raises(ValueError, match="0, 1 or 2"):
         motor.step(3)
+
+
+def test_env_from_a_run_folder_takes_its_config_and_overrides_on_it(b21_run):
+    env = gymnasium.make("mirrorsim/B21-v0", run_dir=b21_run, overrides=["world.recall.steps=7"])
+    run_cfg = metrics_of(b21_run)
+    assert env.unwrapped.steps == 7 and env.unwrapped.run_seed == run_cfg["seed"] == 2
+    assert env.unwrapped.cfg.world.learn.steps == 4000  # the run's, not the default 10000
+    with pytest.raises(ConfigError, match="humanoid world's; the config is for b21"):
+        gymnasium.make("mirrorsim/Humanoid-v0", run_dir=b21_run)
