@@ -344,6 +344,7 @@ def test_humanoid_no_command_holds_the_posture():
         ({"render_mode": "ansi"}, ConfigError, "render_mode"),
     ],
 )
+@pytest.mark.filterwarnings("ignore:.*render_mode")  # Gymnasium warns, then we refuse
 def test_bad_env_arguments_fail_with_one_sentence(kwargs, error, message):
     with pytest.raises(error, match=message):
         gymnasium.make("mirrorsim/B21-v0", **kwargs)

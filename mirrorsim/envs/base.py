@@ -16,7 +16,8 @@ episode of the same seed (the first ``reset()`` of all: episode 0 of the config'
 ``reset(options={"episode": k})`` episode ``k``. So ``reset(seed=s)`` followed by ``reset()``
 ``world.recall.episodes - 1`` times walks the recall protocol of ``mirrorsim ... seed=s``.
 Every episode is ``world.recall.steps`` steps long and ends truncated (a time limit: nothing in
-either task ends it earlier; ``terminated`` is always False).
+either task ends it earlier; ``terminated`` is always False). The plug-in observer hooks
+(``on_step_end`` ...) are not called from the Gymnasium loop: ``info["trace"]`` is its record.
 """
 
 from __future__ import annotations
