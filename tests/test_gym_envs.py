@@ -11,6 +11,7 @@ import json
 import subprocess
 import sys
 import warnings
+from pathlib import Path
 
 import gymnasium
 import numpy as np
@@ -374,3 +375,23 @@ def test_env_from_a_run_folder_takes_its_config_and_overrides_on_it(b21_run):
     assert env.unwrapped.cfg.world.learn.steps == 4000  # the run's, not the default 10000
     with pytest.raises(ConfigError, match="humanoid world's; the config is for b21"):
         gymnasium.make("mirrorsim/Humanoid-v0", run_dir=b21_run)
+
+
+def test_policy_finds_a_sweep_jobs_recording_in_its_sweep_folder(b21_run, tmp_path, monkeypatch):
+    import shutil
+
+    from mirrorsim.scheduler import Run
+
+    job = tmp_path / "sweep" / "job"
+    shutil.copytree(b21_run, job)
+    metrics = metrics_of(job)
+    recording = Path(metrics["dataset"])
+    (tmp_path / "sweep" / "datasets").mkdir()
+    shutil.copy(recording, tmp_path / "sweep" / "datasets" / recording.name)
+    # as a sweep's metrics.json names it: relative to the folder the sweep ran from
+    metrics["dataset"] = f"runs/sweeps/elsewhere/datasets/{recording.name}"
+    (job / "metrics.json").write_text(json.dumps(metrics))
+    monkeypatch.setattr(Run, "record", lambda self: pytest.fail("recorded again"))
+    policy = mirrorsim.policy(job)
+    returns, _ = play(policy, policy.make_env())
+    assert float(np.mean(returns)) == metrics["energy"]

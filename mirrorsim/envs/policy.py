@@ -87,7 +87,7 @@ class MirrorPolicy:
         self.cfg = cfg
         self.run = run = app.build_run(cfg, reg)
         try:
-            run.learn(_recording(run, cfg, self.metrics))
+            run.learn(_recording(run, cfg, self.metrics, self.run_dir))
             _check_network(run, self.run_dir / "network.npz")
         except BaseException:
             run.world.close()
@@ -160,18 +160,25 @@ def _metrics(run_dir: Path) -> dict:
     return metrics
 
 
-def _recording(run, cfg, metrics: dict) -> datasets.Recording:
+def _recording(run, cfg, metrics: dict, run_dir: Path) -> datasets.Recording:
     """The recording the run learnt from: its file if it is still there, else recorded again
-    (the recording depends only on the world's config and ``world.record_seed``)."""
+    (the recording depends only on the world's config and ``world.record_seed``).
+
+    ``metrics.json`` names the file as the run saw it, relative to the folder it ran from; seen
+    from elsewhere, a sweep job's recording is still found in its sweep folder's ``datasets/``.
+    """
     w = run.world.config
     expect = {"world": run.world.name, "config_hash": app.world_hash(cfg.world)}
     expect["record_seed"] = int(w.record_seed)
     named = metrics.get("dataset")
     if named:
-        try:
-            return datasets.load(Path(named), expect)
-        except DatasetError:
-            pass
+        near = [folder / "datasets" / Path(named).name for folder in run_dir.resolve().parents]
+        for path in [Path(named), *near[:3]]:
+            if path.is_file():
+                try:
+                    return datasets.load(path, expect)
+                except DatasetError:
+                    continue
     return run.record()
 
 
