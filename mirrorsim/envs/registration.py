@@ -10,7 +10,6 @@ imported before an environment is made.
 
 from __future__ import annotations
 
-import importlib.abc
 import sys
 
 #: Environment id -> entry point.
@@ -32,8 +31,11 @@ def register() -> None:
             gym_register(id=env_id, entry_point=entry_point, nondeterministic=False)
 
 
-class _RegisterAfterImport(importlib.abc.MetaPathFinder):
-    """Finds ``gymnasium`` through the other finders and registers the ids once it has run."""
+class _RegisterAfterImport:
+    """Finds ``gymnasium`` through the other finders and registers the ids once it has run.
+
+    A meta path finder by its ``find_spec`` alone (``importlib.abc`` costs ~8 ms to import).
+    """
 
     def find_spec(self, name, path=None, target=None):
         if name != "gymnasium":
