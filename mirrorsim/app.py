@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
-from mirrorsim import atomic, datasets, plugins
+from mirrorsim import atomic, datasets, pages, plugins
 from mirrorsim import controls as ctl
 from mirrorsim.config import ComponentConfig, RunConfig
 from mirrorsim.errors import ConfigError, MirrorsimError
@@ -225,6 +225,7 @@ def execute(
         _write_outputs(run_dir, run, world, metrics, bool(cfg.figures), bool(cfg.control_traces))
         metrics["duration_s"] = round(time.perf_counter() - t0, 3)
         metrics["complete"] = True
+        pages.run_page(run_dir, metrics)  # lists the figures and videos written by now
         atomic.write_json(done, metrics)  # last: its presence means the run is complete
         return RunResult(metrics, run_dir)
     finally:

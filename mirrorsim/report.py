@@ -8,7 +8,10 @@ Run at the end of every multirun (the Hydra callback :class:`ReportCallback`, co
 A sweep folder holds one sub-folder per job; a job is done when its ``metrics.json`` exists (it is
 written last, atomically). The report works on whatever is done and says how many jobs are missing.
 Each figure plots a world's measure (its :attr:`~mirrorsim.world.World.sweep_figures`) against
-network size: every run as a faint point, and per network-size bin the mean with its 95% interval.
+network size: every run as a point, and per bin of network sizes (each bin holding at least two
+runs, its edges in the caption) the mean with its 95% interval. The world's pair figure (the
+paper's Fig 4 a and b) sets the sweep's best run beside a poor one (:func:`pick_pair`), and the
+folder gets a page (``index.html``, :mod:`mirrorsim.pages`) linking every run's own page.
 """
 
 from __future__ import annotations
@@ -21,18 +24,18 @@ import math
 import sys
 import threading
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from hydra.experimental.callback import Callback
 
-from mirrorsim import atomic
+from mirrorsim import atomic, pages
 from mirrorsim.controls import PER_RUN
 from mirrorsim.errors import MirrorsimError
 from mirrorsim.progress import SweepProgress, sweep_jobs
-from mirrorsim.world import SweepFigure
+from mirrorsim.world import PairRun, SweepFigure
 
 FIRST_COLUMNS = ("world", "novelty", "seed", "nodes", "edges")
 
@@ -44,6 +47,9 @@ class Report:
     rows: list[dict[str, Any]]
     expected: int | None
     written: list[Path]
+    #: per world, the (best, poor) rows :func:`pick_pair` picked (their ``run_dir`` is relative
+    #: to the sweep folder), for whoever renders those two runs
+    pairs: dict[str, tuple[dict[str, Any], dict[str, Any]]] = field(default_factory=dict)
 
     @property
     def missing(self) -> int | None:
@@ -89,26 +95,78 @@ def _scalar(value: Any) -> bool:
     return isinstance(value, int | float | str | bool) or value is None
 
 
+def summary_columns(rows: Sequence[dict[str, Any]]) -> list[str]:
+    """The summary's columns: world, novelty, seed, nodes, edges, then every other scalar measure
+    (sorted by name)."""
+    keys = sorted({k for row in rows for k, v in row.items() if _scalar(v) and k != "run_dir"})
+    return [k for k in FIRST_COLUMNS if k in keys] + [k for k in keys if k not in FIRST_COLUMNS]
+
+
+def summary_order(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The runs in the summary's order: by novelty, then seed."""
+    return sorted(rows, key=lambda r: (r.get("novelty") or 0, r.get("seed") or 0))
+
+
 def summary_csv(rows: Sequence[dict[str, Any]]) -> str:
     """One row per run: novelty, seed, nodes, edges, then every other scalar measure."""
-    keys = sorted({k for row in rows for k, v in row.items() if _scalar(v)})
-    columns = [k for k in FIRST_COLUMNS if k in keys] + [k for k in keys if k not in FIRST_COLUMNS]
+    columns = summary_columns(rows)
     out = io.StringIO()
     writer = csv.DictWriter(out, fieldnames=columns, extrasaction="ignore", lineterminator="\n")
     writer.writeheader()
-    for row in sorted(rows, key=lambda r: (r.get("novelty") or 0, r.get("seed") or 0)):
+    for row in summary_order(rows):
         writer.writerow({k: row.get(k, "") for k in columns})
     return out.getvalue()
 
 
-def size_bins(nodes: np.ndarray, target: int = 15) -> list[tuple[int, int]]:
-    """Bins of network size: one per size when there are few sizes, else ~``target`` equal ones."""
+def size_bins(nodes: np.ndarray, min_runs: int = 2, target: int = 15) -> list[tuple[int, int]]:
+    """Bins of network size, ``(lo, hi)`` inclusive, each holding at least ``min_runs`` runs.
+
+    It starts from one bin per size when there are at most ``target`` sizes, else ~``target``
+    equal-width ones, and merges each bin with too few runs into its nearer neighbour (by the gap
+    in nodes; the smaller one on a tie) until every bin has ``min_runs`` (or one bin is left): a
+    single run never passes for a mean, and a small sweep does not zigzag from size to size.
+    """
+    nodes = np.asarray(nodes, dtype=int)
+    if not len(nodes):
+        return []
     sizes = np.unique(nodes)
     if len(sizes) <= target:
-        return [(int(s), int(s)) for s in sizes]
-    width = math.ceil((sizes.max() - sizes.min() + 1) / target)
-    edges = range(int(sizes.min()), int(sizes.max()) + 1, width)
-    return [(lo, lo + width - 1) for lo in edges if ((nodes >= lo) & (nodes < lo + width)).any()]
+        bins = [[int(s), int(s)] for s in sizes]
+    else:
+        width = math.ceil((sizes.max() - sizes.min() + 1) / target)
+        starts = range(int(sizes.min()), int(sizes.max()) + 1, width)
+        bins = [[lo, lo + width - 1] for lo in starts]
+    counts = [int(((nodes >= lo) & (nodes <= hi)).sum()) for lo, hi in bins]
+    bins = [b for b, n in zip(bins, counts, strict=True) if n]
+    counts = [n for n in counts if n]
+    while len(bins) > 1:
+        short = [k for k, n in enumerate(counts) if n < min_runs]
+        if not short:
+            break
+        k = short[0]
+        left = bins[k][0] - bins[k - 1][1] if k > 0 else math.inf
+        right = bins[k + 1][0] - bins[k][1] if k + 1 < len(bins) else math.inf
+        if left == right:  # equally near: into the neighbour with fewer runs
+            left, right = counts[k - 1], counts[k + 1]
+        j = k - 1 if left <= right else k + 1
+        a, b = sorted((k, j))
+        bins[a : b + 1] = [[bins[a][0], bins[b][1]]]
+        counts[a : b + 1] = [counts[a] + counts[b]]
+    return [(lo, hi) for lo, hi in bins]
+
+
+def bin_caption(bins: Sequence[tuple[int, int]], nodes: np.ndarray, min_runs: int = 2) -> str:
+    """The bins in words, for a figure's caption: ``"8-9 (2 runs), 45 (3), 47-60 (12)"``."""
+    nodes = np.asarray(nodes, dtype=int)
+    parts = []
+    for k, (lo, hi) in enumerate(bins):
+        n = int(((nodes >= lo) & (nodes <= hi)).sum())
+        span = f"{lo}" if lo == hi else f"{lo}\u2013{hi}"
+        parts.append(f"{span} ({n} run{'s' if n != 1 else ''})" if k == 0 else f"{span} ({n})")
+    few = f" (there are fewer than {min_runs} runs)" if len(nodes) < min_runs else ""
+    return f"bins of network size (nodes), each of at least {min_runs} runs{few}: " + ", ".join(
+        parts
+    )
 
 
 def mean_interval(values: np.ndarray) -> tuple[float, float]:
@@ -127,7 +185,10 @@ def mean_interval(values: np.ndarray) -> tuple[float, float]:
 
 
 def sweep_figure(path: Path, rows: Sequence[dict[str, Any]], spec: SweepFigure, note: str) -> Path:
-    """One measure against network size, with the raw runs, bin means and 95% intervals."""
+    """One measure against network size: every run, the mean and 95% interval per bin of network
+    sizes (shaded alternately, the bins' edges in the caption), the controls beside it."""
+    import textwrap
+
     import matplotlib
 
     matplotlib.use("Agg")
@@ -136,20 +197,29 @@ def sweep_figure(path: Path, rows: Sequence[dict[str, Any]], spec: SweepFigure, 
     usable = [r for r in rows if isinstance(r.get(spec.measure), int | float)]
     nodes = np.array([r["nodes"] for r in usable], dtype=int)
     values = np.array([r[spec.measure] for r in usable], dtype=float) * spec.scale
-    fig = Figure(figsize=(10, 4.8), layout="constrained")
+    bins = size_bins(nodes)
+    fig = Figure(figsize=(10, 5.4), layout="constrained")
     ax = fig.subplots()
+    for k, (lo, hi) in enumerate(bins):
+        if k % 2 == 0:  # every other bin shaded: where each bin begins and ends
+            ax.axvspan(lo - 0.5, hi + 0.5, color="0.5", alpha=0.12, lw=0, zorder=0)
     rng = np.random.default_rng(0)  # jitter only spreads overlapping raw points, seeded
     ax.scatter(
         nodes + rng.uniform(-0.2, 0.2, len(nodes)),
         values,
-        s=10,
+        s=16,
         color="C0",
-        alpha=0.3,
+        alpha=0.6,
         lw=0,
+        zorder=4,
         label=f"runs (n={len(values)})",
     )
-    bins = size_bins(nodes)
-    _binned_curve(ax, bins, nodes, values, "C0", "o-", "mean per network size, 95% interval")
+    seen = [values]  # what the y axis must show: the runs, the means, the levels (not the bands)
+    seen.append(
+        _binned_curve(
+            ax, bins, nodes, values, "C0", "o-", "mean per bin of network size, 95% interval"
+        )
+    )
     colour = 1
     for key, label, per_run in figure_references(rows, spec):
         if per_run:  # it depends on the network: a curve against size like the learned one
@@ -157,7 +227,9 @@ def sweep_figure(path: Path, rows: Sequence[dict[str, Any]], spec: SweepFigure, 
             if sel:
                 n = np.array([r["nodes"] for r in sel], dtype=int)
                 v = np.array([r[key] for r in sel], dtype=float) * spec.scale
-                _binned_curve(ax, size_bins(n), n, v, f"C{colour}", "s--", label)
+                seen.append(
+                    _binned_curve(ax, bins, n, v, f"C{colour}", "s--", f"{label} (per bin)")
+                )
         else:  # the same for every run of a seed: one value per seed, a level with its interval
             per_seed = {
                 (r.get("seed"), r[key]) for r in rows if isinstance(r.get(key), int | float)
@@ -165,24 +237,44 @@ def sweep_figure(path: Path, rows: Sequence[dict[str, Any]], spec: SweepFigure, 
             ref = np.array([v for _, v in sorted(per_seed)], dtype=float) * spec.scale
             if len(ref):
                 m, h = mean_interval(ref)
-                ax.axhline(m, color=f"C{colour}", lw=1.5, label=f"{label} (mean)")
-                ax.axhspan(m - h, m + h, color=f"C{colour}", alpha=0.15, lw=0)
+                ax.axhline(m, color=f"C{colour}", lw=1.5, label=f"{label} (mean over seeds)")
+                ax.axhspan(m - h, m + h, color=f"C{colour}", alpha=0.1, lw=0)
+                seen.append(np.array([m]))
         colour += 1
     ax.set_xlabel("network size (nodes)")
     ax.set_ylabel(spec.label)
-    if spec.from_zero:  # from zero, or lower where a control goes below it
-        ax.set_ylim(bottom=min(0.0, ax.get_ylim()[0]))
+    # A 95% interval of two runs is wide (t = 12.7): the axis spans what was measured and the
+    # means, and an interval reaching beyond it is cut at the frame.
+    shown = np.concatenate([np.ravel(a) for a in seen])
+    shown = shown[np.isfinite(shown)]
+    if len(shown):
+        lo, hi = float(shown.min()), float(shown.max())
+        if spec.from_zero:  # from zero, or lower where a control goes below it
+            lo = min(0.0, lo)
+        pad = 0.06 * (hi - lo) if hi > lo else max(abs(hi), 1.0) * 0.1
+        ax.set_ylim(lo - (0 if spec.from_zero and lo == 0 else pad), hi + pad)
     ax.set_title(f"{spec.title}\n{note}" if spec.title else note, fontsize=10)
     fig.legend(*ax.get_legend_handles_labels(), fontsize=8, loc="outside right upper")
     ax.grid(alpha=0.3)
+    caption = (
+        f"Points: each run. Solid line and band: the mean of the runs in each bin with its 95% "
+        f"interval (Student's t; grey shading marks every other bin); {bin_caption(bins, nodes)}. "
+        "Dashed lines with squares: the controls that depend on the network, binned alike; "
+        "horizontal lines: those that depend only on the seed, the mean over seeds with its 95% "
+        "interval. The axis spans the runs and the means; an interval reaching beyond it is cut."
+    )
+    fig.supxlabel(textwrap.fill(caption, 150), fontsize=8, x=0.01, ha="left")
     return atomic.save_figure(path, fig, dpi=130)
 
 
-def _binned_curve(ax, bins, nodes, values, colour, style, label) -> None:
-    """Mean and 95% interval of ``values`` per network-size bin."""
+def _binned_curve(ax, bins, nodes, values, colour, style, label) -> np.ndarray:
+    """Mean and 95% interval of ``values`` per network-size bin (empty bins left out); returns
+    the means."""
     centres, means, halves = [], [], []
     for lo, hi in bins:
         sel = (nodes >= lo) & (nodes <= hi)
+        if not sel.any():
+            continue
         m, h = mean_interval(values[sel])
         centres.append(float(np.mean(nodes[sel])))
         means.append(m)
@@ -190,7 +282,8 @@ def _binned_curve(ax, bins, nodes, values, colour, style, label) -> None:
     if centres:
         centres, means, halves = map(np.asarray, (centres, means, halves))
         ax.fill_between(centres, means - halves, means + halves, color=colour, alpha=0.2, lw=0)
-        ax.plot(centres, means, style, color=colour, ms=4, label=label)
+        ax.plot(centres, means, style, color=colour, ms=4, label=label, zorder=3)
+    return np.asarray(means, dtype=float)
 
 
 #: How the sweep figures name each built-in control.
@@ -224,17 +317,115 @@ def figure_references(
     return [*((key, label, False) for key, label in spec.references), *controls]
 
 
-def _world_figures(world: str) -> dict[str, SweepFigure]:
+def _world_class(world: str) -> Any:
     try:
         from mirrorsim.app import registry
 
-        return dict(registry().get("world", world).factory.sweep_figures)
-    except (MirrorsimError, AttributeError):
-        return {}
+        return registry().get("world", world).factory
+    except MirrorsimError:
+        return None
+
+
+def _world_figures(world: str) -> dict[str, SweepFigure]:
+    return dict(getattr(_world_class(world), "sweep_figures", None) or {})
+
+
+def pick_pair(
+    rows: Sequence[dict[str, Any]], ranking: Sequence[tuple[str, bool]] | None = None
+) -> tuple[dict[str, Any], dict[str, Any]] | None:
+    """The sweep's best run and a poor one, for the pair figure (the paper's Fig 4 a and b).
+
+    Args:
+        rows: the runs' metrics (as :func:`collect` gives them), of one world.
+        ranking: ``(metrics key, higher is better)`` pairs, the first deciding, the next breaking
+            its ties (the run folder's name breaks the last ties); None: the world's own
+            :attr:`~mirrorsim.world.World.pair_ranking` (humanoid: scaled score, then wrist
+            distance).
+
+    Returns:
+        ``(best, poor)``: the first and the last run in that order, among the runs that hold
+        every key as a finite number; None when fewer than two do, or the world ranks nothing.
+    """
+    if ranking is None:
+        worlds = {r.get("world") for r in rows}
+        if len(worlds) != 1:
+            return None
+        ranking = getattr(_world_class(str(worlds.pop())), "pair_ranking", ())
+    if not ranking:
+        return None
+
+    def finite(value: Any) -> bool:
+        return (
+            isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+        )
+
+    usable = [r for r in rows if all(finite(r.get(key)) for key, _ in ranking)]
+    if len(usable) < 2:
+        return None
+    ordered = sorted(
+        usable,
+        key=lambda r: (
+            *(-r[key] if higher else r[key] for key, higher in ranking),
+            str(r.get("run_dir", "")),
+        ),
+    )
+    return ordered[0], ordered[-1]
+
+
+def load_traces(run_dir: Path) -> list[dict[str, np.ndarray]]:
+    """A run's recall traces from its ``recall_trace.npz``: one dict per recall episode (the
+    learned recall's; the controls' ``<name>/`` arrays are left out). Empty when there is none."""
+    path = Path(run_dir) / "recall_trace.npz"
+    try:
+        with np.load(path) as data:
+            arrays = {k: data[k] for k in data.files if "/" not in k}
+    except (OSError, ValueError):
+        return []
+    episodes = min((len(a) for a in arrays.values()), default=0)
+    return [{k: a[e] for k, a in arrays.items()} for e in range(episodes)]
+
+
+def run_world_config(run_dir: Path, world: str) -> Any:
+    """The world's config of a run, from its ``.hydra/config.yaml`` (the registered dataclass;
+    its defaults when the file is missing or unreadable)."""
+    from omegaconf import OmegaConf
+    from omegaconf.errors import OmegaConfBaseException
+    from yaml import YAMLError
+
+    from mirrorsim.app import registry
+    from mirrorsim.plugins import to_config_object
+
+    reg = registry().get("world", world)
+    try:
+        node = OmegaConf.load(Path(run_dir) / ".hydra" / "config.yaml").get("world")
+        if node is not None:
+            return to_config_object("world", reg.config, node)
+    except (OSError, ValueError, YAMLError, OmegaConfBaseException, MirrorsimError):
+        pass  # the defaults draw as well
+    return reg.config(name=world)
+
+
+def pair_figure(sweep_dir: Path, world: str, pair: Sequence[dict[str, Any]]) -> Path | None:
+    """Draw the world's pair figure of two picked runs into the sweep folder (None: the world
+    draws none, or a run's recall trace is missing)."""
+    cls = _world_class(world)
+    if cls is None:
+        return None
+    runs = []
+    for role, row in zip(("best", "poor"), pair, strict=True):
+        folder = Path(sweep_dir) / row["run_dir"]
+        traces = load_traces(folder)
+        if not traces:
+            return None
+        metrics = {k: v for k, v in row.items() if k != "run_dir"}
+        runs.append(PairRun(role, metrics, traces, run_world_config(folder, world)))
+    name = dict(cls.figure_names).get("pair", "pair")
+    return cls.pair_figure(Path(sweep_dir) / f"{name}.png", runs)
 
 
 def make_report(sweep_dir: Path, quiet: bool = False) -> Report:
-    """Write ``summary.csv`` and the sweep figures into ``sweep_dir``; return what was found."""
+    """Write ``summary.csv``, the sweep figures, the pair figure and the pages (the sweep's and
+    every run's ``index.html``) into ``sweep_dir``; return what was found."""
     sweep_dir = Path(sweep_dir)
     if not sweep_dir.is_dir():
         raise MirrorsimError(f"sweep folder {sweep_dir} does not exist")
@@ -245,11 +436,32 @@ def make_report(sweep_dir: Path, quiet: bool = False) -> Report:
             print(f"mirrorsim-report: {sweep_dir}: no finished runs yet ({report.describe()})")
         return report
     report.written.append(atomic.write_bytes(sweep_dir / "summary.csv", summary_csv(rows).encode()))
+    figures = []
     for world in sorted({r["world"] for r in rows}):
         mine = [r for r in rows if r["world"] == world]
         for stem, spec in _world_figures(world).items():
             note = f"{world}: {report.describe()}"
-            report.written.append(sweep_figure(sweep_dir / f"{stem}.png", mine, spec, note))
+            figures.append(sweep_figure(sweep_dir / f"{stem}.png", mine, spec, note))
+        pair = pick_pair(mine)
+        if pair is not None:
+            report.pairs[world] = pair
+            drawn = pair_figure(sweep_dir, world, pair)
+            if drawn is not None:
+                figures.append(drawn)
+    report.written.extend(figures)
+    # Rendering the picked runs (report.pairs) goes here, before the pages list their files.
+    report.written.append(
+        pages.sweep_page(
+            sweep_dir,
+            summary_order(rows),
+            summary_columns(rows),
+            figures,
+            report.describe(),
+            picked={w: [r["run_dir"] for r in pair] for w, pair in report.pairs.items()},
+        )
+    )
+    for row in rows:  # each run's page again: it now links back to the sweep's
+        pages.run_page(sweep_dir / row["run_dir"])
     if not quiet:
         names = ", ".join(p.name for p in report.written)
         print(f"mirrorsim-report: {sweep_dir}: {report.describe()}; wrote {names}")

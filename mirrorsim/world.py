@@ -13,7 +13,7 @@ A world plug-in registers a :class:`World` subclass (see :mod:`mirrorsim.hookspe
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -65,6 +65,25 @@ class SweepFigure:
     from_zero: bool = False
 
 
+@dataclass(frozen=True)
+class PairRun:
+    """One of the two runs a sweep's report picks for its pair figure (the paper's Fig 4 a, b).
+
+    Attributes:
+        role: ``"best"`` or ``"poor"``: where the run stands in the world's
+            :attr:`~World.pair_ranking` among the sweep's runs.
+        metrics: the run's ``metrics.json``.
+        traces: its recall traces, one dict of stacked per-step arrays per recall episode (as
+            :meth:`World.measure` gets them), read back from ``recall_trace.npz``.
+        config: the world's config of the run (its registered dataclass).
+    """
+
+    role: str
+    metrics: Mapping[str, Any]
+    traces: list[dict[str, np.ndarray]]
+    config: Any
+
+
 #: A controller turns an observation into a motor command for one body. The command's type is
 #: the world's own (an action index for the B21, joint-angle targets for the humanoid).
 Controller = Callable[[Observation, np.random.Generator], Any]
@@ -85,6 +104,8 @@ class World(ABC):
             controls and baselines beside it.
         constant_controls: names of the world's constant-target controls (the inverse model's
             own behaviour under one fixed target: no task); :meth:`constant_target` gives each.
+        pair_ranking: how a sweep's report orders the runs to pick the two that
+            :meth:`pair_figure` draws (``figure_names["pair"]`` names its file).
 
     Args:
         config: the world's config node (its registered dataclass, filled in by Hydra).
@@ -103,6 +124,9 @@ class World(ABC):
     headline_measures: tuple[str, ...] = ()
     #: Constant-target controls this world names (``controls=[...]``; ``world`` means all).
     constant_controls: tuple[str, ...] = ()
+    #: How a sweep's report ranks the runs to pick a good and a poor one for :meth:`pair_figure`:
+    #: ``(metrics key, higher is better)`` pairs, the first deciding, the next breaking its ties.
+    pair_ranking: tuple[tuple[str, bool], ...] = ()
 
     def __init__(self, config: Any) -> None:
         self.config = config
@@ -169,6 +193,12 @@ class World(ABC):
     ) -> list[Path]:
         """Write the world's own PNG figures into ``out_dir``; return their paths."""
         return []
+
+    @classmethod
+    def pair_figure(cls, path: Path, runs: Sequence[PairRun]) -> Path | None:
+        """Draw a sweep's best and poor run side by side (the paper's Fig 4 a and b) into
+        ``path``, each titled with its network size and score; None: the world draws none."""
+        return None
 
     def constant_target(self, name: str) -> np.ndarray:
         """The target, in the stimulus' world units, of constant control ``name`` (one of

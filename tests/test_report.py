@@ -6,6 +6,8 @@ import csv
 import json
 
 import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from mirrorsim import report
 from tests.conftest import run_command
@@ -75,11 +77,55 @@ def test_report_of_a_missing_folder_is_one_line(tmp_path):
 
 
 def test_bins_and_intervals():
-    assert report.size_bins(np.array([5, 5, 7])) == [(5, 5), (7, 7)]
-    bins = report.size_bins(np.arange(5, 66))
+    # one run of 7 nodes is no mean: it joins the 5s
+    assert report.size_bins(np.array([5, 5, 7])) == [(5, 7)]
+    # 15 and 16 are nearer each other than either is to 8 or 55
+    assert report.size_bins(np.array([8, 8, 15, 16, 55, 55])) == [(8, 8), (15, 16), (55, 55)]
+    bins = report.size_bins(np.repeat(np.arange(5, 66), 3))
     assert len(bins) <= 15 and bins[0][0] == 5 and bins[-1][1] >= 65
+    assert report.size_bins(np.array([9])) == [(9, 9)]  # a lone run: one bin, said so below
+    assert "fewer than 2 runs" in report.bin_caption([(9, 9)], np.array([9]))
     mean, half = report.mean_interval(np.array([1.0, 2.0, 3.0]))
     assert mean == 2.0 and np.isclose(half, 2.4842, atol=1e-3)  # t(0.975, 2) * 1 / sqrt(3)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.integers(1, 80), min_size=2, max_size=120))
+def test_every_bin_holds_two_runs_and_every_run_one_bin(sizes):
+    nodes = np.array(sizes)
+    bins = report.size_bins(nodes)
+    counts = [int(((nodes >= lo) & (nodes <= hi)).sum()) for lo, hi in bins]
+    assert min(counts) >= 2
+    assert sum(counts) == len(nodes)  # disjoint, and no run left out
+    assert all(lo <= hi for lo, hi in bins)
+    assert all(a[1] < b[0] for a, b in zip(bins, bins[1:], strict=False))
+    caption = report.bin_caption(bins, nodes)
+    for (lo, hi), n in zip(bins, counts, strict=True):  # the edges, each with its run count
+        assert (f"{lo} ({n}" if lo == hi else f"{lo}\u2013{hi} ({n}") in caption
+
+
+def test_pick_pair_takes_the_best_and_the_worst_by_score_then_distance():
+    ranking = (("scaled_score", True), ("wrist_distance", False))
+    rows = [
+        {"run_dir": "a", "scaled_score": 1.0, "wrist_distance": 0.05},
+        {"run_dir": "b", "scaled_score": 1.0, "wrist_distance": 0.03},  # ties a, nearer: best
+        {"run_dir": "c", "scaled_score": 0.0, "wrist_distance": 0.04},
+        {"run_dir": "d", "scaled_score": 0.0, "wrist_distance": 0.09},  # ties c, farther: poor
+        {"run_dir": "e", "scaled_score": float("nan"), "wrist_distance": 0.5},  # unranked
+        {"run_dir": "f", "wrist_distance": 0.6},  # no score: unranked
+    ]
+    best, poor = report.pick_pair(rows, ranking)
+    assert (best["run_dir"], poor["run_dir"]) == ("b", "d")
+    assert report.pick_pair(rows[:1], ranking) is None  # one run is no pair
+    # the world's own ranking when none is given: the humanoid's is score, then distance
+    humanoid = [{**r, "world": "humanoid"} for r in rows]
+    assert [r["run_dir"] for r in report.pick_pair(humanoid)] == ["b", "d"]
+    b21 = [
+        {"world": "b21", "run_dir": "x", "energy": 10.0, "avoidance_triggers": 3.0},
+        {"world": "b21", "run_dir": "y", "energy": 900.0, "avoidance_triggers": 9.0},
+        {"world": "b21", "run_dir": "z", "energy": 10.0, "avoidance_triggers": 1.0},
+    ]
+    assert [r["run_dir"] for r in report.pick_pair(b21)] == ["y", "x"]
 
 
 def test_summary_has_one_row_per_run_with_every_scalar():
@@ -100,30 +146,112 @@ def test_summary_has_one_row_per_run_with_every_scalar():
     assert json.dumps(line) and line == "w,0.2,1,3,2,5.0"
 
 
-def test_each_world_gets_its_paper_figures(tmp_path):
+def _fake_sweep(tmp_path, world, measures, traces=None, jobs=6):
+    """A sweep folder of ``jobs`` finished runs of ``world`` with random measures near
+    ``measures`` and, when ``traces`` (a function of the job index) is given, recall traces."""
     rng = np.random.default_rng(0)
+    for i in range(jobs):
+        run = tmp_path / world / f"job{i}"
+        run.mkdir(parents=True)
+        m = {k: v * rng.uniform(0.8, 1.2) for k, v in measures.items()}
+        m.update(
+            world=world,
+            novelty=0.1 * (i % 3 + 1),
+            seed=i,
+            nodes=5 + 10 * (i % 3),
+            edges=4,
+            complete=True,
+        )
+        (run / "metrics.json").write_text(json.dumps(m))
+        if traces is not None:
+            np.savez(run / "recall_trace.npz", **traces(i))
+    return tmp_path / world
+
+
+def test_each_world_gets_its_paper_figures_and_pages(tmp_path):
     fake = {
         "humanoid": {"wrist_distance": 0.05, "scaled_score": 0.9},
         "b21": {"energy": 4000.0, "energy_handcrafted": 5000.0, "energy_random": 250.0},
     }
-    for world, measures in fake.items():
-        for i in range(6):
-            run = tmp_path / world / f"job{i}"
-            run.mkdir(parents=True)
-            m = {k: v * rng.uniform(0.8, 1.2) for k, v in measures.items()}
-            m.update(
-                world=world,
-                novelty=0.1 * (i % 3 + 1),
-                seed=i,
-                nodes=5 + 10 * (i % 3),
-                edges=4,
-                complete=True,
-            )
-            (run / "metrics.json").write_text(json.dumps(m))
-    written = {p.name for p in report.make_report(tmp_path / "humanoid", quiet=True).written}
-    assert written == {"summary.csv", "fig5_distance.png", "fig6_score.png"}
-    written = {p.name for p in report.make_report(tmp_path / "b21", quiet=True).written}
-    assert written == {"summary.csv", "fig9_energy.png"}
+    sweeps = {w: _fake_sweep(tmp_path, w, m) for w, m in fake.items()}
+    # no recall traces: no pair figure, but the pair is still picked for whoever renders it
+    rep = report.make_report(sweeps["humanoid"], quiet=True)
+    written = {p.name for p in rep.written}
+    assert written == {"summary.csv", "fig5_distance.png", "fig6_score.png", "index.html"}
+    assert set(rep.pairs) == {"humanoid"}
+    written = {p.name for p in report.make_report(sweeps["b21"], quiet=True).written}
+    assert written == {"summary.csv", "fig9_energy.png", "index.html"}
+    for i in range(6):  # every run got its page, linking back to the sweep's
+        page = (sweeps["b21"] / f"job{i}" / "index.html").read_text()
+        assert 'href="../index.html"' in page
+
+
+def _humanoid_trace(i, steps=200):
+    t = np.linspace(0, 1, steps)[:, None]
+    demo = np.hstack([0.3 * t, 0 * t, 0.5 * t])
+    goals = np.zeros((steps, 3), bool)
+    goals[steps // 2 :, 0] = True
+    arrays = {
+        "demo_wrist": demo,
+        "imit_wrist": demo + 0.01 * (i + 1),  # job i is i + 1 cm off
+        "demo_goals": goals,
+        "imit_goals": goals if i == 0 else np.zeros_like(goals),
+        "winner": np.zeros(steps, int),
+        "shuffled/imit_wrist": demo,  # a control's trace: not the run's own
+    }
+    return {k: v[None] for k, v in arrays.items()}  # one recall episode
+
+
+def _b21_trace(i, steps=300):
+    a = np.linspace(0, 2 * np.pi, steps)
+    arrays = {
+        "x": 2.5 + (2 - 0.3 * i) * np.cos(a),
+        "y": 2.5 + (2 - 0.3 * i) * np.sin(a),
+        "energy": (np.arange(steps) % (i + 2) == 0).astype(float),
+        "interrupt_onset": np.zeros(steps),
+        "avoidance_onset": np.zeros(steps),
+        "winner": np.zeros(steps, int),
+    }
+    return {k: v[None] for k, v in arrays.items()}
+
+
+def test_the_pair_figure_shows_the_best_and_the_poor_run(tmp_path):
+    import matplotlib.image
+
+    def measures(i):
+        return {"scaled_score": 1.0 if i == 0 else 0.0, "wrist_distance": 0.01 * (i + 1)}
+
+    sweep = _fake_sweep(tmp_path, "humanoid", {"wrist_distance": 0.05}, _humanoid_trace)
+    for i in range(6):  # the measures the traces were made for
+        path = sweep / f"job{i}" / "metrics.json"
+        path.write_text(json.dumps({**json.loads(path.read_text()), **measures(i)}))
+    rep = report.make_report(sweep, quiet=True)
+    assert [r["run_dir"] for r in rep.pairs["humanoid"]] == ["job0", "job5"]
+    pair = sweep / "fig4_pair.png"
+    assert pair in rep.written
+    assert matplotlib.image.imread(pair).shape[1] > 1000  # two panels side by side
+    assert 'src="fig4_pair.png"' in (sweep / "index.html").read_text()
+    traces = report.load_traces(sweep / "job0")
+    assert len(traces) == 1 and "shuffled/imit_wrist" not in traces[0]
+    assert traces[0]["demo_wrist"].shape == (200, 3)
+
+    b21 = _fake_sweep(tmp_path, "b21", {"energy": 1000.0, "avoidance_triggers": 2.0}, _b21_trace)
+    rep = report.make_report(b21, quiet=True)
+    assert (b21 / "b21_trajectory_pair.png") in rep.written
+    best, poor = rep.pairs["b21"]
+    assert best["energy"] == max(r["energy"] for r in rep.rows)
+    assert poor["energy"] == min(r["energy"] for r in rep.rows)
+
+
+def test_pair_titles_give_the_network_size_and_the_score():
+    from _mirrorsim_plugins.b21.figures import pair_title as b21_title
+    from _mirrorsim_plugins.humanoid.figures import pair_title
+
+    title = pair_title("a", "best", {"nodes": 45, "scaled_score": 1.0, "wrist_distance": 0.037})
+    assert title.startswith("(a) the sweep's best run: 45 nodes, scaled score 1.00")
+    assert "wrist distance 3.7 cm" in title
+    title = b21_title("b", "poor", {"nodes": 8, "energy": 20.0, "avoidance_triggers": 1.0})
+    assert title.startswith("(b) the sweep's poor run: 8 nodes, energy 20")
 
 
 def test_sweep_figures_draw_the_baselines_and_every_control():

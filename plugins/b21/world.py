@@ -55,7 +55,13 @@ class B21World(World):
     #: ``nowall``: every sonar hears nothing; ``wallleft``: a wall on the left at the
     #: demonstrator's distance, the robot parallel to it (noise-free sonar)
     constant_controls = ("nowall", "wallleft")
-    figure_names = {"network": "fig8a_network", "activation": "fig8b_activation"}
+    figure_names = {
+        "network": "fig8a_network",
+        "activation": "fig8b_activation",
+        "pair": "b21_trajectory_pair",
+    }
+    #: the sweep's good and poor trajectory: by energy, then by fewer avoidance triggers
+    pair_ranking = (("energy", True), ("avoidance_triggers", False))
     sweep_figures = {
         "fig9_energy": SweepFigure(
             "energy",
@@ -355,6 +361,17 @@ class B21World(World):
 
         path = Path(out_dir) / "b21_trajectory.png"
         return [trajectory_figure(path, traces, self.config, metrics)]
+
+    @classmethod
+    def pair_figure(cls, path: Path, runs) -> Path | None:
+        from .figures import trajectory_pair
+
+        runs = [r for r in runs if r.traces]
+        if not runs:
+            return None
+        return trajectory_pair(
+            path, [(r.role, r.metrics, r.traces[0]) for r in runs], runs[0].config
+        )
 
     def close(self) -> None:
         self.arena = None

@@ -43,7 +43,13 @@ class HumanoidWorld(World):
     headline_measures = ("scaled_score", "wrist_distance")
     #: ``rest``: the demonstrator's start posture, still, its glass on the table
     constant_controls = ("rest",)
-    figure_names = {"network": "fig3a_network", "activation": "fig3b_activation"}
+    figure_names = {
+        "network": "fig3a_network",
+        "activation": "fig3b_activation",
+        "pair": "fig4_pair",
+    }
+    #: the sweep's pair (Fig 4 a, b): by task success, then by the form of the movement
+    pair_ranking = (("scaled_score", True), ("wrist_distance", False))
     sweep_figures = {
         "fig5_distance": SweepFigure(
             "wrist_distance",
@@ -222,6 +228,18 @@ class HumanoidWorld(World):
         return [
             wrist_trajectories(Path(out_dir), traces[0], spot, self.config.radius, window=window)
         ]
+
+    @classmethod
+    def pair_figure(cls, path: Path, runs) -> Path | None:
+        from .figures import wrist_pair
+
+        runs = [r for r in runs if r.traces]
+        if not runs:
+            return None
+        config = runs[0].config
+        window = config.distance_window
+        panels = [(r.role, r.metrics, r.traces[0]) for r in runs]
+        return wrist_pair(path, panels, np.array(model.GLASS_SPOT), config.radius, window=window)
 
     def node_labels(self, vectors: np.ndarray) -> list[str]:
         """The task phase each node vector (world units, the stimulus layout) stands for.
