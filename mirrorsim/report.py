@@ -423,6 +423,20 @@ def pair_figure(sweep_dir: Path, world: str, pair: Sequence[dict[str, Any]]) -> 
     return cls.pair_figure(Path(sweep_dir) / f"{name}.png", runs)
 
 
+def _page_columns(rows: Sequence[dict[str, Any]]) -> list[str]:
+    """The summary's columns for the sweep's page: the measures its figures plot come right after
+    the first five, where a reader looks first."""
+    columns = summary_columns(rows)
+    plotted = [
+        spec.measure
+        for world in sorted({r["world"] for r in rows})
+        for spec in _world_figures(world).values()
+    ]
+    first = [c for c in columns if c in FIRST_COLUMNS]
+    lead = [c for c in dict.fromkeys(plotted) if c in columns and c not in first]
+    return first + lead + [c for c in columns if c not in first and c not in lead]
+
+
 def make_report(sweep_dir: Path, quiet: bool = False) -> Report:
     """Write ``summary.csv``, the sweep figures, the pair figure and the pages (the sweep's and
     every run's ``index.html``) into ``sweep_dir``; return what was found."""
@@ -454,7 +468,7 @@ def make_report(sweep_dir: Path, quiet: bool = False) -> Report:
         pages.sweep_page(
             sweep_dir,
             summary_order(rows),
-            summary_columns(rows),
+            _page_columns(rows),
             figures,
             report.describe(),
             picked={w: [r["run_dir"] for r in pair] for w, pair in report.pairs.items()},

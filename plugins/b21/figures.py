@@ -77,7 +77,7 @@ def trajectory_pair(
     if handles:
         fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8, frameon=False)
     fig.suptitle("B21 recall trajectories: a good and a poor run of the sweep", fontsize=10)
-    fig.tight_layout(rect=(0, 0.06, 1, 0.95))
+    fig.tight_layout(rect=(0, 0.08, 1, 0.95))
     return _save(fig, path)
 
 
