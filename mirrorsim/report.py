@@ -554,6 +554,10 @@ def main(argv: Iterable[str] | None = None) -> int:
     except MirrorsimError as exc:
         print(f"mirrorsim-report: error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:  # a sweep folder it may read but not write (its pages, its figures)
+        where = getattr(exc, "filename2", None) or exc.filename  # os.replace: the target second
+        print(f"mirrorsim-report: error: cannot write {where}: {exc.strerror}", file=sys.stderr)
+        return 2
     return 0
 
 

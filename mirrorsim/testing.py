@@ -142,6 +142,8 @@ def check_world(world: World, steps: int = 50, seed: int = 0) -> None:
         rollout(world, "recall", min(steps, 10), seed, controller, check=True)
     for key in world.headline_measures:
         _require(key in measures, f"{world.name}: headline measure {key!r} is not measured")
+    for key, _ in world.pair_ranking:
+        _require(key in measures, f"{world.name}: pair_ranking measure {key!r} is not measured")
     for name in world.constant_controls:
         _require(
             name not in BUILTIN_CONTROLS and name != WORLD_CONSTANTS,

@@ -104,6 +104,14 @@ def test_every_bin_holds_two_runs_and_every_run_one_bin(sizes):
         assert (f"{lo} ({n}" if lo == hi else f"{lo}\u2013{hi} ({n}") in caption
 
 
+def test_a_sweep_folder_it_cannot_write_into_is_one_line(tmp_path, capsys):
+    sweep = _fake_sweep(tmp_path, "b21", {"energy": 10.0})
+    (sweep / "index.html").mkdir()  # in the way of the sweep's page
+    assert report.main([str(sweep)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "cannot write" in err and "index.html" in err
+
+
 def test_pick_pair_takes_the_best_and_the_worst_by_score_then_distance():
     ranking = (("scaled_score", True), ("wrist_distance", False))
     rows = [

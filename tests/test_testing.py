@@ -59,6 +59,12 @@ def test_a_world_whose_constant_control_is_not_a_stimulus_fails(circle):
     with pytest.raises(ContractError, match="headline measure 'energy' is not measured"):
         check_world(Unmeasured(circle.CircleConfig(name="circle")))
 
+    class Misranked(circle.CircleWorld):
+        pair_ranking = (("distance", False), ("score", True))
+
+    with pytest.raises(ContractError, match="pair_ranking measure 'score' is not measured"):
+        check_world(Misranked(circle.CircleConfig(name="circle")))
+
 
 def test_a_network_that_forgets_to_report_nodes_fails():
     from mirrorsim.gwr import GrowWhenRequired

@@ -135,7 +135,11 @@ def test_node_labels_name_the_task_phases(world):
     from _mirrorsim_plugins.humanoid import perception as P
     from _mirrorsim_plugins.humanoid.kinematics import Kinematics
 
-    assert world.figure_names == {"network": "fig3a_network", "activation": "fig3b_activation"}
+    assert world.figure_names == {
+        "network": "fig3a_network",
+        "activation": "fig3b_activation",
+        "pair": "fig4_pair",
+    }
     q = via_points()
     kin = Kinematics(world.model)
     spot = np.array(M.GLASS_SPOT)
