@@ -162,7 +162,10 @@ def bin_caption(bins: Sequence[tuple[int, int]], nodes: np.ndarray, min_runs: in
     for k, (lo, hi) in enumerate(bins):
         n = int(((nodes >= lo) & (nodes <= hi)).sum())
         span = f"{lo}" if lo == hi else f"{lo}\u2013{hi}"
-        parts.append(f"{span} ({n} run{'s' if n != 1 else ''})" if k == 0 else f"{span} ({n})")
+        # a no-break space: a wrapped caption keeps each bin's count beside its edges
+        parts.append(
+            f"{span}\u00a0({n} run{'s' if n != 1 else ''})" if k == 0 else f"{span}\u00a0({n})"
+        )
     few = f" (there are fewer than {min_runs} runs)" if len(nodes) < min_runs else ""
     return f"bins of network size (nodes), each of at least {min_runs} runs{few}: " + ", ".join(
         parts

@@ -101,7 +101,7 @@ def test_every_bin_holds_two_runs_and_every_run_one_bin(sizes):
     assert all(a[1] < b[0] for a, b in zip(bins, bins[1:], strict=False))
     caption = report.bin_caption(bins, nodes)
     for (lo, hi), n in zip(bins, counts, strict=True):  # the edges, each with its run count
-        assert (f"{lo} ({n}" if lo == hi else f"{lo}\u2013{hi} ({n}") in caption
+        assert (f"{lo}\u00a0({n}" if lo == hi else f"{lo}\u2013{hi}\u00a0({n}") in caption
 
 
 def test_a_sweep_folder_it_cannot_write_into_is_one_line(tmp_path, capsys):
