@@ -35,6 +35,8 @@ th { background: #f2f2f2; position: sticky; top: 0; }
 td.text, th.text { text-align: left; }
 .scroll { overflow: auto; max-height: 75vh; border: 1px solid #ddd; }
 table.sortable th { cursor: pointer; user-select: none; }
+table.sortable td:first-child { position: sticky; left: 0; background: #fff; }
+table.sortable th:first-child { position: sticky; left: 0; z-index: 1; }
 th[aria-sort=ascending]::after { content: " \\25B2"; }
 th[aria-sort=descending]::after { content: " \\25BC"; }
 figure { margin: 1em 0; } figure img { max-width: 100%; border: 1px solid #ddd; }
