@@ -126,9 +126,9 @@ def render_run(run_dir: Path | str) -> list[Path]:
 
     The run is learnt and recalled again (the same recording, seed and config give the same
     network and recall); the recall's winners are checked against the saved
-    ``recall_trace.npz`` before anything is drawn. The recording is read from where the run
-    found it (or its sweep's ``datasets/``), or recorded again into a temporary folder when it
-    is gone.
+    ``recall_trace.npz`` before anything is drawn, and the run's ``index.html`` is written again
+    to show what was drawn. The recording is read from where the run found it (or its sweep's
+    ``datasets/``), or recorded again into a temporary folder when it is gone.
 
     Raises:
         MirrorsimError: the folder holds no complete run, its config cannot be read, or the
@@ -174,9 +174,14 @@ def render_run(run_dir: Path | str) -> list[Path]:
         run.frames = frames
         run.traces = run.recall()
         _check_same_recall(run_dir, run.traces)
-        return write(run_dir, run, dict(metrics))
+        paths = write(run_dir, run, dict(metrics))
     finally:
         run.world.close()
+    if paths:
+        from mirrorsim import pages
+
+        pages.run_page(run_dir)  # the run's page shows the pictures it has now
+    return paths
 
 
 def _check_same_recall(run_dir: Path, traces: list[dict]) -> None:

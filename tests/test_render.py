@@ -95,13 +95,19 @@ def test_frames_are_kept_every_kth_step_of_the_mirror_recall_only():
 
 
 def test_render_run_redraws_a_finished_run_identically(in_tmp):
+    from mirrorsim import pages
+
     res = mirrorsim.run(B21, run_dir=in_tmp / "r")
     before = {n: (res.run_dir / n).read_bytes() for n in ("recall.mp4", "fig7_arena.png")}
     for name in before:
         (res.run_dir / name).unlink()
+    pages.run_page(res.run_dir)  # the page of a run without its pictures (a sweep's job)
+    assert "recall.mp4" not in (res.run_dir / "index.html").read_text()
     paths = render_run(res.run_dir)
     assert sorted(p.name for p in paths) == ["fig7_arena.png", "recall.mp4"]
     assert {n: (res.run_dir / n).read_bytes() for n in before} == before
+    page = (res.run_dir / "index.html").read_text()
+    assert 'src="recall.mp4"' in page and "fig7_arena.png" in page
 
 
 def test_render_run_refuses_a_changed_or_unfinished_run(in_tmp):
