@@ -83,10 +83,11 @@ def write_mp4(path: Path, frames: Iterable[np.ndarray], fps: float, crf: int = 2
 
 
 class TextStamp:
-    """Writes lines of text onto frames, each distinct line drawn once and pasted after.
+    """Writes lines of text onto frames, each distinct line drawn once and blended in after.
 
     A video's overlay changes a few characters a frame; drawing glyphs is what costs, so a line
-    seen before costs a paste. Uses Pillow's own font (no font files needed).
+    seen before costs a blend of its own few pixels (no copy of the frame). Uses Pillow's own
+    font (no font files needed).
 
     Args:
         sizes: the font sizes to offer, in pixels.
@@ -98,8 +99,8 @@ class TextStamp:
         self.fonts = {size: ImageFont.load_default(size=size) for size in sizes}
         self._lines: dict = {}
 
-    def line(self, text: str, size: int, colour: tuple[int, int, int]):
-        """The line as an RGBA image (cached)."""
+    def line(self, text: str, size: int, colour: tuple[int, int, int]) -> np.ndarray:
+        """The line as a ``(height, width, 4)`` float array: RGB and opacity in [0, 1] (cached)."""
         key = (text, size, colour)
         image = self._lines.get(key)
         if image is None:
@@ -107,20 +108,27 @@ class TextStamp:
 
             font = self.fonts[size]
             box = font.getbbox(text or " ")
-            image = Image.new("RGBA", (box[2] + 2, box[3] + 2), (0, 0, 0, 0))
-            ImageDraw.Draw(image).text((0, 0), text, fill=colour, font=font)
+            drawn = Image.new("RGBA", (box[2] + 2, box[3] + 2), (*colour, 0))
+            ImageDraw.Draw(drawn).text((0, 0), text, fill=(*colour, 255), font=font)
+            image = np.asarray(drawn, dtype=np.float32) / 255.0
             self._lines[key] = image
         return image
 
     def stamp(self, frame: np.ndarray, lines) -> np.ndarray:
-        """``frame`` with each ``((x, y), text, size, colour)`` of ``lines`` written on it."""
-        from PIL import Image
-
-        picture = Image.fromarray(frame)
-        for position, text, size, colour in lines:
+        """Write each ``((x, y), text, size, colour)`` of ``lines`` on ``frame`` (a writable
+        ``(height, width, 3)`` uint8 array, changed in place and returned); a line is cut
+        where it leaves the frame."""
+        height, width = frame.shape[:2]
+        for (x, y), text, size, colour in lines:
             label = self.line(text, size, colour)
-            picture.paste(label, position, label)
-        return np.asarray(picture)
+            h, w = min(label.shape[0], height - y), min(label.shape[1], width - x)
+            if h <= 0 or w <= 0:
+                continue
+            label = label[:h, :w]
+            alpha = label[:, :, 3:]
+            region = frame[y : y + h, x : x + w]
+            region[:] = (region * (1 - alpha) + 255 * label[:, :, :3] * alpha).astype(np.uint8)
+        return frame
 
 
 def probe(path: Path) -> dict[str, str]:

@@ -25,8 +25,8 @@ import numpy as np
 from mirrorsim.frames import Frame, Rendering
 
 #: Steps between kept frames: the record's (Fig 7 picks one), the recall's (each a video frame:
-#: 25 steps = 6 s of the robot's time; at 25 frames a second the video is 150 x real time).
-RENDER_EVERY = {"record": 5, "recall": 25}
+#: 30 steps = 7.2 s of the robot's time; at 25 frames a second the video is 180 x real time).
+RENDER_EVERY = {"record": 5, "recall": 30}
 VIDEO_FPS = 25
 #: The recording's moment Fig 7 shows: the first kept step from here on with the human in sight,
 #: and how much of the recording it steps again to find it (with the paths of the last
