@@ -25,8 +25,9 @@ import numpy as np
 from mirrorsim.frames import Frame, Rendering
 
 #: Steps between kept frames: the record's (Fig 7 picks one), the recall's (each a video frame:
-#: 30 steps = 7.2 s of the robot's time; at 25 frames a second the video is 180 x real time).
-RENDER_EVERY = {"record": 5, "recall": 30}
+#: 40 steps = 9.6 s of the robot's time; at 25 frames a second the video is a 240 x time-lapse,
+#: the path since the last frame drawn bold so the motion reads).
+RENDER_EVERY = {"record": 5, "recall": 40}
 VIDEO_FPS = 25
 #: The recording's moment Fig 7 shows: the first kept step from here on with the human in sight,
 #: and how much of the recording it steps again to find it (with the paths of the last
@@ -225,6 +226,7 @@ class _VideoFrames:
         ax.xaxis.label.set_size(8)
         ax.yaxis.label.set_size(8)
         (path_line,) = ax.plot([], [], color="#6fa8d6", lw=0.8, animated=True)
+        (recent,) = ax.plot([], [], color="#0b3d91", lw=2.0, animated=True)
         (interrupts,) = ax.plot([], [], "D", color="tab:purple", ms=5, animated=True)
         (avoids,) = ax.plot([], [], "x", color="tab:red", ms=6, mew=1.5, animated=True)
         rays = LineCollection([], colors="tab:red", lw=0.8, animated=True)
@@ -237,8 +239,8 @@ class _VideoFrames:
         fig.text(
             0.71,
             0.2,
-            "path: blue line\nsonar: red rays\ninterrupt: purple diamond\n"
-            "avoidance trigger: red cross",
+            "path: blue line (bold: since the\nlast frame)\nsonar: red rays\n"
+            "interrupt: purple diamond\navoidance trigger: red cross",
             va="top",
             fontsize=8,
             color="0.3",
@@ -286,7 +288,8 @@ class _VideoFrames:
             energy = float(np.sum(trace["energy"][: t + 1]))
             interrupted = int(np.sum(trace["interrupt_onset"][: t + 1] > 0))
             avoided = int(np.sum(trace["avoidance_onset"][: t + 1] > 0))
-            for artist in (rays, disc, nose):
+            recent.set_data(x, y)  # the path since the last frame, on top of the trail
+            for artist in (recent, rays, disc, nose):
                 fig.draw_artist(artist)
             black, grey = (0, 0, 0), (90, 90, 90)
             lines = [
