@@ -8,6 +8,7 @@ defaults:
   - perception: minmax
   - inverse_model: world   # the world's own inverse model
   - override hydra/hydra_logging: mirrorsim
+  - override hydra/job_logging: mirrorsim
   - _self_
 
 seed: 0

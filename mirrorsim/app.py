@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import logging
 import os
 import sys
 import time
@@ -19,12 +20,14 @@ from typing import Any
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
-from mirrorsim import atomic, datasets, plugins
+from mirrorsim import atomic, datasets, interrupt, logs, plugins
 from mirrorsim import controls as ctl
 from mirrorsim.config import ComponentConfig, RunConfig
 from mirrorsim.errors import ConfigError, MirrorsimError
 from mirrorsim.progress import RunProgress
 from mirrorsim.scheduler import Lengths, Run, derive_rng
+
+log = logging.getLogger(__name__)
 
 
 def sweep_name(task_overrides: list[str] | None = None) -> str:
@@ -70,14 +73,22 @@ _registry: plugins.Registry | None = None
 _registry_key: tuple | None = None
 
 
-def registry(paths: tuple[str, ...] = (), strict: bool = False) -> plugins.Registry:
-    """Load plug-ins (once per distinct ``paths``/``strict``) and store their configs for Hydra."""
+def registry(
+    paths: tuple[str, ...] = (), strict: bool = False, announce: bool = True
+) -> plugins.Registry:
+    """Load plug-ins (once per distinct ``paths``/``strict``) and store their configs for Hydra.
+
+    ``announce``: log each plug-in that failed as a warning when they are loaded (a sweep job
+    does not: the command has said it once already).
+    """
     global _registry, _registry_key
     key = (tuple(paths), strict, tuple(id(p) for p, _ in plugins._extra))
     if _registry is None or key != _registry_key:
         from hydra.core.config_store import ConfigStore
 
         _registry = plugins.load(paths, strict)
+        for line in _registry.failures if announce else ():
+            log.warning(line)
         _registry_key = key
         cs = ConfigStore.instance()
         cs.store(name=SCHEMA_NAME, node=RunConfig)
@@ -170,9 +181,61 @@ def execute(
 
     The recording is cached in ``cfg.datasets_dir`` when set, else in ``datasets_dir`` (a sweep
     passes its own folder, so its jobs share nothing but the sweep folder), else ``runs/datasets``.
-    ``progress`` draws a progress line on a terminal.
+    ``progress`` draws a progress line on a terminal. Each phase is logged with its duration.
+
+    Raises:
+        RunInterrupted: on Ctrl-C, once what the run wrote is removed; its message says where
+            the run was and what is left.
     """
     run_dir = Path(run_dir)
+    existing = {e.name for e in run_dir.iterdir()} if run_dir.is_dir() else set()
+    where = _Where()
+    try:
+        return _execute(cfg, reg, run_dir, datasets_dir, progress, where)
+    except KeyboardInterrupt:
+        interrupt.ignore_further()  # the clean-up below must not be cut short in turn
+        removed = interrupt.discard_unfinished(run_dir, existing)
+        raise interrupt.RunInterrupted(where.describe(run_dir, removed)) from None
+
+
+@dataclass
+class _Where:
+    """How far a run got: what an interrupted run's line tells."""
+
+    run: Run | None = None
+    stage: str = ""  # set outside the run's own phases
+    recording: Path | None = None
+    episodes: int = 0
+
+    def describe(self, run_dir: Path, removed: bool) -> str:
+        run = self.run
+        if self.stage or run is None:
+            stage = self.stage or "setting up"
+        elif run.phase == "recall" and run.driver != "mirror":
+            stage = f"the recall phase (driven by {run.driver})"
+        else:
+            stage = f"the {run.phase} phase"
+        gone = (
+            f"removed the unfinished run folder {run_dir}"
+            if removed
+            else f"removed what it wrote into {run_dir}"
+        )
+        line = f"interrupted during {stage}: no result; {gone}"
+        path = self.recording
+        if path is None:
+            return line
+        if path.is_file():
+            return f"{line}; the recorded demonstration stays in {path.parent}"
+        kept = sum(datasets.episode_path(path, ep).is_file() for ep in range(self.episodes))
+        if kept:
+            return (
+                f"{line}; {kept} of {self.episodes} demonstration episodes recorded so far stay "
+                f"in {path.parent} for the next run"
+            )
+        return line
+
+
+def _execute(cfg, reg, run_dir: Path, datasets_dir, progress: bool, where: _Where) -> RunResult:
     done = run_dir / "metrics.json"
     if done.is_file():
         try:
@@ -183,6 +246,7 @@ def execute(
             pass  # an unreadable metrics file is no result: run again
     t0 = time.perf_counter()
     run = build_run(cfg, reg, progress)
+    where.run = run
     world, w, seed = run.world, run.world.config, run.seed
     inverse_node = _inverse_model(cfg, world)
     try:
@@ -190,6 +254,7 @@ def execute(
         h = world_hash(cfg.world)
         folder = Path(cfg.datasets_dir or datasets_dir or DEFAULT_DATASETS)
         path = datasets.cache_path(folder, world.name, h, int(w.record_seed))
+        where.recording, where.episodes = path, int(w.learn.episodes)
         expect = {"world": world.name, "config_hash": h, "record_seed": int(w.record_seed)}
         live = w.learn.episodes * w.learn.steps
         baselines = len(world.baselines())
@@ -200,6 +265,7 @@ def execute(
             path, expect, run.record_episode, int(w.learn.episodes)
         )
         fresh = recorded > 0
+        _log_record(run, path, recorded)
         if run.progress is not None and recorded < w.learn.episodes:
             run.progress.advance(live - recorded * w.learn.steps, "recording cached")
         shared = ctl.SharedResults(folder / "controls", shared_key(cfg, run))
@@ -208,6 +274,7 @@ def execute(
         finally:
             if run.progress is not None:
                 run.progress.close()
+        _log_phases(run, metrics, controls)
         metrics.update(
             world=world.name,
             seed=seed,
@@ -222,13 +289,54 @@ def execute(
             dataset_recorded=fresh,
             **{k: round(v, 4) for k, v in run.timings.items()},
         )
+        where.stage = "writing the run folder"
+        t1 = time.perf_counter()
         _write_outputs(run_dir, run, world, metrics, bool(cfg.figures), bool(cfg.control_traces))
+        log.info("outputs: written in %.3f s", time.perf_counter() - t1)
         metrics["duration_s"] = round(time.perf_counter() - t0, 3)
         metrics["complete"] = True
         atomic.write_json(done, metrics)  # last: its presence means the run is complete
+        where.stage = "its last line"
         return RunResult(metrics, run_dir)
     finally:
         world.close()
+
+
+def _log_record(run: Run, path: Path, recorded: int) -> None:
+    n = run.lengths
+    what = f"record: {_count(n.learn_episodes, 'episode')} x {n.learn_steps} steps"
+    if recorded:
+        took = run.timings.get("record_s", 0.0)
+        by = "" if recorded == n.learn_episodes else f" ({recorded} of them here)"
+        log.info("%s recorded%s in %.3f s, into %s", what, by, took, path)
+    else:
+        log.info("%s, recorded before: %s", what, path)
+
+
+def _count(n: int, thing: str) -> str:
+    return f"{n} {thing}" if n == 1 else f"{n} {thing}s"
+
+
+def _log_phases(run: Run, metrics: dict, controls: list[str]) -> None:
+    t, n = run.timings, run.lengths
+    log.info(
+        "learn: %d in-context steps of %d in %.3f s: %d nodes, %d edges",
+        metrics["learn_steps"],
+        metrics["record_steps"],
+        t.get("learn_s", 0.0),
+        metrics["nodes"],
+        metrics["edges"],
+    )
+    log.info(
+        "recall: %s x %d steps in %.3f s, no node won %.1f%% of the steps",
+        _count(n.recall_episodes, "episode"),
+        n.recall_steps,
+        t.get("recall_s", 0.0),
+        100 * metrics["recall_no_node_fraction"],
+    )
+    log.info("controls: %s in %.3f s", ", ".join(controls) or "none", t.get("controls_s", 0.0))
+    names = ", ".join(run.world.baselines()) or "none"
+    log.info("baselines: %s in %.3f s", names, t.get("baselines_s", 0.0))
 
 
 def _maybe_float(value: Any) -> float | None:
@@ -323,7 +431,7 @@ def run(overrides: list[str], run_dir: Path | None = None) -> RunResult:
 
     Raises :class:`~mirrorsim.errors.MirrorsimError` (one sentence) on bad input.
     """
-    from mirrorsim.cli import check_overrides, name_inverse_model
+    from mirrorsim.cli import check_overrides, name_inverse_model, summary_line
 
     reg = registry(*plugin_options(overrides))
     overrides = name_inverse_model(list(overrides), reg)
@@ -338,4 +446,12 @@ def run(overrides: list[str], run_dir: Path | None = None) -> RunResult:
     atomic.write_bytes(
         run_dir / ".hydra" / "overrides.yaml", OmegaConf.to_yaml(list(overrides)).encode()
     )
-    return execute(cfg, reg, run_dir)
+    # the run folder's mirrorsim.log, as a Hydra job's: the warnings, the phases, the summary
+    with logs.run_log(run_dir / "mirrorsim.log"):
+        for line in reg.failures:
+            log.warning(line, extra=logs.FILE_ONLY)  # said on loading already
+        result = execute(cfg, reg, run_dir)
+        if not result.reused:
+            world_cls = reg.get("world", result.metrics["world"]).factory
+            log.info("%s: %s", result.run_dir, summary_line(result.metrics, world_cls))
+    return result

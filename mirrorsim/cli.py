@@ -8,15 +8,18 @@ bad world, value or plug-in ends in one line on stderr and exit status 2, not a 
 
 from __future__ import annotations
 
+import logging
 import sys
 from itertools import islice
 from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
-from mirrorsim import app, controls, plugins
+from mirrorsim import app, controls, interrupt, logs, plugins
 from mirrorsim.errors import ConfigError, MirrorsimError
 from mirrorsim.progress import on_terminal
+
+log = logging.getLogger(__name__)
 
 #: Hydra flags after which nothing is run, so nothing needs checking.
 _INFO_FLAGS = {"--help", "-h", "--hydra-help", "--info", "-i", "--cfg", "-c", "--shell-completion"}
@@ -254,27 +257,42 @@ def check_config(cfg: DictConfig, reg: plugins.Registry) -> None:
 
 
 def _task(cfg: DictConfig) -> dict:
-    """One Hydra job. Module-level, so launchers that pickle it (joblib, submitit) can."""
+    """One Hydra job. Module-level, so launchers that pickle it (joblib, submitit) can.
+
+    Hydra has pointed logging at the job's ``mirrorsim.log`` and the console
+    (``conf/hydra/job_logging/mirrorsim.yaml``): what the job says goes to both, once.
+    """
     from hydra.core.hydra_config import HydraConfig
     from hydra.types import RunMode
 
+    hc = HydraConfig.get()
+    sweep = hc.mode == RunMode.MULTIRUN
+    run_dir = Path(hc.runtime.output_dir)
     try:
-        reg = app.registry(tuple(cfg.plugins.paths), bool(cfg.plugins.strict))
-        hc = HydraConfig.get()
-        sweep = hc.mode == RunMode.MULTIRUN
+        # the command has said which plug-ins failed: the job's log records it, quietly
+        reg = app.registry(tuple(cfg.plugins.paths), bool(cfg.plugins.strict), announce=False)
+        if not (run_dir / "metrics.json").is_file():  # a finished job's log stays as it was
+            for line in reg.failures:
+                log.warning(line, extra=logs.FILE_ONLY)
         datasets = Path(hc.sweep.dir) / "datasets" if sweep else None
-        result = app.execute(
-            cfg, reg, Path(hc.runtime.output_dir), datasets, progress=not sweep and on_terminal()
-        )
+        result = app.execute(cfg, reg, run_dir, datasets, progress=not sweep and on_terminal())
     except MirrorsimError as exc:
-        print(f"mirrorsim: error: {exc}", file=sys.stderr)
+        log.error(str(exc))
         raise SystemExit(2) from None
+    except interrupt.RunInterrupted:
+        raise
+    except KeyboardInterrupt:  # before the run began: Hydra's record of it is all there is
+        if not sweep:
+            interrupt.discard_unfinished(run_dir, ())
+        raise
     m = result.metrics
     # on a terminal a sweep shows its progress bar instead; a job a resumed sweep had already
     # finished is counted when the sweep starts, not printed again
-    if not (sweep and on_terminal()) and not (sweep and result.reused):
+    shown = not (sweep and on_terminal()) and not (sweep and result.reused)
+    if shown or not result.reused:
         world_cls = reg.get("world", m["world"]).factory
-        print(f"mirrorsim: {result.run_dir}: {summary_line(m, world_cls)}")
+        line = f"{result.run_dir}: {summary_line(m, world_cls)}"
+        log.info(line, extra=logs.SHOWN if shown else logs.FILE_ONLY)
     return m
 
 
@@ -334,7 +352,8 @@ def main(argv: list[str] | None = None) -> int:
     if len(modes) > 1:
         return _fail(f"{' and '.join(modes)} cannot be combined: give one of them")
     try:
-        reg = app.registry(*app.plugin_options(overrides))
+        with logs.console():  # the plug-ins that failed, once, before Hydra takes over
+            reg = app.registry(*app.plugin_options(overrides))
         named = name_inverse_model(overrides, reg)
         if named != overrides:
             i = argv.index(overrides[0])
@@ -344,8 +363,18 @@ def main(argv: list[str] | None = None) -> int:
             check_overrides(overrides, reg, multirun="--multirun" in modes)
     except MirrorsimError as exc:
         return _fail(str(exc))
+    except KeyboardInterrupt:
+        interrupt.say("interrupted before the run started: nothing was written")
+        return interrupt.EXIT_STATUS
     sys.argv = [sys.argv[0] if sys.argv else "mirrorsim", *argv]
-    _hydra_main()()
+    if "--multirun" in modes:
+        interrupt.shield_workers()
+    try:
+        _hydra_main()()
+    except KeyboardInterrupt as exc:
+        interrupt.ignore_further()
+        interrupt.say(interrupt.message(exc))
+        return interrupt.EXIT_STATUS
     return 0
 
 
@@ -353,7 +382,7 @@ def plugins_main(argv: list[str] | None = None) -> int:
     """Entry point of ``mirrorsim-plugins``: what is loaded, from where, and what it provides."""
     argv = list(sys.argv[1:] if argv is None else argv)
     try:
-        reg = app.registry(*app.plugin_options(argv))
+        reg = app.registry(*app.plugin_options(argv), announce=False)  # FAILED lines below
     except MirrorsimError as exc:
         return _fail(str(exc))
     provided: dict[str, list[str]] = {}

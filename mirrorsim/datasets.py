@@ -15,7 +15,7 @@ from __future__ import annotations
 import fcntl
 import hashlib
 import json
-import sys
+import logging
 import zipfile
 from collections.abc import Callable, Mapping
 from contextlib import contextmanager
@@ -27,6 +27,8 @@ import numpy as np
 
 from mirrorsim import atomic
 from mirrorsim.errors import DatasetError
+
+log = logging.getLogger(__name__)
 
 FORMAT = "mirrorsim-recording"
 VERSION = 1
@@ -196,7 +198,7 @@ def load_or_record_episodes(
             try:
                 return _remember(path, load(path, expect)), 0
             except DatasetError as exc:
-                print(f"mirrorsim: {exc}; recording it again", file=sys.stderr)
+                log.warning("%s; recording it again", exc)
                 path.unlink()
     recorded = 0
     waiting = []

@@ -8,17 +8,15 @@ Plug-ins come from three places, all loaded the same way:
 3. objects registered from code with :func:`register` (tests, notebooks).
 
 A plug-in that fails to import, declares a hook with a wrong signature or a misspelt hook name is
-reported by name in one line and skipped; with ``strict=True`` that is fatal
-(a :class:`PluginError`).
+skipped and named in one line of :attr:`Registry.failures` (which :func:`mirrorsim.app.registry`
+logs as a warning, once); with ``strict=True`` that is fatal (a :class:`PluginError`).
 """
 
 from __future__ import annotations
 
 import importlib
 import importlib.metadata
-import logging
 import os
-import sys
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field, is_dataclass
 from pathlib import Path
@@ -29,8 +27,6 @@ import pluggy
 from mirrorsim import hookspecs, user_plugins
 from mirrorsim.config import ComponentConfig, WorldConfig
 from mirrorsim.errors import ConfigError, MirrorsimError, PluginError
-
-log = logging.getLogger(__name__)
 
 #: Component kind -> (registration hook, config group). The group is also the kind's name.
 KINDS: dict[str, str] = {
@@ -294,9 +290,14 @@ def unregister(plugin: Any) -> None:
 
 
 def plugin_paths(paths: Iterable[str] = ()) -> list[Path]:
-    """``paths`` plus the folders in ``MIRRORSIM_PLUGIN_PATH``."""
+    """``paths`` plus the folders in ``MIRRORSIM_PLUGIN_PATH``, each folder once (a folder
+    loaded here is exported there for the sweep's workers, which are given it both ways)."""
     env = [p for p in os.environ.get(PATH_ENV, "").split(os.pathsep) if p]
-    return [Path(p).expanduser() for p in [*paths, *env]]
+    folders: dict[Path, Path] = {}
+    for p in [*paths, *env]:
+        folder = Path(p).expanduser()
+        folders.setdefault(folder.resolve(), folder)
+    return list(folders.values())
 
 
 def load(paths: Iterable[str] = (), strict: bool = False) -> Registry:
@@ -317,7 +318,6 @@ def load(paths: Iterable[str] = (), strict: bool = False) -> Registry:
         _add(pm, plugin, name, "register()", info, failures)
     if failures and strict:
         raise PluginError(failures[0])
-    for line in failures:
-        log.warning(line)
-        print(f"mirrorsim: warning: {line}", file=sys.stderr)
+    # each failure is said once by whoever loads for the user (mirrorsim.app.registry), not
+    # here: a sweep loads the plug-ins again in every worker
     return Registry(pm, info, failures)

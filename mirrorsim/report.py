@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 from hydra.experimental.callback import Callback
 
-from mirrorsim import atomic
+from mirrorsim import atomic, interrupt
 from mirrorsim.controls import PER_RUN
 from mirrorsim.errors import MirrorsimError
 from mirrorsim.progress import SweepProgress, sweep_jobs
@@ -228,7 +228,8 @@ def _world_figures(world: str) -> dict[str, SweepFigure]:
     try:
         from mirrorsim.app import registry
 
-        return dict(registry().get("world", world).factory.sweep_figures)
+        # the command has said which plug-ins failed already
+        return dict(registry(announce=False).get("world", world).factory.sweep_figures)
     except (MirrorsimError, AttributeError):
         return {}
 
@@ -303,8 +304,10 @@ class ReportCallback(Callback):
             resumed = f": {done} of {jobs} already done{left}"
         print(f"mirrorsim: sweep of {jobs} into {sweep_dir}{resumed}", file=sys.stderr)
         self.progress = SweepProgress(sweep_dir, total)
+        interrupt.sweep_started(sweep_dir, total, on_stop=self.progress.close)
 
     def on_multirun_end(self, config: Any, **kwargs: Any) -> None:
+        interrupt.sweep_ended()
         if self.progress is not None:
             self.progress.close()
             self.progress = None

@@ -1,0 +1,142 @@
+"""Ctrl-C: one line and exit status 130, never a traceback, and nothing half-written kept.
+
+A terminal's Ctrl-C sends SIGINT to every process of the foreground process group: the command
+and, in a sweep on the joblib launcher, every loky worker. Were the workers to take it, each
+would raise :class:`KeyboardInterrupt` wherever it is (in a job, waiting for one, starting up)
+and some of those print a traceback of their own. So the workers are started with SIGINT blocked
+(:func:`shield_workers`; a blocked signal stays blocked across ``exec``) and only the command
+takes it: joblib's ``Parallel`` then aborts, killing the workers, and :func:`message` says how
+many jobs are done. A job a worker had not finished leaves no ``metrics.json``; the same command
+runs it again.
+
+A single run interrupted discards its unfinished run folder (:func:`discard_unfinished`) and
+says what is left: the recorded demonstration episodes, which the next run reuses.
+"""
+
+from __future__ import annotations
+
+import shutil
+import signal
+import sys
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from pathlib import Path
+
+#: The exit status of a command ended by Ctrl-C, as a shell reports it (128 + SIGINT).
+EXIT_STATUS = 128 + signal.SIGINT
+
+
+class RunInterrupted(KeyboardInterrupt):
+    """Ctrl-C during a run; ``message`` says where, and what is left."""
+
+    def __init__(self, message: str) -> None:
+        super().__init__(message)
+        self.message = message
+
+
+@dataclass
+class _Sweep:
+    folder: Path
+    total: int | None
+    on_stop: Callable[[], None] | None
+
+
+_sweep: _Sweep | None = None
+
+
+def sweep_started(
+    folder: Path, total: int | None, on_stop: Callable[[], None] | None = None
+) -> None:
+    """Remember the running sweep (its folder, its number of jobs) for :func:`message`;
+    ``on_stop`` (e.g. closing its progress bar) is called before the line is printed."""
+    global _sweep
+    _sweep = _Sweep(Path(folder), total, on_stop)
+
+
+def sweep_ended() -> None:
+    global _sweep
+    _sweep = None
+
+
+def message(exc: BaseException) -> str:
+    """The one line that ends an interrupted command."""
+    if _sweep is not None:
+        if _sweep.on_stop is not None:
+            try:
+                _sweep.on_stop()
+            except Exception:  # a progress bar that cannot close must not hide the line
+                pass
+        from mirrorsim.report import collect
+
+        done = len(collect(_sweep.folder)) if _sweep.folder.is_dir() else 0
+        total = "?" if _sweep.total is None else _sweep.total
+        return f"interrupted: {done} of {total} jobs done; run the same command to finish"
+    if isinstance(exc, RunInterrupted):
+        return exc.message
+    return "interrupted before the run started: nothing was written"
+
+
+def ignore_further() -> None:
+    """A second Ctrl-C while the first is being handled changes nothing."""
+    try:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:  # not the main thread
+        pass
+
+
+def shield_workers() -> bool:
+    """Start joblib's (loky's) worker processes with SIGINT blocked, so only the command takes
+    a Ctrl-C; True when loky is there to shield.
+
+    loky starts each worker with ``fork_exec``; the signal mask is blocked around that call only
+    (in whichever thread spawns), so the command itself still takes SIGINT.
+    """
+    try:
+        from joblib.externals.loky.backend import fork_exec as module
+    except ImportError:
+        return False
+    if getattr(module.fork_exec, "_mirrorsim_shielded", False):
+        return True
+    spawn = module.fork_exec
+
+    def fork_exec(*args, **kwargs):
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        try:
+            return spawn(*args, **kwargs)
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+    fork_exec._mirrorsim_shielded = True  # type: ignore[attr-defined]
+    module.fork_exec = fork_exec
+    return True
+
+
+#: What Hydra writes into a run folder before the run starts (its config record and the log).
+HYDRA_FILES = (".hydra", "mirrorsim.log")
+
+
+def discard_unfinished(run_dir: Path, existing: Iterable[str]) -> bool:
+    """Remove what an unfinished run wrote into ``run_dir``: every entry not in ``existing``
+    (the folder's entries before the run began) and Hydra's record of the run; then the folder
+    itself if that empties it. True when the folder is gone."""
+    run_dir = Path(run_dir)
+    if not run_dir.is_dir():
+        return True
+    keep = set(existing) - set(HYDRA_FILES)
+    for entry in run_dir.iterdir():
+        if entry.name in keep:
+            continue
+        if entry.is_dir() and not entry.is_symlink():
+            shutil.rmtree(entry, ignore_errors=True)
+        else:
+            entry.unlink(missing_ok=True)
+    try:
+        run_dir.rmdir()
+    except OSError:  # something the run did not write is still there: leave it
+        return False
+    return True
+
+
+def say(line: str) -> None:
+    """Print the interrupted command's line (stderr, like every other problem)."""
+    print(f"mirrorsim: {line}", file=sys.stderr, flush=True)
