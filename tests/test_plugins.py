@@ -47,8 +47,8 @@ def test_each_broken_plugin_is_named_and_the_rest_still_load(tmp_path, plugin_di
         assert f"plug-in {stem!r}" in failed
     assert "register_world" in failed  # the misspelt hook is named
     assert all("\n" not in line for line in reg.failures)
-    err = capsys.readouterr().err
-    assert err.count("mirrorsim: warning:") == len(BROKEN)
+    # loading says nothing itself: the command says each failure once (tests/test_output.py)
+    assert capsys.readouterr().err == ""
 
 
 def test_strict_makes_a_broken_plugin_fatal(plugin_dir):

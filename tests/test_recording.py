@@ -104,15 +104,16 @@ def _fields(ep):
     return {"stimuli": e.stimuli, "in_context": e.in_context, "episode": e.episode}
 
 
-def test_a_corrupt_whole_recording_is_recorded_again_with_a_notice(tmp_path, capsys):
+def test_a_corrupt_whole_recording_is_recorded_again_with_a_notice(tmp_path, caplog):
     path = tmp_path / "rec.npz"
     path.write_bytes(b"junk")
     rec, recorded = datasets.load_or_record_episodes(path, {"world": "w"}, _episode, 2)
-    assert recorded == 2 and "recording it again" in capsys.readouterr().err
+    # a warning (the console shows it, and the run's mirrorsim.log keeps it)
+    assert recorded == 2 and "recording it again" in caplog.text
     _same(rec, datasets.load(path, {"world": "w"}))
 
 
-def test_a_recording_replaced_after_it_was_read_is_read_and_verified_again(tmp_path, capsys):
+def test_a_recording_replaced_after_it_was_read_is_read_and_verified_again(tmp_path, caplog):
     path = tmp_path / "rec.npz"
     first, _ = datasets.load_or_record_episodes(path, {"world": "w"}, _episode, 2)
     again, recorded = datasets.load_or_record_episodes(path, {"world": "w"}, _episode, 2)
@@ -122,7 +123,7 @@ def test_a_recording_replaced_after_it_was_read_is_read_and_verified_again(tmp_p
         again.stimuli[0, 0] = 1.0  # shared by the jobs of a process: read-only
     path.write_bytes(b"junk")  # replaced by something else
     _, recorded = datasets.load_or_record_episodes(path, {"world": "w"}, _episode, 2)
-    assert recorded == 2 and "recording it again" in capsys.readouterr().err
+    assert recorded == 2 and "recording it again" in caplog.text
     # what another world expects is not answered from the one remembered
     rec, recorded = datasets.load_or_record_episodes(path, {"world": "other"}, _episode, 2)
     assert recorded == 2 and rec.meta["world"] == "other"

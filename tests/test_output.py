@@ -1,0 +1,81 @@
+"""What the command says: one line per problem, and each run's mirrorsim.log holds what it said."""
+
+from __future__ import annotations
+
+import re
+
+import mirrorsim
+from tests.conftest import run_command
+
+BROKEN = "raise RuntimeError('boom at import')\n"
+TIMED = re.compile(r"^\[\d{4}-\d\d-\d\d \d\d:\d\d:\d\d,\d{3}\]\[(INFO|WARNING|ERROR)\] ")
+
+
+def _circle(plugin_dir, *extra):
+    return ["+world=circle", f"plugins.paths=[{plugin_dir}]", "attention.novelty=0.9", *extra]
+
+
+def test_a_failed_plugin_is_said_once_by_a_run_and_by_a_parallel_sweep(in_tmp, plugin_dir):
+    (plugin_dir / "broken.py").write_text(BROKEN)
+    one = run_command(*_circle(plugin_dir, "figures=false"), cwd=in_tmp)
+    assert one.returncode == 0, one.stderr
+    said = one.stdout + one.stderr
+    assert said.count("'broken'") == 1, said
+    assert "mirrorsim: warning: plug-in 'broken' from path " in one.stderr
+    (log,) = (in_tmp / "runs" / "circle").glob("*/mirrorsim.log")
+    assert log.read_text().count("[WARNING] plug-in 'broken'") == 1
+
+    # a sweep on loky workers: each worker loads the plug-ins again, and says nothing of it
+    sweep = run_command(
+        "-m",
+        *_circle(plugin_dir, "figures=false", "seed=0,1", "controls=[]"),
+        "hydra/launcher=joblib",
+        "hydra.launcher.n_jobs=2",
+        cwd=in_tmp,
+    )
+    assert sweep.returncode == 0, sweep.stderr
+    said = sweep.stdout + sweep.stderr
+    assert said.count("'broken'") == 1, said
+    # the jobs' lines never run into each other, though two processes print them at once
+    assert all(line.startswith("mirrorsim") for line in said.splitlines() if line), said
+    logs = sorted((in_tmp / "runs" / "sweeps").glob("*/*/mirrorsim.log"))
+    assert len(logs) == 2
+    for job_log in logs:  # each job's log has the warning, once
+        assert job_log.read_text().count("[WARNING] plug-in 'broken'") == 1
+
+
+def test_mirrorsim_log_holds_the_phases_with_their_times_and_the_summary(in_tmp, plugin_dir):
+    proc = run_command(*_circle(plugin_dir, "figures=false"), cwd=in_tmp)
+    assert proc.returncode == 0, proc.stderr
+    (log,) = (in_tmp / "runs" / "circle").glob("*/mirrorsim.log")
+    lines = log.read_text().splitlines()
+    assert lines and all(TIMED.match(line) for line in lines), lines
+    said = [TIMED.sub("", line) for line in lines]
+    phases = [line.split(":", 1)[0] for line in said[:-1]]
+    assert phases == ["record", "learn", "recall", "controls", "baselines", "outputs"]
+    assert re.search(r"^record: 2 episodes x 400 steps recorded in \d+\.\d{3} s", said[0])
+    assert re.search(r"^learn: 800 in-context steps of 800 in \d+\.\d{3} s: \d+ nodes", said[1])
+    assert re.search(r"^controls: shuffled, nearest, snapshot, centre in \d+\.\d{3} s", said[3])
+    # the last line is the summary the console showed
+    (summary,) = [line for line in proc.stdout.splitlines() if line.startswith("mirrorsim: /")]
+    assert said[-1] == summary.removeprefix("mirrorsim: ")
+
+    again = run_command(*_circle(plugin_dir, "figures=false"), cwd=in_tmp)
+    assert again.returncode == 0, again.stderr
+    newest = max((in_tmp / "runs" / "circle").glob("*/mirrorsim.log"), key=lambda p: p.parent)
+    assert ", recorded before: runs/datasets/circle-" in newest.read_text()
+
+
+def test_a_run_from_python_keeps_the_same_log(circle, in_tmp):
+    result = mirrorsim.run(["+world=circle", "attention.novelty=0.9", "figures=false"])
+    lines = (result.run_dir / "mirrorsim.log").read_text().splitlines()
+    said = [TIMED.sub("", line) for line in lines]
+    assert [line.split(":", 1)[0] for line in said[:6]] == [
+        "record",
+        "learn",
+        "recall",
+        "controls",
+        "baselines",
+        "outputs",
+    ]
+    assert said[-1].startswith(f"{result.run_dir}: world=circle, seed=0, novelty=0.9, nodes=")
