@@ -20,9 +20,11 @@ class CircleConfig(WorldConfig):
     recall: PhaseLengths = field(default_factory=lambda: PhaseLengths(episodes=1, steps=400))
     radius: float = 1.0
     period: int = 200  # steps per lap
+    start: int = 20  # steps of each episode before the demonstrator starts to draw
 
     def __post_init__(self):
         require(self.radius > 0, "radius", f"must be positive, got {self.radius}")
+        require(self.start >= 0, "start", f"must be non-negative, got {self.start}")
 
 
 class CircleWorld(World):
@@ -42,11 +44,15 @@ class CircleWorld(World):
 
     def observe(self):
         seen = self.demo + 0.01 * self.rng.standard_normal(2)
-        return Observation(stimulus=seen, state={"position": self.learner.copy()})
+        # the social context: the learner learns only from the steps in which it is True,
+        # here those in which the demonstrator draws (it stands still at first)
+        drawing = self.t >= self.config.start
+        return Observation(seen, in_context=drawing, state={"position": self.learner.copy()})
 
     def demonstrator(self, phase):
-        def lap(observation, rng):
-            angle = 2 * np.pi * (self.t + 1) / self.config.period
+        def lap(observation, rng):  # every step, after observe(): this step's command
+            drawn = max(self.t + 1 - self.config.start, 0)
+            angle = 2 * np.pi * drawn / self.config.period
             return self.config.radius * np.array([np.cos(angle), np.sin(angle)])
 
         return lap

@@ -53,7 +53,7 @@ def _check_observation(world: World, obs: Any, where: str) -> None:
 
 
 def rollout(
-    world: World,
+    world: World | type[World],
     phase: str,
     steps: int,
     seed: int = 0,
@@ -61,6 +61,7 @@ def rollout(
     episode: int = 0,
     trace: bool = True,
     check: bool = False,
+    config: Any = None,
 ) -> dict[str, np.ndarray]:
     """Step one live episode of ``world`` in the scheduler's order, without a learner.
 
@@ -69,10 +70,35 @@ def rollout(
     ``before_step``, ``step``, ``after_step``; then ``trace()`` if ``trace``. Generators: the world
     gets ``seed``, the demonstrator ``seed + 1``, the controller ``seed + 2``.
 
+    Args:
+        world: a world, or a :class:`~mirrorsim.world.World` subclass: it is then built from
+            ``config`` (an instance of its config dataclass; left out: the defaults of the
+            dataclass it is registered with), and closed again at the end.
+        config: a world class's config; only with a class.
+
     Returns:
         The stacked ``trace()`` values (if traced), plus ``stimulus`` (T, stimulus_dim) and
         ``in_context`` (T,), what the learner perceived at each step.
+
+    Raises:
+        TypeError: ``world`` is neither a world nor a world class (one line saying what is).
     """
+    if isinstance(world, type):
+        built = _build_world(world, config)
+        try:
+            return rollout(built, phase, steps, seed, controller, episode, trace, check)
+        finally:
+            built.close()
+    if not isinstance(world, World):
+        raise TypeError(
+            f"rollout takes a mirrorsim.world.World or a World subclass, not "
+            f"{type(world).__name__}: e.g. rollout(MyWorld, 'record', 100, config=MyConfig())"
+        )
+    if config is not None:
+        raise TypeError(
+            f"rollout was given a built {type(world).__name__} and a config: pass the config "
+            f"with the class, rollout({type(world).__name__}, ..., config=...), or the world alone"
+        )
     world.initialize_episode(phase, episode, _rng(seed))
     demo = world.demonstrator(phase)
     learner = controller or world.innate_behaviour(phase)
@@ -99,6 +125,31 @@ def rollout(
     out["stimulus"] = stimuli
     out["in_context"] = context
     return out
+
+
+def _build_world(cls: type, config: Any) -> World:
+    """``cls(config)``; without ``config``, the defaults of the config it is registered with."""
+    if not issubclass(cls, World):
+        raise TypeError(
+            f"rollout takes a mirrorsim.world.World or a World subclass, not the class "
+            f"{cls.__name__}"
+        )
+    if config is None:
+        from mirrorsim.app import registry
+        from mirrorsim.errors import MirrorsimError
+
+        try:
+            registered = registry(announce=False).get("world", cls.name)
+        except MirrorsimError:
+            registered = None
+        if registered is None or registered.factory is not cls:
+            raise TypeError(
+                f"rollout({cls.__name__}, ...) needs its config: {cls.__name__} is not a "
+                f"registered world, so pass one, e.g. rollout({cls.__name__}, 'record', 100, "
+                f"config=MyConfig())"
+            )
+        config = registered.config(name=cls.name)
+    return cls(config)
 
 
 def check_world(world: World, steps: int = 50, seed: int = 0) -> None:

@@ -54,7 +54,7 @@ def test_mirrorsim_log_holds_the_phases_with_their_times_and_the_summary(in_tmp,
     phases = [line.split(":", 1)[0] for line in said[:-1]]
     assert phases == ["record", "learn", "recall", "controls", "baselines", "outputs"]
     assert re.search(r"^record: 2 episodes x 400 steps recorded in \d+\.\d{3} s", said[0])
-    assert re.search(r"^learn: 800 in-context steps of 800 in \d+\.\d{3} s: \d+ nodes", said[1])
+    assert re.search(r"^learn: 760 in-context steps of 800 in \d+\.\d{3} s: \d+ nodes", said[1])
     assert re.search(r"^controls: shuffled, nearest, snapshot, centre in \d+\.\d{3} s", said[3])
     # the last line is the summary the console showed
     (summary,) = [line for line in proc.stdout.splitlines() if line.startswith("mirrorsim: /")]

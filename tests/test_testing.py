@@ -101,3 +101,50 @@ def test_a_misspelt_hook_fails():
     module.register_world = register_world
     with pytest.raises(ContractError, match="register_world"):
         check_plugin(module)
+
+
+def test_rollout_takes_a_world_class_with_its_config(circle):
+    from mirrorsim.testing import rollout
+
+    built = circle.CircleWorld(circle.CircleConfig(name="circle", radius=2.0))
+    by_instance = rollout(built, "record", steps=60, seed=3)
+    by_class = rollout(circle.CircleWorld, "record", 60, seed=3, config=built.config)
+    for key in ("stimulus", "in_context", "demo", "learner"):
+        assert np.array_equal(by_class[key], by_instance[key]), key
+    assert np.abs(by_class["demo"]).max() == pytest.approx(2.0)  # that config, not the default
+    # the README's example marks its first `start` steps out of social context
+    start = built.config.start
+    assert not by_class["in_context"][:start].any() and by_class["in_context"][start:].all()
+    # a registered world's class alone: the defaults of the config it is registered with
+    by_default = rollout(circle.CircleWorld, "record", 60, seed=3)
+    assert np.abs(by_default["demo"]).max() == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize(
+    ("make", "expected"),
+    [
+        (
+            lambda c: (c.CircleWorld(c.CircleConfig(name="circle")), c.CircleConfig()),
+            "and a config",
+        ),
+        (lambda c: (c.CircleConfig, None), "not the class CircleConfig"),
+        (lambda c: ("circle", None), "not str"),
+        (
+            lambda c: (type("Unregistered", (c.CircleWorld,), {"name": "nowhere"}), None),
+            "needs its config",
+        ),
+    ],
+)
+def test_rollout_refuses_what_it_cannot_step_in_one_line(circle, make, expected):
+    from mirrorsim.testing import rollout
+
+    world, config = make(circle)
+    with pytest.raises(TypeError, match=expected) as err:
+        rollout(world, "record", 10, config=config)
+    assert "\n" not in str(err.value)
+
+
+def test_the_docs_example_plugin_is_the_readmes(circle):
+    from tests.conftest import ROOT, readme_plugin_source
+
+    assert (ROOT / "docs" / "example_plugin.py").read_text() == readme_plugin_source()
