@@ -193,9 +193,12 @@ def execute(
     try:
         return _execute(cfg, reg, run_dir, datasets_dir, progress, where)
     except KeyboardInterrupt:
-        interrupt.ignore_further()  # the clean-up below must not be cut short in turn
-        removed = interrupt.discard_unfinished(run_dir, existing)
-        raise interrupt.RunInterrupted(where.describe(run_dir, removed)) from None
+        with interrupt.held():  # the clean-up must not be cut short in turn
+            if where.run is not None and where.run.progress is not None:
+                where.run.progress.close()  # the line goes below a cleared progress bar
+            removed = interrupt.discard_unfinished(run_dir, existing)
+            message = where.describe(run_dir, removed)
+        raise interrupt.RunInterrupted(message) from None
 
 
 @dataclass

@@ -283,8 +283,9 @@ def _task(cfg: DictConfig) -> dict:
         raise
     except KeyboardInterrupt:  # before the run began: Hydra's record of it is all there is
         if not sweep:
-            interrupt.discard_unfinished(run_dir, ())
+            interrupt.discard_unfinished(run_dir, None)
         raise
+    interrupt.run_finished(result.run_dir)
     m = result.metrics
     # on a terminal a sweep shows its progress bar instead; a job a resumed sweep had already
     # finished is counted when the sweep starts, not printed again
@@ -363,7 +364,7 @@ def main(argv: list[str] | None = None) -> int:
             check_overrides(overrides, reg, multirun="--multirun" in modes)
     except MirrorsimError as exc:
         return _fail(str(exc))
-    except KeyboardInterrupt:
+    except KeyboardInterrupt:  # while the plug-ins load or the config is checked
         interrupt.say("interrupted before the run started: nothing was written")
         return interrupt.EXIT_STATUS
     sys.argv = [sys.argv[0] if sys.argv else "mirrorsim", *argv]

@@ -18,7 +18,8 @@ from __future__ import annotations
 import shutil
 import signal
 import sys
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -42,6 +43,7 @@ class _Sweep:
 
 
 _sweep: _Sweep | None = None
+_finished: Path | None = None  # the run folder of the command's run, once it is complete
 
 
 def sweep_started(
@@ -56,6 +58,12 @@ def sweep_started(
 def sweep_ended() -> None:
     global _sweep
     _sweep = None
+
+
+def run_finished(run_dir: Path) -> None:
+    """Remember that the command's run is complete (a Ctrl-C now loses nothing of it)."""
+    global _finished
+    _finished = Path(run_dir)
 
 
 def message(exc: BaseException) -> str:
@@ -73,15 +81,32 @@ def message(exc: BaseException) -> str:
         return f"interrupted: {done} of {total} jobs done; run the same command to finish"
     if isinstance(exc, RunInterrupted):
         return exc.message
-    return "interrupted before the run started: nothing was written"
+    if _finished is not None:
+        return f"interrupted once the run was complete: {_finished} holds it"
+    return "interrupted before the run started"
 
 
 def ignore_further() -> None:
-    """A second Ctrl-C while the first is being handled changes nothing."""
+    """A second Ctrl-C while the command ends (after the first) changes nothing."""
     try:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
     except ValueError:  # not the main thread
         pass
+
+
+@contextmanager
+def held() -> Iterator[None]:
+    """A second Ctrl-C while the block runs (the first one's clean-up) changes nothing; the
+    handler before it is back afterwards (a notebook's kernel still takes the next one)."""
+    try:
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:  # not the main thread: signals go to the main thread anyway
+        previous = None
+    try:
+        yield
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGINT, previous)
 
 
 def shield_workers() -> bool:
@@ -115,16 +140,17 @@ def shield_workers() -> bool:
 HYDRA_FILES = (".hydra", "mirrorsim.log")
 
 
-def discard_unfinished(run_dir: Path, existing: Iterable[str]) -> bool:
+def discard_unfinished(run_dir: Path, existing: Iterable[str] | None) -> bool:
     """Remove what an unfinished run wrote into ``run_dir``: every entry not in ``existing``
-    (the folder's entries before the run began) and Hydra's record of the run; then the folder
-    itself if that empties it. True when the folder is gone."""
+    (the folder's entries before the run began; None: not known, so only Hydra's record of the
+    run) and Hydra's record of the run; then the folder itself if that empties it. True when the
+    folder is gone."""
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
         return True
-    keep = set(existing) - set(HYDRA_FILES)
+    keep = None if existing is None else set(existing) - set(HYDRA_FILES)
     for entry in run_dir.iterdir():
-        if entry.name in keep:
+        if entry.name not in HYDRA_FILES if keep is None else entry.name in keep:
             continue
         if entry.is_dir() and not entry.is_symlink():
             shutil.rmtree(entry, ignore_errors=True)

@@ -307,7 +307,6 @@ class ReportCallback(Callback):
         interrupt.sweep_started(sweep_dir, total, on_stop=self.progress.close)
 
     def on_multirun_end(self, config: Any, **kwargs: Any) -> None:
-        interrupt.sweep_ended()
         if self.progress is not None:
             self.progress.close()
             self.progress = None
@@ -316,6 +315,9 @@ class ReportCallback(Callback):
             make_report(Path(config.hydra.sweep.dir))
         except MirrorsimError as exc:
             print(f"mirrorsim-report: error: {exc}", file=sys.stderr)
+        # a Ctrl-C during the report still counts the jobs (all done: the same command
+        # writes the report)
+        interrupt.sweep_ended()
 
 
 def main(argv: Iterable[str] | None = None) -> int:

@@ -113,7 +113,8 @@ def test_a_worker_of_a_sweep_starts_with_ctrl_c_blocked():
     assert signal.SIGINT not in signal.pthread_sigmask(signal.SIG_BLOCK, [])  # not the command
 
 
-def test_the_interrupted_line_counts_the_finished_jobs(tmp_path):
+def test_the_interrupted_line_counts_the_finished_jobs(tmp_path, monkeypatch):
+    monkeypatch.setattr(interrupt, "_finished", None)  # no run of this process has finished
     (tmp_path / "a").mkdir()
     (tmp_path / "a" / "metrics.json").write_text('{"complete": true, "world": "w"}')
     (tmp_path / "b").mkdir()  # a job that had not finished: no metrics.json
@@ -126,7 +127,11 @@ def test_the_interrupted_line_counts_the_finished_jobs(tmp_path):
         assert closed == [True]  # the progress bar is closed before the line
     finally:
         interrupt.sweep_ended()
-    assert "before the run started" in interrupt.message(KeyboardInterrupt())
+    assert interrupt.message(KeyboardInterrupt()) == "interrupted before the run started"
+    interrupt.run_finished(tmp_path / "a")  # (undone by monkeypatch)
+    assert interrupt.message(KeyboardInterrupt()).startswith(
+        "interrupted once the run was complete"
+    )
 
 
 def test_discarding_an_unfinished_run_keeps_what_was_there_before(tmp_path):
@@ -174,3 +179,19 @@ def test_ctrl_c_during_a_parallel_sweep_is_one_line_and_the_same_command_finishe
     assert f"{finished} of 6 jobs already done, running {6 - finished}" in again.stderr
     assert len(done()) == 6
     assert list((in_tmp / "runs" / "sweeps").glob("*/summary.csv"))
+
+
+def test_a_second_ctrl_c_during_the_clean_up_is_held_and_the_handler_comes_back():
+    before = signal.getsignal(signal.SIGINT)
+    with interrupt.held():
+        assert signal.getsignal(signal.SIGINT) == signal.SIG_IGN
+        os.kill(os.getpid(), signal.SIGINT)  # ignored: no KeyboardInterrupt here
+    assert signal.getsignal(signal.SIGINT) == before
+
+
+def test_discarding_with_nothing_known_removes_only_hydras_record(tmp_path):
+    (tmp_path / ".hydra").mkdir()
+    (tmp_path / "mirrorsim.log").write_text("")
+    (tmp_path / "data.csv").write_text("the user's own")  # e.g. hydra.run.dir=.
+    assert not interrupt.discard_unfinished(tmp_path, None)
+    assert [p.name for p in tmp_path.iterdir()] == ["data.csv"]

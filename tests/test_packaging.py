@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import csv
+import os
+import shutil
 import subprocess
 import sys
 import zipfile
@@ -50,50 +53,106 @@ def test_the_wheel_carries_config_and_plugins_privately(tmp_path):
     assert "mirrorsim = mirrorsim.cli:main" in text and "[mirrorsim]" in text
 
 
-@pytest.mark.slow
-def test_a_regular_install_runs_from_any_folder(tmp_path):
-    """`pip install .` (not editable, no extras) into a fresh venv, then a run and a 2-job paper
-    experiment from an unrelated folder."""
-    venv = tmp_path / "venv"
-    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
-    pip = venv / "bin" / "pip"
-    subprocess.run([str(pip), "install", "-q", str(ROOT)], check=True, timeout=1200)
-    work = tmp_path / "elsewhere"
-    work.mkdir()
+#: What a copy of the repository leaves out: local environments, build outputs, run outputs.
+_NOT_SOURCE = (".git", ".venv", "venv", "runs", "build", "dist", "*.egg-info", "__pycache__")
+_NOT_SOURCE += (".pytest_cache", ".ruff_cache", ".hypothesis")
+#: Reduced lengths: a run of each world in seconds.
+_SHORT = {
+    "b21": ["world.learn.steps=300", "world.recall.steps=200"],
+    "humanoid": [
+        "world.learn.episodes=1",
+        "world.learn.steps=300",
+        "world.recall.episodes=1",
+        "world.recall.steps=300",
+    ],
+}
+#: Developing needs only: none of them may come with a plain install.
+_DEV_ONLY = ("pytest", "hypothesis", "ruff")
+
+
+def _command(venv, name, *args, cwd):
     proc = subprocess.run(
-        [
-            str(venv / "bin" / "mirrorsim"),
-            "+world=b21",
-            "world.learn.steps=300",
-            "world.recall.steps=200",
-            "figures=false",
-        ],
-        cwd=work,
+        [str(venv / "bin" / name), *args],
+        cwd=cwd,
         capture_output=True,
         text=True,
         timeout=600,
+        env={**os.environ, "MUJOCO_GL": "disable"},
     )
-    assert proc.returncode == 0, proc.stderr
-    assert list((work / "runs").rglob("metrics.json"))
+    assert proc.returncode == 0, f"{name} {' '.join(args)}:\n{proc.stderr[-3000:]}"
+    assert "Traceback" not in proc.stdout + proc.stderr
+    return proc
+
+
+def _readme_commands_run(venv, work):
+    """The README's commands, each world's run and a 2-job paper experiment, from ``work``."""
+    work.mkdir()
+    _command(venv, "mirrorsim", "+world=b21", "attention.novelty=0.3", *_SHORT["b21"], cwd=work)
+    (b21,) = (work / "runs" / "b21").iterdir()
+    assert (b21 / "metrics.json").is_file() and (b21 / "fig8a_network.png").is_file()
+    assert "learn:" in (b21 / "mirrorsim.log").read_text()
+    _command(
+        venv, "mirrorsim", "+world=humanoid", "attention.novelty=0.5", *_SHORT["humanoid"], cwd=work
+    )
+    assert list((work / "runs" / "humanoid").glob("*/metrics.json"))
     # the paper's experiments run on the joblib launcher: it comes with a plain install
-    sweep = subprocess.run(
-        [
-            str(venv / "bin" / "mirrorsim"),
-            "-m",
-            "+experiment=fig9",
-            "attention.novelty=0.3",
-            "seed=range(0,2)",
-            "world.learn.steps=300",
-            "world.recall.steps=200",
-        ],
+    sweep = _command(
+        venv,
+        "mirrorsim",
+        "-m",
+        "+experiment=fig9",
+        "attention.novelty=0.2,0.5",
+        "seed=0",
+        *_SHORT["b21"],
         cwd=work,
-        capture_output=True,
-        text=True,
-        timeout=600,
     )
-    assert sweep.returncode == 0, sweep.stderr
-    assert len(list((work / "runs" / "sweeps").rglob("metrics.json"))) == 2
+    (folder,) = (work / "runs" / "sweeps").iterdir()
+    with (folder / "summary.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    assert sorted(r["novelty"] for r in rows) == ["0.2", "0.5"]
+    assert (folder / "fig9_energy.png").is_file()
+    assert "2 of 2 jobs done" in sweep.stdout
+    _command(venv, "mirrorsim-report", str(folder), cwd=work)
+    listed = _command(venv, "mirrorsim-plugins", cwd=work).stdout
+    assert "b21" in listed and "humanoid" in listed and "FAILED" not in listed
     plugins_import = subprocess.run(
         [str(venv / "bin" / "python"), "-c", "import plugins"], cwd=work, capture_output=True
     )
     assert plugins_import.returncode != 0
+
+
+@pytest.mark.slow
+def test_a_plain_install_and_an_editable_one_run_the_readme_commands(tmp_path):
+    """`pip install .` with no extras, into a fresh venv, from a copy of the repository; then
+    the README's commands and a 2-job paper experiment from an unrelated folder. Then
+    `pip install -e .` of the same copy over it (its dependencies are there: cheap), and again.
+
+    pip is the environment's own, with its configured indexes and cache (so a registry mirror
+    set up there is used, offline too).
+    """
+    src = tmp_path / "src"
+    shutil.copytree(ROOT, src, ignore=shutil.ignore_patterns(*_NOT_SOURCE))
+    venv = tmp_path / "venv"
+    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
+    pip = [str(venv / "bin" / "python"), "-m", "pip", "install", "-q"]
+    subprocess.run([*pip, str(src)], check=True, timeout=1500, capture_output=True)
+    freeze = subprocess.run(
+        [str(venv / "bin" / "python"), "-m", "pip", "list", "--format=freeze"],
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout.lower()
+    installed = {line.split("==", 1)[0] for line in freeze.splitlines()}
+    assert not installed & set(_DEV_ONLY), "a plain install brought a dev-only package"
+    _readme_commands_run(venv, tmp_path / "elsewhere")
+
+    subprocess.run([*pip, "-e", str(src)], check=True, timeout=600, capture_output=True)
+    where = subprocess.run(
+        [str(venv / "bin" / "python"), "-c", "import mirrorsim; print(mirrorsim.__file__)"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.strip()
+    assert where.startswith(str(src)), where  # the editable install points into the copy
+    _readme_commands_run(venv, tmp_path / "elsewhere-editable")
