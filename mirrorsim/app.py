@@ -189,7 +189,7 @@ def execute(
     """
     run_dir = Path(run_dir)
     existing = {e.name for e in run_dir.iterdir()} if run_dir.is_dir() else set()
-    where = _Where()
+    where = interrupt.Whereabouts()
     try:
         return _execute(cfg, reg, run_dir, datasets_dir, progress, where)
     except KeyboardInterrupt:
@@ -201,44 +201,9 @@ def execute(
         raise interrupt.RunInterrupted(message) from None
 
 
-@dataclass
-class _Where:
-    """How far a run got: what an interrupted run's line tells."""
-
-    run: Run | None = None
-    stage: str = ""  # set outside the run's own phases
-    recording: Path | None = None
-    episodes: int = 0
-
-    def describe(self, run_dir: Path, removed: bool) -> str:
-        run = self.run
-        if self.stage or run is None:
-            stage = self.stage or "setting up"
-        elif run.phase == "recall" and run.driver != "mirror":
-            stage = f"the recall phase (driven by {run.driver})"
-        else:
-            stage = f"the {run.phase} phase"
-        gone = (
-            f"removed the unfinished run folder {run_dir}"
-            if removed
-            else f"removed what it wrote into {run_dir}"
-        )
-        line = f"interrupted during {stage}: no result; {gone}"
-        path = self.recording
-        if path is None:
-            return line
-        if path.is_file():
-            return f"{line}; the recorded demonstration stays in {path.parent}"
-        kept = sum(datasets.episode_path(path, ep).is_file() for ep in range(self.episodes))
-        if kept:
-            return (
-                f"{line}; {kept} of {self.episodes} demonstration episodes recorded so far stay "
-                f"in {path.parent} for the next run"
-            )
-        return line
-
-
-def _execute(cfg, reg, run_dir: Path, datasets_dir, progress: bool, where: _Where) -> RunResult:
+def _execute(
+    cfg, reg, run_dir: Path, datasets_dir, progress: bool, where: interrupt.Whereabouts
+) -> RunResult:
     done = run_dir / "metrics.json"
     if done.is_file():
         try:
@@ -268,7 +233,7 @@ def _execute(cfg, reg, run_dir: Path, datasets_dir, progress: bool, where: _Wher
             path, expect, run.record_episode, int(w.learn.episodes)
         )
         fresh = recorded > 0
-        _log_record(run, path, recorded)
+        logs.record_phase(run, path, recorded)
         if run.progress is not None and recorded < w.learn.episodes:
             run.progress.advance(live - recorded * w.learn.steps, "recording cached")
         shared = ctl.SharedResults(folder / "controls", shared_key(cfg, run))
@@ -277,7 +242,7 @@ def _execute(cfg, reg, run_dir: Path, datasets_dir, progress: bool, where: _Wher
         finally:
             if run.progress is not None:
                 run.progress.close()
-        _log_phases(run, metrics, controls)
+        logs.run_phases(run, metrics, controls)
         metrics.update(
             world=world.name,
             seed=seed,
@@ -303,43 +268,6 @@ def _execute(cfg, reg, run_dir: Path, datasets_dir, progress: bool, where: _Wher
         return RunResult(metrics, run_dir)
     finally:
         world.close()
-
-
-def _log_record(run: Run, path: Path, recorded: int) -> None:
-    n = run.lengths
-    what = f"record: {_count(n.learn_episodes, 'episode')} x {n.learn_steps} steps"
-    if recorded:
-        took = run.timings.get("record_s", 0.0)
-        by = "" if recorded == n.learn_episodes else f" ({recorded} of them here)"
-        log.info("%s recorded%s in %.3f s, into %s", what, by, took, path)
-    else:
-        log.info("%s, recorded before: %s", what, path)
-
-
-def _count(n: int, thing: str) -> str:
-    return f"{n} {thing}" if n == 1 else f"{n} {thing}s"
-
-
-def _log_phases(run: Run, metrics: dict, controls: list[str]) -> None:
-    t, n = run.timings, run.lengths
-    log.info(
-        "learn: %d in-context steps of %d in %.3f s: %d nodes, %d edges",
-        metrics["learn_steps"],
-        metrics["record_steps"],
-        t.get("learn_s", 0.0),
-        metrics["nodes"],
-        metrics["edges"],
-    )
-    log.info(
-        "recall: %s x %d steps in %.3f s, no node won %.1f%% of the steps",
-        _count(n.recall_episodes, "episode"),
-        n.recall_steps,
-        t.get("recall_s", 0.0),
-        100 * metrics["recall_no_node_fraction"],
-    )
-    log.info("controls: %s in %.3f s", ", ".join(controls) or "none", t.get("controls_s", 0.0))
-    names = ", ".join(run.world.baselines()) or "none"
-    log.info("baselines: %s in %.3f s", names, t.get("baselines_s", 0.0))
 
 
 def _maybe_float(value: Any) -> float | None:

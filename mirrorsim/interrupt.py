@@ -22,6 +22,7 @@ from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 #: The exit status of a command ended by Ctrl-C, as a shell reports it (128 + SIGINT).
 EXIT_STATUS = 128 + signal.SIGINT
@@ -40,6 +41,47 @@ class _Sweep:
     folder: Path
     total: int | None
     on_stop: Callable[[], None] | None
+
+
+@dataclass
+class Whereabouts:
+    """How far a run got (:func:`mirrorsim.app.execute` keeps it up to date): what the line of
+    an interrupted run tells."""
+
+    run: Any = None  # the mirrorsim.scheduler.Run, once built
+    stage: str = ""  # set outside the run's own phases
+    recording: Path | None = None
+    episodes: int = 0
+
+    def describe(self, run_dir: Path, removed: bool) -> str:
+        """The line: where the run was, that nothing of it is kept, and what is left."""
+        run = self.run
+        if self.stage or run is None:
+            stage = self.stage or "setting up"
+        elif run.phase == "recall" and run.driver != "mirror":
+            stage = f"the recall phase (driven by {run.driver})"
+        else:
+            stage = f"the {run.phase} phase"
+        gone = (
+            f"removed the unfinished run folder {run_dir}"
+            if removed
+            else f"removed what it wrote into {run_dir}"
+        )
+        line = f"interrupted during {stage}: no result; {gone}"
+        path = self.recording
+        if path is None:
+            return line
+        if path.is_file():
+            return f"{line}; the recorded demonstration stays in {path.parent}"
+        from mirrorsim.datasets import episode_path
+
+        kept = sum(episode_path(path, ep).is_file() for ep in range(self.episodes))
+        if kept:
+            return (
+                f"{line}; {kept} of {self.episodes} demonstration episodes recorded so far stay "
+                f"in {path.parent} for the next run"
+            )
+        return line
 
 
 _sweep: _Sweep | None = None

@@ -18,6 +18,7 @@ import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 #: ``extra=`` of a record that stays off the console (it still goes into the log file).
 FILE_ONLY = {"console": False}
@@ -113,3 +114,46 @@ def run_log(path: Path) -> Iterator[None]:
             # the file handler now stops logging's last resort, which showed warnings on stderr
             with _attached(ConsoleHandler()):
                 yield
+
+
+# -- a run's phases, as its log tells them ----------------------------------------------------
+log = logging.getLogger("mirrorsim.run")
+
+
+def _count(n: int, thing: str) -> str:
+    return f"{n} {thing}" if n == 1 else f"{n} {thing}s"
+
+
+def record_phase(run: Any, path: Path, recorded: int) -> None:
+    """The record phase's line: what was recorded, in how long, and where it is kept."""
+    n = run.lengths
+    what = f"record: {_count(n.learn_episodes, 'episode')} x {n.learn_steps} steps"
+    if recorded:
+        took = run.timings.get("record_s", 0.0)
+        by = "" if recorded == n.learn_episodes else f" ({recorded} of them here)"
+        log.info("%s recorded%s in %.3f s, into %s", what, by, took, path)
+    else:
+        log.info("%s, recorded before: %s", what, path)
+
+
+def run_phases(run: Any, metrics: dict, controls: list[str]) -> None:
+    """The lines of the phases after record, each with its duration (``run.timings``)."""
+    t, n = run.timings, run.lengths
+    log.info(
+        "learn: %d in-context steps of %d in %.3f s: %d nodes, %d edges",
+        metrics["learn_steps"],
+        metrics["record_steps"],
+        t.get("learn_s", 0.0),
+        metrics["nodes"],
+        metrics["edges"],
+    )
+    log.info(
+        "recall: %s x %d steps in %.3f s, no node won %.1f%% of the steps",
+        _count(n.recall_episodes, "episode"),
+        n.recall_steps,
+        t.get("recall_s", 0.0),
+        100 * metrics["recall_no_node_fraction"],
+    )
+    log.info("controls: %s in %.3f s", ", ".join(controls) or "none", t.get("controls_s", 0.0))
+    names = ", ".join(run.world.baselines()) or "none"
+    log.info("baselines: %s in %.3f s", names, t.get("baselines_s", 0.0))

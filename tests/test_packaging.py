@@ -121,38 +121,45 @@ def _readme_commands_run(venv, work):
     assert plugins_import.returncode != 0
 
 
-@pytest.mark.slow
-def test_a_plain_install_and_an_editable_one_run_the_readme_commands(tmp_path):
-    """`pip install .` with no extras, into a fresh venv, from a copy of the repository; then
-    the README's commands and a 2-job paper experiment from an unrelated folder. Then
-    `pip install -e .` of the same copy over it (its dependencies are there: cheap), and again.
-
-    pip is the environment's own, with its configured indexes and cache (so a registry mirror
-    set up there is used, offline too).
-    """
-    src = tmp_path / "src"
-    shutil.copytree(ROOT, src, ignore=shutil.ignore_patterns(*_NOT_SOURCE))
-    venv = tmp_path / "venv"
+def _fresh_venv(venv, *install):
+    """A new venv with ``pip install <install>`` and nothing else; the environment's own pip
+    configuration applies (its indexes and cache: a registry mirror set up there is used)."""
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
-    pip = [str(venv / "bin" / "python"), "-m", "pip", "install", "-q"]
-    subprocess.run([*pip, str(src)], check=True, timeout=1500, capture_output=True)
-    freeze = subprocess.run(
-        [str(venv / "bin" / "python"), "-m", "pip", "list", "--format=freeze"],
+    python = str(venv / "bin" / "python")
+    subprocess.run(
+        [python, "-m", "pip", "install", "-q", *install],
         check=True,
+        timeout=1500,
         capture_output=True,
-        text=True,
+    )
+    freeze = subprocess.run(
+        [python, "-m", "pip", "list", "--format=freeze"], check=True, capture_output=True, text=True
     ).stdout.lower()
     installed = {line.split("==", 1)[0] for line in freeze.splitlines()}
-    assert not installed & set(_DEV_ONLY), "a plain install brought a dev-only package"
-    _readme_commands_run(venv, tmp_path / "elsewhere")
+    assert not installed & set(_DEV_ONLY), "an install without extras brought a dev-only package"
 
-    subprocess.run([*pip, "-e", str(src)], check=True, timeout=600, capture_output=True)
-    where = subprocess.run(
+
+def _imported_from(venv, cwd) -> str:
+    return subprocess.run(
         [str(venv / "bin" / "python"), "-c", "import mirrorsim; print(mirrorsim.__file__)"],
-        cwd=tmp_path,
+        cwd=cwd,
         capture_output=True,
         text=True,
         check=True,
     ).stdout.strip()
-    assert where.startswith(str(src)), where  # the editable install points into the copy
-    _readme_commands_run(venv, tmp_path / "elsewhere-editable")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("editable", [False, True], ids=["pip install .", "pip install -e ."])
+def test_an_install_without_extras_runs_the_readme_commands(tmp_path, editable):
+    """``pip install .`` (or ``-e .``) with no extras, into a fresh venv, from a copy of the
+    repository (a build leaves nothing in the repository itself); then the README's commands,
+    each world's run and a 2-job paper experiment, from an unrelated folder."""
+    src = tmp_path / "src"
+    shutil.copytree(ROOT, src, ignore=shutil.ignore_patterns(*_NOT_SOURCE))
+    venv = tmp_path / "venv"
+    _fresh_venv(venv, *(["-e"] if editable else []), str(src))
+    where = _imported_from(venv, tmp_path)
+    inside = where.startswith(str(src))
+    assert inside if editable else not inside and "site-packages" in where, where
+    _readme_commands_run(venv, tmp_path / "elsewhere")
