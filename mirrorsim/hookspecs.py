@@ -90,7 +90,13 @@ def on_episode_end(run: Any, phase: str, episode: int) -> None:
 
 @hookspec
 def on_run_end(run: Any, metrics: dict) -> None:
-    """Once, after recall and evaluation, with the run's metrics (before they are written)."""
+    """Once, after recall and evaluation, with the run's metrics (before they are written).
+
+    ``metrics`` then holds the world's measures (each control's and baseline's as
+    ``<measure>_<name>``) and the network's counts (``nodes``, ``edges``, ``*_steps``); the run's
+    identity (``world``, ``seed``, ``novelty``, ...) and timings are added after this hook (read
+    them from ``run``). A key added here is written with the rest (docs/plugins.md).
+    """
 
 
 @hookspec

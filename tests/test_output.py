@@ -24,6 +24,8 @@ def test_a_failed_plugin_is_said_once_by_a_run_and_by_a_parallel_sweep(in_tmp, p
     assert "mirrorsim: warning: plug-in 'broken' from path " in one.stderr
     (log,) = (in_tmp / "runs" / "circle").glob("*/mirrorsim.log")
     assert log.read_text().count("[WARNING] plug-in 'broken'") == 1
+    listed = run_command(f"plugins.paths=[{plugin_dir}]", cwd=in_tmp, command="mirrorsim-plugins")
+    assert (listed.stdout + listed.stderr).count("'broken'") == 1  # its FAILED line only
 
     # a sweep on loky workers: each worker loads the plug-ins again, and says nothing of it
     sweep = run_command(
