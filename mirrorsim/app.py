@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
-from mirrorsim import atomic, datasets, interrupt, logs, plugins
+from mirrorsim import atomic, datasets, interrupt, logs, pages, plugins
 from mirrorsim import controls as ctl
 from mirrorsim.config import ComponentConfig, RunConfig
 from mirrorsim.errors import ConfigError, MirrorsimError
@@ -263,6 +263,7 @@ def _execute(
         log.info("outputs: written in %.3f s", time.perf_counter() - t1)
         metrics["duration_s"] = round(time.perf_counter() - t0, 3)
         metrics["complete"] = True
+        pages.run_page(run_dir, metrics)  # lists the figures and videos written by now
         atomic.write_json(done, metrics)  # last: its presence means the run is complete
         where.stage = "its last line"
         return RunResult(metrics, run_dir)
