@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import logging
 import os
 import sys
 import time
@@ -19,13 +20,15 @@ from typing import Any
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
-from mirrorsim import atomic, datasets, pages, plugins
+from mirrorsim import atomic, datasets, interrupt, logs, pages, plugins
 from mirrorsim import controls as ctl
 from mirrorsim import render as rendering
 from mirrorsim.config import ComponentConfig, RunConfig
 from mirrorsim.errors import ConfigError, MirrorsimError
 from mirrorsim.progress import RunProgress
 from mirrorsim.scheduler import Lengths, Run, derive_rng
+
+log = logging.getLogger(__name__)
 
 
 def sweep_name(task_overrides: list[str] | None = None) -> str:
@@ -71,14 +74,22 @@ _registry: plugins.Registry | None = None
 _registry_key: tuple | None = None
 
 
-def registry(paths: tuple[str, ...] = (), strict: bool = False) -> plugins.Registry:
-    """Load plug-ins (once per distinct ``paths``/``strict``) and store their configs for Hydra."""
+def registry(
+    paths: tuple[str, ...] = (), strict: bool = False, announce: bool = True
+) -> plugins.Registry:
+    """Load plug-ins (once per distinct ``paths``/``strict``) and store their configs for Hydra.
+
+    ``announce``: log each plug-in that failed as a warning when they are loaded (a sweep job
+    does not: the command has said it once already).
+    """
     global _registry, _registry_key
     key = (tuple(paths), strict, tuple(id(p) for p, _ in plugins._extra))
     if _registry is None or key != _registry_key:
         from hydra.core.config_store import ConfigStore
 
         _registry = plugins.load(paths, strict)
+        for line in _registry.failures if announce else ():
+            log.warning(line)
         _registry_key = key
         cs = ConfigStore.instance()
         cs.store(name=SCHEMA_NAME, node=RunConfig)
@@ -171,9 +182,29 @@ def execute(
 
     The recording is cached in ``cfg.datasets_dir`` when set, else in ``datasets_dir`` (a sweep
     passes its own folder, so its jobs share nothing but the sweep folder), else ``runs/datasets``.
-    ``progress`` draws a progress line on a terminal.
+    ``progress`` draws a progress line on a terminal. Each phase is logged with its duration.
+
+    Raises:
+        RunInterrupted: on Ctrl-C, once what the run wrote is removed; its message says where
+            the run was and what is left.
     """
     run_dir = Path(run_dir)
+    existing = {e.name for e in run_dir.iterdir()} if run_dir.is_dir() else set()
+    where = interrupt.Whereabouts()
+    try:
+        return _execute(cfg, reg, run_dir, datasets_dir, progress, where)
+    except KeyboardInterrupt:
+        with interrupt.held():  # the clean-up must not be cut short in turn
+            if where.run is not None and where.run.progress is not None:
+                where.run.progress.close()  # the line goes below a cleared progress bar
+            removed = interrupt.discard_unfinished(run_dir, existing)
+            message = where.describe(run_dir, removed)
+        raise interrupt.RunInterrupted(message) from None
+
+
+def _execute(
+    cfg, reg, run_dir: Path, datasets_dir, progress: bool, where: interrupt.Whereabouts
+) -> RunResult:
     done = run_dir / "metrics.json"
     if done.is_file():
         try:
@@ -184,6 +215,7 @@ def execute(
             pass  # an unreadable metrics file is no result: run again
     t0 = time.perf_counter()
     run = build_run(cfg, reg, progress)
+    where.run = run
     world, w, seed = run.world, run.world.config, run.seed
     inverse_node = _inverse_model(cfg, world)
     try:
@@ -191,6 +223,7 @@ def execute(
         h = world_hash(cfg.world)
         folder = Path(cfg.datasets_dir or datasets_dir or DEFAULT_DATASETS)
         path = datasets.cache_path(folder, world.name, h, int(w.record_seed))
+        where.recording, where.episodes = path, int(w.learn.episodes)
         expect = {"world": world.name, "config_hash": h, "record_seed": int(w.record_seed)}
         live = w.learn.episodes * w.learn.steps
         baselines = len(world.baselines())
@@ -201,6 +234,7 @@ def execute(
             path, expect, run.record_episode, int(w.learn.episodes)
         )
         fresh = recorded > 0
+        logs.record_phase(run, path, recorded)
         if run.progress is not None and recorded < w.learn.episodes:
             run.progress.advance(live - recorded * w.learn.steps, "recording cached")
         shared = ctl.SharedResults(folder / "controls", shared_key(cfg, run))
@@ -211,6 +245,7 @@ def execute(
         finally:
             if run.progress is not None:
                 run.progress.close()
+        logs.run_phases(run, metrics, controls)
         metrics.update(
             world=world.name,
             seed=seed,
@@ -225,11 +260,15 @@ def execute(
             dataset_recorded=fresh,
             **{k: round(v, 4) for k, v in run.timings.items()},
         )
+        where.stage = "writing the run folder"
+        t1 = time.perf_counter()
         _write_outputs(run_dir, run, world, metrics, bool(cfg.figures), bool(cfg.control_traces))
+        log.info("outputs: written in %.3f s", time.perf_counter() - t1)
         metrics["duration_s"] = round(time.perf_counter() - t0, 3)
         metrics["complete"] = True
         pages.run_page(run_dir, metrics)  # lists the figures and videos written by now
         atomic.write_json(done, metrics)  # last: its presence means the run is complete
+        where.stage = "its last line"
         return RunResult(metrics, run_dir)
     finally:
         world.close()
@@ -329,7 +368,7 @@ def run(overrides: list[str], run_dir: Path | None = None) -> RunResult:
 
     Raises :class:`~mirrorsim.errors.MirrorsimError` (one sentence) on bad input.
     """
-    from mirrorsim.cli import check_overrides, name_inverse_model
+    from mirrorsim.cli import check_overrides, name_inverse_model, summary_line
 
     reg = registry(*plugin_options(overrides))
     overrides = name_inverse_model(list(overrides), reg)
@@ -344,4 +383,12 @@ def run(overrides: list[str], run_dir: Path | None = None) -> RunResult:
     atomic.write_bytes(
         run_dir / ".hydra" / "overrides.yaml", OmegaConf.to_yaml(list(overrides)).encode()
     )
-    return execute(cfg, reg, run_dir)
+    # the run folder's mirrorsim.log, as a Hydra job's: the warnings, the phases, the summary
+    with logs.run_log(run_dir / "mirrorsim.log"):
+        for line in reg.failures:
+            log.warning(line, extra=logs.FILE_ONLY)  # said on loading already
+        result = execute(cfg, reg, run_dir)
+        if not result.reused:
+            world_cls = reg.get("world", result.metrics["world"]).factory
+            log.info("%s: %s", result.run_dir, summary_line(result.metrics, world_cls))
+    return result

@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 from hydra.experimental.callback import Callback
 
-from mirrorsim import atomic, pages
+from mirrorsim import atomic, interrupt, pages
 from mirrorsim.controls import PER_RUN
 from mirrorsim.errors import MirrorsimError
 from mirrorsim.progress import SweepProgress, sweep_jobs
@@ -324,7 +324,8 @@ def _world_class(world: str) -> Any:
     try:
         from mirrorsim.app import registry
 
-        return registry().get("world", world).factory
+        # the command has said which plug-ins failed already
+        return registry(announce=False).get("world", world).factory
     except MirrorsimError:
         return None
 
@@ -398,7 +399,7 @@ def run_world_config(run_dir: Path, world: str) -> Any:
     from mirrorsim.app import registry
     from mirrorsim.plugins import to_config_object
 
-    reg = registry().get("world", world)
+    reg = registry(announce=False).get("world", world)  # said by the command already
     try:
         node = OmegaConf.load(Path(run_dir) / ".hydra" / "config.yaml").get("world")
         if node is not None:
@@ -532,6 +533,7 @@ class ReportCallback(Callback):
             resumed = f": {done} of {jobs} already done{left}"
         print(f"mirrorsim: sweep of {jobs} into {sweep_dir}{resumed}", file=sys.stderr)
         self.progress = SweepProgress(sweep_dir, total)
+        interrupt.sweep_started(sweep_dir, total, on_stop=self.progress.close)
 
     def on_multirun_end(self, config: Any, **kwargs: Any) -> None:
         if self.progress is not None:
@@ -542,6 +544,9 @@ class ReportCallback(Callback):
             make_report(Path(config.hydra.sweep.dir))
         except MirrorsimError as exc:
             print(f"mirrorsim-report: error: {exc}", file=sys.stderr)
+        # a Ctrl-C during the report still counts the jobs (all done: the same command
+        # writes the report)
+        interrupt.sweep_ended()
 
 
 def main(argv: Iterable[str] | None = None) -> int:
