@@ -6,7 +6,7 @@ frame every ``world.render_every["recall"]`` steps (the controls' and baselines'
 none), and :func:`write` then replays the demonstration's first episode (from the record seed: the
 same episode the recording holds, cached or not) keeping its frames, and hands everything to the
 world's :meth:`~mirrorsim.world.World.render`. A world that cannot draw here (the humanoid without
-OpenGL) says so in one line and the run goes on without its pictures.
+OpenGL) says so in one warning line and the run goes on without its pictures.
 
 :func:`render_run` renders a finished run folder again from its saved config: it learns from the
 same recording with the same seed, recalls keeping frames, checks that the recall is the saved
@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import contextlib
 import json
-import sys
+import logging
 import tempfile
 import time
 from pathlib import Path
@@ -28,6 +28,8 @@ import numpy as np
 from mirrorsim.errors import MirrorsimError
 from mirrorsim.frames import EnoughFrames, FrameKeeper, Rendering
 
+log = logging.getLogger(__name__)
+
 
 def keeper(world: Any) -> FrameKeeper | None:
     """A frame keeper for the mirror system's recall in ``world``, or None (with one line on
@@ -37,7 +39,7 @@ def keeper(world: Any) -> FrameKeeper | None:
         return None
     problem = world.render_unavailable()
     if problem:
-        print(f"mirrorsim: {world.name} rendering skipped: {problem}", file=sys.stderr)
+        log.warning("%s rendering skipped: %s", world.name, problem)
         return None
     return FrameKeeper({k: v for k, v in every.items() if k == "recall"})
 
@@ -111,10 +113,11 @@ def write(run_dir: Path, run: Any, metrics: dict) -> list[Path]:
         paths = list(world.render(Path(run_dir), rendering))
     except Exception as exc:  # the run's results stand without its pictures: say so, go on
         first = (str(exc).strip().splitlines() or [""])[0]
-        print(
-            f"mirrorsim: {world.name} rendering failed ({type(exc).__name__}: {first}); "
-            "the run's results are complete without its pictures",
-            file=sys.stderr,
+        log.warning(
+            "%s rendering failed (%s: %s); the run's results are complete without its pictures",
+            world.name,
+            type(exc).__name__,
+            first,
         )
         return []
     metrics["render_s"] = round(time.perf_counter() - t0, 3)

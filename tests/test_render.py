@@ -18,7 +18,7 @@ from mirrorsim.errors import MirrorsimError
 from mirrorsim.frames import FrameKeeper
 from mirrorsim.render import render_run
 from mirrorsim.video import probe
-from tests.conftest import ROOT
+from tests.conftest import ROOT, run_command
 
 B21 = [
     "+world=b21",
@@ -154,20 +154,18 @@ def _run_python(code: str, gl: str, cwd) -> subprocess.CompletedProcess:
     )
 
 
-def test_humanoid_without_gl_says_so_once_and_completes(in_tmp):
-    code = f"""
-        import mirrorsim
-        res = mirrorsim.run({HUMANOID!r}, run_dir="r")
-        print(sorted(p.name for p in res.run_dir.iterdir()))
-    """
-    proc = _run_python(code, "disable", in_tmp)
+def test_humanoid_without_gl_says_so_once_and_completes(in_tmp, monkeypatch):
+    monkeypatch.setenv("MUJOCO_GL", "disable")  # as the CI runs
+    proc = run_command(*HUMANOID, "hydra.run.dir=r", cwd=in_tmp)
     assert proc.returncode == 0, proc.stderr
     lines = [line for line in proc.stderr.splitlines() if line.strip()]
     assert len(lines) == 1, proc.stderr
-    assert "humanoid rendering skipped" in lines[0] and "MUJOCO_GL=egl" in lines[0]
-    assert "osmesa" in lines[0]
-    assert "metrics.json" in proc.stdout and "fig4_wrist_trajectories.png" in proc.stdout
-    assert "recall.mp4" not in proc.stdout and "fig2_demonstration.png" not in proc.stdout
+    assert lines[0].startswith("mirrorsim: warning: humanoid rendering skipped: no OpenGL")
+    assert "MUJOCO_GL=egl" in lines[0] and "osmesa" in lines[0]
+    names = {p.name for p in (in_tmp / "r").iterdir()}
+    assert {"metrics.json", "fig4_wrist_trajectories.png"} <= names
+    assert not names & {"recall.mp4", "fig2_demonstration.png"}
+    assert json.loads((in_tmp / "r" / "metrics.json").read_text())["complete"]
 
 
 def test_humanoid_renders_both_bodies_and_the_glasses_with_egl(in_tmp):
@@ -216,7 +214,7 @@ def test_humanoid_renders_both_bodies_and_the_glasses_with_egl(in_tmp):
     assert out["metrics"]["render_s"] > 0
 
 
-def test_a_failing_drawing_leaves_a_complete_run_and_one_line(in_tmp, monkeypatch, capfd):
+def test_a_failing_drawing_leaves_a_complete_run_and_one_line(in_tmp, monkeypatch, caplog):
     from _mirrorsim_plugins.b21.world import B21World
 
     def broken(self, out_dir, rendering):
@@ -225,10 +223,13 @@ def test_a_failing_drawing_leaves_a_complete_run_and_one_line(in_tmp, monkeypatc
     monkeypatch.setattr(B21World, "render", broken)
     res = mirrorsim.run(B21, run_dir=in_tmp / "r")
     assert json.loads((res.run_dir / "metrics.json").read_text())["complete"]
-    lines = [line for line in capfd.readouterr().err.splitlines() if "rendering" in line]
-    assert lines == [
-        "mirrorsim: b21 rendering failed (OSError: No space left on device); "
-        "the run's results are complete without its pictures"
+    said = [r for r in caplog.records if "rendering" in r.getMessage()]
+    assert [(r.levelname, r.getMessage()) for r in said] == [
+        (
+            "WARNING",
+            "b21 rendering failed (OSError: No space left on device); "
+            "the run's results are complete without its pictures",
+        )
     ]
 
 
