@@ -121,6 +121,7 @@ def write(run_dir: Path, run: Any, metrics: dict) -> list[Path]:
         )
         return []
     metrics["render_s"] = round(time.perf_counter() - t0, 3)
+    log.info("render: %s in %.3f s", ", ".join(p.name for p in paths), metrics["render_s"])
     return paths
 
 
