@@ -22,6 +22,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from mirrorsim import atomic, datasets, interrupt, logs, pages, plugins
 from mirrorsim import controls as ctl
+from mirrorsim import render as rendering
 from mirrorsim.config import ComponentConfig, RunConfig
 from mirrorsim.errors import ConfigError, MirrorsimError
 from mirrorsim.progress import RunProgress
@@ -237,6 +238,8 @@ def _execute(
         if run.progress is not None and recorded < w.learn.episodes:
             run.progress.advance(live - recorded * w.learn.steps, "recording cached")
         shared = ctl.SharedResults(folder / "controls", shared_key(cfg, run))
+        if cfg.get("render", True):
+            run.frames = rendering.keeper(world)  # None where the world cannot draw here
         try:
             metrics = run.execute(recording, controls, shared)
         finally:
@@ -316,6 +319,7 @@ def _write_outputs(
             arrays[f"{prefix}{key}"] = np.stack([t[key] for t in traces])
     atomic.savez(run_dir / "recall_trace.npz", **arrays)
     if not with_figures:
+        rendering.write(run_dir, run, metrics)  # fig 2 / fig 7 and recall.mp4, if frames were kept
         return
     from mirrorsim import figures  # matplotlib is slow to import: only when drawing
 
@@ -334,6 +338,7 @@ def _write_outputs(
         title=f"{world.name}: winning node per recall step",
     )
     world.figures(run_dir, net, run.traces, metrics)
+    rendering.write(run_dir, run, metrics)  # after the figures: matplotlib is imported by now
 
 
 def no_world_message(reg: plugins.Registry) -> str:
