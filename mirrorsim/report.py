@@ -20,6 +20,7 @@ import argparse
 import csv
 import io
 import json
+import logging
 import math
 import sys
 import threading
@@ -48,8 +49,10 @@ class Report:
     expected: int | None
     written: list[Path]
     #: per world, the (best, poor) rows :func:`pick_pair` picked (their ``run_dir`` is relative
-    #: to the sweep folder), for whoever renders those two runs
+    #: to the sweep folder); with rendering on, they get their pictures and video
     pairs: dict[str, tuple[dict[str, Any], dict[str, Any]]] = field(default_factory=dict)
+    #: the files drawn into the picked runs' folders (each run's pictures and recall video)
+    rendered: list[Path] = field(default_factory=list)
 
     @property
     def missing(self) -> int | None:
@@ -441,9 +444,13 @@ def _page_columns(rows: Sequence[dict[str, Any]]) -> list[str]:
     return first + lead + [c for c in columns if c not in first and c not in lead]
 
 
-def make_report(sweep_dir: Path, quiet: bool = False) -> Report:
+def make_report(sweep_dir: Path, quiet: bool = False, render: bool = True) -> Report:
     """Write ``summary.csv``, the sweep figures, the pair figure and the pages (the sweep's and
-    every run's ``index.html``) into ``sweep_dir``; return what was found."""
+    every run's ``index.html``) into ``sweep_dir``; return what was found.
+
+    With ``render`` the pair's two runs of each world get their pictures and recall video
+    (:func:`mirrorsim.render.render_run`, once: a run that has its video is left as it is), as
+    the sweep's jobs draw none themselves."""
     sweep_dir = Path(sweep_dir)
     if not sweep_dir.is_dir():
         raise MirrorsimError(f"sweep folder {sweep_dir} does not exist")
@@ -467,7 +474,10 @@ def make_report(sweep_dir: Path, quiet: bool = False) -> Report:
             if drawn is not None:
                 figures.append(drawn)
     report.written.extend(figures)
-    # Rendering the picked runs (report.pairs) goes here, before the pages list their files.
+    if render:  # before the pages list the runs' files
+        for pair in report.pairs.values():
+            for row in pair:
+                report.rendered.extend(_render_picked(sweep_dir / row["run_dir"], quiet))
     report.written.append(
         pages.sweep_page(
             sweep_dir,
@@ -482,8 +492,31 @@ def make_report(sweep_dir: Path, quiet: bool = False) -> Report:
         pages.run_page(sweep_dir / row["run_dir"])
     if not quiet:
         names = ", ".join(p.name for p in report.written)
-        print(f"mirrorsim-report: {sweep_dir}: {report.describe()}; wrote {names}")
+        runs = len({p.parent for p in report.rendered})
+        drawn = sorted({p.name for p in report.rendered})
+        more = f"; drew {', '.join(drawn)} of the {runs} picked runs" if runs else ""
+        print(f"mirrorsim-report: {sweep_dir}: {report.describe()}; wrote {names}{more}")
     return report
+
+
+def _render_picked(run_dir: Path, quiet: bool) -> list[Path]:
+    """Draw a picked run's pictures and video unless it has them; a run that cannot be drawn
+    again is said in one line and left as it is (the report goes on)."""
+    if (run_dir / "recall.mp4").is_file():
+        return []
+    from mirrorsim.render import log as render_log
+    from mirrorsim.render import render_run
+
+    level = render_log.level
+    render_log.setLevel(logging.WARNING)  # the files drawn are in the report's own line
+    try:
+        return render_run(run_dir)
+    except MirrorsimError as exc:
+        if not quiet:
+            print(f"mirrorsim-report: warning: not rendered: {exc}", file=sys.stderr)
+        return []
+    finally:
+        render_log.setLevel(level)
 
 
 def _stop_idle_workers() -> None:
@@ -555,10 +588,15 @@ def main(argv: Iterable[str] | None = None) -> int:
         prog="mirrorsim-report", description="Summarise sweep folders: summary.csv and figures."
     )
     parser.add_argument("sweep_dirs", nargs="+", type=Path, help="sweep folder(s)")
+    parser.add_argument(
+        "--no-render",
+        action="store_true",
+        help="draw no pictures or video of the picked runs (they are drawn once, by default)",
+    )
     args = parser.parse_args(list(argv) if argv is not None else None)
     try:
         for folder in args.sweep_dirs:
-            make_report(folder)
+            make_report(folder, render=not args.no_render)
     except MirrorsimError as exc:
         print(f"mirrorsim-report: error: {exc}", file=sys.stderr)
         return 2

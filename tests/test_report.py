@@ -282,3 +282,32 @@ def test_sweep_figures_draw_the_baselines_and_every_control():
         ("energy_snapshot", False),
     ]
     assert "constant target 'nowall'" in drawn[2][1]
+
+
+def test_a_sweep_draws_the_pictures_and_video_of_its_picked_runs_only(in_tmp):
+    """The paper's sweeps draw nothing per job (``render=false``); the report draws the pair's
+    two runs, once: a second report leaves their files as they are."""
+    from tests.conftest import run_command
+
+    proc = run_command(
+        "-m",
+        "+world=b21",
+        "attention.novelty=0.2,0.3,0.4",
+        "render=false",
+        "world.learn.steps=600",
+        "world.recall.steps=400",
+        cwd=in_tmp,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "Traceback" not in proc.stderr
+    (sweep,) = (in_tmp / "runs" / "sweeps").iterdir()
+    rep = report.make_report(sweep, quiet=True)  # the sweep's own report drew them already
+    picked = {sweep / r["run_dir"] for r in rep.pairs["b21"]}
+    jobs = {p.parent for p in sweep.rglob("metrics.json")}
+    assert len(jobs) == 3 and len(picked) == 2
+    for job in jobs:
+        drawn = (job / "recall.mp4").is_file() and (job / "fig7_arena.png").is_file()
+        assert drawn == (job in picked), job.name
+    assert rep.rendered == []  # drawn once: by the sweep's end, not again
+    for job in picked:
+        assert 'src="recall.mp4"' in (job / "index.html").read_text()

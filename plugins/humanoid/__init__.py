@@ -10,9 +10,9 @@ beside this file for the model, the joint names, the 34-D stimulus and the measu
 
 from __future__ import annotations
 
-import os
+from .gl import choose_backend
 
-os.environ.setdefault("MUJOCO_GL", "disable")
+choose_backend()  # before anything imports MuJoCo: see gl.py
 
 from mirrorsim import hookimpl  # noqa: E402
 

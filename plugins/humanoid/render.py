@@ -50,7 +50,7 @@ def gl_problem() -> str | None:
     backend = os.environ.get("MUJOCO_GL", "").strip().lower()
     fix = "set MUJOCO_GL=egl (or MUJOCO_GL=osmesa) to render fig2_demonstration.png and recall.mp4"
     if backend in _OFF:
-        return f"no OpenGL (MUJOCO_GL={backend}: the humanoid plug-in's default when unset); {fix}"
+        return f"no OpenGL (MUJOCO_GL={backend}, chosen, or the default where no EGL works); {fix}"
     if backend in ("", "glfw") and not os.environ.get("DISPLAY"):
         return f"no display for MuJoCo's window back end (MUJOCO_GL={backend or 'unset'}); {fix}"
     try:
