@@ -237,6 +237,9 @@ def _execute(
         logs.record_phase(run, path, recorded)
         if run.progress is not None and recorded < w.learn.episodes:
             run.progress.advance(live - recorded * w.learn.steps, "recording cached")
+        prepare = getattr(run.inverse_model, "prepare", None)
+        if callable(prepare):  # one that learns from its own exploration caches it beside
+            prepare(folder)  # the recording (b21_explored)
         shared = ctl.SharedResults(folder / "controls", shared_key(cfg, run))
         if cfg.get("render", True):
             run.frames = rendering.keeper(world)  # None where the world cannot draw here

@@ -1,13 +1,15 @@
 """The B21 wall-following world (paper section 5) on pymunk, and its rule inverse model.
 
 Registers the world ``b21`` (:class:`~.world.B21World`, options :class:`~.config.B21Config`) and
-the inverse model ``b21_rules`` (:class:`~.rules.RuleInverseModel`, options
-:class:`~.config.RulesConfig`). See ``README.md`` in this folder for the energy and the rules.
+the inverse models ``b21_rules`` (:class:`~.rules.RuleInverseModel`, options
+:class:`~.config.RulesConfig`) and ``b21_explored`` (:class:`~.explored.ExploredInverseModel`,
+options :class:`~.explored.ExploredConfig`: learned by self-exploration, beyond the paper). See ``README.md`` in this folder for the energy and the rules.
 """
 
 from mirrorsim import hookimpl
 
 from .config import B21Config, B21RecallConfig, RulesConfig
+from .explored import ExploredConfig, ExploredInverseModel
 from .rules import RuleInverseModel, state_label
 from .world import B21World
 
@@ -15,6 +17,8 @@ __all__ = [
     "B21Config",
     "B21RecallConfig",
     "B21World",
+    "ExploredConfig",
+    "ExploredInverseModel",
     "RuleInverseModel",
     "RulesConfig",
     "state_label",
@@ -29,3 +33,4 @@ def register_worlds(register):
 @hookimpl
 def register_inverse_models(register):
     register("b21_rules", RuleInverseModel, config=RulesConfig)
+    register("b21_explored", ExploredInverseModel, config=ExploredConfig)
