@@ -3,7 +3,8 @@
 Registers the world ``b21`` (:class:`~.world.B21World`, options :class:`~.config.B21Config`) and
 the inverse models ``b21_rules`` (:class:`~.rules.RuleInverseModel`, options
 :class:`~.config.RulesConfig`) and ``b21_explored`` (:class:`~.explored.ExploredInverseModel`,
-options :class:`~.explored.ExploredConfig`: learned by self-exploration, beyond the paper). See ``README.md`` in this folder for the energy and the rules.
+options :class:`~.explored.ExploredConfig`: learned by self-exploration, beyond the paper).
+See ``README.md`` in this folder for the energy and the rules.
 """
 
 from mirrorsim import hookimpl

@@ -125,7 +125,9 @@ def transitions(recording: datasets.Recording) -> tuple[np.ndarray, np.ndarray, 
     return t, moves[t], t + 1
 
 
-def transition_counts(states: np.ndarray, recording: datasets.Recording, n_states: int) -> np.ndarray:
+def transition_counts(
+    states: np.ndarray, recording: datasets.Recording, n_states: int
+) -> np.ndarray:
     """``counts[s, a, s2]``: how often move ``a`` in state ``s`` led to state ``s2``.
 
     ``states``: the state index of every row of ``recording`` (:func:`.explored.state_indices`)."""

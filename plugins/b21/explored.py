@@ -32,7 +32,7 @@ from mirrorsim.config import ComponentConfig, require, require_choice
 
 from .actions import ACTIONS
 from .config import RulesConfig
-from .explore import load_exploration, exploration_key, transition_counts
+from .explore import exploration_key, load_exploration, transition_counts
 from .rules import State, classify
 from .sonar import SonarArray
 from .wander import Wanderer
