@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import dataclasses
 import logging
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -45,19 +46,24 @@ def explore_config(world_config: B21Config, steps: int) -> B21Config:
 
 
 def explore_episode(
-    world_config: B21Config, steps: int, seed: int, episode: int
+    world_config: B21Config,
+    steps: int,
+    seed: int,
+    episode: int,
+    moves: Callable[[np.random.Generator], int] | None = None,
 ) -> datasets.Recording:
     """Episode ``episode`` of the exploration seeded ``seed``: ``steps`` random moves.
 
     The robot starts at a random pose (as in recall) and wanders; row ``t`` holds the sonar
     ranges before move ``t`` and the move, the last row (after the last move) the move ``-1``.
     ``in_context[t]``: move ``t`` drove the robot (obstacle avoidance did not take over).
+    ``moves``: what draws each move instead of the wandering (a scripted exploration, in tests).
     """
     from .world import B21World  # the world imports the inverse models' modules
 
     world = B21World(explore_config(world_config, steps))
     rng = derive_rng(seed, f"explore/{episode}")
-    wander = Wanderer.from_config(world.config)
+    wander = moves or Wanderer.from_config(world.config)
     rows = np.empty((steps + 1, world.stimulus_dim + 1))
     own = np.zeros(steps + 1, dtype=bool)
     try:
