@@ -8,11 +8,19 @@ and move, the next state. The counts make a transition matrix ``P(s2 | s, a)``.
 
 In recall the current snapshot and the target (the winning node's vector) are each mapped to a
 state, and the robot makes the move that reaches the target's state in the fewest expected steps
-through the transition graph: for each target state ``g`` (solved once, when first asked for)
-value iteration gives ``V_g(s)``, the expected number of steps from ``s`` to ``g`` under the best
-moves, with ``V_g(g) = 0``; the move is ``argmin_a 1 + sum_s2 P(s2 | s, a) V_g(s2)``. In the
-target's state itself the same rule picks the move after which the robot is back in it soonest
-(mostly: stays in it). A move never tried in a state is never chosen.
+through the transition graph: for a goal ``G`` (solved once per target state, when first asked
+for) value iteration gives ``V(s)``, the expected number of steps from ``s`` into ``G`` under the
+best moves, ``V = 0`` in ``G``; the move is ``argmin_a 1 + sum_s2 P(s2 | s, a) V(s2)``. A move
+never tried in a state is never chosen.
+
+``goal`` (default ``side_distance``): ``G`` is every state with the target's side and distance,
+its orientation left free, as the rule model leaves the target's convergence free on the same
+side (``state``: the target's state alone). ``at_target`` (default ``forward``): in ``G`` the goal
+is reached and the robot drives on (``stay``: the move after which it is back in ``G`` soonest).
+Both defaults were chosen on 8 runs of the fig9 sweep (plugins/b21/README.md, "b21_explored"):
+with ``stay`` a no-wall target holds the robot turning on the spot in the open, the no-wall node
+then wins every step and it never reaches a wall; with ``state`` a small network's far walls
+heading away send it off every wall it finds.
 
 It knows nothing of the task: only (current state, target state) -> move, learned from its own
 random moves. No target (no node won), a state the exploration never saw, or a target state it
@@ -30,7 +38,7 @@ import numpy as np
 
 from mirrorsim.config import ComponentConfig, require, require_choice
 
-from .actions import ACTIONS
+from .actions import ACTIONS, FORWARD
 from .config import RulesConfig
 from .explore import exploration_key, load_exploration, transition_counts
 from .rules import State, classify
@@ -41,6 +49,9 @@ log = logging.getLogger(__name__)
 
 #: how the exploration's snapshots become states: the rule model's state classes
 DISCRETISATIONS = ("classes",)
+#: what reaching the target's state means (:class:`TransitionModel`)
+GOALS = ("state", "side_distance")
+AT_TARGET = ("forward", "stay")
 SIDES = ("left", "right")
 N_STATES = 2 * 9 + 2
 AHEAD, NONE = 18, 19
@@ -63,14 +74,16 @@ def state_indices(sonar: SonarArray, rows: np.ndarray, config: RulesConfig) -> n
     return np.array([state_index(classify(sonar, r, config)) for r in rows.tolist()], dtype=int)
 
 
-def expected_steps(counts: np.ndarray, goal: int, tol: float = 1e-6, limit: int = 5000):
-    """Value iteration: ``(V, Q)`` for reaching state ``goal`` under the counted transitions.
+def expected_steps(counts: np.ndarray, goal, tol: float = 1e-6, limit: int = 5000):
+    """Value iteration: ``(V, Q)`` for reaching state ``goal`` (an index, or a sequence of them:
+    any of those states) under the counted transitions.
 
     ``V[s]``: the expected steps from ``s`` to ``goal`` (``V[goal] = 0``; ``UNREACHABLE`` where
     no move sequence of the exploration leads there); ``Q[s, a]``: the same after move ``a`` first
     (``inf`` for a move never tried in ``s``). In ``goal`` itself ``Q[goal, a]`` is the expected
     steps until the robot is in ``goal`` again.
     """
+    goal = np.atleast_1d(np.asarray(goal, dtype=int))
     n = counts.sum(axis=2)
     tried = n > 0
     p = np.divide(counts, n[..., None], out=np.zeros(counts.shape), where=tried[..., None])
@@ -96,25 +109,50 @@ def expected_steps(counts: np.ndarray, goal: int, tol: float = 1e-6, limit: int 
     q = np.where(tried, 1.0 + p @ v, np.inf)
     with np.errstate(divide="ignore", invalid="ignore"):
         leave = np.where(leaves, (1.0 + off @ v) / (1.0 - stay), np.inf)
-    q[states != goal] = leave[states != goal]
+    outside = ~np.isin(states, goal)
+    q[outside] = leave[outside]
     return v, q
 
 
 class TransitionModel:
-    """Counted transitions and the move they give for each (current, target) state pair."""
+    """Counted transitions and the move they give for each (current, target) state pair.
 
-    def __init__(self, counts: np.ndarray) -> None:
+    Args:
+        counts: ``counts[s, a, s2]`` (:func:`~.explore.transition_counts`).
+        goal: ``state``: the target's state is the goal; ``side_distance``: any state with the
+            target's side and distance (its orientation left free, as the rule model leaves the
+            target's convergence free on the same side).
+        at_target: what to do in the goal itself: ``forward``: drive on (the goal is reached,
+            nothing to steer for); ``stay``: the move after which the robot is back in the goal
+            soonest.
+    """
+
+    def __init__(
+        self, counts: np.ndarray, goal: str = "side_distance", at_target: str = "forward"
+    ) -> None:
         self.counts = counts
+        self.goal = goal
+        self.at_target = at_target
         self._moves: dict[int, np.ndarray] = {}
+
+    def goal_states(self, goal: int) -> tuple[int, ...]:
+        """The states that count as reaching the target's state ``goal``."""
+        if self.goal == "state" or goal in (AHEAD, NONE):
+            return (goal,)
+        first = goal - goal % 3  # the same side and distance, every orientation
+        return (first, first + 1, first + 2)
 
     def moves_to(self, goal: int) -> np.ndarray:
         """The move for each current state towards ``goal`` (-1: none known)."""
         moves = self._moves.get(goal)
         if moves is None:
-            v, q = expected_steps(self.counts, goal)
+            goals = list(self.goal_states(goal))
+            v, q = expected_steps(self.counts, goals)
             moves = np.argmin(q, axis=1)
             unknown = ~np.isfinite(q).any(axis=1) | (q.min(axis=1) >= UNREACHABLE)
             moves[unknown] = -1
+            if self.at_target == "forward":
+                moves[goals] = FORWARD
             self._moves[goal] = moves
         return moves
 
@@ -134,6 +172,10 @@ class ExploredConfig(ComponentConfig):
         discretisation: ``classes``: the rule model's 20 state classes, with the thresholds
             below (metres, degrees; see :class:`~.config.RulesConfig`).
         wall_range, ahead, near, far, parallel_deg: the state classes' thresholds.
+        goal: ``state`` (the target's state) or ``side_distance`` (any state with the target's
+            side and distance): what the moves steer for (:class:`TransitionModel`).
+        at_target: in the goal: ``forward`` (drive on) or ``stay`` (the move that returns to
+            it soonest).
     """
 
     steps: int = 5000
@@ -145,12 +187,16 @@ class ExploredConfig(ComponentConfig):
     near: float = 0.15
     far: float = 0.5
     parallel_deg: float = 10.0
+    goal: str = "side_distance"
+    at_target: str = "forward"
 
     def __post_init__(self) -> None:
         require(self.steps >= 1, "steps", f"must be at least 1, got {self.steps}")
         require(self.episodes >= 1, "episodes", f"must be at least 1, got {self.episodes}")
         require(self.seed >= 0, "seed", f"must be non-negative, got {self.seed}")
         require_choice(self, "discretisation", DISCRETISATIONS)
+        require_choice(self, "goal", GOALS)
+        require_choice(self, "at_target", AT_TARGET)
         self.rules_config()  # the thresholds' own checks
 
     def rules_config(self) -> RulesConfig:
@@ -193,7 +239,8 @@ class ExploredInverseModel:
     def _key(self) -> tuple:
         c = self.config
         explored = exploration_key(self.world_config, c.steps, c.episodes, c.seed)
-        return (explored, c.discretisation, c.wall_range, c.ahead, c.near, c.far, c.parallel_deg)
+        states = (c.discretisation, c.wall_range, c.ahead, c.near, c.far, c.parallel_deg)
+        return (explored, *states, c.goal, c.at_target)
 
     def prepare(self, folder: Path | None = None) -> TransitionModel:
         """Explore (or read the cached exploration in ``folder``; None: explore in memory) and
@@ -207,7 +254,8 @@ class ExploredInverseModel:
                 self.world_config, c.steps, c.episodes, c.seed, folder
             )
             states = state_indices(self.sonar, recording.stimuli[:, :-1], self.states)
-            model = TransitionModel(transition_counts(states, recording, N_STATES))
+            counts = transition_counts(states, recording, N_STATES)
+            model = TransitionModel(counts, c.goal, c.at_target)
             _models.clear()  # one exploration per process at a time is what a sweep needs
             _models[key] = model
             visited = int((model.counts.sum(axis=(1, 2)) > 0).sum())
@@ -216,7 +264,9 @@ class ExploredInverseModel:
                 int(model.counts.sum()),
                 visited,
                 N_STATES,
-                f"recorded into {path}" if recorded else f"read from {path}",
+                "explored in memory"
+                if path is None
+                else (f"recorded into {path}" if recorded else f"read from {path}"),
                 time.perf_counter() - t0,
             )
         self.model = model

@@ -124,7 +124,7 @@ def chain_counts():
 
 
 def test_the_move_takes_the_fewest_expected_steps():
-    model = TransitionModel(chain_counts())
+    model = TransitionModel(chain_counts(), goal="state", at_target="stay")
     # RIGHT in 0 reaches 2 in one step 40% of the time (2.5 steps expected); FORWARD then LEFT
     # takes 2 for sure: a one-step rule would pick RIGHT, the expected steps pick FORWARD
     assert model.move(0, 2) == FORWARD
@@ -140,9 +140,34 @@ def test_the_move_takes_the_fewest_expected_steps():
 def test_a_move_never_tried_is_never_chosen():
     c = chain_counts()
     c[1, LEFT] = 0  # now only FORWARD was tried in 1, and it stays there
-    model = TransitionModel(c)
+    model = TransitionModel(c, goal="state", at_target="stay")
     assert model.move(1, 2) == -1
     assert model.move(0, 2) == RIGHT  # the only way left
+
+
+def test_at_the_target_it_stays_or_drives_on():
+    c = chain_counts()
+    c[2, FORWARD] = [0, 5, 5, 0]  # FORWARD now leaves 2 half the time, LEFT always ...
+    c[2, RIGHT] = [0, 0, 10, 0]  # ... and RIGHT never
+    assert TransitionModel(c, goal="state", at_target="stay").move(2, 2) == RIGHT
+    assert TransitionModel(c, goal="state", at_target="forward").move(2, 2) == FORWARD
+    # and outside the target's state both steer alike
+    assert TransitionModel(c, goal="state", at_target="forward").move(1, 2) == LEFT
+
+
+def test_a_side_distance_goal_leaves_the_orientation_free():
+    """wall-left/good/away (3) -> wall-left/good/parallel (4) takes one RIGHT... unless any
+    orientation of wall-left/good will do: then 3 is in the goal already."""
+    c = np.zeros((N_STATES, 3, N_STATES), dtype=np.int64)
+    c[3, LEFT, 4] = 10
+    c[3, FORWARD, 6] = 10  # good/away drifts to far/away
+    c[6, LEFT, 3] = 10
+    exact = TransitionModel(c, goal="state", at_target="forward")
+    loose = TransitionModel(c, goal="side_distance", at_target="forward")
+    assert exact.move(3, 4) == LEFT
+    assert loose.goal_states(4) == (3, 4, 5) and loose.move(3, 4) == FORWARD
+    assert loose.move(6, 4) == LEFT  # far -> good, whatever the orientation
+    assert loose.goal_states(NONE) == (NONE,) and loose.goal_states(AHEAD) == (AHEAD,)
 
 
 # -- the exploration: seeded, cached --------------------------------------------------------------
@@ -197,11 +222,11 @@ def test_a_no_wall_target_never_turns_toward_a_wall(side, d, a):
 
 @settings(max_examples=30, deadline=None)
 @given(degrees=st.integers(-180, 180))
-def test_in_the_open_a_no_wall_target_stays_in_the_open(degrees):
-    """In the arena's middle the no-wall target's move keeps it there (it turns in place), where
-    a wall-left target's move sets off to find a wall."""
+def test_in_the_open_both_targets_drive_on(degrees):
+    """In the arena's middle a no-wall target is reached (it drives on), and a wall-left target
+    sets off to find a wall: the same move, for two reasons."""
     x = snap(2.5, 2.5, math.radians(degrees))
-    assert command(x, NO_WALL_TARGET) in (LEFT, RIGHT)
+    assert command(x, NO_WALL_TARGET) == FORWARD
     assert command(x, WALL_LEFT_TARGET) == FORWARD
 
 

@@ -1,0 +1,153 @@
+"""Fig 9 with two inverse models: each sweep's learned curve beside its own controls.
+
+    python benchmarks/fig9_compare.py RULES_SWEEP EXPLORED_SWEEP [--out fig9_compare.png]
+
+Each argument is a fig9 sweep folder (its ``summary.csv``, as ``mirrorsim-report`` writes it) or
+a ``summary.csv`` itself (``docs/figures/fig9_summary.csv``). The figure draws, per sweep, the
+mean energy per bin of network sizes with its 95% interval, its shuffled-coupling control binned
+alike, and its constant no-wall and wall-left targets as levels; the hand-crafted follower and
+random wandering once (they do not depend on the inverse model). It prints, per novelty
+threshold, the mean energy of each sweep and their ratio (the same networks: the learning does
+not depend on the inverse model), then the same per bin of network sizes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from mirrorsim import atomic
+from mirrorsim.report import _binned_curve, bin_caption, mean_interval, size_bins
+
+
+def read(where: Path) -> list[dict]:
+    path = where / "summary.csv" if where.is_dir() else where
+    if not path.is_file():
+        raise SystemExit(f"fig9_compare: error: {path} does not exist (run mirrorsim-report)")
+    rows = []
+    for row in csv.DictReader(path.open()):
+        out = dict(row)
+        for key, value in row.items():
+            try:
+                out[key] = float(value)
+            except (TypeError, ValueError):
+                pass
+        rows.append(out)
+    if not rows or "energy" not in rows[0]:
+        raise SystemExit(f"fig9_compare: error: {path} is not a fig9 summary")
+    return rows
+
+
+def column(rows, key) -> np.ndarray:
+    return np.array([r.get(key, np.nan) for r in rows], dtype=float)
+
+
+def per_seed_level(rows, key) -> tuple[float, float]:
+    values = {(r["seed"], r[key]) for r in rows if isinstance(r.get(key), float)}
+    return mean_interval(np.array([v for _, v in sorted(values)]))
+
+
+def figure(path: Path, sweeps: list[tuple[str, list[dict]]]) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+
+    nodes_all = np.concatenate([column(rows, "nodes") for _, rows in sweeps]).astype(int)
+    bins = size_bins(nodes_all)
+    fig = Figure(figsize=(10.5, 5.6), layout="constrained")
+    ax = fig.subplots()
+    first = sweeps[0][1]
+    for key, label, colour in (
+        ("energy_handcrafted", "hand-crafted wall follower", "k"),
+        ("energy_random", "random wandering", "0.5"),
+    ):
+        m, h = per_seed_level(first, key)
+        ax.axhline(m, color=colour, lw=1.5, label=f"{label} (mean over seeds)")
+        ax.axhspan(m - h, m + h, color=colour, alpha=0.08, lw=0)
+    for k, (name, rows) in enumerate(sweeps):
+        main, light = ("C0", "C9") if k == 0 else ("C3", "C1")
+        nodes = column(rows, "nodes").astype(int)
+        _binned_curve(ax, bins, nodes, column(rows, "energy"), main, "o-", f"{name}: learned")
+        _binned_curve(
+            ax,
+            bins,
+            nodes,
+            column(rows, "energy_shuffled"),
+            light,
+            "s--",
+            f"{name}: shuffled coupling",
+        )
+        for key, style in (("energy_wallleft", ":"), ("energy_nowall", "-.")):
+            m, _ = per_seed_level(rows, key)
+            target = key.split("_")[1]
+            ax.axhline(m, color=main, lw=1.2, ls=style, label=f"{name}: constant {target} target")
+    ax.set_xlabel("network size (nodes)")
+    ax.set_ylabel("energy acquired in recall (units, after the avoidance penalty)")
+    ax.set_ylim(bottom=min(0.0, ax.get_ylim()[0]))
+    ax.set_title("Fig 9 with two inverse models: recalled energy against network size", fontsize=10)
+    ax.grid(alpha=0.3)
+    fig.legend(*ax.get_legend_handles_labels(), fontsize=8, loc="outside right upper")
+    fig.supxlabel(
+        "Solid lines and bands: the mean of each sweep's runs per bin of network size with its "
+        f"95% interval; {bin_caption(bins, nodes_all)}. Dashed: the shuffled-coupling control, "
+        "binned alike; dotted / dash-dotted: the constant wall-left / no-wall targets (mean over "
+        "seeds).",
+        fontsize=8,
+        x=0.01,
+        ha="left",
+        wrap=True,
+    )
+    return atomic.save_figure(path, fig, dpi=130)
+
+
+def table(sweeps: list[tuple[str, list[dict]]]) -> str:
+    (a_name, a), (b_name, b) = sweeps
+    lines = [
+        f"| novelty | nodes | {a_name} | {b_name} | ratio | {b_name} shuffled | "
+        f"{b_name} nowall | {b_name} wallleft |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for nov in sorted({r["novelty"] for r in a} & {r["novelty"] for r in b}):
+        ra = [r for r in a if r["novelty"] == nov]
+        rb = [r for r in b if r["novelty"] == nov]
+        ea, eb = column(ra, "energy").mean(), column(rb, "energy").mean()
+        ratio = f"{eb / ea:.2f}" if ea > 0 else "-"
+        lines.append(
+            f"| {nov:.2f} | {column(rb, 'nodes').mean():.1f} | {ea:.0f} | {eb:.0f} | {ratio} | "
+            f"{column(rb, 'energy_shuffled').mean():.0f} | {column(rb, 'energy_nowall').mean():.0f}"
+            f" | {column(rb, 'energy_wallleft').mean():.0f} |"
+        )
+    lines.append("")
+    lines.append(f"| nodes | runs | {a_name} | {b_name} | ratio |")
+    lines.append("|---|---|---|---|---|")
+    for lo, hi in ((1, 12), (13, 29), (30, 10**6)):
+        sa = [r for r in a if lo <= r["nodes"] <= hi]
+        sb = [r for r in b if lo <= r["nodes"] <= hi]
+        if sa and sb:
+            ea, eb = column(sa, "energy").mean(), column(sb, "energy").mean()
+            label = f"{lo}-{hi}" if hi < 10**6 else f">= {lo}"
+            ratio = f"{eb / ea:.2f}" if ea > 0 else "-"
+            lines.append(f"| {label} | {len(sb)} | {ea:.0f} | {eb:.0f} | {ratio} |")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="fig9_compare", description=__doc__.split("\n")[0])
+    parser.add_argument("first", type=Path, help="the first sweep (e.g. b21_rules)")
+    parser.add_argument("second", type=Path, help="the second sweep (e.g. b21_explored)")
+    parser.add_argument("--names", nargs=2, default=("b21_rules", "b21_explored"))
+    parser.add_argument("--out", type=Path, default=Path("fig9_compare.png"))
+    args = parser.parse_args(argv)
+    sweeps = [(args.names[0], read(args.first)), (args.names[1], read(args.second))]
+    print(table(sweeps))
+    print(f"wrote {figure(args.out, sweeps)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
