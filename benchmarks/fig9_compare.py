@@ -1,6 +1,8 @@
 """Fig 9 with two inverse models: each sweep's learned curve beside its own controls.
 
     python benchmarks/fig9_compare.py RULES_SWEEP EXPLORED_SWEEP [--out fig9_compare.png]
+    python benchmarks/fig9_compare.py --traces RUN_DIR [RUN_DIR ...]
+
 
 Each argument is a fig9 sweep folder (its ``summary.csv``, as ``mirrorsim-report`` writes it) or
 a ``summary.csv`` itself (``docs/figures/fig9_summary.csv``). The figure draws, per sweep, the
@@ -9,6 +11,11 @@ alike, and its constant no-wall and wall-left targets as levels; the hand-crafte
 random wandering once (they do not depend on the inverse model). It prints, per novelty
 threshold, the mean energy of each sweep and their ratio (the same networks: the learning does
 not depend on the inverse model), then the same per bin of network sizes.
+
+``--traces``: for each run folder (its ``recall_trace.npz``, default B21 geometry), where the robot
+was in recall: the share of steps with some wall's rim distance in the energy band, the share
+that earned (in the band and heading within the angle of it), the share with every wall beyond
+the band, and the share of FORWARD commands: why two inverse models earn differently.
 """
 
 from __future__ import annotations
@@ -136,13 +143,40 @@ def table(sweeps: list[tuple[str, list[dict]]]) -> str:
     return "\n".join(lines)
 
 
+def where_it_was(run_dir: Path) -> str:
+    from _mirrorsim_plugins.b21 import B21Config
+
+    c = B21Config()
+    path = run_dir / "recall_trace.npz"
+    if not path.is_file():
+        raise SystemExit(f"fig9_compare: error: {path} does not exist")
+    with np.load(path) as t:
+        x, y, energy, command = (t[k].ravel() for k in ("x", "y", "energy", "command"))
+    rim = np.stack([x, c.arena_size - x, y, c.arena_size - y]) - c.robot_radius
+    in_band = ((rim >= c.energy_band_min) & (rim <= c.energy_band_max)).any(axis=0)
+    beyond = (rim > c.energy_band_max).all(axis=0)
+    return (
+        f"{run_dir}: in the band {in_band.mean():.0%}, earning {(energy > 0).mean():.0%} "
+        f"(heading within {c.energy_angle_deg:g} deg in the band: "
+        f"{(energy > 0).sum() / max(in_band.sum(), 1):.0%}), beyond the band {beyond.mean():.0%}, "
+        f"FORWARD {(command == 0).mean():.0%}"
+    )
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="fig9_compare", description=__doc__.split("\n")[0])
-    parser.add_argument("first", type=Path, help="the first sweep (e.g. b21_rules)")
-    parser.add_argument("second", type=Path, help="the second sweep (e.g. b21_explored)")
+    parser.add_argument("first", type=Path, nargs="?", help="the first sweep (e.g. b21_rules)")
+    parser.add_argument("second", type=Path, nargs="?", help="the second (e.g. b21_explored)")
+    parser.add_argument("--traces", type=Path, nargs="+", help="run folders: where each robot was")
     parser.add_argument("--names", nargs=2, default=("b21_rules", "b21_explored"))
     parser.add_argument("--out", type=Path, default=Path("fig9_compare.png"))
     args = parser.parse_args(argv)
+    if args.traces:
+        for run_dir in args.traces:
+            print(where_it_was(run_dir))
+        return 0
+    if args.second is None:
+        parser.error("give two sweeps (or --traces RUN_DIR ...)")
     sweeps = [(args.names[0], read(args.first)), (args.names[1], read(args.second))]
     print(table(sweeps))
     print(f"wrote {figure(args.out, sweeps)}")
