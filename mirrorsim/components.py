@@ -90,6 +90,8 @@ class InverseModel(Protocol):
 
     ``target`` is in the world's raw stimulus units (``Perception.to_world`` of the schema target),
     or ``None`` when no node won (the world's 'no command' behaviour: hold posture, wander).
+    It may also have ``prepare(folder)``, called once by the run before recall with the folder the
+    recording is cached in (``docs/plugins.md``); it is optional, so not part of the protocol.
     """
 
     def reset(self, rng: np.random.Generator) -> None: ...

@@ -3,6 +3,7 @@ its choice of move, its cache and its task-blindness."""
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -247,3 +248,47 @@ def test_driven_by_constant_targets_it_follows_walls_only_when_told():
         earned[name] = energy / 1800
     assert earned["nowall"] < 0.05
     assert earned["wallleft"] > 0.4
+
+
+# -- through the command line -------------------------------------------------------------------
+
+
+def test_an_explored_run_caches_its_exploration_and_repeats_its_numbers(in_tmp):
+    from tests.conftest import run_command
+
+    args = (
+        "+world=b21",
+        "inverse_model=b21_explored",
+        "inverse_model.steps=400",
+        "inverse_model.episodes=2",
+        "attention.novelty=0.3",
+        "world.learn.steps=1500",
+        "world.recall.steps=600",
+        "render=false",
+        "figures=false",
+    )
+    first = run_command(*args, cwd=in_tmp)
+    assert first.returncode == 0, first.stderr
+    (explored,) = (in_tmp / "runs" / "datasets").glob("b21-explore-*-seed0.npz")
+    stamp = explored.stat().st_mtime_ns
+    second = run_command(*args, cwd=in_tmp)
+    assert second.returncode == 0, second.stderr
+    assert explored.stat().st_mtime_ns == stamp  # read from the cache, not explored again
+    runs = sorted((in_tmp / "runs" / "b21").iterdir())
+    m1, m2 = (json.loads((r / "metrics.json").read_text()) for r in runs)
+    assert m1["inverse_model"] == "b21_explored"
+    for key in ("energy", "energy_shuffled", "energy_nowall", "energy_wallleft", "nodes"):
+        assert m1[key] == m2[key], key
+    log = (runs[0] / "mirrorsim.log").read_text()
+    assert "exploration:" in log and "recorded into" in log
+
+
+def test_a_bad_exploration_option_is_one_line_and_exit_2(in_tmp):
+    from tests.conftest import run_command
+
+    proc = run_command(
+        "+world=b21", "inverse_model=b21_explored", "inverse_model.steps=0", cwd=in_tmp
+    )
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "inverse_model.steps" in lines[0], proc.stderr
