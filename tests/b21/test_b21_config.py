@@ -6,6 +6,8 @@ from _mirrorsim_plugins.b21 import (
     B21Config,
     B21RecallConfig,
     B21World,
+    ExploredConfig,
+    ExploredInverseModel,
     RuleInverseModel,
     RulesConfig,
 )
@@ -87,6 +89,9 @@ def test_the_plugin_registers_the_world_and_the_inverse_model():
     plugin.register_worlds(register=lambda *a, **k: worlds.append((a, k)))
     plugin.register_inverse_models(register=lambda *a, **k: models.append((a, k)))
     assert worlds == [(("b21", B21World), {"config": B21Config})]
-    assert models == [(("b21_rules", RuleInverseModel), {"config": RulesConfig})]
+    assert models == [
+        (("b21_rules", RuleInverseModel), {"config": RulesConfig}),
+        (("b21_explored", ExploredInverseModel), {"config": ExploredConfig}),
+    ]
     world = B21World(B21Config())
     assert isinstance(RuleInverseModel(RulesConfig(), world), RuleInverseModel)
