@@ -245,7 +245,8 @@ class ExploredInverseModel:
     def prepare(self, folder: Path | None = None) -> TransitionModel:
         """Explore (or read the cached exploration in ``folder``; None: explore in memory) and
         count its transitions. Called by the run before recall; else on the first command."""
-        key = self._key()
+        # the folder too: a model built elsewhere would leave this folder without its cache file
+        key = (*self._key(), None if folder is None else str(Path(folder).resolve()))
         model = _models.get(key)
         if model is None:
             c = self.config
