@@ -14,7 +14,9 @@ the largest gravity torque the joint has to hold (``i_limit_*``), so it cannot w
 large move and overshoot.
 
 The controller reads and writes fixed slices of ``data.qpos``, ``data.qvel`` and ``data.ctrl``
-(views made once), in place, with no allocation per step.
+(views made once), in place, with no allocation per step, in one compiled call (numba, ~0.5 us
+against ~3 us for the same arithmetic as nine numpy operations): each joint's operations in the
+order above, no fused multiply-adds, so the torques are those of the numpy form bit for bit.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from mirrorsim.config import require
 
@@ -73,6 +76,19 @@ class PIDGains:
         )
 
 
+@njit(cache=True, nogil=True)
+def _pid_step(state, gains, q, v, u):  # pragma: no cover - compiled
+    """One update: ``state`` rows (target, integral), ``gains`` rows (kp, ki*dt, kd, +-limit)."""
+    for j in range(q.shape[0]):
+        e = state[0, j] - q[j]
+        i = state[1, j] + gains[1, j] * e
+        # np.minimum / np.maximum's choice (the limit on a tie, as numpy takes the second)
+        i = i if i < gains[3, j] else gains[3, j]
+        i = i if i > gains[4, j] else gains[4, j]
+        state[1, j] = i
+        u[j] = gains[0, j] * e + i - gains[2, j] * v[j]
+
+
 class PID:
     """A PID controller over ``n`` joints whose state and command live in given array views.
 
@@ -88,13 +104,14 @@ class PID:
         n = len(qpos)
         reps = n // NJ
         kp, ki, kd, ilim = (np.tile(g, reps) for g in gains.arrays())
-        self._kp, self._ki_dt, self._kd = kp, ki * dt, kd
-        self._ilim, self._nilim = ilim, -ilim
+        self._gains = np.stack([kp, ki * dt, kd, ilim, -ilim])
         self._q, self._v, self._u = qpos, qvel, ctrl
-        self.target = np.array(qpos, dtype=float)
-        self.integral = np.zeros(n)  # the integral torque T, N m
-        self._e = np.zeros(n)
-        self._tmp = np.zeros(n)
+        self._state = np.zeros((2, n))
+        #: the postural targets, rad (a view: write into it)
+        self.target = self._state[0]
+        self.target[:] = qpos
+        #: the integral torque T, N m (a view)
+        self.integral = self._state[1]
 
     def reset(self, target: np.ndarray | None = None) -> None:
         """Zero the integral torque; set the target (default: the current posture)."""
@@ -103,16 +120,7 @@ class PID:
 
     def __call__(self) -> None:
         """Compute the torques for the current state and write them into ``ctrl``."""
-        e = np.subtract(self.target, self._q, out=self._e)
-        i = self.integral
-        np.multiply(self._ki_dt, e, out=self._tmp)
-        i += self._tmp
-        np.minimum(i, self._ilim, out=i)
-        np.maximum(i, self._nilim, out=i)
-        u = np.multiply(self._kp, e, out=self._u)
-        u += i
-        np.multiply(self._kd, self._v, out=self._tmp)
-        u -= self._tmp
+        _pid_step(self._state, self._gains, self._q, self._v, self._u)
 
 
 @dataclass

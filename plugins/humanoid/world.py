@@ -14,6 +14,7 @@ the imitator acts through ``act_learner`` (``has_demonstrator_in_recall``).
 from __future__ import annotations
 
 import os
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -31,6 +32,36 @@ from .interaction import Hand  # noqa: E402
 from .pid import PID, PostureCommand  # noqa: E402
 
 NJ = model.NJ
+
+
+class _ImitatorState(Mapping):
+    """``Observation.state`` of one step, built only when an inverse model reads it.
+
+    The paper's inverse model reads none of it, so a recall step builds no dict; one that does
+    (``humanoid_reach``) reads it in the step it was observed, and gets what an eager build would
+    have given. Read after the world has stepped, it would not be that step's state: that raises.
+    """
+
+    __slots__ = ("_world", "_t", "_noise", "_state")
+
+    def __init__(self, world: HumanoidWorld, noise: np.ndarray | None) -> None:
+        self._world, self._t, self._noise, self._state = world, world._t, noise, None
+
+    def _get(self) -> dict[str, Any]:
+        if self._state is None:
+            if self._world._t != self._t:
+                raise RuntimeError("an observation's state is read in the step it was made")
+            self._state = self._world._imitator_state(self._noise)
+        return self._state
+
+    def __getitem__(self, key: str) -> Any:
+        return self._get()[key]
+
+    def __iter__(self):
+        return iter(self._get())
+
+    def __len__(self) -> int:
+        return len(self._get())
 
 
 class HumanoidWorld(World):
@@ -128,6 +159,12 @@ class HumanoidWorld(World):
         steps = self._steps.get(phase, cfg.recall.steps)
         self.plan = demonstrator.plan(steps, rng, cfg.posture_noise, cfg.timing_noise)
         self._rng = rng
+        # the proprioception noise of every observe() this episode, drawn at once: the same
+        # numbers as one draw a step (a generator's normals do not depend on how they are
+        # batched), and nothing else draws from ``rng`` after the plan
+        self._noise_rows = max(steps, 1)
+        self._noise = np.empty((0, 2 * NJ))
+        self._draw = 0
         self._t = 0
         self._desired = [False, False]
         self._holding = False
@@ -145,11 +182,22 @@ class HumanoidWorld(World):
 
     # -- agents --------------------------------------------------------------------------------
     def observe(self) -> Observation:
-        proprio = np.concatenate(self._imit_joints)
+        noise = None
         if self._noisy:
-            proprio += self._proprio_sd * self._rng.standard_normal(2 * NJ)
+            if self._draw == len(self._noise):  # another episode's worth, the same stream
+                self._noise = self._rng.standard_normal((self._noise_rows, 2 * NJ))
+                self._draw = 0
+            noise = self._noise[self._draw]
+            self._draw += 1
+        return Observation(self._view(), True, _ImitatorState(self, noise))
+
+    def _imitator_state(self, noise: np.ndarray | None) -> dict[str, Any]:
+        """The imitator's own state now (``Observation.state``), ``noise`` on its joints."""
+        proprio = np.concatenate(self._imit_joints)
+        if noise is not None:
+            proprio += self._proprio_sd * noise
         base = self._base_imit
-        state = {
+        return {
             "qpos": proprio[:NJ],
             "qvel": proprio[NJ:],
             "wrist": self._wrist[1] - base,
@@ -159,7 +207,6 @@ class HumanoidWorld(World):
             "attached": self.hands[1].attached,
             "step": self._t,
         }
-        return Observation(self._view(), True, state)
 
     def demonstrator(self, phase: Phase) -> Controller | None:
         return self._demonstrate

@@ -58,3 +58,31 @@ def test_pid_arithmetic():
 def test_gains_validated():
     with pytest.raises(ConfigError, match="world.pid.kp_elbow"):
         PIDGains(kp_elbow=-1)
+
+
+def _numpy_pid(gains, dt, target, integral, q, v):
+    """The controller's arithmetic as numpy operations (its form before it was compiled)."""
+    kp, ki, kd, ilim = (np.tile(g, 2) for g in gains.arrays())
+    e = target - q
+    integral = np.maximum(np.minimum(integral + ki * dt * e, ilim), -ilim)
+    u = kp * e
+    u += integral
+    u -= kd * v
+    return u, integral
+
+
+def test_compiled_pid_gives_the_numpy_torques_bit_for_bit():
+    rng = np.random.default_rng(1)
+    gains = PIDGains()
+    q, v, ctrl = rng.normal(size=2 * NJ), rng.normal(size=2 * NJ), np.zeros(2 * NJ)
+    pid = PID(gains, 0.002, q, v, ctrl)
+    pid.target[:] = q + rng.normal(scale=0.5, size=2 * NJ)
+    integral = np.zeros(2 * NJ)
+    for _ in range(200):  # long enough for some integrals to reach their limit
+        q += 0.01 * rng.normal(size=2 * NJ)
+        v[:] = rng.normal(size=2 * NJ)
+        pid()
+        torques, integral = _numpy_pid(gains, 0.002, pid.target, integral, q, v)
+        assert np.array_equal(ctrl, torques)
+        assert np.array_equal(pid.integral, integral)
+    assert (np.abs(integral) == np.tile(gains.arrays()[3], 2)).any()

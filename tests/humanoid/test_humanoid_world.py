@@ -168,3 +168,25 @@ def test_the_rest_control_is_what_the_imitator_sees_of_the_demonstrator_at_rest(
     world.initialize_episode("recall", 0, np.random.default_rng(3))
     assert np.array_equal(world.observe().stimulus, rest)  # at the start: still, glass on its spot
     assert not np.any(rest[11:22]) and not np.any(rest[28:34])  # no velocities
+
+
+def test_observed_state_is_built_on_demand_with_the_noise_of_one_draw_per_observe():
+    import copy
+
+    world = HumanoidWorld(HumanoidConfig())
+    world.initialize_episode("recall", 0, np.random.default_rng(7))
+    draws = copy.deepcopy(world._rng)  # the stream the eager build drew one observe at a time
+    sd = world._proprio_sd
+    for step in range(5):
+        observations = [world.observe(), world.observe()]  # each observe draws its own noise
+        for obs in observations:
+            noise = sd * draws.standard_normal(2 * NJ)
+            joints = np.concatenate([world.data.qpos[NJ : 2 * NJ], world.data.qvel[NJ : 2 * NJ]])
+            assert np.array_equal(obs.state["qpos"], (joints + noise)[:NJ])
+            assert np.array_equal(obs.state["qvel"], (joints + noise)[NJ:])
+            assert obs.state["step"] == step and set(obs.state) >= {"wrist", "glass", "spot"}
+        stale = world.observe()
+        draws.standard_normal(2 * NJ)
+        world.step()
+        with pytest.raises(RuntimeError, match="in the step it was made"):
+            stale.state["qpos"]
