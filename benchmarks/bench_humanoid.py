@@ -176,11 +176,48 @@ def bench_learning(world: HumanoidWorld, episodes: int = 4) -> None:
     )
 
 
+def recall_beside_physics(repeats: int, novelty: float) -> float:
+    """A learnt run's recall step (``Run.recall``: 3 x 3000 steps of the paper's model) beside
+    bare ``mj_step`` calls of its own compiled model replaying the same episodes' torques and
+    welds, timed in turn, best of ``repeats``; prints both and returns their ratio."""
+    from _recall import recall_step_us
+
+    recall_us, steps, run = recall_step_us(
+        ["+world=humanoid", f"attention.novelty={novelty}", "seed=0"], repeats
+    )
+    world = run.world
+    torques, welds = record_torques(world, steps)
+    raw_us = best(lambda: bench_raw_perform(world, torques, welds), repeats) / steps * 1e6
+    recall_us = min(recall_us, recall_step_us_again(run, repeats, steps))
+    ratio = recall_us / raw_us
+    print(
+        f"recall step of a learnt run (novelty {novelty}, {len(run.network)} nodes, {steps} "
+        f"steps): {recall_us:6.1f} us; bare mj_step of its model: {raw_us:6.1f} us; "
+        f"ratio {ratio:.2f} (target <= 1.5)"
+    )
+    return ratio
+
+
+def recall_step_us_again(run, repeats: int, steps: int) -> float:
+    """The recall timed again after the bare physics (the two interleaved: a shared machine)."""
+    out = float("inf")
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        run.recall()
+        out = min(out, time.perf_counter() - t0)
+    return out / steps * 1e6
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=21000)
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--novelty", type=float, default=0.5)
+    parser.add_argument("--recall-only", action="store_true", help="only the recall vs mj_step")
     args = parser.parse_args()
+    recall_beside_physics(args.repeats, args.novelty)
+    if args.recall_only:
+        return
     world = HumanoidWorld(HumanoidConfig())
     n, r = args.steps, args.repeats
     torques, welds = record_torques(world, n)
