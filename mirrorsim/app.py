@@ -85,7 +85,18 @@ def registry(paths: tuple[str, ...] = (), strict: bool = False) -> plugins.Regis
             group="inverse_model", name=WORLD_DEFAULT, node=ComponentConfig(name=WORLD_DEFAULT)
         )
         _registry.store_configs()
+        _register_launcher()
     return _registry
+
+
+def _register_launcher() -> None:
+    """The ``mirrorsim`` launcher (``hydra/launcher=mirrorsim``) for Hydra, whether or not its
+    plug-in scan finds it (an editable install's ``hydra_plugins`` path hides it from the scan)."""
+    from hydra.core.plugins import Plugins
+
+    from hydra_plugins.mirrorsim_launcher.mirrorsim_launcher import MirrorsimLauncher
+
+    Plugins.instance().register(MirrorsimLauncher)
 
 
 def plugin_options(overrides: list[str]) -> tuple[tuple[str, ...], bool]:

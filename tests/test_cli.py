@@ -83,7 +83,7 @@ def test_a_run_writes_into_runs_of_the_current_folder(in_tmp, plugin_dir):
     assert top == {"runs", "my_plugins"} or top == {"runs"}  # nothing else in the cwd's root
 
 
-@pytest.mark.parametrize("launcher", ["basic", "joblib"])
+@pytest.mark.parametrize("launcher", ["basic", "joblib", "mirrorsim"])
 def test_multirun_sweeps_each_value(in_tmp, plugin_dir, launcher):
     proc = mirrorsim_cli(
         "-m",
@@ -91,7 +91,7 @@ def test_multirun_sweeps_each_value(in_tmp, plugin_dir, launcher):
         "attention.novelty=0.5,0.9",
         f"plugins.paths=[{plugin_dir}]",
         f"hydra/launcher={launcher}",
-        "hydra.launcher.n_jobs=2" if launcher == "joblib" else "figures=true",
+        "hydra.launcher.n_jobs=2" if launcher != "basic" else "figures=true",
         cwd=in_tmp,
         timeout=300,
     )

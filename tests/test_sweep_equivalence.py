@@ -33,7 +33,7 @@ def test_sweep_jobs_equal_single_runs(in_tmp):
         *SMALL,
         "attention.novelty=0.2,0.4",
         "seed=0,1",
-        "hydra/launcher=joblib",
+        "hydra/launcher=mirrorsim",  # the experiments' launcher: batches, configs set in place
         "hydra.launcher.n_jobs=2",
         cwd=in_tmp / "sweep",
         timeout=300,

@@ -10,7 +10,7 @@
 #   mirrorsim -m +experiment=fig5_6 hydra/launcher=basic                             # sequential
 defaults:
   - /world: humanoid
-  - override /hydra/launcher: joblib   # its default n_jobs=-1: one job per core
+  - override /hydra/launcher: mirrorsim   # n_jobs=-1: one worker per core, jobs in batches
   - _self_
 
 figures: false   # the per-run figures; the sweep's own figures are always drawn

@@ -8,7 +8,7 @@
 #   mirrorsim -m +experiment=fig9 hydra/launcher=basic                            # sequential
 defaults:
   - /world: b21
-  - override /hydra/launcher: joblib   # its default n_jobs=-1: one job per core
+  - override /hydra/launcher: mirrorsim   # n_jobs=-1: one worker per core, jobs in batches
   - _self_
 
 figures: false   # the per-run figures; the sweep's own figures are always drawn

@@ -1,0 +1,58 @@
+"""The ``mirrorsim`` launcher: Hydra's joblib launcher's processes, a batch of jobs per task.
+
+``hydra/launcher=mirrorsim`` (the paper's experiments choose it): ``n_jobs`` worker processes
+(-1: one per core), each given batches of consecutive jobs (about ``batches_per_worker`` each),
+composing the config once per batch and deriving each job's from it (:mod:`mirrorsim.batch`).
+The job folders, their ``.hydra/`` records, the logs and the callbacks are Hydra's own.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from hydra.core.config_store import ConfigStore
+from hydra.core.utils import JobReturn
+from hydra.plugins.launcher import Launcher
+from hydra.types import HydraContext, TaskFunction
+from omegaconf import DictConfig
+
+
+@dataclass
+class MirrorsimLauncherConf:
+    _target_: str = "hydra_plugins.mirrorsim_launcher.mirrorsim_launcher.MirrorsimLauncher"
+    #: worker processes; -1: one per core, 1: every job in the launching process
+    n_jobs: int = -1
+    #: batches a worker gets over the sweep (more: a better balance, a compose more each)
+    batches_per_worker: int = 4
+
+
+ConfigStore.instance().store(
+    group="hydra/launcher", name="mirrorsim", node=MirrorsimLauncherConf, provider="mirrorsim"
+)
+
+
+class MirrorsimLauncher(Launcher):
+    """A Hydra launcher running a sweep's jobs in batches (:func:`mirrorsim.batch.launch`)."""
+
+    def __init__(self, n_jobs: int = -1, batches_per_worker: int = 4) -> None:
+        self.n_jobs, self.batches_per_worker = n_jobs, batches_per_worker
+        self.config: DictConfig | None = None
+        self.task_function: TaskFunction | None = None
+        self.hydra_context: HydraContext | None = None
+
+    def setup(
+        self, *, hydra_context: HydraContext, task_function: TaskFunction, config: DictConfig
+    ) -> None:
+        self.config, self.task_function, self.hydra_context = config, task_function, hydra_context
+
+    def launch(
+        self, job_overrides: Sequence[Sequence[str]], initial_job_idx: int
+    ) -> Sequence[JobReturn]:
+        from mirrorsim import batch
+
+        return batch.launch(self, job_overrides, initial_job_idx)
+
+    def __repr__(self) -> Any:
+        return f"MirrorsimLauncher(n_jobs={self.n_jobs})"

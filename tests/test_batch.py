@@ -1,0 +1,111 @@
+"""The ``mirrorsim`` launcher's batches: each job's config and ``.hydra/`` record are what Hydra's
+own compose and ``run_job`` give that job, byte for byte."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from omegaconf import OmegaConf, open_dict
+
+from mirrorsim import app, batch
+
+SWEEP = ["+experiment=fig9", "attention.novelty=0.2,0.3", "seed=0,1,2", "world.recall.steps=40"]
+JOBS = [
+    ["+experiment=fig9", f"attention.novelty={n}", f"seed={s}", "world.recall.steps=40"]
+    for n in (0.2, 0.3)
+    for s in (0, 1, 2)
+]
+
+
+@pytest.fixture
+def hydra(tmp_path):
+    """Hydra set up for the sweep ``SWEEP`` as ``mirrorsim -m`` sets it up: (context, master)."""
+    from hydra._internal.callbacks import Callbacks
+    from hydra._internal.hydra import Hydra
+    from hydra._internal.utils import create_config_search_path
+    from hydra.core.global_hydra import GlobalHydra
+    from hydra.types import HydraContext, RunMode
+
+    app.registry()
+    GlobalHydra.instance().clear()
+    h = Hydra.create_main_hydra2("mirrorsim", create_config_search_path(str(app.conf_dir())))
+    master = h.compose_config(
+        "config",
+        [*SWEEP, f"hydra.sweep.dir={tmp_path / 'sweep'}"],
+        run_mode=RunMode.MULTIRUN,
+        with_log_configuration=False,
+    )
+    yield HydraContext(config_loader=h.config_loader, callbacks=Callbacks(master)), master
+    GlobalHydra.instance().clear()
+
+
+def _record(folder):
+    return {p.name: p.read_bytes() for p in sorted((folder / ".hydra").iterdir())}
+
+
+def test_each_job_gets_hydras_config_and_record(hydra):
+    from hydra.core.hydra_config import HydraConfig
+    from hydra.core.utils import run_job
+
+    context, master = hydra
+    seen = []
+
+    def task(cfg):
+        seen.append(OmegaConf.to_yaml(cfg))
+        return len(seen)
+
+    job = batch.JobConfig(context, master, JOBS[0])
+    for idx, overrides in enumerate(JOBS):
+        assert job.move_to(overrides)
+        ours = batch.run_one(job, idx, context, task)
+        folder = Path(job.cfg.hydra.runtime.output_dir)
+        our_record = _record(folder)
+        expected = context.config_loader.load_sweep_config(master, list(overrides))
+        with open_dict(expected):
+            expected.hydra.job.id, expected.hydra.job.num = f"mirrorsim_{idx}", idx
+        HydraConfig.instance().set_config(expected)
+        theirs = run_job(
+            hydra_context=context,
+            config=expected,
+            task_function=task,
+            job_dir_key="hydra.sweep.dir",
+            job_subdir_key="hydra.sweep.subdir",
+        )
+        assert _record(folder) == our_record
+        assert seen[-1] == seen[-2]  # the task saw the same config
+        assert OmegaConf.to_yaml(job.cfg) == OmegaConf.to_yaml(expected)
+        assert ours.overrides == theirs.overrides == overrides
+        assert ours.return_value == len(seen) - 1
+    assert len(set(seen)) == len(JOBS)  # each job its own config
+
+
+def test_a_job_that_changes_a_config_group_is_composed_afresh(hydra):
+    context, master = hydra
+    job = batch.JobConfig(context, master, JOBS[0])
+    assert not job.move_to([*JOBS[0][:-1], "schema=sequence"])  # a group, not a value
+    assert not job.move_to([*JOBS[0], "+extra=1"])  # a key more
+    assert not job.move_to(["+experiment=fig5_6", *JOBS[0][1:]])  # a different experiment
+    assert OmegaConf.to_yaml(job.cfg) == OmegaConf.to_yaml(
+        context.config_loader.load_sweep_config(master, JOBS[0])
+    )
+
+
+def test_a_task_cannot_leave_a_change_for_the_next_job(hydra):
+    context, master = hydra
+    job = batch.JobConfig(context, master, JOBS[0])
+
+    def meddle(cfg):
+        cfg.seed = 99
+
+    ret = batch.run_one(job, 0, context, meddle)
+    assert ret.status.name == "FAILED"
+    assert job.task.seed == 0
+
+
+def test_batches_are_runs_of_consecutive_jobs_a_few_per_worker():
+    jobs = [(i, [f"seed={i}"]) for i in range(10)]
+    parts = batch.batches(jobs, workers=2, per_worker=2)
+    assert [len(p) for p in parts] == [3, 3, 3, 1]
+    assert [j for p in parts for j in p] == jobs
+    assert batch.batches([], 2) == []
