@@ -128,16 +128,24 @@ class NearestRecall:
     def __init__(
         self, points: np.ndarray, novelty: float, perception, memo: dict | None = None
     ) -> None:
-        from mirrorsim._nearest_kernel import Index
-
-        self.index = Index(points)
-        self.points = self.index.points
+        self.points = np.ascontiguousarray(points, dtype=float)
+        self._index: Any = None  # built at the first search (a memo may answer every step)
         self.radius_sq = math.log(novelty) ** 2
         self.to_world = perception.to_world
         self.memo = dict(memo or {})
         self.searched = 0  # steps this recall had to search (not remembered)
         self._out: dict[int, tuple[list, list, list]] = {}
         self.reset(0)
+
+    @property
+    def index(self) -> Any:
+        """The search index of the learnt stimuli (:class:`~mirrorsim._nearest_kernel.Index`:
+        ~0.5 s to build for the humanoid's 60000, so only once a step is not remembered)."""
+        if self._index is None:
+            from mirrorsim._nearest_kernel import Index
+
+            self._index = Index(self.points)
+        return self._index
 
     def reset(self, episode: int) -> None:
         self.last, self.t, self.episode = -1, 0, episode

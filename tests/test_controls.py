@@ -192,6 +192,7 @@ def test_the_remembered_nearest_search_answers_as_a_fresh_one(seed, first, secon
     again = ctl.NearestRecall(points, second, Identity(), memo)
     assert recall(again) == recall(ctl.NearestRecall(points, second, Identity()))
     assert again.searched == 0
+    assert again._index is None  # nothing searched: no index built either (~0.5 s a job)
     # a perception that differs in the last bit is searched, not taken from memory
     moved = [xs.copy() for xs in episodes]
     moved[1][7, 0] = np.nextafter(moved[1][7, 0], np.inf)
