@@ -6,7 +6,9 @@ Prints, for the record phase (robot + human + camera + scripted controllers) and
 (robot alone, hand-crafted controller), the world steps per second with the analytic sonar (the
 default) and with pymunk ray casts, their ratio, the bare sonar cost per snapshot, the largest
 difference between the two sonar models' readings over a long walk (they must agree), and the
-world time of a full default run (10000 record + 3 x 6000 recall steps).
+world time of a full default run (10000 record + 3 x 6000 recall steps). First, a learnt run's
+recall step beside the bare physics of its world (pymunk ``space.step`` plus the sonar casts),
+and their ratio (``--recall-only``: only that).
 """
 
 from __future__ import annotations
@@ -67,11 +69,64 @@ def agreement(steps: int) -> float:
     return worst
 
 
+def bare_physics_us(world: B21World, steps: int, repeats: int, model: str) -> float:
+    """Microseconds a step of bare pymunk ``space.step`` plus one sonar snapshot (``model``:
+    ``raycast``, 20 pymunk segment queries, or ``analytic``) of the robot, on the world's space
+    at the start of a recall episode, best of ``repeats``."""
+    world.initialize_episode("recall", 0, np.random.default_rng(0))
+    arena, sonar, dt, size = world.arena, world.sonar, world.config.dt, world.config.arena_size
+    space, robot = arena.space, arena.robot
+    arena.drive(robot, world.config.forward_speed, 0.0)
+
+    def loop():
+        for _ in range(steps):
+            space.step(dt)
+            x, y, h = arena.pose(robot)
+            if model == "raycast":
+                sonar.raycast(space, x, y, h)
+            else:
+                sonar.analytic(x, y, h, size)
+
+    return best_of(repeats, loop) / steps * 1e6
+
+
+def recall_beside_physics(repeats: int, novelty: float) -> None:
+    """A learnt run's recall step (``Run.recall``, the paper's model) beside the bare physics
+    of its world: ``space.step`` plus the sonar casts; prints both and their ratios."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    from _recall import recall_step_us
+
+    recall_us, steps, run = recall_step_us(
+        ["+world=b21", f"attention.novelty={novelty}", "seed=0"], repeats
+    )
+    world = run.world
+    raycast = bare_physics_us(world, steps, repeats, "raycast")
+    analytic = bare_physics_us(world, steps, repeats, "analytic")
+    model = world.config.sonar_model
+    print(
+        f"recall step of a learnt run (novelty {novelty}, {len(run.network)} nodes, {steps} "
+        f"steps, {model} sonar): {recall_us:.1f} us"
+    )
+    print(
+        f"  bare space.step + 20 sonar ray casts: {raycast:.1f} us, ratio {recall_us / raycast:.2f}"
+        f" (target <= 1.5); + analytic sonar: {analytic:.1f} us, ratio "
+        f"{recall_us / analytic:.2f}"
+    )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=6000)
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--novelty", type=float, default=0.3)
+    ap.add_argument("--recall-only", action="store_true", help="only the recall vs the physics")
     args = ap.parse_args()
+    recall_beside_physics(args.repeats, args.novelty)
+    if args.recall_only:
+        return
     print(f"B21 world, {args.steps} steps per measurement, best of {args.repeats}")
     print(f"{'phase':8s} {'analytic steps/s':>17s} {'raycast steps/s':>16s} {'ratio':>6s}")
     rates = {}

@@ -222,6 +222,9 @@ class RuleInverseModel:
         self.sonar: SonarArray = world.sonar
         self.wander = Wanderer.from_config(world.config)
         self.rng = np.random.default_rng(0)
+        # what a target shows (its state, its wall, its front range), by the target's bytes: a
+        # node's target is the same vector every step it wins, and reading it is half a step
+        self._goals: dict[tuple[str, bytes], tuple] = {}
 
     def reset(self, rng: np.random.Generator) -> None:
         self.rng = rng
@@ -232,10 +235,19 @@ class RuleInverseModel:
             return self.wander(self.rng)
         ranges = observation.state.get("ranges", observation.stimulus)
         ranges = ranges.tolist() if hasattr(ranges, "tolist") else list(ranges)
-        target = target.tolist() if hasattr(target, "tolist") else list(target)
         current, current_wall = perceive(self.sonar, ranges, self.config)
-        goal, goal_wall = perceive(self.sonar, target, self.config)
-        front = front_range(self.sonar, target) if goal.side == "ahead" else None
+        key = (target.dtype.str, target.tobytes()) if isinstance(target, np.ndarray) else None
+        known = self._goals.get(key) if key is not None else None
+        if known is None:
+            target = target.tolist() if hasattr(target, "tolist") else list(target)
+            goal, goal_wall = perceive(self.sonar, target, self.config)
+            front = front_range(self.sonar, target) if goal.side == "ahead" else None
+            known = (goal, goal_wall, front)
+            if key is not None:
+                if len(self._goals) >= 4096:  # random targets (a control): keep it small
+                    self._goals.clear()
+                self._goals[key] = known
+        goal, goal_wall, front = known
         return decide(
             current, goal, self.sonar, ranges, self.config, current_wall, goal_wall, front
         )

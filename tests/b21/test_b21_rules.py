@@ -137,3 +137,21 @@ def test_the_model_reads_the_stimulus_without_a_ranges_state():
     model = RuleInverseModel(None, WORLD)
     current = left_wall(0.9)
     assert model.command(left_wall(0.3), Observation(current)) == LEFT
+
+
+def test_a_targets_reading_is_remembered_and_gives_the_same_commands():
+    """The rules read a target once (a node's target is the same vector every step it wins);
+    the commands are those of reading it afresh every step."""
+    from types import SimpleNamespace
+
+    world = B21World(B21Config())
+    fresh, remembering = RuleInverseModel(None, world), RuleInverseModel(None, world)
+    rng = np.random.default_rng(3)
+    targets = [rng.uniform(0.1, 3.0, 20) for _ in range(5)]
+    for step in range(200):
+        target = targets[step % 5]
+        ranges = rng.uniform(0.1, 3.0, 20)
+        obs = SimpleNamespace(state={"ranges": ranges}, stimulus=ranges)
+        fresh._goals.clear()
+        assert remembering.command(target, obs) == fresh.command(target.copy(), obs)
+    assert len(remembering._goals) == 5
