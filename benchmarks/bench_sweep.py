@@ -1,31 +1,38 @@
-"""A reduced paper sweep run two ways, side by side: naive live simulation vs the project's way.
+"""A reduced paper sweep three ways, side by side: naive live simulation, the project's way, and
+the project's way without the controls; then the issue-13 ratios from that one run.
 
-    python benchmarks/bench_sweep.py                      # fig5_6: 4 novelty values x 10 seeds
-    python benchmarks/bench_sweep.py --seeds 4            # 4 x 4: fixed costs weigh more
+    python benchmarks/bench_sweep.py                      # fig5_6: 4 novelty values x 12 seeds
+    python benchmarks/bench_sweep.py --no-naive           # the same without the (slow) naive loop
+    python benchmarks/bench_sweep.py --seeds 6            # 4 x 6 (and 4 x 2) jobs: quicker
     python benchmarks/bench_sweep.py --experiment fig9    # the B21 sweep instead
     python benchmarks/bench_sweep.py --novelty 0.15,0.3 --seeds 2
 
 * **naive**: a plain loop over the jobs in one process; each job simulates the demonstration live
   again (a fresh dataset folder per job, so nothing is reused), then learns and recalls.
-* **project**: ``mirrorsim -m +experiment=<name> ...`` as a user types it: the joblib launcher, one
-  job per core, the demonstration recorded once into the sweep folder (its episodes shared out
-  between the workers) and replayed by every job.
+* **project**: ``mirrorsim -m +experiment=<name> ...`` as a user types it: the mirrorsim
+  launcher (jobs in batches, one worker per core), the demonstration recorded once into the sweep
+  folder (its episodes shared out between the workers) and replayed by every job; and the same
+  with ``controls=[]``.
 
-Both give the same networks and measures (same seeds, same recording): the script checks it. It
-prints both wall times and their ratio; then what does not depend on the sweep's size: a job's
-cost in each (the naive one includes its live recording; the project's is the stretch of the sweep
-that the jobs replaying the recording took, times the cores, over their number: Hydra's work
-between jobs counts), the project's fixed costs (start-up, the one shared
-recording, the report), and from these the full sweep's wall time and its ratio. The fixed costs
-are a few seconds, so on a 16-job sweep they are a third of the project's time: the default is
-4 x 10 jobs, ``--seeds 4`` gives the 4 x 4 one.
+Both give the same networks and measures (same seeds, same recording): the script checks it. What
+does not depend on the sweep's size: a job's cost on one core (what two
+sweeps' wall times (4 x 2 jobs and 4 x ``--seeds``) differ by, times the cores, over the jobs more:
+the launcher's work between jobs counts, start-up and the recording do not), with and without the
+controls (their ratio: what the controls add), the part of it outside learning and the recalls (the
+job's own ``learn_s``, ``recall_s``, ``controls_s``, ``baselines_s``), for fig5_6 the job against
+9000 bare ``mj_step`` calls of the humanoid's model timed in the same run, and the full sweep's
+wall time extrapolated as the fixed costs (the small sweep: start-up, the one shared recording, the
+report) plus the other jobs at the marginal cost over the cores. A shared machine's noise moves the
+seconds; the ratios, all from one run, less.
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
+import json
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -61,8 +68,9 @@ def naive(world: str, novelties: list[str], seeds: int, folder: Path) -> tuple[f
     return time.perf_counter() - start, results
 
 
-def project(experiment: str, novelties: list[str], seeds: int, folder: Path):
+def project(experiment: str, novelties: list[str], seeds: int, folder: Path, *extra: str):
     mirrorsim_cli = Path(sys.executable).parent / "mirrorsim"
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     subprocess.run(
         [
@@ -71,6 +79,7 @@ def project(experiment: str, novelties: list[str], seeds: int, folder: Path):
             f"+experiment={experiment}",
             f"attention.novelty={','.join(novelties)}",
             f"seed=range(0,{seeds})",
+            *extra,
         ],
         cwd=folder,
         check=True,
@@ -78,65 +87,185 @@ def project(experiment: str, novelties: list[str], seeds: int, folder: Path):
         text=True,
     )
     wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    # the CPU time of the sweep's processes (the launcher's workers are its children): what a
+    # shared machine's other load does not inflate as it does the wall time
+    cpu = sum(getattr(after, k) - getattr(before, k) for k in ("ru_utime", "ru_stime"))
     (summary,) = folder.glob("runs/sweeps/*/summary.csv")
     rows = list(csv.DictReader(summary.open()))
     # When each job that replayed the recording ran: its metrics.json is written last
     for r in rows:
-        end = (summary.parent / r["run_dir"] / "metrics.json").stat().st_mtime
+        path = summary.parent / r["run_dir"] / "metrics.json"
+        end = path.stat().st_mtime
         r["_span"] = (end - float(r["duration_s"]), end)
-    return wall, {(float(r["novelty"]), int(r["seed"])): r for r in rows}
+        metrics = json.loads(path.read_text())
+        r["_timed"] = sum(metrics.get(k, 0.0) for k in TIMED)
+    return wall, {(float(r["novelty"]), int(r["seed"])): r for r in rows}, cpu
+
+
+#: a job's timed phases: learning, the recall and the controls' and baselines' recalls
+TIMED = ("learn_s", "recall_s", "controls_s", "baselines_s")
+
+
+def marginal(small: tuple, large: tuple) -> float:
+    """A job's marginal cost on one core: the CPU time of the large sweep less the small one's,
+    over the jobs more (the launcher's work between jobs counts; start-up, the recording and
+    the report, the same in both, do not)."""
+    return (large[2] - small[2]) / (len(large[1]) - len(small[1]))
+
+
+def launcher_per_job(jobs: int = 40) -> tuple[float, float]:
+    """CPU seconds a job costs outside its task: (Hydra's way: ``load_sweep_config`` and
+    ``run_job``, as the joblib and basic launchers run a job; the mirrorsim launcher's:
+    :class:`mirrorsim.batch.JobConfig` moved to the job and :func:`mirrorsim.batch.run_one`),
+    each over ``jobs`` jobs of fig5_6 with a task that does nothing, interleaved in one process."""
+    from hydra._internal.callbacks import Callbacks
+    from hydra._internal.hydra import Hydra
+    from hydra._internal.utils import create_config_search_path
+    from hydra.core.global_hydra import GlobalHydra
+    from hydra.core.hydra_config import HydraConfig
+    from hydra.core.utils import run_job
+    from hydra.types import HydraContext, RunMode
+    from omegaconf import open_dict
+
+    from mirrorsim import app, batch
+
+    app.registry()
+    with tempfile.TemporaryDirectory() as tmp:
+        GlobalHydra.instance().clear()
+        h = Hydra.create_main_hydra2("mirrorsim", create_config_search_path(str(app.conf_dir())))
+        sweep = ["+experiment=fig5_6", f"hydra.sweep.dir={tmp}"]
+        master = h.compose_config("config", sweep, RunMode.MULTIRUN, with_log_configuration=False)
+        context = HydraContext(config_loader=h.config_loader, callbacks=Callbacks(master))
+        overrides = [
+            ["+experiment=fig5_6", "attention.novelty=0.5", f"seed={s}"] for s in range(jobs)
+        ]
+        job = batch.JobConfig(context, master, overrides[0])
+
+        def ours(i):
+            job.move_to(overrides[i])
+            batch.run_one(job, i, context, lambda cfg: None)
+
+        def hydras(i):
+            cfg = context.config_loader.load_sweep_config(master, overrides[i])
+            with open_dict(cfg):
+                cfg.hydra.job.id, cfg.hydra.job.num = f"mirrorsim_{i}", i
+            HydraConfig.instance().set_config(cfg)
+            run_job(
+                hydra_context=context,
+                config=cfg,
+                task_function=lambda cfg: None,
+                job_dir_key="hydra.sweep.dir",
+                job_subdir_key="hydra.sweep.subdir",
+            )
+
+        spent = {ours: 0.0, hydras: 0.0}
+        for i in range(jobs):
+            for way in (hydras, ours):
+                t0 = time.process_time()
+                way(i)
+                spent[way] += time.process_time() - t0
+        GlobalHydra.instance().clear()
+    return spent[hydras] / jobs, spent[ours] / jobs
+
+
+def bare_mj_step_s(steps: int) -> float:
+    """Seconds of ``steps`` bare ``mujoco.mj_step`` calls of the humanoid world's model,
+    replaying a demonstration's torques (``bench_humanoid.py``'s measure)."""
+    sys.path.insert(0, str(Path(__file__).parent))
+    from _mirrorsim_plugins.humanoid import HumanoidConfig, HumanoidWorld
+    from bench_humanoid import bench_raw_perform, record_torques
+
+    world = HumanoidWorld(HumanoidConfig())
+    torques, welds = record_torques(world, steps)
+    seconds = float("inf")
+    for _ in range(3):
+        t0 = time.process_time()
+        bench_raw_perform(world, torques, welds)
+        seconds = min(seconds, time.process_time() - t0)
+    world.close()
+    return seconds
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--experiment", choices=sorted(FULL), default="fig5_6")
     parser.add_argument("--novelty", help="comma-separated novelty values")
-    parser.add_argument("--seeds", type=int, default=10)
+    parser.add_argument("--seeds", type=int, default=12)
+    parser.add_argument("--no-naive", action="store_true", help="skip the naive loop")
     args = parser.parse_args(argv)
     world, full_jobs = FULL[args.experiment]
     novelties = (args.novelty or DEFAULT_NOVELTY[args.experiment]).split(",")
     jobs = len(novelties) * args.seeds
     cores = os.cpu_count() or 1
+    small_seeds = 2
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        (tmp / "naive").mkdir()
-        (tmp / "project").mkdir()
-        t_naive, a = naive(world, novelties, args.seeds, tmp / "naive")
-        t_project, b = project(args.experiment, novelties, args.seeds, tmp / "project")
-    same = a.keys() == b.keys() and all(
-        abs(float(a[k][m]) - float(b[k][m])) <= 1e-9 * max(1.0, abs(float(a[k][m])))
-        for k in a
-        for m in COMPARED
-        if m in a[k]
+        a = None
+        if not args.no_naive:
+            (tmp / "naive").mkdir()
+            t_naive, a = naive(world, novelties, args.seeds, tmp / "naive")
+        runs = {}
+        for label, extra in (("controls", ()), ("bare", ("controls=[]",))):
+            for seeds in (small_seeds, args.seeds):
+                folder = tmp / f"{label}-{seeds}"
+                folder.mkdir()
+                runs[label, seeds] = project(args.experiment, novelties, seeds, folder, *extra)
+        physics = bare_mj_step_s(9000) if world == "humanoid" else None
+    t_project, b, _ = runs["controls", args.seeds]
+    t_bare = runs["bare", args.seeds][0]
+    same = a is None or (
+        a.keys() == b.keys()
+        and all(
+            abs(float(a[k][m]) - float(b[k][m])) <= 1e-9 * max(1.0, abs(float(a[k][m])))
+            for k in a
+            for m in COMPARED
+            if m in a[k]
+        )
     )
-    # A job's cost in the project: the replaying jobs' stretch of the sweep, times the cores,
-    # over their number, so Hydra's own work between jobs (~0.2 s: composing the job's config,
-    # saving it, the launcher's dispatch) counts too.
-    spans = [r["_span"] for r in b.values() if r["dataset_recorded"] != "True"]
-    if len(spans) > cores:
-        per_job = (max(e for _, e in spans) - min(s for s, _ in spans)) * cores / len(spans)
-    else:
-        per_job = t_project * cores / jobs
-    naive_job = t_naive / jobs
-    fixed = max(t_project - jobs * per_job / cores, 0.0)
-    full = fixed + full_jobs * per_job / cores
+    per_job = marginal(runs["controls", small_seeds], runs["controls", args.seeds])
+    bare_job = marginal(runs["bare", small_seeds], runs["bare", args.seeds])
+    t_small, small, _ = runs["controls", small_seeds]
+    full = t_small + (full_jobs - len(small)) * per_job / cores
+    hydra_job, our_job = launcher_per_job()
     print(
         f"reduced {args.experiment}: {len(novelties)} novelty values x {args.seeds} seeds = "
-        f"{jobs} jobs of world {world}, {cores} cores"
+        f"{jobs} jobs of world {world} (and {len(small)} for the marginal cost), {cores} cores"
     )
-    print(f"  naive loop, live demonstration per job : {t_naive:8.1f} s")
-    print(f"  project (record once, replay, joblib)  : {t_project:8.1f} s")
-    print(f"  ratio naive / project                  : {t_naive / t_project:8.2f}x  (target >= 5x)")
-    print(f"  same networks and measures             : {'yes' if same else 'NO'}")
+    print("  (one run on a shared machine: compare the ratios and CPU seconds, not wall seconds)")
+    if a is not None:
+        naive_job = t_naive / jobs
+        print(f"  naive loop, live demonstration per job : {t_naive:8.1f} s wall")
+    print(f"  project (record once, replay, batches) : {t_project:8.1f} s wall")
+    print(f"  project without controls (controls=[]) : {t_bare:8.1f} s wall")
+    if a is not None:
+        print(f"  ratio naive / project                  : {t_naive / t_project:8.2f}x")
+        print(f"  same networks and measures             : {'yes' if same else 'NO'}")
     print(
-        f"  a job: naive {naive_job:.2f} s, project {per_job:.2f} s on each of {cores} cores "
-        f"(ratio {naive_job * cores / per_job:.1f}x); project fixed costs {fixed:.1f} s"
+        f"  a job's marginal cost on one core: {per_job:.2f} CPU s ({bare_job:.2f} without "
+        f"controls: controls +{(per_job / bare_job - 1) * 100:.0f}%, target <= +20%)"
     )
-    naive_full = full_jobs * naive_job
     print(
-        f"  full {args.experiment} ({full_jobs} jobs) extrapolated: project {full / 60:.1f} min "
-        f"wall, naive {naive_full / 60:.0f} min, ratio {naive_full / full:.1f}x"
+        f"  a job's cost outside its task (config, .hydra/ record, log, callbacks), fig5_6: "
+        f"Hydra's run_job {hydra_job * 1000:.0f} ms, mirrorsim launcher {our_job * 1000:.0f} ms "
+        f"CPU (ratio {hydra_job / our_job:.1f}x; target <= 50 ms)"
     )
+    if physics is not None:
+        print(
+            f"  9000 bare mj_step of the model: {physics:.2f} CPU s; a job = "
+            f"{per_job / physics:.1f}x that (target <= 2.5x), {bare_job / physics:.1f}x "
+            "without controls"
+        )
+    target = {"fig5_6": 4 * 60, "fig9": 30}[args.experiment]
+    line = (
+        f"  full {args.experiment} ({full_jobs} jobs) extrapolated (the {len(small)}-job sweep's "
+        f"wall + the other jobs x marginal cost / cores): {full / 60:.1f} min wall (target <= "
+        f"{target / 60:.1f} min)"
+    )
+    if a is not None:
+        naive_full = full_jobs * naive_job
+        line += f", naive {naive_full / 60:.0f} min, ratio {naive_full / full:.1f}x"
+    print(line)
     return 0 if same else 1
 
 
