@@ -1,9 +1,8 @@
 """A reduced paper sweep three ways, side by side: naive live simulation, the project's way, and
 the project's way without the controls; then the issue-13 ratios from that one run.
 
-    python benchmarks/bench_sweep.py                      # fig5_6: 4 novelty values x 12 seeds
+    python benchmarks/bench_sweep.py                      # fig5_6: 6 novelty values x 4 seeds
     python benchmarks/bench_sweep.py --no-naive           # the same without the (slow) naive loop
-    python benchmarks/bench_sweep.py --seeds 6            # 4 x 6 (and 4 x 2) jobs: quicker
     python benchmarks/bench_sweep.py --experiment fig9    # the B21 sweep instead
     python benchmarks/bench_sweep.py --novelty 0.15,0.3 --seeds 2
 
@@ -14,16 +13,17 @@ the project's way without the controls; then the issue-13 ratios from that one r
   folder (its episodes shared out between the workers) and replayed by every job; and the same
   with ``controls=[]``.
 
-Both give the same networks and measures (same seeds, same recording): the script checks it. What
-does not depend on the sweep's size: a job's cost on one core (what two
-sweeps' wall times (4 x 2 jobs and 4 x ``--seeds``) differ by, times the cores, over the jobs more:
-the launcher's work between jobs counts, start-up and the recording do not), with and without the
-controls (their ratio: what the controls add), the part of it outside learning and the recalls (the
-job's own ``learn_s``, ``recall_s``, ``controls_s``, ``baselines_s``), for fig5_6 the job against
-9000 bare ``mj_step`` calls of the humanoid's model timed in the same run, and the full sweep's
-wall time extrapolated as the fixed costs (the small sweep: start-up, the one shared recording, the
-report) plus the other jobs at the marginal cost over the cores. A shared machine's noise moves the
-seconds; the ratios, all from one run, less.
+Both give the same networks and measures (same seeds, same recording): the script checks it. From
+three sweeps each way (2 novelty values x 2 seeds; all values x the same 2 seeds; all values x
+``--seeds``), which share their fixed costs (start-up, the one recording, the report), come CPU
+seconds (the sweep's processes' own: a shared machine's load inflates wall seconds, not these): a
+job's marginal cost on one core (the launcher's work between jobs counts) and a seed's (what its
+first job makes for the others: ``snapshot``, the constants, the ``nearest`` search), with and
+without the controls, and from them the full sweep's work and the controls' share of it, a job
+against 9000 bare ``mj_step`` calls of the humanoid's model timed in the same run (fig5_6), and the
+full sweep's wall time extrapolated (the smallest sweep's wall plus the rest of the work over the
+cores). A job's cost outside its task is timed apart, Hydra's ``run_job`` against the mirrorsim
+launcher's, interleaved in one process.
 """
 
 from __future__ import annotations
@@ -44,7 +44,9 @@ os.environ.setdefault("MUJOCO_GL", "disable")
 import mirrorsim  # noqa: E402
 
 FULL = {"fig5_6": ("humanoid", 22 * 50), "fig9": ("b21", 15 * 5)}
-DEFAULT_NOVELTY = {"fig5_6": "0.12,0.2,0.25,0.3", "fig9": "0.1,0.2,0.3,0.4"}
+DEFAULT_NOVELTY = {"fig5_6": "0.2,0.3,0.4,0.45,0.5,0.52", "fig9": "0.1,0.2,0.3,0.4,0.46,0.5"}
+#: the full sweeps' seeds (what each seed's shared results are made for once)
+FULL_SEEDS = {"fig5_6": 50, "fig9": 5}
 COMPARED = ("nodes", "edges", "wrist_distance", "scaled_score", "energy", "energy_handcrafted")
 
 
@@ -107,11 +109,15 @@ def project(experiment: str, novelties: list[str], seeds: int, folder: Path, *ex
 TIMED = ("learn_s", "recall_s", "controls_s", "baselines_s")
 
 
-def marginal(small: tuple, large: tuple) -> float:
-    """A job's marginal cost on one core: the CPU time of the large sweep less the small one's,
-    over the jobs more (the launcher's work between jobs counts; start-up, the recording and
-    the report, the same in both, do not)."""
-    return (large[2] - small[2]) / (len(large[1]) - len(small[1]))
+def costs(a: tuple, b: tuple, c: tuple, seeds: int) -> tuple[float, float]:
+    """(A job's marginal cost on one core, a seed's): CPU seconds from three sweeps that share
+    their fixed costs (start-up, the recording, the report): ``a`` 2 novelty values x 2 seeds,
+    ``b`` all values x the same 2 seeds (only jobs more: what each seed's first job makes for the
+    others, its ``snapshot``, constants and ``nearest`` search, is in both), ``c`` all values x
+    ``seeds`` seeds (seeds more)."""
+    job = (b[2] - a[2]) / (len(b[1]) - len(a[1]))
+    seed = (c[2] - b[2] - (len(c[1]) - len(b[1])) * job) / (seeds - 2)
+    return job, seed
 
 
 def launcher_per_job(jobs: int = 40) -> tuple[float, float]:
@@ -191,14 +197,13 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--experiment", choices=sorted(FULL), default="fig5_6")
     parser.add_argument("--novelty", help="comma-separated novelty values")
-    parser.add_argument("--seeds", type=int, default=12)
+    parser.add_argument("--seeds", type=int, default=4)
     parser.add_argument("--no-naive", action="store_true", help="skip the naive loop")
     args = parser.parse_args(argv)
     world, full_jobs = FULL[args.experiment]
     novelties = (args.novelty or DEFAULT_NOVELTY[args.experiment]).split(",")
     jobs = len(novelties) * args.seeds
     cores = os.cpu_count() or 1
-    small_seeds = 2
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         a = None
@@ -206,14 +211,15 @@ def main(argv: list[str] | None = None) -> int:
             (tmp / "naive").mkdir()
             t_naive, a = naive(world, novelties, args.seeds, tmp / "naive")
         runs = {}
+        plan = {"a": (novelties[:2], 2), "b": (novelties, 2), "c": (novelties, args.seeds)}
         for label, extra in (("controls", ()), ("bare", ("controls=[]",))):
-            for seeds in (small_seeds, args.seeds):
-                folder = tmp / f"{label}-{seeds}"
+            for part, (values, seeds) in plan.items():
+                folder = tmp / f"{label}-{part}"
                 folder.mkdir()
-                runs[label, seeds] = project(args.experiment, novelties, seeds, folder, *extra)
+                runs[label, part] = project(args.experiment, values, seeds, folder, *extra)
         physics = bare_mj_step_s(9000) if world == "humanoid" else None
-    t_project, b, _ = runs["controls", args.seeds]
-    t_bare = runs["bare", args.seeds][0]
+    t_project, b, _ = runs["controls", "c"]
+    t_bare = runs["bare", "c"][0]
     same = a is None or (
         a.keys() == b.keys()
         and all(
@@ -223,14 +229,18 @@ def main(argv: list[str] | None = None) -> int:
             if m in a[k]
         )
     )
-    per_job = marginal(runs["controls", small_seeds], runs["controls", args.seeds])
-    bare_job = marginal(runs["bare", small_seeds], runs["bare", args.seeds])
-    t_small, small, _ = runs["controls", small_seeds]
-    full = t_small + (full_jobs - len(small)) * per_job / cores
+    per_job, per_seed = costs(*(runs["controls", p] for p in "abc"), args.seeds)
+    bare_job, bare_seed = costs(*(runs["bare", p] for p in "abc"), args.seeds)
+    t_small, small, _ = runs["controls", "a"]
+    seeds_full = FULL_SEEDS[args.experiment]
+    work = (full_jobs - len(small)) * per_job + (seeds_full - 2) * per_seed
+    bare_work = (full_jobs - len(small)) * bare_job + (seeds_full - 2) * bare_seed
+    full = t_small + work / cores
     hydra_job, our_job = launcher_per_job()
     print(
         f"reduced {args.experiment}: {len(novelties)} novelty values x {args.seeds} seeds = "
-        f"{jobs} jobs of world {world} (and {len(small)} for the marginal cost), {cores} cores"
+        f"{jobs} jobs of world {world} (and sweeps of {len(small)} and {2 * len(novelties)} for "
+        f"the marginal costs), {cores} cores"
     )
     print("  (one run on a shared machine: compare the ratios and CPU seconds, not wall seconds)")
     if a is not None:
@@ -243,7 +253,12 @@ def main(argv: list[str] | None = None) -> int:
         print(f"  same networks and measures             : {'yes' if same else 'NO'}")
     print(
         f"  a job's marginal cost on one core: {per_job:.2f} CPU s ({bare_job:.2f} without "
-        f"controls: controls +{(per_job / bare_job - 1) * 100:.0f}%, target <= +20%)"
+        f"controls: +{(per_job / bare_job - 1) * 100:.0f}%); a seed's shared results: "
+        f"{per_seed:.2f} CPU s ({bare_seed:.2f})"
+    )
+    print(
+        f"  the full {args.experiment}'s work: {work / 60:.1f} CPU min, {bare_work / 60:.1f} "
+        f"without controls: controls +{(work / bare_work - 1) * 100:.0f}% (target <= +20%)"
     )
     print(
         f"  a job's cost outside its task (config, .hydra/ record, log, callbacks), fig5_6: "
@@ -259,7 +274,7 @@ def main(argv: list[str] | None = None) -> int:
     target = {"fig5_6": 4 * 60, "fig9": 30}[args.experiment]
     line = (
         f"  full {args.experiment} ({full_jobs} jobs) extrapolated (the {len(small)}-job sweep's "
-        f"wall + the other jobs x marginal cost / cores): {full / 60:.1f} min wall (target <= "
+        f"wall + the other jobs' and seeds' work / cores): {full / 60:.1f} min wall (target <= "
         f"{target / 60:.1f} min)"
     )
     if a is not None:
