@@ -22,8 +22,9 @@ first job makes for the others: ``snapshot``, the constants, the ``nearest`` sea
 without the controls, and from them the full sweep's work and the controls' share of it, a job
 against 9000 bare ``mj_step`` calls of the humanoid's model timed in the same run (fig5_6), and the
 full sweep's wall time extrapolated (the smallest sweep's wall plus the rest of the work over the
-cores). A job's cost outside its task is timed apart, Hydra's ``run_job`` against the mirrorsim
-launcher's, interleaved in one process.
+cores). The sweeps run on one worker: each seed's shared results are then made once, as in a full
+sweep, where a small one on two workers would make some twice. A job's cost outside its task is
+timed apart, Hydra's ``run_job`` against the mirrorsim launcher's, interleaved in one process.
 """
 
 from __future__ import annotations
@@ -216,7 +217,11 @@ def main(argv: list[str] | None = None) -> int:
             for part, (values, seeds) in plan.items():
                 folder = tmp / f"{label}-{part}"
                 folder.mkdir()
-                runs[label, part] = project(args.experiment, values, seeds, folder, *extra)
+                # one worker: each seed's shared results made once, by its first job, as in the
+                # full sweep (two workers starting on one seed's jobs at once would both make
+                # them: a small sweep would then overstate a job's cost)
+                one = "hydra.launcher.n_jobs=1"
+                runs[label, part] = project(args.experiment, values, seeds, folder, one, *extra)
         physics = bare_mj_step_s(9000) if world == "humanoid" else None
     t_project, b, _ = runs["controls", "c"]
     t_bare = runs["bare", "c"][0]
@@ -246,8 +251,8 @@ def main(argv: list[str] | None = None) -> int:
     if a is not None:
         naive_job = t_naive / jobs
         print(f"  naive loop, live demonstration per job : {t_naive:8.1f} s wall")
-    print(f"  project (record once, replay, batches) : {t_project:8.1f} s wall")
-    print(f"  project without controls (controls=[]) : {t_bare:8.1f} s wall")
+    print(f"  project (record once, replay, batches) : {t_project:8.1f} s wall on one worker")
+    print(f"  project without controls (controls=[]) : {t_bare:8.1f} s wall on one worker")
     if a is not None:
         print(f"  ratio naive / project                  : {t_naive / t_project:8.2f}x")
         print(f"  same networks and measures             : {'yes' if same else 'NO'}")

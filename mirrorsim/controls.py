@@ -245,15 +245,21 @@ class SharedResults:
     def path(self, name: str) -> Path | None:
         return None if self.folder is None else self.folder / f"{name}-{self.key}.npz"
 
-    def get(self, name: str, compute: Callable[[], tuple[dict, Traces]]) -> tuple[dict, Traces]:
-        """The cached ``(measures, traces)`` of ``name``, computed and saved if missing."""
+    def get(
+        self,
+        name: str,
+        compute: Callable[[], tuple[dict, Traces]],
+        keep: Callable[[], bool] | None = None,
+    ) -> tuple[dict, Traces]:
+        """The cached ``(measures, traces)`` of ``name``, computed and saved if missing (saved
+        only if ``keep()`` says so after the computation, where given)."""
         path = self.path(name)
         if path is not None and path.is_file():
             cached = _load(path)
             if cached is not None:
                 return cached
         measures, traces = compute()
-        if path is not None:
+        if path is not None and (keep is None or keep()):
             arrays = {f"{k}/{i}": v for i, t in enumerate(traces) for k, v in t.items()}
             header = json.dumps({"measures": measures, "episodes": len(traces)})
             atomic.savez(path, header=np.array(header), **arrays)

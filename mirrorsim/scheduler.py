@@ -16,6 +16,8 @@ Randomness: one seed per run; every component gets its own generator derived fro
 
 from __future__ import annotations
 
+import hashlib
+import math
 import time
 import zlib
 from collections.abc import Callable, Sequence
@@ -320,6 +322,33 @@ class Run:
             return ctl.ConstantRecall(self.world.constant_target(name))
         raise ConfigError(f"controls: unknown control {name!r}")
 
+    def _nearest(self, shared: ctl.SharedResults, compute: Callable[[], Any]) -> Any:
+        """The ``nearest`` control's measures and traces, shared by the seed's jobs whose
+        threshold sorts the remembered search's every step alike.
+
+        With the seed's remembered search (:data:`NEAREST_MEMO`) answering every step of a
+        recall (``searched == 0``: each perception equal to the remembered one, bit for bit), the
+        recall is a function of which steps the threshold accepts and nothing else of the job's:
+        the same world, seeds and targets, step by step. So such a recall is kept under the hash
+        of that accept mask, and a job whose threshold gives the same mask takes it (every
+        threshold of fig5_6 accepts every step: one recall per seed instead of one per job). A
+        recall that had to search is not kept: its perceptions followed its own actions.
+        """
+        memo = shared.arrays(NEAREST_MEMO)
+        novelty = getattr(self.network, "novelty", None)
+        if memo is None or novelty is None or shared.folder is None:
+            return compute()
+        radius_sq = math.log(float(novelty)) ** 2  # NearestRecall's threshold, the same way
+        steps = self.lengths.recall_steps
+        mask = hashlib.sha256()
+        for ep in range(self.lengths.recall_episodes):
+            d = memo.get(f"d/{ep}")
+            if d is None or len(d) < steps:
+                return compute()
+            mask.update(np.packbits(d[:steps] <= radius_sq).tobytes())
+        name = f"nearest-accepting-{mask.hexdigest()[:16]}"
+        return shared.get(name, compute, keep=lambda: self._control.searched == 0)
+
     def _add_reference(self, metrics: dict, name: str, measures: dict, traces) -> None:
         self.reference_traces[name] = traces
         for key, value in measures.items():
@@ -363,7 +392,7 @@ class Run:
         for name in controls:
 
             def compute(name=name):
-                recaller = self.control_recaller(name)
+                recaller = self._control = self.control_recaller(name)
                 results = measured(self.recall(recaller, name))
                 # the nearest control's search, kept for the seed's other jobs (made once: where
                 # the perception follows the learner's own actions, as the B21's does, later jobs
@@ -373,7 +402,10 @@ class Run:
                     shared.save_arrays(NEAREST_MEMO, memo)
                 return results
 
-            results = compute() if name in ctl.PER_RUN else shared.get(name, compute)
+            if name == "nearest":
+                results = self._nearest(shared, compute)
+            else:
+                results = compute() if name in ctl.PER_RUN else shared.get(name, compute)
             self._add_reference(metrics, name, *results)
         self.timings["controls_s"] = time.perf_counter() - t0
         t0 = time.perf_counter()

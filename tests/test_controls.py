@@ -237,3 +237,45 @@ def test_shared_results_made_by_other_code_are_not_reused(tmp_path):
         assert ctl.controls_hash({"seed": 0}, [module.Rules]) != before
     finally:
         sys.modules.pop("mine_rules", None)
+
+
+def test_nearest_recall_is_shared_by_thresholds_that_accept_the_same_steps(tmp_path):
+    """A seed's jobs whose thresholds accept the same remembered steps share one nearest recall
+    (the humanoid's perception does not follow its own actions): the same measures and traces,
+    bit for bit, as a job that computes its own from nothing."""
+    import mirrorsim
+
+    small = [
+        "+world=humanoid",
+        "world.learn.episodes=2",
+        "world.recall.episodes=1",
+        "world.recall.steps=300",
+        "figures=false",
+        "seed=1",
+    ]
+
+    def run(novelty, folder, name):
+        result = mirrorsim.run(
+            [*small, f"attention.novelty={novelty}", f"datasets_dir={folder}"],
+            run_dir=tmp_path / name,
+        )
+        with np.load(result.run_dir / "recall_trace.npz") as z:
+            traces = {k: z[k] for k in z.files if k.startswith("nearest/")}
+        return result.metrics, traces
+
+    # thresholds so low that every step of this small run is accepted (the nearest learnt
+    # stimulus lies < 5.6 away; -ln(0.002) = 6.2): the same mask for the three
+    shared = tmp_path / "shared"
+    run(0.002, shared, "first")  # makes the seed's remembered search
+    run(0.0021, shared, "second")  # recalls with it, and keeps the recall
+    kept = list((shared / "controls").glob("nearest-accepting-*.npz"))
+    assert len(kept) == 1
+    made = kept[0].stat().st_ino  # an atomic write of it again would be a new file
+    reused, reused_traces = run(0.0022, shared, "third")  # takes the kept recall
+    alone, alone_traces = run(0.0022, tmp_path / "alone", "alone")
+    nearest = {k: v for k, v in alone.items() if k.endswith("_nearest")}
+    assert nearest and nearest == {k: reused[k] for k in nearest}
+    assert alone_traces.keys() == reused_traces.keys()
+    assert all(np.array_equal(alone_traces[k], reused_traces[k]) for k in alone_traces)
+    assert list((shared / "controls").glob("nearest-accepting-*.npz")) == kept
+    assert kept[0].stat().st_ino == made  # taken, not made again
