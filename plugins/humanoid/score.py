@@ -31,12 +31,23 @@ def distances(demo: np.ndarray, imit: np.ndarray) -> np.ndarray:
 
 
 def windowed_distances(demo: np.ndarray, imit: np.ndarray, window: int) -> np.ndarray:
-    """Per-step distance from ``imit[t]`` to the nearest of ``demo[t - window + 1 .. t]``."""
+    """Per-step distance from ``imit[t]`` to the nearest of ``demo[t - window + 1 .. t]``.
+
+    The squared distances are summed x, y, z in that order as ``np.linalg.norm`` sums them, and
+    the square root is taken of the smallest (a square root is monotonic and correctly rounded:
+    the smallest root is the root of the smallest), so the values are the norms' bit for bit,
+    without the ``(T, 3, W)`` array of differences.
+    """
     demo = np.asarray(demo, float)
     imit = np.asarray(imit, float)
     padded = np.concatenate([np.repeat(demo[:1], window - 1, axis=0), demo])
-    windows = sliding_window_view(padded, window, axis=0)  # (T, 3, W)
-    return np.linalg.norm(windows - imit[:, :, None], axis=1).min(axis=1)
+    windows = sliding_window_view(padded, window, axis=0)  # (T, 3, W), a view
+    squared = None
+    for k in range(3):
+        gap = windows[:, k, :] - imit[:, k, None]
+        gap *= gap
+        squared = gap if squared is None else np.add(squared, gap, out=squared)
+    return np.sqrt(squared.min(axis=1))
 
 
 def episode_score(goals: np.ndarray, bonus: float = 1.0) -> float:

@@ -72,3 +72,18 @@ def test_no_winner_fraction():
     trace["winner"][:4] = -1
     assert score.measure([trace])["no_winner_fraction"] == pytest.approx(0.4)
     assert score.measure([]) == {}
+
+
+def test_windowed_distances_are_the_norms_of_every_window_bit_for_bit():
+    from numpy.lib.stride_tricks import sliding_window_view
+
+    from _mirrorsim_plugins.humanoid.score import windowed_distances
+
+    rng = np.random.default_rng(5)
+    demo = np.cumsum(rng.normal(scale=0.01, size=(700, 3)), axis=0)
+    imit = demo[::-1] + rng.normal(scale=0.05, size=(700, 3))
+    for window in (1, 7, 100):
+        padded = np.concatenate([np.repeat(demo[:1], window - 1, axis=0), demo])
+        windows = sliding_window_view(padded, window, axis=0)
+        norms = np.linalg.norm(windows - imit[:, :, None], axis=1).min(axis=1)
+        assert np.array_equal(windowed_distances(demo, imit, window), norms)
