@@ -75,9 +75,8 @@ def test_no_winner_fraction():
 
 
 def test_windowed_distances_are_the_norms_of_every_window_bit_for_bit():
-    from numpy.lib.stride_tricks import sliding_window_view
-
     from _mirrorsim_plugins.humanoid.score import windowed_distances
+    from numpy.lib.stride_tricks import sliding_window_view
 
     rng = np.random.default_rng(5)
     demo = np.cumsum(rng.normal(scale=0.01, size=(700, 3)), axis=0)
