@@ -75,8 +75,7 @@ def test_a_regular_install_runs_from_any_folder(tmp_path):
     )
     assert proc.returncode == 0, proc.stderr
     assert list((work / "runs").rglob("metrics.json"))
-    # the paper's experiments run on the mirrorsim launcher (joblib's processes): it comes with
-    # a plain install, where Hydra's plug-in scan finds it too
+    # the paper's experiments run on the joblib launcher: it comes with a plain install
     sweep = subprocess.run(
         [
             str(venv / "bin" / "mirrorsim"),
