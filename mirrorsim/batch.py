@@ -267,7 +267,8 @@ def launch(launcher: Any, job_overrides: Sequence[Sequence[str]], initial_job_id
 
         n_jobs = max(1, (os.cpu_count() or 1) + 1 + n_jobs)
     parts = batches(jobs, n_jobs, int(launcher.batches_per_worker))
-    log.info(f"mirrorsim launcher: {len(jobs)} jobs in {len(parts)} batches on {n_jobs} workers")
+    # debug, not info: the sweep's first line and its progress bar say what runs
+    log.debug(f"mirrorsim launcher: {len(jobs)} jobs in {len(parts)} batches on {n_jobs} workers")
     for idx, overrides in jobs:
         log.debug(f"\t#{idx} : {' '.join(filter_overrides(overrides))}")
     state = Singleton.get_state()
