@@ -30,7 +30,6 @@ timed apart, Hydra's ``run_job`` against the mirrorsim launcher's, interleaved i
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import os
 import resource
@@ -94,20 +93,13 @@ def project(experiment: str, novelties: list[str], seeds: int, folder: Path, *ex
     # the CPU time of the sweep's processes (the launcher's workers are its children): what a
     # shared machine's other load does not inflate as it does the wall time
     cpu = sum(getattr(after, k) - getattr(before, k) for k in ("ru_utime", "ru_stime"))
-    (summary,) = folder.glob("runs/sweeps/*/summary.csv")
-    rows = list(csv.DictReader(summary.open()))
-    # When each job that replayed the recording ran: its metrics.json is written last
-    for r in rows:
-        path = summary.parent / r["run_dir"] / "metrics.json"
-        end = path.stat().st_mtime
-        r["_span"] = (end - float(r["duration_s"]), end)
-        metrics = json.loads(path.read_text())
-        r["_timed"] = sum(metrics.get(k, 0.0) for k in TIMED)
-    return wall, {(float(r["novelty"]), int(r["seed"])): r for r in rows}, cpu
-
-
-#: a job's timed phases: learning, the recall and the controls' and baselines' recalls
-TIMED = ("learn_s", "recall_s", "controls_s", "baselines_s")
+    (summary,) = folder.glob("runs/sweeps/*/summary.csv")  # the sweep ended with its report
+    rows = {}
+    for path in summary.parent.glob("*/metrics.json"):  # each job's own record
+        r = json.loads(path.read_text())
+        r["dataset_recorded"] = str(r.get("dataset_recorded"))
+        rows[float(r["novelty"]), int(r["seed"])] = r
+    return wall, rows, cpu
 
 
 def costs(a: tuple, b: tuple, c: tuple, seeds: int) -> tuple[float, float]:
@@ -241,7 +233,10 @@ def main(argv: list[str] | None = None) -> int:
     work = (full_jobs - len(small)) * per_job + (seeds_full - 2) * per_seed
     bare_work = (full_jobs - len(small)) * bare_job + (seeds_full - 2) * bare_seed
     full = t_small + work / cores
-    hydra_job, our_job = launcher_per_job()
+    try:
+        hydra_job, our_job = launcher_per_job()
+    except ImportError:  # code from before the mirrorsim launcher (a baseline run)
+        hydra_job = our_job = float("nan")
     print(
         f"reduced {args.experiment}: {len(novelties)} novelty values x {args.seeds} seeds = "
         f"{jobs} jobs of world {world} (and sweeps of {len(small)} and {2 * len(novelties)} for "
