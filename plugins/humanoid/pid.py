@@ -24,7 +24,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from mirrorsim.config import require
 
@@ -76,9 +75,9 @@ class PIDGains:
         )
 
 
-@njit(cache=True, nogil=True)
 def _pid_step(state, gains, q, v, u):  # pragma: no cover - compiled
-    """One update: ``state`` rows (target, integral), ``gains`` rows (kp, ki*dt, kd, +-limit)."""
+    """One update: ``state`` rows (target, integral), ``gains`` rows (kp, ki*dt, kd, +-limit);
+    run compiled (:func:`_compiled`)."""
     for j in range(q.shape[0]):
         e = state[0, j] - q[j]
         i = state[1, j] + gains[1, j] * e
@@ -87,6 +86,20 @@ def _pid_step(state, gains, q, v, u):  # pragma: no cover - compiled
         i = i if i > gains[4, j] else gains[4, j]
         state[1, j] = i
         u[j] = gains[0, j] * e + i - gains[2, j] * v[j]
+
+
+_kernel = None
+
+
+def _compiled():
+    """:func:`_pid_step` compiled by numba, imported and compiled (or read from numba's cache)
+    at the first PID made: loading the plug-in (every command does) stays free of numba."""
+    global _kernel
+    if _kernel is None:
+        from numba import njit
+
+        _kernel = njit(cache=True, nogil=True)(_pid_step)
+    return _kernel
 
 
 class PID:
@@ -106,6 +119,7 @@ class PID:
         kp, ki, kd, ilim = (np.tile(g, reps) for g in gains.arrays())
         self._gains = np.stack([kp, ki * dt, kd, ilim, -ilim])
         self._q, self._v, self._u = qpos, qvel, ctrl
+        self._step = _compiled()
         self._state = np.zeros((2, n))
         #: the postural targets, rad (a view: write into it)
         self.target = self._state[0]
@@ -120,7 +134,7 @@ class PID:
 
     def __call__(self) -> None:
         """Compute the torques for the current state and write them into ``ctrl``."""
-        _pid_step(self._state, self._gains, self._q, self._v, self._u)
+        self._step(self._state, self._gains, self._q, self._v, self._u)
 
 
 @dataclass
