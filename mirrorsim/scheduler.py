@@ -331,23 +331,43 @@ class Run:
         recall is a function of which steps the threshold accepts and nothing else of the job's:
         the same world, seeds and targets, step by step. So such a recall is kept under the hash
         of that accept mask, and a job whose threshold gives the same mask takes it (every
-        threshold of fig5_6 accepts every step: one recall per seed instead of one per job). A
-        recall that had to search is not kept: its perceptions followed its own actions.
+        threshold of fig5_6 accepts every step: one recall per seed instead of one per job). The
+        seed's first recall, which makes the remembered search, is kept too: it is the recall that
+        search describes. A later recall that had to search is not kept: its perceptions followed
+        its own actions away from the remembered ones.
         """
         memo = shared.arrays(NEAREST_MEMO)
         novelty = getattr(self.network, "novelty", None)
-        if memo is None or novelty is None or shared.folder is None:
+        if novelty is None or shared.folder is None:
             return compute()
-        radius_sq = math.log(float(novelty)) ** 2  # NearestRecall's threshold, the same way
+        if memo is None:
+            # the seed's first: its recall is the one the search it remembers describes, so a
+            # job whose threshold accepts the same of those steps follows it step for step
+            self._memo_made = None
+            results = compute()
+            name = self._accepting(self._memo_made, float(novelty))
+            if name is not None:
+                shared.get(name, lambda: results)
+            return results
+        name = self._accepting(memo, float(novelty))
+        if name is None:
+            return compute()
+        return shared.get(name, compute, keep=lambda: self._control.searched == 0)
+
+    def _accepting(self, memo: dict | None, novelty: float) -> str | None:
+        """The shared name of a nearest recall with ``memo`` whose threshold is ``novelty``:
+        the hash of the steps it accepts; None when ``memo`` does not cover the recall."""
+        if not memo:
+            return None
+        radius_sq = math.log(novelty) ** 2  # NearestRecall's threshold, the same way
         steps = self.lengths.recall_steps
         mask = hashlib.sha256()
         for ep in range(self.lengths.recall_episodes):
             d = memo.get(f"d/{ep}")
             if d is None or len(d) < steps:
-                return compute()
+                return None
             mask.update(np.packbits(d[:steps] <= radius_sq).tobytes())
-        name = f"nearest-accepting-{mask.hexdigest()[:16]}"
-        return shared.get(name, compute, keep=lambda: self._control.searched == 0)
+        return f"nearest-accepting-{mask.hexdigest()[:16]}"
 
     def _add_reference(self, metrics: dict, name: str, measures: dict, traces) -> None:
         self.reference_traces[name] = traces
@@ -398,6 +418,7 @@ class Run:
                 # the perception follows the learner's own actions, as the B21's does, later jobs
                 # miss it after a few steps anyway)
                 memo = recaller.memo_out() if hasattr(recaller, "memo_out") else None
+                self._memo_made = memo
                 if memo:
                     shared.save_arrays(NEAREST_MEMO, memo)
                 return results

@@ -130,9 +130,11 @@ def test_controls_can_be_chosen_or_turned_off(circle, in_tmp):
 
 def test_controls_that_ignore_the_network_are_computed_once_per_seed(circle, in_tmp):
     a = mirrorsim.run([*OVERRIDES, "attention.novelty=0.8"], run_dir=in_tmp / "a").metrics
-    cache = sorted(p.name.split("-")[0] for p in (in_tmp / "runs/datasets/controls").iterdir())
-    # the per-run controls are not cached, only the nearest control's search ("nearest-search")
-    assert cache == ["centre", "nearest", "snapshot"]
+    cache = sorted(p.name.rsplit("-", 1)[0] for p in (in_tmp / "runs/datasets/controls").iterdir())
+    # shuffled is not cached; the nearest control's search is ("nearest-search"), and its
+    # recall, for the seed's runs whose thresholds accept the same steps ("nearest-accepting-")
+    assert [c.split("-")[0] for c in cache] == ["centre", "nearest", "nearest", "snapshot"]
+    assert cache[1].startswith("nearest-accepting-") and cache[2] == "nearest-search"
     b = mirrorsim.run([*OVERRIDES, "attention.novelty=0.95"], run_dir=in_tmp / "b").metrics
     assert a["nodes"] != b["nodes"]
     assert a["distance_snapshot"] == b["distance_snapshot"]  # read back for another network
@@ -266,12 +268,12 @@ def test_nearest_recall_is_shared_by_thresholds_that_accept_the_same_steps(tmp_p
     # thresholds so low that every step of this small run is accepted (the nearest learnt
     # stimulus lies < 5.6 away; -ln(0.002) = 6.2): the same mask for the three
     shared = tmp_path / "shared"
-    run(0.002, shared, "first")  # makes the seed's remembered search
-    run(0.0021, shared, "second")  # recalls with it, and keeps the recall
+    run(0.002, shared, "first")  # makes the seed's remembered search, and keeps its recall
     kept = list((shared / "controls").glob("nearest-accepting-*.npz"))
     assert len(kept) == 1
     made = kept[0].stat().st_ino  # an atomic write of it again would be a new file
-    reused, reused_traces = run(0.0022, shared, "third")  # takes the kept recall
+    run(0.0021, shared, "second")  # takes the kept recall
+    reused, reused_traces = run(0.0022, shared, "third")  # and so does this one
     alone, alone_traces = run(0.0022, tmp_path / "alone", "alone")
     nearest = {k: v for k, v in alone.items() if k.endswith("_nearest")}
     assert nearest and nearest == {k: reused[k] for k in nearest}
