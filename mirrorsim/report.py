@@ -98,10 +98,12 @@ def _scalar(value: Any) -> bool:
     return isinstance(value, int | float | str | bool) or value is None
 
 
-def summary_columns(rows: Sequence[dict[str, Any]]) -> list[str]:
+def summary_columns(rows: Sequence[dict[str, Any]], run_dir: bool = False) -> list[str]:
     """The summary's columns: world, novelty, seed, nodes, edges, then every other scalar measure
-    (sorted by name)."""
-    keys = sorted({k for row in rows for k, v in row.items() if _scalar(v) and k != "run_dir"})
+    (sorted by name), ``run_dir`` (the job's folder in the sweep) among them when asked for."""
+    keys = sorted(
+        {k for row in rows for k, v in row.items() if _scalar(v) and (run_dir or k != "run_dir")}
+    )
     return [k for k in FIRST_COLUMNS if k in keys] + [k for k in keys if k not in FIRST_COLUMNS]
 
 
@@ -111,8 +113,9 @@ def summary_order(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
 
 
 def summary_csv(rows: Sequence[dict[str, Any]]) -> str:
-    """One row per run: novelty, seed, nodes, edges, then every other scalar measure."""
-    columns = summary_columns(rows)
+    """One row per run: novelty, seed, nodes, edges, then every other scalar measure and the
+    job's folder (``run_dir``)."""
+    columns = summary_columns(rows, run_dir=True)
     out = io.StringIO()
     writer = csv.DictWriter(out, fieldnames=columns, extrasaction="ignore", lineterminator="\n")
     writer.writeheader()

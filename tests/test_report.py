@@ -311,3 +311,11 @@ def test_a_sweep_draws_the_pictures_and_video_of_its_picked_runs_only(in_tmp):
     assert rep.rendered == []  # drawn once: by the sweep's end, not again
     for job in picked:
         assert 'src="recall.mp4"' in (job / "index.html").read_text()
+
+
+def test_the_summary_names_each_runs_folder(tmp_path):
+    sweep = _fake_sweep(tmp_path, "b21", {"energy": 1000.0})
+    report.make_report(sweep, quiet=True, render=False)
+    rows = list(csv.DictReader((sweep / "summary.csv").open()))
+    assert sorted(r["run_dir"] for r in rows) == [f"job{i}" for i in range(6)]
+    assert all((sweep / r["run_dir"] / "metrics.json").is_file() for r in rows)
