@@ -17,7 +17,8 @@ another order (SIMD lanes instead of BLAS's), which can change a winner only on 
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from mirrorsim.compiled import njit
 
 # Why a call returned.
 DONE, ADDED, REMOVED, NEED_ROWS, NEED_IDS, NEED_DEGREE = range(6)
@@ -30,7 +31,7 @@ I_MAX_AGE, I_FORGET_PERIOD = range(2)
 S_N, S_NEXT_ID, S_STEPS, S_EVENT_ROW, S_REMOVED = range(5)
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _find(nbr, deg, row, node_id):
     for k in range(deg[row]):
         if nbr[row, k] == node_id:
@@ -38,7 +39,7 @@ def _find(nbr, deg, row, node_id):
     return -1
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _drop(nbr, age, deg, row, k):
     """Remove entry ``k`` of ``row``'s list, keeping the others' order."""
     d = deg[row] - 1
@@ -48,7 +49,7 @@ def _drop(nbr, age, deg, row, k):
     deg[row] = d
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _append(nbr, age, deg, row, node_id, value):
     d = deg[row]
     nbr[row, d] = node_id
@@ -56,7 +57,7 @@ def _append(nbr, age, deg, row, node_id, value):
     deg[row] = d + 1
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _half_sq(w, row):
     acc = 0.0
     for d in range(w.shape[1]):
@@ -64,7 +65,7 @@ def _half_sq(w, row):
     return 0.5 * acc
 
 
-@njit(cache=True, nogil=True, fastmath={"reassoc", "contract"})
+@njit(nogil=True, fastmath={"reassoc", "contract"})
 def _dot(w, row, x):
     """``w[row] . x``, summed in whatever order vectorises (it only ranks nodes)."""
     acc = 0.0
@@ -73,7 +74,7 @@ def _dot(w, row, x):
     return acc
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def learn(X, i, w, half_sq, h, ids, index_of, nbr, age, deg, state, fp, ip, winners, removed):
     """Learn ``X[i:]``; returns ``(next i, code)``. See the module docstring."""
     T, D = X.shape

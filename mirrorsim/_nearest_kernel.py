@@ -20,7 +20,8 @@ row). About 110 us a query on the humanoid's 60000 stimuli, against ~300 us for 
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from mirrorsim.compiled import njit
 
 #: consecutive learnt stimuli per chunk
 CHUNK = 64
@@ -62,7 +63,7 @@ def chunks(points: np.ndarray, size: int) -> tuple[np.ndarray, np.ndarray]:
     return np.ascontiguousarray(centres), radii * (1 + 1e-9) + 1e-12
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def nearest(points, projected, centres, radii, size, x, xp, bound_sq):
     n, d = points.shape
     k = projected.shape[1]

@@ -8,6 +8,7 @@ import shutil
 import subprocess
 import sys
 import zipfile
+from pathlib import Path
 
 import pytest
 
@@ -163,3 +164,27 @@ def test_an_install_without_extras_runs_the_readme_commands(tmp_path, editable):
     inside = where.startswith(str(src))
     assert inside if editable else not inside and "site-packages" in where, where
     _readme_commands_run(venv, tmp_path / "elsewhere")
+
+
+@pytest.mark.slow
+def test_an_editable_install_over_a_used_regular_one_imports_the_source(tmp_path):
+    """``pip install .``, a run (which compiles and caches the kernels), then ``pip install -e .``
+    over it: the editable install is what ``import mirrorsim`` finds. (numba's cache used to sit
+    in site-packages/mirrorsim/, which pip's uninstall left as an empty namespace package.)"""
+    src = tmp_path / "src"
+    shutil.copytree(ROOT, src, ignore=shutil.ignore_patterns(*_NOT_SOURCE))
+    venv = tmp_path / "venv"
+    _fresh_venv(venv, str(src))
+    work = tmp_path / "work"
+    work.mkdir()
+    _command(venv, "mirrorsim", "+world=b21", "attention.novelty=0.3", *_SHORT["b21"], cwd=work)
+    site = Path(_imported_from(venv, work)).parent
+    assert not list(site.rglob("*.nbi")), "numba cached its kernels inside the installed package"
+    subprocess.run(
+        [str(venv / "bin" / "python"), "-m", "pip", "install", "-q", "-e", str(src)],
+        check=True,
+        timeout=1500,
+        capture_output=True,
+    )
+    assert _imported_from(venv, work).startswith(str(src))
+    _command(venv, "mirrorsim", "+world=b21", "attention.novelty=0.3", *_SHORT["b21"], cwd=work)

@@ -96,9 +96,9 @@ def _compiled():
     at the first PID made: loading the plug-in (every command does) stays free of numba."""
     global _kernel
     if _kernel is None:
-        from numba import njit
+        from mirrorsim.compiled import njit
 
-        _kernel = njit(cache=True, nogil=True)(_pid_step)
+        _kernel = njit(nogil=True)(_pid_step)
     return _kernel
 
 

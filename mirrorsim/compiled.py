@@ -1,0 +1,45 @@
+"""numba's ``njit(cache=True)`` with its cache kept out of the installed package.
+
+numba caches a compiled function beside its source (``__pycache__``) when that folder is
+writable, so a regular install leaves files in ``site-packages/mirrorsim/`` that pip does not
+know of; uninstalling keeps them, and the leftover folder then shadows a later editable install
+(``import mirrorsim`` finds an empty namespace package). The kernels here cache in the user's
+cache folder instead (``$XDG_CACHE_HOME/mirrorsim/numba``, or ``~/.cache/...``), keyed by the
+source file's full path as numba does, so an editable and a regular install never share
+entries. ``NUMBA_CACHE_DIR``, where set, is respected; where the cache folder is unwritable,
+numba's own fallbacks apply.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from pathlib import Path
+
+
+def cache_dir() -> str:
+    """Where mirrorsim's kernels are cached: ``NUMBA_CACHE_DIR`` if set, else the user's cache."""
+    given = os.environ.get("NUMBA_CACHE_DIR")
+    if given:
+        return given
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return str(Path(base) / "mirrorsim" / "numba")
+
+
+def njit(**options) -> Callable[[Callable], Callable]:
+    """``numba.njit(cache=True, **options)``, caching in :func:`cache_dir`.
+
+    numba picks a function's cache folder when it is decorated, from ``numba.config.CACHE_DIR``;
+    it is set for that moment only, so other numba users in the process are not affected.
+    """
+    import numba
+
+    def decorate(func: Callable) -> Callable:
+        before = numba.config.CACHE_DIR
+        numba.config.CACHE_DIR = cache_dir()
+        try:
+            return numba.njit(cache=True, **options)(func)
+        finally:
+            numba.config.CACHE_DIR = before
+
+    return decorate
