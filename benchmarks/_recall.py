@@ -48,3 +48,24 @@ def recall_step_us(overrides: list[str], repeats: int = 3) -> tuple[float, int, 
         run.recall()
         best = min(best, time.perf_counter() - t0)
     return best / steps * 1e6, steps, run
+
+
+def same_as_before(world: str) -> bool:
+    """Whether a reduced run of ``world`` gives the metrics, traces and network of the code
+    before the speed work, bit for bit (``tests/golden_runs.py``); prints the answer."""
+    import sys
+    import tempfile
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+    from tests import golden_runs
+
+    expected = golden_runs.json.loads(golden_runs.GOLDEN.read_text())[world]
+    with tempfile.TemporaryDirectory() as tmp:
+        actual = golden_runs.run_all(Path(tmp), [world])[world]
+    diff = golden_runs.differences(expected, actual)
+    print(
+        f"a reduced {world} run, against the code before the speed work (main 7191932): "
+        + ("the same bit for bit" if not diff else f"{len(diff)} DIFFERENCES, e.g. {diff[0]}")
+    )
+    return not diff

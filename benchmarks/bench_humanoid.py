@@ -208,27 +208,6 @@ def recall_step_us_again(run, repeats: int, steps: int) -> float:
     return out / steps * 1e6
 
 
-def same_as_before(world: str) -> bool:
-    """Whether a reduced run of ``world`` gives the metrics, traces and network of the code
-    before the speed work, bit for bit (``tests/golden_runs.py``); prints the answer."""
-    import sys
-    import tempfile
-    from pathlib import Path
-
-    sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-    from tests import golden_runs
-
-    expected = golden_runs.json.loads(golden_runs.GOLDEN.read_text())[world]
-    with tempfile.TemporaryDirectory() as tmp:
-        actual = golden_runs.run_all(Path(tmp), [world])[world]
-    diff = golden_runs.differences(expected, actual)
-    print(
-        f"a reduced {world} run, against the code before the speed work (main 7191932): "
-        + ("the same bit for bit" if not diff else f"{len(diff)} DIFFERENCES, e.g. {diff[0]}")
-    )
-    return not diff
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=21000)
@@ -237,6 +216,8 @@ def main() -> None:
     parser.add_argument("--recall-only", action="store_true", help="only the recall vs mj_step")
     args = parser.parse_args()
     recall_beside_physics(args.repeats, args.novelty)
+    from _recall import same_as_before
+
     same_as_before("humanoid")
     if args.recall_only:
         return

@@ -30,6 +30,7 @@ RUNS = {
         "world.recall.episodes=2",
         "world.recall.steps=1500",
         "figures=false",
+        "render=false",  # drawing changes no number (tests/test_render.py); it costs time
     ],
     "b21": [
         "+world=b21",
@@ -38,6 +39,7 @@ RUNS = {
         "world.recall.episodes=2",
         "world.recall.steps=1500",
         "figures=false",
+        "render=false",  # drawing changes no number (tests/test_render.py); it costs time
     ],
 }
 #: metrics that are timings or paths: not results
