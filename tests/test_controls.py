@@ -130,9 +130,11 @@ def test_controls_can_be_chosen_or_turned_off(circle, in_tmp):
 
 def test_controls_that_ignore_the_network_are_computed_once_per_seed(circle, in_tmp):
     a = mirrorsim.run([*OVERRIDES, "attention.novelty=0.8"], run_dir=in_tmp / "a").metrics
-    cache = sorted(p.name.split("-")[0] for p in (in_tmp / "runs/datasets/controls").iterdir())
-    # the per-run controls are not cached, only the nearest control's search ("nearest-search")
-    assert cache == ["centre", "nearest", "snapshot"]
+    cache = sorted(p.name.rsplit("-", 1)[0] for p in (in_tmp / "runs/datasets/controls").iterdir())
+    # shuffled is not cached; the nearest control's search is ("nearest-search"), and its
+    # recall, for the seed's runs whose thresholds accept the same steps ("nearest-accepting-")
+    assert [c.split("-")[0] for c in cache] == ["centre", "nearest", "nearest", "snapshot"]
+    assert cache[1].startswith("nearest-accepting-") and cache[2] == "nearest-search"
     b = mirrorsim.run([*OVERRIDES, "attention.novelty=0.95"], run_dir=in_tmp / "b").metrics
     assert a["nodes"] != b["nodes"]
     assert a["distance_snapshot"] == b["distance_snapshot"]  # read back for another network
@@ -192,6 +194,7 @@ def test_the_remembered_nearest_search_answers_as_a_fresh_one(seed, first, secon
     again = ctl.NearestRecall(points, second, Identity(), memo)
     assert recall(again) == recall(ctl.NearestRecall(points, second, Identity()))
     assert again.searched == 0
+    assert again._index is None  # nothing searched: no index built either (~0.5 s a job)
     # a perception that differs in the last bit is searched, not taken from memory
     moved = [xs.copy() for xs in episodes]
     moved[1][7, 0] = np.nextafter(moved[1][7, 0], np.inf)
@@ -236,3 +239,45 @@ def test_shared_results_made_by_other_code_are_not_reused(tmp_path):
         assert ctl.controls_hash({"seed": 0}, [module.Rules]) != before
     finally:
         sys.modules.pop("mine_rules", None)
+
+
+def test_nearest_recall_is_shared_by_thresholds_that_accept_the_same_steps(tmp_path):
+    """A seed's jobs whose thresholds accept the same remembered steps share one nearest recall
+    (the humanoid's perception does not follow its own actions): the same measures and traces,
+    bit for bit, as a job that computes its own from nothing."""
+    import mirrorsim
+
+    small = [
+        "+world=humanoid",
+        "world.learn.episodes=2",
+        "world.recall.episodes=1",
+        "world.recall.steps=300",
+        "figures=false",
+        "seed=1",
+    ]
+
+    def run(novelty, folder, name):
+        result = mirrorsim.run(
+            [*small, f"attention.novelty={novelty}", f"datasets_dir={folder}"],
+            run_dir=tmp_path / name,
+        )
+        with np.load(result.run_dir / "recall_trace.npz") as z:
+            traces = {k: z[k] for k in z.files if k.startswith("nearest/")}
+        return result.metrics, traces
+
+    # thresholds so low that every step of this small run is accepted (the nearest learnt
+    # stimulus lies < 5.6 away; -ln(0.002) = 6.2): the same mask for the three
+    shared = tmp_path / "shared"
+    run(0.002, shared, "first")  # makes the seed's remembered search, and keeps its recall
+    kept = list((shared / "controls").glob("nearest-accepting-*.npz"))
+    assert len(kept) == 1
+    made = kept[0].stat().st_ino  # an atomic write of it again would be a new file
+    run(0.0021, shared, "second")  # takes the kept recall
+    reused, reused_traces = run(0.0022, shared, "third")  # and so does this one
+    alone, alone_traces = run(0.0022, tmp_path / "alone", "alone")
+    nearest = {k: v for k, v in alone.items() if k.endswith("_nearest")}
+    assert nearest and nearest == {k: reused[k] for k in nearest}
+    assert alone_traces.keys() == reused_traces.keys()
+    assert all(np.array_equal(alone_traces[k], reused_traces[k]) for k in alone_traces)
+    assert list((shared / "controls").glob("nearest-accepting-*.npz")) == kept
+    assert kept[0].stat().st_ino == made  # taken, not made again
