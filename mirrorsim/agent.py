@@ -67,6 +67,7 @@ class Imitator(Agent):
         self.innate: Controller | None = None
         self.recorded: list[tuple[np.ndarray, bool]] = []
         self.winner = -1
+        self.perceived: np.ndarray | None = None  # this recall step's perceived stimulus
         self.recaller: Any = None  # set by the run for each recall
 
     def step(self) -> None:
@@ -77,7 +78,7 @@ class Imitator(Agent):
             if self.innate is not None:
                 world.act_learner(self.innate(obs, self.rng))
             return
-        x = self.perception(obs.stimulus, self.rng)
+        x = self.perceived = self.perception(obs.stimulus, self.rng)
         self.winner, goal = self.recaller(x)
         world.act_learner(self.inverse_model.command(goal, obs))
 

@@ -159,6 +159,7 @@ def build_run(cfg: DictConfig, reg: plugins.Registry, progress: bool = False) ->
             record_seed=int(w.record_seed),
             observers=reg.pm.hook,
             progress=RunProgress(f"{world.name} seed {seed}") if progress else None,
+            mirror_activation=bool(cfg.get("mirror_activation", True)),
         )
     except BaseException:
         world.close()

@@ -109,6 +109,9 @@ class RunConfig:
         render: draw the world's pictures of the run (:mod:`mirrorsim.render`: the humanoid's
             ``fig2_demonstration.png``, the B21's ``fig7_arena.png``, ``recall.mp4``); the
             paper's sweeps turn it off.
+        mirror_activation: in recall, the network also recognises the imitator's own state
+            where the world has a self-view (:mod:`mirrorsim.mirror_activation`: the humanoid);
+            it changes no action, only adds ``mirror_index`` and its kin to ``metrics.json``.
     """
 
     world: Any = None
@@ -125,3 +128,4 @@ class RunConfig:
     )
     control_traces: bool = True
     render: bool = True
+    mirror_activation: bool = True

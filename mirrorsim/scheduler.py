@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from mirrorsim import controls as ctl
+from mirrorsim import mirror_activation as mact
 from mirrorsim.agent import Agent, Baseline, Demonstrator, Imitator
 from mirrorsim.components import InverseModel, Perception
 from mirrorsim.datasets import Recording
@@ -104,6 +105,8 @@ class Run:
         observers: plug-in observer hooks (``pm.hook``), or None.
         progress: told how many steps each episode took (a :class:`~mirrorsim.progress.
             RunProgress`), or None.
+        mirror_activation: in recall, also recognise the learner's own state where the world
+            has a self-view (:mod:`mirrorsim.mirror_activation`); it changes no action.
     """
 
     def __init__(
@@ -118,8 +121,12 @@ class Run:
         record_seed: int = 0,
         observers: Any = None,
         progress: Any = None,
+        mirror_activation: bool = True,
     ) -> None:
         self.world = world
+        self.mirror_activation = mirror_activation
+        #: per recall episode of the learned mirror system: its (self, demonstrator) perceptions
+        self.mirror_views: list[tuple[np.ndarray, np.ndarray]] = []
         self.progress = progress
         self.perception = perception
         self.inverse_model = inverse_model
@@ -127,6 +134,7 @@ class Run:
         self.seed = seed
         self.record_seed = record_seed
         self.hooks = Observers(observers)
+        self.self_rng = self.rng("recall/self_perception/0")  # seed_recall_episode sets it
         self.schedule = Scheduler()
         self.observation: Observation | None = None
         self.phase: Phase = "record"
@@ -187,12 +195,31 @@ class Run:
         """Seed the imitator's perception noise and the inverse model for recall ``episode``
         (every recall, the mirror system's, a control's, a Gymnasium loop's, seeds them so)."""
         self.imitator.rng = self.rng(f"recall/perception/{episode}")
+        self.self_rng = self.rng(f"recall/self_perception/{episode}")  # the self-view's noise
         self.inverse_model.reset(self.rng(f"recall/inverse_model/{episode}"))
+
+    def _self_recognition(self, phase: Phase, learner: Agent) -> mact.SelfRecognition | None:
+        """What recognises the learner's own state this episode: in the recall of the mirror
+        system and of the controls that depend on the network, where the world has a self-view
+        (the other controls' results are shared across networks, so they get none)."""
+        if phase != "recall" or not self.mirror_activation or not isinstance(learner, Imitator):
+            return None
+        if self.driver != "mirror" and self.driver not in ctl.PER_RUN:
+            return None
+        if self.world.self_stimulus() is None:
+            return None
+        from_network = isinstance(learner.recaller, ctl.MirrorRecall)
+        keep = self.driver == "mirror"
+        return mact.SelfRecognition(
+            self.network, self.perception, self.self_rng, learner, from_network, keep
+        )
 
     def _episode(self, phase: Phase, episode: int, steps: int, learner: Agent, seed: int, trace):
         """Step one live episode; return the stacked trace (or None)."""
         world = self.world
         self.begin_episode(phase, episode, learner, seed)
+        selfrec = self._self_recognition(phase, learner)
+        self_view = world.self_stimulus
         rows: list[dict[str, Any]] = []
         step_end = self.hooks.step_end
         keep = None if self.frames is None else self.frames.keeper(self, phase, episode, learner)
@@ -206,13 +233,19 @@ class Run:
         )
         for step in range(steps):
             self.observation = observe()
+            # the own body in the same instant as the observation (before anyone acts)
+            own = None if selfrec is None else self_view()
             agents_step()
+            if selfrec is not None:
+                selfrec(own)
             before()
             physics()
             after()
             if trace:
                 row = world_trace()
                 row["winner"] = learner.winner
+                if selfrec is not None:
+                    row["self_winner"], row["demo_node"] = selfrec.self_winner, selfrec.demo_node
                 rows.append(row)
             if keep is not None and step % keep.every == 0:
                 keep(step)
@@ -222,6 +255,8 @@ class Run:
             self.hooks.episode_end(run=self, phase=phase, episode=episode)
         if self.progress is not None:
             self.progress.advance(steps, phase)
+        if selfrec is not None and selfrec.views is not None:
+            self.mirror_views.append(tuple(np.asarray(v) for v in selfrec.views))
         if not trace:
             return None
         return {key: np.asarray([row[key] for row in rows]) for key in rows[0]}
@@ -309,6 +344,8 @@ class Run:
         imitator.innate = None
         imitator.recaller = recaller or ctl.MirrorRecall(self.mirror, self.perception)
         self.driver = name
+        if name == "mirror":
+            self.mirror_views = []
         traces = []
         for ep in range(self.lengths.recall_episodes):
             self.seed_recall_episode(ep)
@@ -405,6 +442,10 @@ class Run:
             self._add_reference(metrics, name, *results)
         self.timings["baselines_s"] = time.perf_counter() - t0
         self.driver = "mirror"
+        if self.traces and "self_winner" in self.traces[0]:
+            metrics.update(
+                mact.run_measures(self.traces, self.reference_traces, self.mirror_views)
+            )
         net = self.network
         winners = np.concatenate([t["winner"] for t in self.traces])
         metrics.update(

@@ -164,6 +164,12 @@ class World(ABC):
     def demonstrator(self, phase: Phase) -> Controller | None:
         """The scripted demonstrator's controller for ``phase``, or None if it does not act."""
 
+    def self_stimulus(self) -> np.ndarray | None:
+        """The learner's own state as the stimulus it perceives of the demonstrator (the same
+        entries, frame and units, raw), for the mirror system to recognise its own body in
+        recall (:mod:`mirrorsim.mirror_activation`); None: this world has no such view."""
+        return None
+
     def innate_behaviour(self, phase: Phase) -> Controller | None:
         """The learner's built-in behaviour while it watches (the B21 follows the human)."""
         return None

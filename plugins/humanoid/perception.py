@@ -104,7 +104,10 @@ def names() -> list[str]:
 
 
 class View:
-    """Builds the stimulus from the live MuJoCo data of the demonstrator (``agent`` 0's joints).
+    """Builds the stimulus from the live MuJoCo data of the demonstrator (``agent`` 0's joints),
+    or, with ``joints=NJ`` and the imitator's glass, the imitator's view of itself (the same
+    frame and encoding: the mirror system recognises its own body as it recognises the
+    demonstrator's, :mod:`mirrorsim.mirror_activation`).
 
     Args:
         data: the MuJoCo data (after kinematics, so the glass's ``xmat`` is current).
@@ -113,6 +116,8 @@ class View:
         qpos_adr, dof_adr: the glass's free joint's qpos and dof addresses.
         velocity_scale: the 34-vector of :func:`velocity_scales` for the tanh encoding of the
             velocity entries, or None for raw velocities.
+        joints: where the body's 11 joints start in ``qpos`` and ``qvel`` (0: the demonstrator,
+            ``NJ``: the imitator).
     """
 
     def __init__(
@@ -123,9 +128,10 @@ class View:
         qpos_adr: int,
         dof_adr: int,
         velocity_scale: np.ndarray | None = None,
+        joints: int = 0,
     ):
-        self._q = data.qpos[0:NJ]
-        self._v = data.qvel[0:NJ]
+        self._q = data.qpos[joints : joints + NJ]
+        self._v = data.qvel[joints : joints + NJ]
         self._gpos = data.qpos[qpos_adr : qpos_adr + 3]
         self._gquat = data.qpos[qpos_adr + 3 : qpos_adr + 7]
         self._gvel = data.qvel[dof_adr : dof_adr + 3]

@@ -48,6 +48,7 @@ class HumanoidWorld(World):
         "network": "fig3a_network",
         "activation": "fig3b_activation",
         "pair": "fig4_pair",
+        "mirror": "fig3c_mirror",
     }
     #: the sweep's pair (Fig 4 a, b): by task success, then by the form of the movement
     pair_ranking = (("scaled_score", True), ("wrist_distance", False))
@@ -106,6 +107,16 @@ class HumanoidWorld(World):
         )
         self._view = perception.View(
             d, self.hands[0].glass, self._base["demo"], 2 * NJ, 2 * NJ, self.velocity_scale
+        )
+        # the imitator's view of its own body and glass: the same frame and encoding
+        self._self_view = perception.View(
+            d,
+            self.hands[1].glass,
+            self._base["imit"],
+            2 * NJ + 7,
+            2 * NJ + 6,
+            self.velocity_scale,
+            joints=NJ,
         )
         self._kinematics = None  # for node_labels, built when first needed
         self._proprio_sd = np.repeat([config.proprio_noise, config.proprio_vel_noise], NJ)
@@ -168,6 +179,12 @@ class HumanoidWorld(World):
             "step": self._t,
         }
         return Observation(self._view(), True, state)
+
+    def self_stimulus(self) -> np.ndarray:
+        """The imitator's own joints and glass as the 34-D stimulus it sees of the demonstrator:
+        the same entries, frame (its own torso's) and velocity encoding, noise-free (the
+        perception adds its noise, as to the demonstrator's view)."""
+        return self._self_view()
 
     def demonstrator(self, phase: Phase) -> Controller | None:
         return self._demonstrate

@@ -1,0 +1,176 @@
+"""Mirror activation: the network recognises the imitator's own body as it recognises the
+demonstrator's (issue 12, point 1; beyond the paper, which names it in section 6).
+
+The paper's system "is only perceptually activated": in recall a node wins for what the imitator
+sees of the demonstrator. Here, each recall step, the network also recognises the imitator's *own*
+state, the world's :meth:`~mirrorsim.world.World.self_stimulus` (the humanoid: its own joint
+angles and velocities and its own glass, in the same 34-D frame and encoding), passed through the
+same perception (the same min-max scaling, fitted on the demonstration, and the same perception
+noise, drawn from a generator of its own so the demonstrator's view sees the very noise it sees
+without this). Recognising it changes no action: the winner that drives the body is still the
+demonstrator's.
+
+Per recall step the trace gets ``self_winner`` (the node recognised from the imitator's own body,
+-1 for none) and ``demo_node`` (the node recognised from the demonstrator: the recall's
+``winner`` where a network chooses it, else the network's node for the same perception). The
+measures:
+
+* ``mirror_index``: the share of recall steps where both are the same node (neither -1);
+* ``mirror_index_lag``: the same where the self node is any of the demonstrator's nodes of the
+  last ``k`` steps (``mirror_lag_steps``: the imitator trails the demonstrator; ``k`` is the
+  measured tracking lag, :func:`tracking_lag`);
+* ``mirror_index_chance``: what ``mirror_index`` would be if the two sequences were independent
+  with the same node frequencies (``sum_n p_self(n) p_demo(n)``);
+* ``mirror_self_no_node_fraction``: the share of steps whose self-view wins no node.
+
+The controls that depend on the network (``shuffled``, ``nearest``) get the same measures of their
+own recall, ``mirror_index_shuffled`` ..., with the learned run's ``k``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+#: The longest tracking lag searched, in recall steps (1 s of the humanoid's 2 ms steps).
+MAX_LAG = 500
+#: The trace keys this module adds to every recall it follows.
+KEYS = ("self_winner", "demo_node")
+
+
+class SelfRecognition:
+    """Recognises the imitator's own state each recall step of one episode.
+
+    Args:
+        network: the fixed attention network (``recognise``).
+        perception: the run's perception (fitted), applied to the self-view as to the
+            demonstrator's.
+        rng: the self-view's perception-noise generator (its own: the demonstrator's view keeps
+            its draws).
+        learner: the imitator; after its step it holds ``winner`` and ``perceived``.
+        from_network: whether the learner's ``winner`` is a node of ``network`` (the mirror
+            system and the shuffled control), else the demonstrator's node is recognised anew.
+        keep_views: keep both perceived vectors of every step (for :func:`tracking_lag`).
+    """
+
+    def __init__(
+        self,
+        network: Any,
+        perception: Any,
+        rng: np.random.Generator,
+        learner: Any,
+        from_network: bool,
+        keep_views: bool = False,
+    ) -> None:
+        self.recognise = network.recognise
+        self.perception, self.rng, self.learner = perception, rng, learner
+        self.from_network = from_network
+        self.self_winner = self.demo_node = -1
+        self.views: tuple[list[np.ndarray], list[np.ndarray]] | None = (
+            ([], []) if keep_views else None
+        )
+
+    def __call__(self, own: np.ndarray) -> None:
+        """Recognise ``own`` (the raw self-view, taken with this step's observation), after the
+        learner has perceived the demonstrator."""
+        x = self.perception(own, self.rng)
+        self.self_winner = self.recognise(x)
+        learner = self.learner
+        seen = learner.perceived
+        self.demo_node = learner.winner if self.from_network else self.recognise(seen)
+        if self.views is not None:
+            self.views[0].append(x)
+            self.views[1].append(seen)
+
+
+def tracking_lag(
+    self_views: Sequence[np.ndarray], demo_views: Sequence[np.ndarray], max_lag: int = MAX_LAG
+) -> int:
+    """The lag ``k`` (steps) at which the imitator's perceived self best matches the
+    demonstrator as perceived ``k`` steps earlier: the argmin over ``0 <= k <= max_lag`` of the
+    mean squared distance ``||self[t] - demo[t - k]||^2`` over every episode's steps
+    ``t >= max_lag`` (one window for every ``k``, so the means compare).
+
+    Args:
+        self_views, demo_views: per episode, the ``(T, dim)`` perceived vectors (network units).
+        max_lag: the longest lag tried; cut to each episode's length less one.
+    """
+    pairs = [(np.asarray(s), np.asarray(d)) for s, d in zip(self_views, demo_views, strict=True)]
+    longest = min(len(s) for s, _ in pairs) - 1 if pairs else 0
+    max_lag = max(min(max_lag, longest), 0)
+    if max_lag == 0:
+        return 0
+    cost = np.zeros(max_lag + 1)
+    for s, d in pairs:
+        window = s[max_lag:]
+        for k in range(max_lag + 1):
+            diff = window - d[max_lag - k : len(d) - k]
+            cost[k] += np.einsum("ij,ij->", diff, diff)
+    return int(cost.argmin())
+
+
+def _matches(self_w: np.ndarray, demo_w: np.ndarray, lag: int) -> np.ndarray:
+    """Per step: the self node is one of the demonstrator's nodes of steps ``t - lag .. t``."""
+    hit = np.zeros(len(self_w), dtype=bool)
+    for j in range(min(lag, len(self_w) - 1) + 1):
+        hit[j:] |= self_w[j:] == demo_w[: len(demo_w) - j]
+    return hit & (self_w >= 0)
+
+
+def mirror_index(
+    self_winners: Sequence[np.ndarray], demo_nodes: Sequence[np.ndarray], lag: int = 0
+) -> float:
+    """The share of steps, over every episode, whose self node is the demonstrator's node (of
+    the same step, or with ``lag`` of the last ``lag`` steps); a -1 matches nothing."""
+    hits = steps = 0
+    for s, d in zip(self_winners, demo_nodes, strict=True):
+        s, d = np.asarray(s), np.asarray(d)
+        d = np.where(d >= 0, d, -2)  # -1 on both sides is no match
+        hits += int(_matches(s, d, lag).sum())
+        steps += len(s)
+    return hits / steps if steps else float("nan")
+
+
+def chance_index(self_winners: Sequence[np.ndarray], demo_nodes: Sequence[np.ndarray]) -> float:
+    """``mirror_index`` expected of two independent sequences with these node frequencies."""
+    s = np.concatenate([np.asarray(a) for a in self_winners]) if self_winners else np.zeros(0)
+    d = np.concatenate([np.asarray(a) for a in demo_nodes]) if demo_nodes else np.zeros(0)
+    if len(s) == 0:
+        return float("nan")
+    top = int(max(s.max(), d.max(), -1)) + 1
+    ps = np.bincount(s[s >= 0], minlength=top) / len(s)
+    pd = np.bincount(d[d >= 0], minlength=top) / len(d)
+    return float(ps @ pd)
+
+
+def measures(traces: Sequence[Mapping[str, np.ndarray]], lag: int) -> dict[str, float]:
+    """The mirror measures of one recall (its per-episode traces), with tracking lag ``lag``."""
+    s = [t["self_winner"] for t in traces]
+    d = [t["demo_node"] for t in traces]
+    steps = sum(len(a) for a in s)
+    return {
+        "mirror_index": mirror_index(s, d),
+        "mirror_index_lag": mirror_index(s, d, lag),
+        "mirror_index_chance": chance_index(s, d),
+        "mirror_self_no_node_fraction": float(sum(int((a < 0).sum()) for a in s) / steps),
+    }
+
+
+def run_measures(
+    traces: Sequence[Mapping[str, np.ndarray]],
+    references: Mapping[str, Sequence[Mapping[str, np.ndarray]]],
+    views: Sequence[tuple[np.ndarray, np.ndarray]],
+) -> dict[str, float | int]:
+    """Every mirror measure of a run: the learned recall's, ``mirror_lag_steps`` (measured on its
+    perceived ``views``, ``(self, demonstrator)`` per episode), and each reference recall's
+    that followed the self-view, as ``<measure>_<name>``."""
+    lag = tracking_lag([v[0] for v in views], [v[1] for v in views])
+    out: dict[str, float | int] = {**measures(traces, lag), "mirror_lag_steps": lag}
+    for name, ref in references.items():
+        if ref and "self_winner" in ref[0]:
+            for key, value in measures(ref, lag).items():
+                if key != "mirror_self_no_node_fraction":
+                    out[f"{key}_{name}"] = value
+    return out
