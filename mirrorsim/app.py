@@ -338,6 +338,19 @@ def _write_outputs(
         [t["winner"] for t in run.traces],
         title=f"{world.name}: winning node per recall step",
     )
+    if "self_winner" in run.traces[0]:  # the mirror activation (beyond the paper), where there
+        from mirrorsim.mirror_figure import mirror_figure
+
+        mirror_figure(
+            run_dir / f"{names.get('mirror', 'mirror_activation')}.png",
+            run.traces[0]["demo_node"],
+            run.traces[0]["self_winner"],
+            int(metrics["mirror_lag_steps"]),
+            float(metrics["mirror_index"]),
+            float(metrics["mirror_index_lag"]),
+            title=f"{world.name}: the node recognised from the demonstrator and from the "
+            f"imitator's own body, {len(net)} nodes (novelty {metrics['novelty']})",
+        )
     world.figures(run_dir, net, run.traces, metrics)
     rendering.write(run_dir, run, metrics)  # after the figures: matplotlib is imported by now
 

@@ -251,7 +251,6 @@ class SharedResults:
             atomic.savez(path, header=np.array(header), **arrays)
         return measures, traces
 
-
     def arrays(self, name: str) -> dict[str, np.ndarray] | None:
         """The arrays saved as ``name`` (:meth:`save_arrays`), or None."""
         path = self.path(name)

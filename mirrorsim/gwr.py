@@ -410,6 +410,21 @@ class GrowWhenRequired:
         s = int(score.argmin())
         return -1 if xx + 2.0 * score.item(s) > self._novel_sq else s
 
+    def recognise_many(self, stimuli: np.ndarray) -> np.ndarray:
+        """:meth:`recognise` of every row of a ``(T, dim)`` array, in one matrix product.
+
+        Raises:
+            StimulusError: (a ``ValueError``) if ``stimuli`` is not a finite ``(T, dim)`` array.
+        """
+        X = self._stimuli(stimuli)
+        if self._n == 0 or len(X) == 0:
+            return np.full(len(X), -1, dtype=np.int64)
+        scores = self._half_sq_live - X @ self._w_live.T
+        best = scores.argmin(axis=1)
+        xx = np.einsum("ij,ij->i", X, X)
+        novel = xx + 2.0 * scores[np.arange(len(X)), best] > self._novel_sq
+        return np.where(novel, -1, best).astype(np.int64)
+
     def activity(self, x: np.ndarray) -> float:
         """``exp(-distance from x to its best-matching node)``; 0.0 for an empty network."""
         x, xx = self._stimulus(x)

@@ -41,10 +41,15 @@ KEYS = ("self_winner", "demo_node")
 
 
 class SelfRecognition:
-    """Recognises the imitator's own state each recall step of one episode.
+    """Recognises the imitator's own state at every recall step of one episode.
+
+    Each step keeps the raw self-view (and what the demonstrator's node needs); :meth:`finish`
+    perceives and recognises the whole episode at once, after it: the network is fixed in recall
+    and the self-view drives nothing, so the result is the same as step by step, for a quarter
+    of the cost (one perception call and one matrix product instead of one per step).
 
     Args:
-        network: the fixed attention network (``recognise``).
+        network: the fixed attention network (``recognise``, and ``recognise_many`` if it has one).
         perception: the run's perception (fitted), applied to the self-view as to the
             demonstrator's.
         rng: the self-view's perception-noise generator (its own: the demonstrator's view keeps
@@ -52,7 +57,7 @@ class SelfRecognition:
         learner: the imitator; after its step it holds ``winner`` and ``perceived``.
         from_network: whether the learner's ``winner`` is a node of ``network`` (the mirror
             system and the shuffled control), else the demonstrator's node is recognised anew.
-        keep_views: keep both perceived vectors of every step (for :func:`tracking_lag`).
+        keep_views: keep both perceived sequences (``views``, for :func:`tracking_lag`).
     """
 
     def __init__(
@@ -64,25 +69,47 @@ class SelfRecognition:
         from_network: bool,
         keep_views: bool = False,
     ) -> None:
-        self.recognise = network.recognise
-        self.perception, self.rng, self.learner = perception, rng, learner
-        self.from_network = from_network
-        self.self_winner = self.demo_node = -1
-        self.views: tuple[list[np.ndarray], list[np.ndarray]] | None = (
-            ([], []) if keep_views else None
-        )
+        self.network, self.perception, self.rng, self.learner = network, perception, rng, learner
+        self.from_network, self.keep_views = from_network, keep_views
+        self.own: list[np.ndarray] = []
+        self.seen: list[np.ndarray] = []
+        self.winners: list[int] = []
+        #: after :meth:`finish` with ``keep_views``: the perceived (self, demonstrator) sequences
+        self.views: tuple[np.ndarray, np.ndarray] | None = None
 
     def __call__(self, own: np.ndarray) -> None:
-        """Recognise ``own`` (the raw self-view, taken with this step's observation), after the
-        learner has perceived the demonstrator."""
-        x = self.perception(own, self.rng)
-        self.self_winner = self.recognise(x)
+        """Keep ``own`` (the raw self-view, taken with this step's observation) and, once the
+        learner has perceived the demonstrator, its winner or its perception."""
+        self.own.append(own)
         learner = self.learner
-        seen = learner.perceived
-        self.demo_node = learner.winner if self.from_network else self.recognise(seen)
-        if self.views is not None:
-            self.views[0].append(x)
-            self.views[1].append(seen)
+        if self.from_network:
+            self.winners.append(learner.winner)
+        if self.keep_views or not self.from_network:
+            self.seen.append(learner.perceived)
+
+    def finish(self) -> dict[str, np.ndarray]:
+        """The episode's ``self_winner`` and ``demo_node`` per step."""
+        if not self.own:
+            empty = np.zeros(0, dtype=np.int64)
+            return {"self_winner": empty, "demo_node": empty}
+        x = self.perception(np.stack(self.own), self.rng)
+        seen = np.stack(self.seen) if self.seen else None
+        if self.from_network:
+            demo = np.asarray(self.winners, dtype=np.int64)
+        else:
+            demo = recognise_all(self.network, seen)
+        if self.keep_views:
+            self.views = (x, seen)
+        return {"self_winner": recognise_all(self.network, x), "demo_node": demo}
+
+
+def recognise_all(network: Any, stimuli: np.ndarray) -> np.ndarray:
+    """``network.recognise`` of every row of ``stimuli`` (its ``recognise_many`` where it has
+    one: the GWR's is one matrix product)."""
+    many = getattr(network, "recognise_many", None)
+    if many is not None:
+        return np.asarray(many(stimuli), dtype=np.int64)
+    return np.array([network.recognise(x) for x in stimuli], dtype=np.int64)
 
 
 def tracking_lag(
@@ -90,8 +117,8 @@ def tracking_lag(
 ) -> int:
     """The lag ``k`` (steps) at which the imitator's perceived self best matches the
     demonstrator as perceived ``k`` steps earlier: the argmin over ``0 <= k <= max_lag`` of the
-    mean squared distance ``||self[t] - demo[t - k]||^2`` over every episode's steps
-    ``t >= max_lag`` (one window for every ``k``, so the means compare).
+    summed squared distance ``||self[t] - demo[t - k]||^2`` over every episode's steps
+    ``t >= max_lag`` (one window for every ``k``, so the sums compare).
 
     Args:
         self_views, demo_views: per episode, the ``(T, dim)`` perceived vectors (network units).
@@ -103,11 +130,19 @@ def tracking_lag(
     if max_lag == 0:
         return 0
     cost = np.zeros(max_lag + 1)
+    ks = np.arange(max_lag + 1)
     for s, d in pairs:
-        window = s[max_lag:]
-        for k in range(max_lag + 1):
-            diff = window - d[max_lag - k : len(d) - k]
-            cost[k] += np.einsum("ij,ij->", diff, diff)
+        t = len(s)
+        window = s[max_lag:]  # ||a||^2 + ||b||^2 - 2 a.b, the cross terms for every k by FFT
+        dd = np.r_[0.0, np.cumsum(np.einsum("ij,ij->i", d, d))]
+        # sum over t in [max_lag, T) of ||d[t - k]||^2 = cumulative sums over [max_lag - k, T - k)
+        cost += dd[t - ks] - dd[max_lag - ks]
+        n = 1 << int(np.ceil(np.log2(2 * t)))
+        fa = np.fft.rfft(window, n, axis=0)
+        fb = np.fft.rfft(d, n, axis=0)
+        # corr[m] = sum_i window[i] . d[i + m]; d[t - k] for t = max_lag + i is m = max_lag - k
+        corr = np.fft.irfft(np.conj(fa) * fb, n, axis=0).sum(axis=1)
+        cost -= 2.0 * corr[max_lag - ks]
     return int(cost.argmin())
 
 

@@ -244,8 +244,6 @@ class Run:
             if trace:
                 row = world_trace()
                 row["winner"] = learner.winner
-                if selfrec is not None:
-                    row["self_winner"], row["demo_node"] = selfrec.self_winner, selfrec.demo_node
                 rows.append(row)
             if keep is not None and step % keep.every == 0:
                 keep(step)
@@ -255,11 +253,12 @@ class Run:
             self.hooks.episode_end(run=self, phase=phase, episode=episode)
         if self.progress is not None:
             self.progress.advance(steps, phase)
+        recognised = {} if selfrec is None else selfrec.finish()  # the own body's nodes
         if selfrec is not None and selfrec.views is not None:
-            self.mirror_views.append(tuple(np.asarray(v) for v in selfrec.views))
+            self.mirror_views.append(selfrec.views)
         if not trace:
             return None
-        return {key: np.asarray([row[key] for row in rows]) for key in rows[0]}
+        return {key: np.asarray([row[key] for row in rows]) for key in rows[0]} | recognised
 
     def record(self) -> Recording:
         """Watch the demonstrator for the learning phase's length; return the recording."""
@@ -443,9 +442,7 @@ class Run:
         self.timings["baselines_s"] = time.perf_counter() - t0
         self.driver = "mirror"
         if self.traces and "self_winner" in self.traces[0]:
-            metrics.update(
-                mact.run_measures(self.traces, self.reference_traces, self.mirror_views)
-            )
+            metrics.update(mact.run_measures(self.traces, self.reference_traces, self.mirror_views))
         net = self.network
         winners = np.concatenate([t["winner"] for t in self.traces])
         metrics.update(

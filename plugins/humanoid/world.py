@@ -65,6 +65,19 @@ class HumanoidWorld(World):
             "score, imitator / demonstrator",
             title="Fig 6: task success against network size",
         ),
+        # beyond the paper (mirrorsim.mirror_activation): the own body recognised as the other's
+        "mirror_index": SweepFigure(
+            "mirror_index",
+            "mirror index: own node = demonstrator's node, share of steps",
+            title="Mirror activation against network size (beyond the paper)",
+            from_zero=True,
+        ),
+        "mirror_index_lag": SweepFigure(
+            "mirror_index_lag",
+            "mirror index within the tracking lag, share of steps",
+            title="Mirror activation, the imitator's tracking lag allowed (beyond the paper)",
+            from_zero=True,
+        ),
     }
     render_every = drawing.RENDER_EVERY  # the frames kept for rendering (``render.py``)
     #: The task phases :meth:`node_labels` tells apart, in the order of the task.

@@ -1,0 +1,61 @@
+"""What the mirror activation costs the humanoid's recall (mirrorsim.mirror_activation).
+
+    .venv/bin/python benchmarks/bench_mirror.py [--repeats 3] [--episodes 4]
+
+Learns one humanoid network (``--episodes`` demonstration episodes, novelty 0.5), then times the
+learned recall (``world.recall.episodes`` x 3000 steps) with ``mirror_activation`` on and off,
+best of ``--repeats``, and prints the cost per recall step, the ratio, and the time of the
+tracking-lag search and the measures after the recall.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+os.environ.setdefault("MUJOCO_GL", "disable")
+
+from mirrorsim import app  # noqa: E402
+from mirrorsim import mirror_activation as mact  # noqa: E402
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--episodes", type=int, default=4)
+    args = parser.parse_args()
+    overrides = [
+        "+world=humanoid",
+        "attention.novelty=0.5",
+        f"world.learn.episodes={args.episodes}",
+    ]
+    reg = app.registry()
+    cfg = app.compose(overrides)
+    run = app.build_run(cfg, reg)
+    try:
+        run.learn(run.record())
+        steps = run.lengths.recall_episodes * run.lengths.recall_steps
+        best = {}
+        for on in (False, True, False, True) * args.repeats:  # interleaved: drift hits both
+            run.mirror_activation = on
+            t0 = time.perf_counter()
+            traces = run.recall()
+            elapsed = time.perf_counter() - t0
+            best[on] = min(best.get(on, elapsed), elapsed)
+        t0 = time.perf_counter()
+        m = mact.run_measures(traces, {}, run.mirror_views)
+        measures_s = time.perf_counter() - t0
+    finally:
+        run.world.close()
+    off, on = best[False], best[True]
+    print(f"humanoid recall, {len(run.network)} nodes, {steps} steps, best of {2 * args.repeats}")
+    print(f"  mirror_activation=false: {off:.3f} s  ({1e6 * off / steps:.1f} us/step)")
+    print(f"  mirror_activation=true:  {on:.3f} s  ({1e6 * on / steps:.1f} us/step)")
+    print(f"  cost: {1e6 * (on - off) / steps:+.1f} us/step, ratio on/off {on / off:.3f}")
+    print(f"  lag search + measures after the recall: {measures_s:.3f} s")
+    print(f"  mirror_index {m['mirror_index']:.3f}, lag {m['mirror_lag_steps']} steps")
+
+
+if __name__ == "__main__":
+    main()
