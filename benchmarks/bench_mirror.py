@@ -5,7 +5,9 @@
 Learns one humanoid network (``--episodes`` demonstration episodes, novelty 0.5), then times the
 learned recall (``world.recall.episodes`` x 3000 steps) with ``mirror_activation`` on and off,
 best of ``--repeats``, and prints the cost per recall step, the ratio, and the time of the
-tracking-lag search and the measures after the recall.
+tracking-lag search and the measures after the recall. On a shared machine the two recalls'
+difference is noisy; the added work alone (the per-step keeping of the self-view and the
+episode's perception and recognition after it) is timed apart, per kind of recall.
 """
 
 from __future__ import annotations
@@ -14,10 +16,49 @@ import argparse
 import os
 import time
 
+import numpy as np
+
 os.environ.setdefault("MUJOCO_GL", "disable")
 
 from mirrorsim import app  # noqa: E402
 from mirrorsim import mirror_activation as mact  # noqa: E402
+
+#: the recalls that recognise the self-view: (from_network, keep_views)
+KINDS = {
+    "learned (keeps the views)": (True, True),
+    "shuffled": (True, False),
+    "nearest (demonstrator anew)": (False, False),
+}
+
+
+def added_work(run, from_network: bool, keep_views: bool, repeats: int) -> float:
+    """Seconds per step of what the mirror activation adds to one recall episode."""
+    world, steps = run.world, run.lengths.recall_steps
+    world.initialize_episode("recall", 0, np.random.default_rng(0))
+
+    class Learner:
+        perceived = run.perception(world.observe().stimulus, np.random.default_rng(0))
+
+    best = float("inf")
+    for _ in range(repeats):
+        rec = mact.SelfRecognition(
+            run.network,
+            run.perception,
+            np.random.default_rng(1),
+            Learner(),
+            from_network,
+            keep_views,
+        )
+        keep_own, keep_seen = rec.keepers(world.self_stimulus)
+        winners = np.zeros(steps, dtype=np.int64)
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            keep_own()
+            if keep_seen is not None:
+                keep_seen()
+        rec.finish(winners)
+        best = min(best, (time.perf_counter() - t0) / steps)
+    return best
 
 
 def main() -> None:
@@ -46,6 +87,7 @@ def main() -> None:
         t0 = time.perf_counter()
         m = mact.run_measures(traces, {}, run.mirror_views)
         measures_s = time.perf_counter() - t0
+        added = {kind: added_work(run, *flags, args.repeats) for kind, flags in KINDS.items()}
     finally:
         run.world.close()
     off, on = best[False], best[True]
@@ -55,6 +97,9 @@ def main() -> None:
     print(f"  cost: {1e6 * (on - off) / steps:+.1f} us/step, ratio on/off {on / off:.3f}")
     print(f"  lag search + measures after the recall: {measures_s:.3f} s")
     print(f"  mirror_index {m['mirror_index']:.3f}, lag {m['mirror_lag_steps']} steps")
+    print("  the added work alone, per recall step (best of repeats):")
+    for kind, seconds in added.items():
+        print(f"    {kind:28s} {1e6 * seconds:.1f} us/step")
 
 
 if __name__ == "__main__":

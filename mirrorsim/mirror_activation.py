@@ -29,7 +29,7 @@ own recall, ``mirror_index_shuffled`` ..., with the learned run's ``k``.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -43,10 +43,11 @@ KEYS = ("self_winner", "demo_node")
 class SelfRecognition:
     """Recognises the imitator's own state at every recall step of one episode.
 
-    Each step keeps the raw self-view (and what the demonstrator's node needs); :meth:`finish`
-    perceives and recognises the whole episode at once, after it: the network is fixed in recall
-    and the self-view drives nothing, so the result is the same as step by step, for a quarter
-    of the cost (one perception call and one matrix product instead of one per step).
+    Each step keeps the raw self-view (and what the demonstrator's node needs, :meth:`keepers`);
+    :meth:`finish` perceives and recognises the whole episode at once, after it: the network is
+    fixed in recall and the self-view drives nothing, so the nodes are those of step by step
+    (the tests compare them), at a third of the cost (one perception call and one matrix product
+    per episode instead of one of each per step).
 
     Args:
         network: the fixed attention network (``recognise``, and ``recognise_many`` if it has one).
@@ -54,7 +55,7 @@ class SelfRecognition:
             demonstrator's.
         rng: the self-view's perception-noise generator (its own: the demonstrator's view keeps
             its draws).
-        learner: the imitator; after its step it holds ``winner`` and ``perceived``.
+        learner: the imitator; after its step it holds ``perceived``.
         from_network: whether the learner's ``winner`` is a node of ``network`` (the mirror
             system and the shuffled control), else the demonstrator's node is recognised anew.
         keep_views: keep both perceived sequences (``views``, for :func:`tracking_lag`).
@@ -73,29 +74,37 @@ class SelfRecognition:
         self.from_network, self.keep_views = from_network, keep_views
         self.own: list[np.ndarray] = []
         self.seen: list[np.ndarray] = []
-        self.winners: list[int] = []
         #: after :meth:`finish` with ``keep_views``: the perceived (self, demonstrator) sequences
         self.views: tuple[np.ndarray, np.ndarray] | None = None
 
-    def __call__(self, own: np.ndarray) -> None:
-        """Keep ``own`` (the raw self-view, taken with this step's observation) and, once the
-        learner has perceived the demonstrator, its winner or its perception."""
-        self.own.append(own)
-        learner = self.learner
-        if self.from_network:
-            self.winners.append(learner.winner)
-        if self.keep_views or not self.from_network:
-            self.seen.append(learner.perceived)
+    def keepers(self, self_view: Callable[[], np.ndarray]) -> tuple[Callable[[], None], Any]:
+        """The two per-step calls: one right after the observation (keeps ``self_view()``, the
+        raw own body at that instant), one after the learner's step (keeps what it perceived of
+        the demonstrator), or None where nothing of it is needed."""
+        own_append = self.own.append
 
-    def finish(self) -> dict[str, np.ndarray]:
-        """The episode's ``self_winner`` and ``demo_node`` per step."""
+        def keep_own() -> None:
+            own_append(self_view())
+
+        if not (self.keep_views or not self.from_network):
+            return keep_own, None
+        seen_append, learner = self.seen.append, self.learner
+
+        def keep_seen() -> None:
+            seen_append(learner.perceived)
+
+        return keep_own, keep_seen
+
+    def finish(self, winners: np.ndarray) -> dict[str, np.ndarray]:
+        """The episode's ``self_winner`` and ``demo_node`` per step (``winners``: the recall's
+        winner per step, the demonstrator's node where ``from_network``)."""
         if not self.own:
             empty = np.zeros(0, dtype=np.int64)
             return {"self_winner": empty, "demo_node": empty}
         x = self.perception(np.stack(self.own), self.rng)
         seen = np.stack(self.seen) if self.seen else None
         if self.from_network:
-            demo = np.asarray(self.winners, dtype=np.int64)
+            demo = np.asarray(winners, dtype=np.int64)
         else:
             demo = recognise_all(self.network, seen)
         if self.keep_views:

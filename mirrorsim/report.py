@@ -465,6 +465,8 @@ def make_report(sweep_dir: Path, quiet: bool = False, render: bool = True) -> Re
     for world in sorted({r["world"] for r in rows}):
         mine = [r for r in rows if r["world"] == world]
         for stem, spec in _world_figures(world).items():
+            if not any(isinstance(r.get(spec.measure), int | float) for r in mine):
+                continue  # no run measured it (an option that was off: mirror_activation=false)
             note = f"{world}: {report.describe()}"
             figures.append(sweep_figure(sweep_dir / f"{stem}.png", mine, spec, note))
         pair = pick_pair(mine)

@@ -219,7 +219,9 @@ class Run:
         world = self.world
         self.begin_episode(phase, episode, learner, seed)
         selfrec = self._self_recognition(phase, learner)
-        self_view = world.self_stimulus
+        keep_own = keep_seen = None  # what the mirror activation keeps each step (if it runs)
+        if selfrec is not None:
+            keep_own, keep_seen = selfrec.keepers(world.self_stimulus)
         rows: list[dict[str, Any]] = []
         step_end = self.hooks.step_end
         keep = None if self.frames is None else self.frames.keeper(self, phase, episode, learner)
@@ -233,11 +235,11 @@ class Run:
         )
         for step in range(steps):
             self.observation = observe()
-            # the own body in the same instant as the observation (before anyone acts)
-            own = None if selfrec is None else self_view()
+            if keep_own is not None:  # the own body at the observation's instant
+                keep_own()
             agents_step()
-            if selfrec is not None:
-                selfrec(own)
+            if keep_seen is not None:  # what the imitator perceived of the demonstrator
+                keep_seen()
             before()
             physics()
             after()
@@ -253,12 +255,14 @@ class Run:
             self.hooks.episode_end(run=self, phase=phase, episode=episode)
         if self.progress is not None:
             self.progress.advance(steps, phase)
-        recognised = {} if selfrec is None else selfrec.finish()  # the own body's nodes
-        if selfrec is not None and selfrec.views is not None:
-            self.mirror_views.append(selfrec.views)
         if not trace:
             return None
-        return {key: np.asarray([row[key] for row in rows]) for key in rows[0]} | recognised
+        out = {key: np.asarray([row[key] for row in rows]) for key in rows[0]}
+        if selfrec is not None:  # the own body's nodes, recognised once the episode is over
+            out.update(selfrec.finish(out["winner"]))
+            if selfrec.views is not None:
+                self.mirror_views.append(selfrec.views)
+        return out
 
     def record(self) -> Recording:
         """Watch the demonstrator for the learning phase's length; return the recording."""

@@ -161,3 +161,33 @@ def test_the_learned_coupling_mirrors_more_than_the_shuffled_one(two_runs):
     m = json.loads((two_runs[0].run_dir / "metrics.json").read_text())
     assert m["mirror_index_lag"] > m["mirror_index_lag_shuffled"]
     assert m["mirror_index"] > m["mirror_index_chance"]
+
+
+def test_the_episode_recognised_at_once_is_the_episode_recognised_step_by_step():
+    from _mirrorsim_plugins.perception import MinMaxConfig, MinMaxPerception
+
+    rng = np.random.default_rng(2)
+    net = GrowWhenRequired(34, novelty=0.3, seed=0)
+    net.learn_sequence(rng.uniform(size=(500, 34)))
+    perception = MinMaxPerception(MinMaxConfig(noise=0.05), 34)
+    perception.fit(rng.uniform(size=(100, 34)))
+    own = list(rng.uniform(size=(60, 34)))
+
+    class Learner:
+        perceived = None
+
+    learner = Learner()
+    rec = mact.SelfRecognition(net, perception, np.random.default_rng(7), learner, False, True)
+    views = iter(own)
+    keep_own, keep_seen = rec.keepers(lambda: next(views))
+    seen = rng.uniform(size=(60, 34))
+    for x in seen:
+        keep_own()
+        learner.perceived = x
+        keep_seen()
+    out = rec.finish(np.full(60, 99))
+    step_rng = np.random.default_rng(7)
+    expected = [net.recognise(perception(v, step_rng)) for v in own]
+    assert list(out["self_winner"]) == expected
+    assert list(out["demo_node"]) == [net.recognise(x) for x in seen]  # not the winners given
+    assert rec.views[0].shape == rec.views[1].shape == (60, 34)

@@ -138,6 +138,7 @@ def test_node_labels_name_the_task_phases(world):
     assert world.figure_names == {
         "network": "fig3a_network",
         "activation": "fig3b_activation",
+        "mirror": "fig3c_mirror",
         "pair": "fig4_pair",
     }
     q = via_points()
