@@ -16,6 +16,9 @@ figures: true
 # The world's pictures of the run: fig2_demonstration.png (humanoid; needs MUJOCO_GL=egl or
 # osmesa), fig7_arena.png (b21) and recall.mp4 (both). The paper's sweeps turn it off.
 render: true
+# Beyond the paper, changing no action: in recall the network also recognises the imitator's own
+# state where the world has a self-view (the humanoid): mirror_index in metrics.json, fig3c_mirror.png.
+mirror_activation: true
 # Where recorded demonstrations are cached, shared by every run with the same world config and
 # record seed. null: runs/datasets for a single run, <sweep folder>/datasets for a sweep's jobs.
 datasets_dir: null

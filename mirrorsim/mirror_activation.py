@@ -36,8 +36,6 @@ import numpy as np
 
 #: The longest tracking lag searched, in recall steps (1 s of the humanoid's 2 ms steps).
 MAX_LAG = 500
-#: The trace keys this module adds to every recall it follows.
-KEYS = ("self_winner", "demo_node")
 
 
 class SelfRecognition:

@@ -177,6 +177,14 @@ def check_world(world: World, steps: int = 50, seed: int = 0) -> None:
         row = world.trace()
         _require(isinstance(row, dict), f"{world.name}: trace() must return a dict")
         rows.append(row)
+    own = world.self_stimulus()  # optional: the learner's own state, as it sees the demonstrator
+    if own is not None:
+        shape = np.shape(own)
+        _require(
+            shape == (world.stimulus_dim,) and bool(np.isfinite(own).all()),
+            f"{world.name}: self_stimulus() must be a finite vector of stimulus_dim "
+            f"({world.stimulus_dim}), got shape {shape}",
+        )
     keys = set(rows[0])
     _require(all(set(r) == keys for r in rows), f"{world.name}: trace() keys change between steps")
     trace = {k: np.asarray([r[k] for r in rows]) for k in keys}

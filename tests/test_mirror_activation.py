@@ -64,6 +64,16 @@ def test_the_self_view_is_the_demonstrators_view_when_both_bodies_are_in_one_sta
         world.close()
 
 
+def test_the_humanoid_world_keeps_the_contract_with_its_self_view():
+    from mirrorsim.testing import check_world
+
+    world = HumanoidWorld(HumanoidConfig())
+    try:
+        check_world(world, steps=20)
+    finally:
+        world.close()
+
+
 def test_mirror_index_counts_the_same_node_and_never_two_nones():
     own = [np.array([0, 1, 1, -1, 2])]
     demo = [np.array([0, 1, 2, -1, -1])]

@@ -39,6 +39,21 @@ def test_a_world_with_a_wrong_stimulus_shape_fails(circle):
         check_world(Short(circle.CircleConfig(name="circle")))
 
 
+def test_a_world_whose_self_view_is_not_a_stimulus_fails(circle):
+    class Wrong(circle.CircleWorld):
+        def self_stimulus(self):
+            return np.zeros(3)
+
+    with pytest.raises(ContractError, match=r"self_stimulus\(\) must be a finite vector"):
+        check_world(Wrong(circle.CircleConfig(name="circle")))
+
+    class Right(circle.CircleWorld):
+        def self_stimulus(self):
+            return self.learner.copy()
+
+    check_world(Right(circle.CircleConfig(name="circle")))
+
+
 def test_a_world_whose_constant_control_is_not_a_stimulus_fails(circle):
     class Wrong(circle.CircleWorld):
         def constant_target(self, name):
