@@ -23,8 +23,9 @@ measures:
   with the same node frequencies (``sum_n p_self(n) p_demo(n)``);
 * ``mirror_self_no_node_fraction``: the share of steps whose self-view wins no node.
 
-The controls that depend on the network (``shuffled``, ``nearest``) get the same measures of their
-own recall, ``mirror_index_shuffled`` ..., with the learned run's ``k``.
+The ``shuffled`` control gets the same measures of its own recall, ``mirror_index_shuffled`` ...,
+with the learned run's ``k``. (The other controls' recalls are shared by a seed's jobs, whose
+networks differ, so a self-winner kept with them would be another network's.)
 """
 
 from __future__ import annotations
@@ -34,6 +35,9 @@ from typing import Any
 
 import numpy as np
 
+#: The recalls that recognise the self-view: the learned mirror system's and the shuffled
+#: control's (they alone are recalled by every job with its own network; the others are shared).
+RECALLS = ("mirror", "shuffled")
 #: The longest tracking lag searched, in recall steps (1 s of the humanoid's 2 ms steps).
 MAX_LAG = 500
 

@@ -16,6 +16,8 @@ Randomness: one seed per run; every component gets its own generator derived fro
 
 from __future__ import annotations
 
+import hashlib
+import math
 import time
 import zlib
 from collections.abc import Callable, Sequence
@@ -200,11 +202,12 @@ class Run:
 
     def _self_recognition(self, phase: Phase, learner: Agent) -> mact.SelfRecognition | None:
         """What recognises the learner's own state this episode: in the recall of the mirror
-        system and of the controls that depend on the network, where the world has a self-view
-        (the other controls' results are shared across networks, so they get none)."""
+        system and of the ``shuffled`` control, where the world has a self-view (the other
+        controls' recalls, ``nearest``'s included, are shared by a seed's jobs, whose networks
+        differ, so they get none)."""
         if phase != "recall" or not self.mirror_activation or not isinstance(learner, Imitator):
             return None
-        if self.driver != "mirror" and self.driver not in ctl.PER_RUN:
+        if self.driver not in mact.RECALLS:
             return None
         if self.world.self_stimulus() is None:
             return None
@@ -379,6 +382,53 @@ class Run:
             return ctl.ConstantRecall(self.world.constant_target(name))
         raise ConfigError(f"controls: unknown control {name!r}")
 
+    def _nearest(self, shared: ctl.SharedResults, compute: Callable[[], Any]) -> Any:
+        """The ``nearest`` control's measures and traces, shared by the seed's jobs whose
+        threshold sorts the remembered search's every step alike.
+
+        With the seed's remembered search (:data:`NEAREST_MEMO`) answering every step of a
+        recall (``searched == 0``: each perception equal to the remembered one, bit for bit), the
+        recall is a function of which steps the threshold accepts and nothing else of the job's:
+        the same world, seeds and targets, step by step. So such a recall is kept under the hash
+        of that accept mask, and a job whose threshold gives the same mask takes it (every
+        threshold of fig5_6 accepts every step: one recall per seed instead of one per job). The
+        seed's first recall, which makes the remembered search, is kept too: it is the recall that
+        search describes. A later recall that had to search is not kept: its perceptions followed
+        its own actions away from the remembered ones.
+        """
+        memo = shared.arrays(NEAREST_MEMO)
+        novelty = getattr(self.network, "novelty", None)
+        if novelty is None or shared.folder is None:
+            return compute()
+        if memo is None:
+            # the seed's first: its recall is the one the search it remembers describes, so a
+            # job whose threshold accepts the same of those steps follows it step for step
+            self._memo_made = None
+            results = compute()
+            name = self._accepting(self._memo_made, float(novelty))
+            if name is not None:
+                shared.get(name, lambda: results)
+            return results
+        name = self._accepting(memo, float(novelty))
+        if name is None:
+            return compute()
+        return shared.get(name, compute, keep=lambda: self._control.searched == 0)
+
+    def _accepting(self, memo: dict | None, novelty: float) -> str | None:
+        """The shared name of a nearest recall with ``memo`` whose threshold is ``novelty``:
+        the hash of the steps it accepts; None when ``memo`` does not cover the recall."""
+        if not memo:
+            return None
+        radius_sq = math.log(novelty) ** 2  # NearestRecall's threshold, the same way
+        steps = self.lengths.recall_steps
+        mask = hashlib.sha256()
+        for ep in range(self.lengths.recall_episodes):
+            d = memo.get(f"d/{ep}")
+            if d is None or len(d) < steps:
+                return None
+            mask.update(np.packbits(d[:steps] <= radius_sq).tobytes())
+        return f"nearest-accepting-{mask.hexdigest()[:16]}"
+
     def _add_reference(self, metrics: dict, name: str, measures: dict, traces) -> None:
         self.reference_traces[name] = traces
         for key, value in measures.items():
@@ -422,17 +472,21 @@ class Run:
         for name in controls:
 
             def compute(name=name):
-                recaller = self.control_recaller(name)
+                recaller = self._control = self.control_recaller(name)
                 results = measured(self.recall(recaller, name))
                 # the nearest control's search, kept for the seed's other jobs (made once: where
                 # the perception follows the learner's own actions, as the B21's does, later jobs
                 # miss it after a few steps anyway)
                 memo = recaller.memo_out() if hasattr(recaller, "memo_out") else None
+                self._memo_made = memo
                 if memo:
                     shared.save_arrays(NEAREST_MEMO, memo)
                 return results
 
-            results = compute() if name in ctl.PER_RUN else shared.get(name, compute)
+            if name == "nearest":
+                results = self._nearest(shared, compute)
+            else:
+                results = compute() if name in ctl.PER_RUN else shared.get(name, compute)
             self._add_reference(metrics, name, *results)
         self.timings["controls_s"] = time.perf_counter() - t0
         t0 = time.perf_counter()
