@@ -27,7 +27,7 @@ from mirrorsim import mirror_activation as mact  # noqa: E402
 KINDS = {
     "learned (keeps the views)": (True, True),
     "shuffled": (True, False),
-    "no network (node recognised anew)": (False, False),
+    "no network (recognised anew)": (False, False),
 }
 
 

@@ -31,6 +31,9 @@ RUNS = {
         "world.recall.steps=1500",
         "figures=false",
         "render=false",  # drawing changes no number (tests/test_render.py); it costs time
+        # the paper's outputs as they were: the mirror activation only adds its own measures and
+        # trace keys (tests/test_mirror_activation.py checks that the rest stays bit for bit)
+        "mirror_activation=false",
     ],
     "b21": [
         "+world=b21",
