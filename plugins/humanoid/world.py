@@ -79,6 +79,7 @@ class HumanoidWorld(World):
         "network": "fig3a_network",
         "activation": "fig3b_activation",
         "pair": "fig4_pair",
+        "mirror": "fig3c_mirror",
     }
     #: the sweep's pair (Fig 4 a, b): by task success, then by the form of the movement
     pair_ranking = (("scaled_score", True), ("wrist_distance", False))
@@ -94,6 +95,19 @@ class HumanoidWorld(World):
             "scaled_score",
             "score, imitator / demonstrator",
             title="Fig 6: task success against network size",
+        ),
+        # beyond the paper (mirrorsim.mirror_activation): the own body recognised as the other's
+        "mirror_index": SweepFigure(
+            "mirror_index",
+            "mirror index: own node = demonstrator's node, share of steps",
+            title="Mirror activation against network size (beyond the paper)",
+            from_zero=True,
+        ),
+        "mirror_index_lag": SweepFigure(
+            "mirror_index_lag",
+            "mirror index within the tracking lag, share of steps",
+            title="Mirror activation, the imitator's tracking lag allowed (beyond the paper)",
+            from_zero=True,
         ),
     }
     render_every = drawing.RENDER_EVERY  # the frames kept for rendering (``render.py``)
@@ -137,6 +151,16 @@ class HumanoidWorld(World):
         )
         self._view = perception.View(
             d, self.hands[0].glass, self._base["demo"], 2 * NJ, 2 * NJ, self.velocity_scale
+        )
+        # the imitator's view of its own body and glass: the same frame and encoding
+        self._self_view = perception.View(
+            d,
+            self.hands[1].glass,
+            self._base["imit"],
+            2 * NJ + 7,
+            2 * NJ + 6,
+            self.velocity_scale,
+            joints=NJ,
         )
         self._kinematics = None  # for node_labels, built when first needed
         self._proprio_sd = np.repeat([config.proprio_noise, config.proprio_vel_noise], NJ)
@@ -215,6 +239,12 @@ class HumanoidWorld(World):
             "attached": self.hands[1].attached,
             "step": self._t,
         }
+
+    def self_stimulus(self) -> np.ndarray:
+        """The imitator's own joints and glass as the 34-D stimulus it sees of the demonstrator:
+        the same entries, frame (its own torso's) and velocity encoding, noise-free (the
+        perception adds its noise, as to the demonstrator's view)."""
+        return self._self_view()
 
     def demonstrator(self, phase: Phase) -> Controller | None:
         return self._demonstrate
