@@ -25,6 +25,7 @@ import math
 import sys
 import threading
 from collections.abc import Iterable, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -480,9 +481,10 @@ def make_report(sweep_dir: Path, quiet: bool = False, render: bool = True) -> Re
                 figures.append(drawn)
     report.written.extend(figures)
     if render:  # before the pages list the runs' files
-        for pair in report.pairs.values():
-            for row in pair:
-                report.rendered.extend(_render_picked(sweep_dir / row["run_dir"], quiet))
+        with _said_once("mirrorsim-report", quiet):
+            for pair in report.pairs.values():
+                for row in pair:
+                    report.rendered.extend(_render_picked(sweep_dir / row["run_dir"], quiet))
     report.written.append(
         pages.sweep_page(
             sweep_dir,
@@ -504,24 +506,47 @@ def make_report(sweep_dir: Path, quiet: bool = False, render: bool = True) -> Re
     return report
 
 
+@contextmanager
+def _said_once(who: str, quiet: bool):
+    """The drawing's warnings while the block runs, each distinct one said once on stderr as
+    ``<who>: warning: ...`` (two picked runs of a world without OpenGL: one line, not two)."""
+    from mirrorsim.render import log as render_log
+
+    said: list[str] = []
+
+    class Once(logging.Handler):
+        def emit(self, record: logging.LogRecord) -> None:
+            text = " ".join(record.getMessage().split())
+            if record.levelno >= logging.WARNING and text not in said:
+                said.append(text)
+                if not quiet:
+                    print(f"{who}: warning: {text}", file=sys.stderr)
+
+    handler, propagate, level = Once(), render_log.propagate, render_log.level
+    render_log.addHandler(handler)
+    render_log.propagate = False
+    render_log.setLevel(logging.WARNING)  # the files drawn are in the report's own line
+    try:
+        yield
+    finally:
+        render_log.removeHandler(handler)
+        render_log.propagate = propagate
+        render_log.setLevel(level)
+
+
 def _render_picked(run_dir: Path, quiet: bool) -> list[Path]:
     """Draw a picked run's pictures and video unless it has them; a run that cannot be drawn
     again is said in one line and left as it is (the report goes on)."""
     if (run_dir / "recall.mp4").is_file():
         return []
-    from mirrorsim.render import log as render_log
     from mirrorsim.render import render_run
 
-    level = render_log.level
-    render_log.setLevel(logging.WARNING)  # the files drawn are in the report's own line
     try:
         return render_run(run_dir)
     except MirrorsimError as exc:
         if not quiet:
             print(f"mirrorsim-report: warning: not rendered: {exc}", file=sys.stderr)
         return []
-    finally:
-        render_log.setLevel(level)
 
 
 def _stop_idle_workers() -> None:
