@@ -62,7 +62,9 @@ def test_rendering_changes_no_result_and_draws_the_b21(in_tmp):
     video = probe(drawn.run_dir / "recall.mp4")
     assert (video["codec"], video["pix_fmt"]) == ("h264", "yuv420p")
     assert int(video["width"]) % 2 == 0 and int(video["height"]) % 2 == 0
-    assert int(video["frames"]) == 400 // 40  # one frame every 40 recall steps
+    from _mirrorsim_plugins.b21.render import RENDER_EVERY
+
+    assert int(video["frames"]) == 400 // RENDER_EVERY["recall"]  # a frame every k recall steps
     head = (drawn.run_dir / "recall.mp4").read_bytes()
     assert head.index(b"moov") < head.index(b"mdat")  # +faststart: playable while loading
 

@@ -25,10 +25,11 @@ import numpy as np
 from mirrorsim.frames import Frame, Rendering
 
 #: Steps between kept frames: the record's (Fig 7 picks one), the recall's (each a video frame:
-#: 40 steps = 9.6 s of the robot's time; at 25 frames a second the video is a 240 x time-lapse,
-#: the path since the last frame drawn bold so the motion reads).
-RENDER_EVERY = {"record": 5, "recall": 40}
-VIDEO_FPS = 25
+#: 50 steps = 12 s of the robot's time; at 20 frames a second the video is a 240 x time-lapse,
+#: the path since the last frame drawn bold so the motion reads). 50, not 40: after the speed
+#: work a frame every 40 steps made the drawing cost 1.08 x the run (bench_render.py).
+RENDER_EVERY = {"record": 5, "recall": 50}
+VIDEO_FPS = 20
 #: The recording's moment Fig 7 shows: the first kept step from here on with the human in sight,
 #: and how much of the recording it steps again to find it (with the paths of the last
 #: :data:`FIG7_TRAIL` steps drawn).
