@@ -235,6 +235,9 @@ class ExploredInverseModel:
         self.wander = Wanderer.from_config(world.config)
         self.rng = np.random.default_rng(0)
         self.model: TransitionModel | None = None
+        # a target's state class by the target's bytes: a node's target is the same vector every
+        # step it wins (as b21_rules remembers what a target shows)
+        self._goals: dict[tuple[str, bytes], int] = {}
 
     def _key(self) -> tuple:
         c = self.config
@@ -283,9 +286,14 @@ class ExploredInverseModel:
         model = self.model or self.prepare()
         ranges = observation.state.get("ranges", observation.stimulus)
         ranges = ranges.tolist() if hasattr(ranges, "tolist") else list(ranges)
-        target = target.tolist() if hasattr(target, "tolist") else list(target)
         current = state_index(classify(self.sonar, ranges, self.states))
-        goal = state_index(classify(self.sonar, target, self.states))
+        key = (target.dtype.str, target.tobytes()) if isinstance(target, np.ndarray) else None
+        goal = self._goals.get(key) if key is not None else None
+        if goal is None:
+            reading = target.tolist() if hasattr(target, "tolist") else list(target)
+            goal = state_index(classify(self.sonar, reading, self.states))
+            if key is not None:
+                self._goals[key] = goal
         move = model.move(current, goal)
         if move < 0:
             return self.wander(self.rng)
