@@ -268,6 +268,7 @@ def _execute(
             novelty=_maybe_float(cfg.attention.get("novelty")),
             attention=cfg.attention.name,
             schema=cfg.schema.name,
+            recall_mode=str(getattr(w.recall, "mode", "watch")),
             inverse_model=inverse_node if isinstance(inverse_node, str) else inverse_node.name,
             controls=controls,
             baselines=list(world.baselines()),

@@ -75,6 +75,13 @@ class SchemaUpdate(Protocol):
     counts the consecutive steps the same node has won, so sequence schemas can play their targets
     in order. A schema update whose target *is* the node vector sets ``follows_node = True``: its
     schemas then need no ``update`` call when their node moves (they read the node instead).
+
+    Optional parts (``plugins/schemas.py``'s ``sequence`` has them all): ``wants_node_updates``
+    (False: no ``update`` calls needed, whatever ``follows_node`` says); ``observed(schema, x)``,
+    told after every learning step the schema of the node whose chunk ``x`` fell in (the node
+    created for it or the winner); ``begin_sequence()``, told where a demonstration episode
+    begins; and ``reads_perception = True``, for a ``target(schema, step, weight, x)`` that reads
+    the perceived stimulus ``x``.
     """
 
     def create(self, weight: np.ndarray, x: np.ndarray) -> Any: ...

@@ -55,6 +55,33 @@ class PhaseLengths:
         require(self.steps >= 1, "steps", f"must be at least 1, got {self.steps}")
 
 
+#: How the learner perceives in recall (``world.recall.mode``).
+RECALL_MODES = ("watch", "solo")
+
+
+@dataclass
+class RecallLengths(PhaseLengths):
+    """The recall phase: its length, and whom the learner perceives.
+
+    Attributes:
+        mode: ``watch`` (the paper's protocol: the learner perceives the demonstrator performing
+            again, where the world has one in recall) or ``solo`` (beyond the paper: nobody to
+            watch; the learner's network recognises its *own* state, and its schemas must say where
+            to go next: ``schema=sequence``). A world without a demonstrator in recall (the B21)
+            recalls alone in both modes.
+    """
+
+    mode: str = "watch"
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        require(
+            self.mode in RECALL_MODES,
+            "recall.mode",
+            f"must be one of {', '.join(RECALL_MODES)}, got {self.mode!r}",
+        )
+
+
 @dataclass
 class WorldConfig:
     """Options every world has. A world plug-in subclasses this for its own options.
@@ -71,7 +98,7 @@ class WorldConfig:
     name: str = "???"
     record_seed: int = 0
     learn: PhaseLengths = field(default_factory=PhaseLengths)
-    recall: PhaseLengths = field(default_factory=PhaseLengths)
+    recall: RecallLengths = field(default_factory=RecallLengths)
 
 
 @dataclass

@@ -48,9 +48,15 @@ class MirrorSystem:
         self._nodes: tuple[np.ndarray, np.ndarray] | None = None  # (ids, weights) for recall
         #: Whether node_updated events are needed at all: not when schemas read their node's vector
         #: and nobody observes updates (the network then skips telling; the learning hot path).
-        self.wants_updates = on_updated is not None or not getattr(
-            schema_update, "follows_node", False
+        self.wants_updates = on_updated is not None or getattr(
+            schema_update, "wants_node_updates", not getattr(schema_update, "follows_node", False)
         )
+        # optional parts of a schema update (``plugins/schemas.py``'s ``sequence``): told which
+        # node's chunk each learning stimulus fell in, and where a demonstration episode begins
+        self._observed = getattr(schema_update, "observed", None)
+        self._begin = getattr(schema_update, "begin_sequence", None)
+        #: whether ``target`` reads the perceived stimulus (``target(schema, step, weight, x)``)
+        self._reads_perception = bool(getattr(schema_update, "reads_perception", False))
         attention.listener = self
         # A network handed over with nodes already in it gets a schema per existing node.
         for node_id, weight in zip(attention.node_ids, attention.weights, strict=True):
@@ -75,16 +81,28 @@ class MirrorSystem:
             self._on_removed(node_id=node_id)
 
     # -- learning and recall -------------------------------------------------------------------
+    def begin_sequence(self) -> None:
+        """A new stretch of demonstration begins (an episode): nothing before it precedes it."""
+        if self._begin is not None:
+            self._begin()
+
     def learn(self, x: np.ndarray) -> int:
         """One learning step; returns the index of the winning (or new) node."""
         self._nodes = None
-        return self.attention.learn(x)
+        index = self.attention.learn(x)
+        if self._observed is not None:  # the schema of the node whose chunk ``x`` fell in
+            self._observed(self.schemas[int(self.attention.node_ids[index])], x)
+        return index
 
     def learn_sequence(self, stimuli: np.ndarray) -> np.ndarray:
-        """Learn each row of ``stimuli`` in order; the winning (or new) node's index per row.
+        """Learn each row of ``stimuli`` in order, one stretch of demonstration (it begins a
+        sequence); the winning (or new) node's index per row.
 
         Uses the network's own ``learn_sequence`` where it has one (the GWR's is compiled)."""
         self._nodes = None
+        self.begin_sequence()
+        if self._observed is not None:
+            return np.array([self.learn(x) for x in stimuli], dtype=np.int64)
         learn_sequence = getattr(self.attention, "learn_sequence", None)
         if learn_sequence is not None:
             return np.asarray(learn_sequence(stimuli))
@@ -115,10 +133,13 @@ class MirrorSystem:
         ids, weights = self._nodes
         k = winner if coupling is None else int(coupling[winner])
         schema = self.schemas[int(ids[k])]
+        if self._reads_perception:
+            return winner, self.schema_update.target(schema, self._run_length, weights[k], x)
         return winner, self.schema_update.target(schema, self._run_length, weights[k])
 
     def targets(self) -> np.ndarray:
-        """Every node's first target, in node order (for saving next to the weights)."""
+        """Every node's first target, in node order (for saving next to the weights): for a
+        schema that reads the perception, its target when the node's own vector is perceived."""
         ids = self.attention.node_ids
         if len(ids) == 0:
             return np.zeros((0, self.attention.weights.shape[1]))

@@ -211,6 +211,9 @@ class Run:
             return None
         if self.world.self_stimulus() is None:
             return None
+        recall = getattr(self.world.config, "recall", None)
+        if getattr(recall, "mode", "watch") == "solo":
+            return None  # what it perceives is its own body already: nothing else to recognise
         from_network = isinstance(learner.recaller, ctl.MirrorRecall)
         keep = self.driver == "mirror"
         return mact.SelfRecognition(
@@ -327,6 +330,8 @@ class Run:
         else:
             learn = self.mirror.learn
             for i, x in enumerate(stimuli):
+                if i == 0 or episodes[i] != episodes[i - 1]:
+                    self.mirror.begin_sequence()  # no schema links two episodes
                 self.episode = int(episodes[i])
                 learn(x)
                 step_end(run=self, phase="learn", episode=self.episode, step=i)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -36,49 +37,154 @@ class SequenceConfig(ComponentConfig):
     """Options of the ``sequence`` schema.
 
     Attributes:
-        length: most targets one schema holds.
-        spacing: a stimulus further than this (Euclidean, network units) from the schema's last
-            target starts a new target while there is room; otherwise the nearest target moves
-            towards it at the node's rate.
-        hold: recall steps each target is held before the next one is played.
+        length: most keys one schema holds (each key a point of its node's chunk with the target
+            that followed it).
+        spacing: a stimulus of the node's chunk further than this (Euclidean, network units) from
+            every key starts a new key while there is room; otherwise it refines the nearest key.
+        lead: learning steps between a stimulus and the target that followed it (its successor):
+            ``lead`` steps later in the same demonstration episode. 0: the target is the stimulus
+            itself (the key's own state; in solo recall it does not move on). Used when
+            ``distance`` is 0.
+        distance: when positive, a stimulus' successor is instead the first later stimulus of the
+            same episode at least this far from it (network units): what the demonstrator did
+            next, however long it stayed still first.
     """
 
-    length: int = 4
-    spacing: float = 0.1
-    hold: int = 5
+    length: int = 8
+    spacing: float = 0.3
+    lead: int = 100
+    distance: float = 0.0
 
     def __post_init__(self) -> None:
         require(self.length >= 1, "length", f"must be at least 1, got {self.length}")
         require(self.spacing > 0, "spacing", f"must be positive, got {self.spacing}")
-        require(self.hold >= 1, "hold", f"must be at least 1, got {self.hold}")
+        require(self.lead >= 0, "lead", f"must be at least 0, got {self.lead}")
+        require(self.distance >= 0, "distance", f"must be at least 0, got {self.distance}")
+
+
+class Successors:
+    """One node's sequence schema: keys along the node's chunk, each with what followed it.
+
+    ``keys[j]`` is the running mean of the stimuli of the node's chunk that key ``j`` stands for,
+    ``targets[j]`` the running mean of the stimuli ``lead`` steps after each of them, and
+    ``counts[j]`` how many there were.
+    """
+
+    __slots__ = ("keys", "targets", "counts")
+
+    def __init__(self, dim: int) -> None:
+        self.keys = np.zeros((0, dim))
+        self.targets = np.zeros((0, dim))
+        self.counts = np.zeros(0)
+
+    def __len__(self) -> int:
+        return len(self.counts)
+
+    def nearest(self, x: np.ndarray) -> int:
+        """The key nearest to ``x`` (squared Euclidean distance); -1 with no key yet."""
+        if not len(self.counts):
+            return -1
+        gap = self.keys - x
+        return int(np.einsum("ij,ij->i", gap, gap).argmin())
+
+    def learn(self, key: np.ndarray, target: np.ndarray, spacing: float, length: int) -> None:
+        """Take in one stimulus of the chunk (``key``) and the one that followed it."""
+        j = self.nearest(key)
+        if j < 0 or (len(self) < length and np.linalg.norm(self.keys[j] - key) > spacing):
+            self.keys = np.vstack([self.keys, key])
+            self.targets = np.vstack([self.targets, target])
+            self.counts = np.append(self.counts, 1.0)
+            return
+        self.counts[j] += 1.0
+        rate = 1.0 / self.counts[j]  # a running mean: each stimulus weighs the same
+        self.keys[j] += rate * (key - self.keys[j])
+        self.targets[j] += rate * (target - self.targets[j])
 
 
 class SequenceTargets:
-    """A short, ordered sequence of targets per node (after Marom, Maistros & Hayes 2002).
+    """Each node's schema holds the targets that followed its chunk of the demonstration.
 
-    While a node keeps winning during learning, its stimuli move along the demonstrated trajectory;
-    the heuristic keeps that order: a stimulus far enough from the last target is appended (while
-    the schema has room), any other one refines the nearest target. In recall the targets are
-    played in order, each for ``hold`` steps of the node winning, the last one held after that.
+    The paper's on-going work (section 2.1): "a sequence of motor targets in each schema with
+    heuristics to update them". A node stands for a temporal chunk of the demonstration; its schema
+    keeps up to ``length`` keys along that chunk, each with the running mean of the stimuli that
+    came ``lead`` steps after the chunk's stimuli it stands for (:class:`Successors`).
+
+    The heuristic, online: every learning step the mirror system tells the schema update which
+    node's chunk the stimulus fell in (the node created for it, or the winner:
+    :meth:`observed`); ``lead`` steps later, when the stimulus that followed it arrives, the
+    schema takes the pair in: a pair whose stimulus is further than ``spacing`` from every key
+    starts a new key while there is room, any other refines the nearest key. No pair spans two
+    demonstration episodes (:meth:`begin_sequence`).
+
+    In recall the schema hands the inverse model the *next* target: the successor of its key
+    nearest to what is perceived now. Watching the demonstrator that leads it by ``lead`` steps;
+    perceiving only itself (``world.recall.mode=solo``) it is what moves the imitator on.
     """
+
+    #: its targets are its own, not its node's vector: no node_updated events are needed
+    follows_node = False
+    wants_node_updates = False
+    #: ``target`` reads the perceived stimulus
+    reads_perception = True
 
     def __init__(self, config: SequenceConfig) -> None:
         self.config = config
+        self._pending: deque[tuple[Successors, np.ndarray]] = deque()
 
-    def create(self, weight: np.ndarray, x: np.ndarray) -> list[np.ndarray]:
-        return [weight.copy()]
+    def create(self, weight: np.ndarray, x: np.ndarray) -> Successors:
+        return Successors(len(weight))
 
-    def update(self, schema: list[np.ndarray], weight: np.ndarray, x: np.ndarray, rate: float):
-        last = schema[-1]
-        if len(schema) < self.config.length and np.linalg.norm(x - last) > self.config.spacing:
-            schema.append(np.array(x, dtype=float))
-        else:
-            nearest = min(range(len(schema)), key=lambda k: float(np.sum((schema[k] - x) ** 2)))
-            schema[nearest] += rate * (x - schema[nearest])
-        return schema
+    def update(self, schema: Successors, weight, x, rate) -> Successors:
+        return schema  # what it learns comes through observed(), a step at a time
 
-    def target(self, schema: list[np.ndarray], step: int, weight: np.ndarray) -> np.ndarray:
-        return schema[min(step // self.config.hold, len(schema) - 1)]
+    def begin_sequence(self) -> None:
+        """A new demonstration episode: what is pending has no successor in it."""
+        self._pending.clear()
+
+    def observed(self, schema: Successors, x: np.ndarray) -> None:
+        """This learning step's stimulus ``x`` fell in the chunk of ``schema``'s node."""
+        pending, cfg = self._pending, self.config
+        x = np.array(x, dtype=float)
+        if cfg.distance > 0:
+            self._observed_far(schema, x)
+            return
+        pending.append((schema, x))
+        if len(pending) > cfg.lead:
+            owner, key = pending.popleft()  # the stimulus ``lead`` steps ago, followed by ``x``
+            owner.learn(key, x, cfg.spacing, cfg.length)
+
+    def _observed_far(self, schema: Successors, x: np.ndarray) -> None:
+        """``distance`` successors: every pending stimulus ``x`` is far enough from takes ``x``."""
+        cfg, pending = self.config, self._pending
+        if pending:
+            keys = np.stack([key for _, key in pending])
+            gap = keys - x
+            far = np.einsum("ij,ij->i", gap, gap) >= cfg.distance**2
+            if far.any():
+                kept = deque()
+                for (owner, key), done in zip(pending, far.tolist(), strict=True):
+                    if done:
+                        owner.learn(key, x, cfg.spacing, cfg.length)
+                    else:
+                        kept.append((owner, key))
+                self._pending = kept
+        self._pending.append((schema, x))
+
+    def target(
+        self, schema: Successors, step: int, weight: np.ndarray, x: np.ndarray | None = None
+    ) -> np.ndarray:
+        """The successor of the key nearest to ``x`` (the node's vector when ``x`` is None);
+        the node's vector itself while the schema has no key yet."""
+        if x is None:
+            j = schema.nearest(weight)
+            return weight if j < 0 else schema.targets[j]
+        if not len(schema):
+            return weight
+        gap = schema.keys - x
+        order = np.argsort(np.einsum("ij,ij->i", gap, gap), kind="stable")
+        ahead = schema.targets[order] - x
+        far = np.einsum("ij,ij->i", ahead, ahead) > (0.5 * self.config.spacing) ** 2
+        return schema.targets[order[int(far.argmax())] if far.any() else order[0]]
 
 
 @hookimpl

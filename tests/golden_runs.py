@@ -85,11 +85,14 @@ def run_all(folder: Path, names=None) -> dict:
 
 
 def differences(expected: dict, actual: dict) -> list[str]:
-    """One line per metric or array that differs (empty: bit for bit the same)."""
+    """One line per metric or array that differs (empty: bit for bit the same). A metric the
+    golden run did not have is an addition (a later measure, a new record of the config), not a
+    difference; every array must match both ways."""
     lines = []
     for part in ("metrics", "recall_trace", "network"):
         a, b = expected.get(part, {}), actual.get(part, {})
-        for key in sorted(set(a) | set(b)):
+        keys = set(a) if part == "metrics" else set(a) | set(b)
+        for key in sorted(keys):
             if a.get(key) != b.get(key):
                 lines.append(f"{part}/{key}: expected {a.get(key)!r}, got {b.get(key)!r}")
     return lines

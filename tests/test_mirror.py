@@ -60,14 +60,70 @@ def test_recall_returns_the_winners_target_and_none_when_novel():
     assert mirror.recall(np.array([50.0, 50.0])) == (-1, None)
 
 
-def test_sequence_schema_plays_its_targets_in_order():
-    seq = SequenceTargets(SequenceConfig(length=3, spacing=0.5, hold=2))
-    schema = seq.create(np.zeros(1), np.zeros(1))
-    for x in (1.0, 2.0):  # each far from the last target: appended while there is room
-        schema = seq.update(schema, np.zeros(1), np.array([x]), 0.1)
-    played = [float(seq.target(schema, s, np.zeros(1))[0]) for s in range(8)]
-    assert played == [0.0, 0.0, 1.0, 1.0, 2.0, 2.0, 2.0, 2.0]
-    assert len(schema) == 3
-    # a full schema refines its nearest target instead of growing
-    schema = seq.update(schema, np.zeros(1), np.array([3.0]), 0.5)
-    assert len(schema) == 3 and np.isclose(schema[2][0], 2.5)
+def _feed(update, stream):
+    """Tell ``update`` that each (schema, x) of ``stream`` was a learning step, in order."""
+    for schema, x in stream:
+        update.observed(schema, np.array([x], dtype=float))
+
+
+def test_sequence_schema_holds_the_stimulus_lead_steps_later():
+    seq = SequenceTargets(SequenceConfig(length=4, spacing=0.17, lead=2))
+    a, b = seq.create(np.zeros(1), np.zeros(1)), seq.create(np.zeros(1), np.zeros(1))
+    # node a wins 0.0 .. 0.3, then node b 0.4 .. 0.6: a's last stimuli are followed by b's
+    _feed(seq, [(a, 0.0), (a, 0.1), (a, 0.2), (a, 0.3), (b, 0.4), (b, 0.5), (b, 0.6)])
+    # a: keys 0.0 (with 0.1, 0.2 within spacing: means 0.1, successor means 0.3) and 0.3 -> 0.5
+    assert np.allclose(a.keys[:, 0], [0.1, 0.3]) and np.allclose(a.targets[:, 0], [0.3, 0.5])
+    assert np.allclose(a.counts, [3, 1])
+    # b's 0.5 and 0.6 wait for what follows them; a new episode drops them
+    assert np.allclose(b.keys[:, 0], [0.4]) and np.allclose(b.targets[:, 0], [0.6])
+    seq.begin_sequence()
+    _feed(seq, [(a, 5.0), (a, 5.0)])
+    assert len(b) == 1 and len(a) == 2
+
+
+def test_sequence_schema_next_target_is_the_nearest_keys_successor():
+    seq = SequenceTargets(SequenceConfig(length=8, spacing=0.05, lead=3))
+    s = seq.create(np.zeros(1), np.zeros(1))
+    _feed(seq, [(s, 0.1 * t) for t in range(10)])
+    # every key (0.0 .. 0.6) has the stimulus 0.3 ahead of it
+    assert np.allclose(s.targets - s.keys, 0.3)
+    w = np.zeros(1)
+    assert np.isclose(seq.target(s, 0, w, np.array([0.21]))[0], 0.5)
+    # with no perception given: the successor of the key nearest the node's vector
+    assert np.isclose(seq.target(s, 0, np.array([0.6]))[0], 0.9)
+
+
+def test_sequence_schema_distance_successor_skips_a_pause():
+    seq = SequenceTargets(SequenceConfig(length=8, spacing=0.01, distance=1.0))
+    s = seq.create(np.zeros(1), np.zeros(1))
+    # still at 0 for five steps, then on: what followed the pause is the first stimulus 1 away
+    _feed(seq, [(s, x) for x in (0.0, 0.0, 0.0, 0.0, 0.0, 0.5, 1.0, 1.5, 2.0)])
+    assert np.isclose(s.keys[0, 0], 0.0) and np.isclose(s.targets[0, 0], 1.0)
+    assert s.counts[0] == 5
+    assert np.allclose(s.targets[1:, 0] - s.keys[1:, 0], 1.0)
+
+
+def test_sequence_schema_with_no_lead_targets_the_state_itself():
+    """lead 0: the successor is the stimulus itself (the control: nothing says where next)."""
+    seq = SequenceTargets(SequenceConfig(length=4, spacing=0.05, lead=0))
+    s = seq.create(np.zeros(1), np.zeros(1))
+    _feed(seq, [(s, 0.1 * t) for t in range(4)])
+    assert np.allclose(s.targets, s.keys)
+
+
+def test_mirror_system_tells_the_sequence_schema_each_stimulus_of_its_nodes_chunk():
+    """On a ramp (x_t = c t), every successor is its key plus c * lead: the schema saw, for
+    each of its node's stimuli, exactly the stimulus ``lead`` steps later in the same episode."""
+    lead, c = 5, 0.01
+    net = GrowWhenRequired(dim=1, novelty=0.9, seed=0)
+    mirror = MirrorSystem(net, SequenceTargets(SequenceConfig(length=50, spacing=0.02, lead=lead)))
+    for _ in range(3):  # three episodes of the same ramp
+        mirror.learn_sequence((c * np.arange(200.0))[:, None])
+    schemas = [mirror.schemas[int(i)] for i in net.node_ids]
+    assert sum(len(s) for s in schemas) > len(schemas)  # keys along the chunks
+    for s in schemas:
+        if len(s):
+            assert np.allclose(s.targets - s.keys, c * lead)
+    # the episode's last ``lead`` stimuli have no successor: no key stands at or past them
+    keys = np.concatenate([s.keys[:, 0] for s in schemas if len(s)])
+    assert keys.max() < c * (200 - lead)

@@ -1,7 +1,7 @@
-# Sequence schemas of at most two targets, each held for ten recall steps: `schema=sequence_short`.
+# Sequence schemas of at most two keys, each with the target 50 steps after it: `schema=sequence_short`.
 defaults:
   - sequence
   - _self_
 
 length: 2
-hold: 10
+lead: 50

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from mirrorsim.config import (
     ComponentConfig,
     PhaseLengths,
+    RecallLengths,
     WorldConfig,
     require,
     require_at_least,
@@ -26,10 +27,12 @@ SONAR_MODELS = ("analytic", "raycast")
 
 
 @dataclass
-class B21RecallConfig(PhaseLengths):
+class B21RecallConfig(RecallLengths):
     """Recall: ``episodes`` x ``steps`` alone in the arena, an interrupt every ``interrupt_every``.
 
-    The interrupt fires at steps ``k * interrupt_every`` (k = 1, 2, ...; step 0 never).
+    The interrupt fires at steps ``k * interrupt_every`` (k = 1, 2, ...; step 0 never). The
+    human is absent in the paper's recall, so ``mode`` changes nothing here: the robot perceives
+    its own sonar in both (``solo`` is the paper's protocol for this world).
     """
 
     episodes: int = 1

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from mirrorsim.config import ComponentConfig, PhaseLengths, WorldConfig, require
+from mirrorsim.config import ComponentConfig, PhaseLengths, RecallLengths, WorldConfig, require
 
 from .pid import PIDGains
 
@@ -19,7 +19,9 @@ class HumanoidConfig(WorldConfig):
 
     Attributes:
         learn: the demonstration: 20 episodes of 3000 steps (the paper's).
-        recall: 3 episodes of 3000 steps, the demonstrator performing again.
+        recall: 3 episodes of 3000 steps, the demonstrator performing again; ``recall.mode=solo``
+            (beyond the paper): the imitator perceives only itself, and the demonstrator performs
+            unseen, as the yardstick of the measures (its body touches nothing the imitator's does).
         timestep: physics time step, s.
         substeps: physics steps (each with a PID update) per world step. With the defaults one
             world step is 2 ms and an episode of 3000 steps is 6 s of motion.
@@ -53,7 +55,7 @@ class HumanoidConfig(WorldConfig):
 
     name: str = "humanoid"
     learn: PhaseLengths = field(default_factory=lambda: PhaseLengths(episodes=20, steps=3000))
-    recall: PhaseLengths = field(default_factory=lambda: PhaseLengths(episodes=3, steps=3000))
+    recall: RecallLengths = field(default_factory=lambda: RecallLengths(episodes=3, steps=3000))
     timestep: float = 0.002
     substeps: int = 1
     posture_noise: float = 0.02

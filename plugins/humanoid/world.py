@@ -8,7 +8,11 @@ named indexing), so after ``step()`` every position (wrists, mouths, glasses) is
 
 Phases: in ``record`` the demonstrator performs its script and the imitator only watches, holding
 its start posture (``innate_behaviour`` is None); in ``recall`` the demonstrator performs again and
-the imitator acts through ``act_learner`` (``has_demonstrator_in_recall``).
+the imitator acts through ``act_learner`` (``has_demonstrator_in_recall``). With
+``recall.mode=solo`` (beyond the paper) the imitator perceives, in recall, only itself: its own
+joints and glass in the frame and encoding it sees the demonstrator in (``self_stimulus``). The
+demonstrator still performs the episode's script, unseen, as the yardstick of the measures (the
+wrist distance, the demonstrator's score): the two bodies touch nothing of each other's.
 """
 
 from __future__ import annotations
@@ -168,6 +172,8 @@ class HumanoidWorld(World):
         self._imit_joints = (d.qpos[NJ : 2 * NJ], d.qvel[NJ : 2 * NJ])
         self._base_imit = self._base["imit"]
         self._spot_imit = self.hands[1].spot - self._base_imit
+        self._solo = config.recall.mode == "solo"
+        self._perceive_self = False  # this episode: the imitator perceives itself (solo recall)
         self._steps = {
             "record": config.learn.steps,
             "learn": config.learn.steps,
@@ -191,6 +197,7 @@ class HumanoidWorld(World):
         steps = self._steps.get(phase, cfg.recall.steps)
         self.plan = demonstrator.plan(steps, rng, cfg.posture_noise, cfg.timing_noise)
         self._rng = rng
+        self._perceive_self = self._solo and phase == "recall"
         # the proprioception noise of every observe() this episode, drawn at once: the same
         # numbers as one draw a step (a generator's normals do not depend on how they are
         # batched), and nothing else draws from ``rng`` after the plan
@@ -221,7 +228,8 @@ class HumanoidWorld(World):
                 self._draw = 0
             noise = self._noise[self._draw]
             self._draw += 1
-        return Observation(self._view(), True, _ImitatorState(self, noise))
+        view = self._self_view if self._perceive_self else self._view
+        return Observation(view(), True, _ImitatorState(self, noise))
 
     def _imitator_state(self, noise: np.ndarray | None) -> dict[str, Any]:
         """The imitator's own state now (``Observation.state``), ``noise`` on its joints."""
