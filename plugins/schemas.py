@@ -173,8 +173,10 @@ class SequenceTargets:
     def target(
         self, schema: Successors, step: int, weight: np.ndarray, x: np.ndarray | None = None
     ) -> np.ndarray:
-        """The successor of the key nearest to ``x`` (the node's vector when ``x`` is None);
-        the node's vector itself while the schema has no key yet."""
+        """The next target for the perceived ``x``: the successor of the key nearest to it, passing
+        over keys whose successor ``x`` already is (within half ``spacing``: a target reached is
+        no next target); with ``x`` None, the successor of the key nearest the node's vector. The
+        node's vector itself while the schema has no key yet."""
         if x is None:
             j = schema.nearest(weight)
             return weight if j < 0 else schema.targets[j]

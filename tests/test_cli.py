@@ -37,6 +37,10 @@ def test_no_world_names_the_worlds(in_tmp, plugin_dir):
         (["+world=circle", "attention=nope"], "unknown attention 'nope'"),
         (["+world=circle", "world.radius=-1"], "world.radius must be positive"),
         (["+world=circle", "world.learn.steps=0"], "world.learn.steps must be at least 1"),
+        (
+            ["+world=b21", "world.recall.mode=alone"],
+            "world.recall.mode must be one of watch, solo, got 'alone'",
+        ),
         (["+world=circle", "seed=abc"], "seed"),
         (["+world=circle", "seed=-1"], "seed must be a non-negative integer, got -1"),
         (
