@@ -43,23 +43,23 @@ class SequenceConfig(ComponentConfig):
             every key starts a new key while there is room; otherwise it refines the nearest key.
         lead: learning steps between a stimulus and the target that followed it (its successor):
             ``lead`` steps later in the same demonstration episode. 0: the target is the stimulus
-            itself (the key's own state; in solo recall it does not move on). Used when
-            ``distance`` is 0.
-        distance: when positive, a stimulus' successor is instead the first later stimulus of the
-            same episode at least this far from it (network units): what the demonstrator did
-            next, however long it stayed still first.
+            itself (the key's own state; in solo recall it does not move on).
+        hold: in recall, while the same node keeps winning, every ``hold`` steps the target moves
+            one successor further along the schema (the successor of the key nearest the last
+            target): a sequence played in order, re-anchored on what is perceived whenever the
+            winner changes. 0: never (the next target is always the perceived state's).
     """
 
     length: int = 8
     spacing: float = 0.3
     lead: int = 100
-    distance: float = 0.0
+    hold: int = 50
 
     def __post_init__(self) -> None:
         require(self.length >= 1, "length", f"must be at least 1, got {self.length}")
         require(self.spacing > 0, "spacing", f"must be positive, got {self.spacing}")
         require(self.lead >= 0, "lead", f"must be at least 0, got {self.lead}")
-        require(self.distance >= 0, "distance", f"must be at least 0, got {self.distance}")
+        require(self.hold >= 0, "hold", f"must be at least 0, got {self.hold}")
 
 
 class Successors:
@@ -117,8 +117,12 @@ class SequenceTargets:
     demonstration episodes (:meth:`begin_sequence`).
 
     In recall the schema hands the inverse model the *next* target: the successor of its key
-    nearest to what is perceived now. Watching the demonstrator that leads it by ``lead`` steps;
-    perceiving only itself (``world.recall.mode=solo``) it is what moves the imitator on.
+    nearest to what is perceived now, passing over successors already reached (within half
+    ``spacing`` of the perception); and while its node keeps winning, every ``hold`` steps one
+    successor further (the next target after the last one, at most ``length`` hops), so a node
+    whose chunk is a pause, or a state the imitator cannot leave by its own target, plays on.
+    Watching the demonstrator that leads it by ``lead`` steps; perceiving only itself
+    (``world.recall.mode=solo``) it is what moves the imitator on.
     """
 
     #: its targets are its own, not its node's vector: no node_updated events are needed
@@ -145,30 +149,10 @@ class SequenceTargets:
         """This learning step's stimulus ``x`` fell in the chunk of ``schema``'s node."""
         pending, cfg = self._pending, self.config
         x = np.array(x, dtype=float)
-        if cfg.distance > 0:
-            self._observed_far(schema, x)
-            return
         pending.append((schema, x))
         if len(pending) > cfg.lead:
             owner, key = pending.popleft()  # the stimulus ``lead`` steps ago, followed by ``x``
             owner.learn(key, x, cfg.spacing, cfg.length)
-
-    def _observed_far(self, schema: Successors, x: np.ndarray) -> None:
-        """``distance`` successors: every pending stimulus ``x`` is far enough from takes ``x``."""
-        cfg, pending = self.config, self._pending
-        if pending:
-            keys = np.stack([key for _, key in pending])
-            gap = keys - x
-            far = np.einsum("ij,ij->i", gap, gap) >= cfg.distance**2
-            if far.any():
-                kept = deque()
-                for (owner, key), done in zip(pending, far.tolist(), strict=True):
-                    if done:
-                        owner.learn(key, x, cfg.spacing, cfg.length)
-                    else:
-                        kept.append((owner, key))
-                self._pending = kept
-        self._pending.append((schema, x))
 
     def target(
         self, schema: Successors, step: int, weight: np.ndarray, x: np.ndarray | None = None
@@ -182,6 +166,15 @@ class SequenceTargets:
             return weight if j < 0 else schema.targets[j]
         if not len(schema):
             return weight
+        target = self._next(schema, x)
+        hops = min(step // self.config.hold, self.config.length) if self.config.hold else 0
+        for _ in range(hops):  # played on: the next target after the last one
+            target = self._next(schema, target)
+        return target
+
+    def _next(self, schema: Successors, x: np.ndarray) -> np.ndarray:
+        """The successor of the key nearest ``x`` that ``x`` has not reached yet (further than
+        half ``spacing`` from it); the nearest key's when every successor is reached."""
         gap = schema.keys - x
         order = np.argsort(np.einsum("ij,ij->i", gap, gap), kind="stable")
         ahead = schema.targets[order] - x

@@ -93,14 +93,17 @@ def test_sequence_schema_next_target_is_the_nearest_keys_successor():
     assert np.isclose(seq.target(s, 0, np.array([0.6]))[0], 0.9)
 
 
-def test_sequence_schema_distance_successor_skips_a_pause():
-    seq = SequenceTargets(SequenceConfig(length=8, spacing=0.01, distance=1.0))
+def test_sequence_schema_plays_on_while_its_node_keeps_winning():
+    seq = SequenceTargets(SequenceConfig(length=8, spacing=0.05, lead=3, hold=4))
     s = seq.create(np.zeros(1), np.zeros(1))
-    # still at 0 for five steps, then on: what followed the pause is the first stimulus 1 away
-    _feed(seq, [(s, x) for x in (0.0, 0.0, 0.0, 0.0, 0.0, 0.5, 1.0, 1.5, 2.0)])
-    assert np.isclose(s.keys[0, 0], 0.0) and np.isclose(s.targets[0, 0], 1.0)
-    assert s.counts[0] == 5
-    assert np.allclose(s.targets[1:, 0] - s.keys[1:, 0], 1.0)
+    _feed(seq, [(s, 0.1 * t) for t in range(10)])
+    x, w = np.array([0.0]), np.zeros(1)
+    played = [round(float(seq.target(s, step, w, x)[0]), 6) for step in (0, 3, 4, 8)]
+    # 0.3 ahead of the perception, then one successor further every 4 steps, to 0.9 (the last
+    # key's successor: where the schema's sequence ends)
+    assert played == [0.3, 0.3, 0.6, 0.9]
+    # a successor already reached is passed over: perceived at 0.3, the next target is not 0.3
+    assert np.isclose(seq.target(s, 0, w, np.array([0.3]))[0], 0.6)
 
 
 def test_sequence_schema_with_no_lead_targets_the_state_itself():
