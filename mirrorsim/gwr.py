@@ -350,8 +350,10 @@ class GrowWhenRequired:
             self._tell()
         return index
 
-    def learn_sequence(self, stimuli: np.ndarray) -> np.ndarray:
-        """``learn`` each row of ``stimuli`` in turn; returns the winning (or new) node per row.
+    def learn_sequence(self, stimuli: np.ndarray, ids: bool = False) -> np.ndarray:
+        """``learn`` each row of ``stimuli`` in turn; returns the winning (or new) node per row:
+        its index then (``ids`` False), or its stable id (``ids`` True: the node each row fell in,
+        whatever was removed later).
 
         The same network, node for node and bit for bit in weights and counters, as calling
         :meth:`learn` on each row (the tests compare them), only ~20x faster: the loop runs compiled
@@ -364,12 +366,15 @@ class GrowWhenRequired:
         """
         X = self._stimuli(stimuli)
         if self._tell_updates or len(X) == 0 or _load_kernel() is None:
+            if ids:  # learn first: it may reallocate the id array
+                return np.array([self._id_of(self.learn(x)) for x in X], dtype=np.int64)
             return np.array([self.learn(x) for x in X], dtype=np.int64).reshape(len(X))
         ks = self._kernel_graph()
         winners = np.empty(len(X), dtype=np.int64)
         state = np.array([self._n, self._next_id, self._steps, -1, 0], dtype=np.int64)
         i = 0
         while i < len(X):
+            start, before = i, self._ids[: self._n].copy() if ids else None
             i, code = _kernel.learn(
                 X, i, self._w, self._half_sq, self._h, self._ids, self._index_of,
                 ks.nbr, ks.age, ks.deg, state, self._kernel_fp, self._kernel_ip, winners,
@@ -378,6 +383,11 @@ class GrowWhenRequired:
             ks.dirty = True  # the dicts are behind now (a listener reading edges syncs them)
             self._n, self._next_id, self._steps = (int(v) for v in state[:3])
             self._views(self._n)
+            if ids and i > start:
+                # rows are fixed within a call but its last step, which may add a node or
+                # compact the rows: its winner is a row of the network it left, the rest of before
+                winners[start : i - 1] = before[winners[start : i - 1]]
+                winners[i - 1] = self._ids[winners[i - 1]]
             if code == _kernel.NEED_ROWS:
                 self._allocate(2 * len(self._h))
                 ks.grow_rows(len(self._h))
@@ -394,6 +404,9 @@ class GrowWhenRequired:
                 for node_id in ks.removed[: state[_kernel.S_REMOVED]].tolist():
                     self.listener.node_removed(node_id)
         return winners
+
+    def _id_of(self, index: int) -> int:
+        return int(self._ids[index])
 
     def recognise(self, x: np.ndarray) -> int:
         """The index of the node that best matches ``x``, or -1 if the match is novel.

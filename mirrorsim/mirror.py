@@ -11,6 +11,7 @@ input wins no node (-1) and gives no target.
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Callable
 from typing import Any
 
@@ -57,6 +58,7 @@ class MirrorSystem:
         self._begin = getattr(schema_update, "begin_sequence", None)
         #: whether ``target`` reads the perceived stimulus (``target(schema, step, weight, x)``)
         self._reads_perception = bool(getattr(schema_update, "reads_perception", False))
+        self._removed: dict[int, Any] | None = None  # while learn_sequence tells them afterwards
         attention.listener = self
         # A network handed over with nodes already in it gets a schema per existing node.
         for node_id, weight in zip(attention.node_ids, attention.weights, strict=True):
@@ -76,7 +78,9 @@ class MirrorSystem:
 
     def node_removed(self, node_id: int) -> None:
         self._nodes = None
-        del self.schemas[node_id]
+        schema = self.schemas.pop(node_id)
+        if self._removed is not None:
+            self._removed[node_id] = schema
         if self._on_removed is not None:
             self._on_removed(node_id=node_id)
 
@@ -94,19 +98,37 @@ class MirrorSystem:
             self._observed(self.schemas[int(self.attention.node_ids[index])], x)
         return index
 
-    def learn_sequence(self, stimuli: np.ndarray) -> np.ndarray:
+    def learn_sequence(self, stimuli: np.ndarray) -> None:
         """Learn each row of ``stimuli`` in order, one stretch of demonstration (it begins a
-        sequence); the winning (or new) node's index per row.
+        sequence).
 
-        Uses the network's own ``learn_sequence`` where it has one (the GWR's is compiled)."""
+        Uses the network's own ``learn_sequence`` where it has one (the GWR's is compiled). A
+        schema update that observes each stimulus (``observed``) is told them in order once the
+        stretch is learnt, each with the schema of the node it fell in (the network names those
+        nodes by id, ``learn_sequence(stimuli, ids=True)``, where it can; else step by step)."""
         self._nodes = None
         self.begin_sequence()
-        if self._observed is not None:
-            return np.array([self.learn(x) for x in stimuli], dtype=np.int64)
         learn_sequence = getattr(self.attention, "learn_sequence", None)
-        if learn_sequence is not None:
-            return np.asarray(learn_sequence(stimuli))
-        return np.array([self.attention.learn(x) for x in stimuli], dtype=np.int64)
+        if self._observed is None:
+            if learn_sequence is not None:
+                learn_sequence(stimuli)
+            else:
+                for x in stimuli:
+                    self.attention.learn(x)
+            return
+        if learn_sequence is None or "ids" not in inspect.signature(learn_sequence).parameters:
+            for x in stimuli:
+                self.learn(x)
+            return
+        self._removed = {}  # the schemas of nodes removed meanwhile: a row may have fallen in one
+        try:
+            node_ids = learn_sequence(stimuli, ids=True).tolist()
+        finally:
+            removed, self._removed = self._removed, None
+        schemas, observed = self.schemas, self._observed
+        for node_id, x in zip(node_ids, stimuli, strict=True):
+            schema = schemas.get(node_id)
+            observed(removed[node_id] if schema is None else schema, x)
 
     def reset_recall(self) -> None:
         """Forget which node won last (call at the start of each recall episode)."""

@@ -67,38 +67,55 @@ class Successors:
 
     ``keys[j]`` is the running mean of the stimuli of the node's chunk that key ``j`` stands for,
     ``targets[j]`` the running mean of the stimuli ``lead`` steps after each of them, and
-    ``counts[j]`` how many there were.
+    ``counts[j]`` how many there were (views of the first ``len(self)`` rows of room for
+    ``length`` keys).
     """
 
-    __slots__ = ("keys", "targets", "counts")
+    __slots__ = ("_keys", "_targets", "_counts", "_n")
 
-    def __init__(self, dim: int) -> None:
-        self.keys = np.zeros((0, dim))
-        self.targets = np.zeros((0, dim))
-        self.counts = np.zeros(0)
+    def __init__(self, dim: int, length: int) -> None:
+        self._keys = np.zeros((length, dim))
+        self._targets = np.zeros((length, dim))
+        self._counts = np.zeros(length)
+        self._n = 0
 
     def __len__(self) -> int:
-        return len(self.counts)
+        return self._n
+
+    @property
+    def keys(self) -> np.ndarray:
+        return self._keys[: self._n]
+
+    @property
+    def targets(self) -> np.ndarray:
+        return self._targets[: self._n]
+
+    @property
+    def counts(self) -> np.ndarray:
+        return self._counts[: self._n]
 
     def nearest(self, x: np.ndarray) -> int:
         """The key nearest to ``x`` (squared Euclidean distance); -1 with no key yet."""
-        if not len(self.counts):
+        if not self._n:
             return -1
-        gap = self.keys - x
+        gap = self._keys[: self._n] - x
         return int(np.einsum("ij,ij->i", gap, gap).argmin())
 
-    def learn(self, key: np.ndarray, target: np.ndarray, spacing: float, length: int) -> None:
+    def learn(self, key: np.ndarray, target: np.ndarray, spacing: float) -> None:
         """Take in one stimulus of the chunk (``key``) and the one that followed it."""
-        j = self.nearest(key)
-        if j < 0 or (len(self) < length and np.linalg.norm(self.keys[j] - key) > spacing):
-            self.keys = np.vstack([self.keys, key])
-            self.targets = np.vstack([self.targets, target])
-            self.counts = np.append(self.counts, 1.0)
-            return
-        self.counts[j] += 1.0
-        rate = 1.0 / self.counts[j]  # a running mean: each stimulus weighs the same
-        self.keys[j] += rate * (key - self.keys[j])
-        self.targets[j] += rate * (target - self.targets[j])
+        n = self._n
+        if n:
+            gap = self._keys[:n] - key
+            d2 = np.einsum("ij,ij->i", gap, gap)
+            j = int(d2.argmin())
+            if n == len(self._counts) or d2[j] <= spacing * spacing:
+                count = self._counts[j] = self._counts[j] + 1.0
+                rate = 1.0 / count  # a running mean: each stimulus weighs the same
+                self._keys[j] += rate * (key - self._keys[j])
+                self._targets[j] += rate * (target - self._targets[j])
+                return
+        self._keys[n], self._targets[n], self._counts[n] = key, target, 1.0
+        self._n = n + 1
 
 
 class SequenceTargets:
@@ -133,10 +150,11 @@ class SequenceTargets:
 
     def __init__(self, config: SequenceConfig) -> None:
         self.config = config
+        self._lead, self._spacing = config.lead, config.spacing
         self._pending: deque[tuple[Successors, np.ndarray]] = deque()
 
     def create(self, weight: np.ndarray, x: np.ndarray) -> Successors:
-        return Successors(len(weight))
+        return Successors(len(weight), self.config.length)
 
     def update(self, schema: Successors, weight, x, rate) -> Successors:
         return schema  # what it learns comes through observed(), a step at a time
@@ -147,12 +165,12 @@ class SequenceTargets:
 
     def observed(self, schema: Successors, x: np.ndarray) -> None:
         """This learning step's stimulus ``x`` fell in the chunk of ``schema``'s node."""
-        pending, cfg = self._pending, self.config
+        pending = self._pending
         x = np.array(x, dtype=float)
         pending.append((schema, x))
-        if len(pending) > cfg.lead:
+        if len(pending) > self._lead:
             owner, key = pending.popleft()  # the stimulus ``lead`` steps ago, followed by ``x``
-            owner.learn(key, x, cfg.spacing, cfg.length)
+            owner.learn(key, x, self._spacing)
 
     def target(
         self, schema: Successors, step: int, weight: np.ndarray, x: np.ndarray | None = None

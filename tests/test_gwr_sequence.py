@@ -176,3 +176,18 @@ def test_the_compiled_loop_is_installed():
     from mirrorsim import _gwr_kernel
 
     assert callable(_gwr_kernel.learn)
+
+
+def test_learn_sequence_names_each_rows_node_by_id_through_removals():
+    rng = np.random.default_rng(4)
+    X = np.concatenate([c + 0.2 * rng.standard_normal((60, 3)) for c in rng.uniform(0, 2, (6, 3))])
+    a = GrowWhenRequired(dim=3, novelty=0.6, max_age=3, seed=1)
+    b = GrowWhenRequired(dim=3, novelty=0.6, max_age=3, seed=1)
+    step_by_step = []
+    for x in X:
+        index = a.learn(x)
+        step_by_step.append(int(a.node_ids[index]))
+    ids = b.learn_sequence(X, ids=True)
+    assert ids.tolist() == step_by_step
+    assert np.array_equal(a.weights, b.weights)
+    assert len(set(step_by_step) - set(a.node_ids.tolist())) > 0  # some rows' nodes were removed

@@ -130,3 +130,32 @@ def test_mirror_system_tells_the_sequence_schema_each_stimulus_of_its_nodes_chun
     # the episode's last ``lead`` stimuli have no successor: no key stands at or past them
     keys = np.concatenate([s.keys[:, 0] for s in schemas if len(s)])
     assert keys.max() < c * (200 - lead)
+
+
+@settings(max_examples=10, deadline=None)
+@given(seed=st.integers(0, 10_000), max_age=st.integers(2, 12))
+def test_a_sequence_learnt_at_once_gives_the_schemas_of_step_by_step(seed, max_age):
+    """The compiled network names each row's node by id (nodes are removed meanwhile): the
+    schemas are those of telling each stimulus as it is learnt, bit for bit."""
+    rng = np.random.default_rng(seed)
+    centres = rng.uniform(0, 2, size=(4, 3))
+    stream = np.array([centres[(t // 40) % 4] + 0.2 * rng.standard_normal(3) for t in range(400)])
+    mirrors = []
+    for at_once in (True, False):
+        net = GrowWhenRequired(dim=3, novelty=0.6, max_age=max_age, seed=seed)
+        mirror = MirrorSystem(net, SequenceTargets(SequenceConfig(length=4, spacing=0.2, lead=7)))
+        for part in (stream[:250], stream[250:]):  # two episodes
+            if at_once:
+                mirror.learn_sequence(part)
+            else:
+                mirror.begin_sequence()
+                for x in part:
+                    mirror.learn(x)
+        mirrors.append(mirror)
+    a, b = mirrors
+    assert np.array_equal(a.attention.weights, b.attention.weights)
+    assert set(a.schemas) == set(b.schemas)
+    for node_id, s in a.schemas.items():
+        t = b.schemas[node_id]
+        assert np.array_equal(s.keys, t.keys) and np.array_equal(s.targets, t.targets)
+        assert np.array_equal(s.counts, t.counts)
