@@ -102,13 +102,16 @@ def registry(
 
 
 def _register_launcher() -> None:
-    """The ``mirrorsim`` launcher (``hydra/launcher=mirrorsim``) for Hydra, whether or not its
-    plug-in scan finds it (an editable install's ``hydra_plugins`` path hides it from the scan)."""
+    """The ``mirrorsim`` and ``mirrorsim_ray`` launchers (``hydra/launcher=...``) for Hydra,
+    whether or not its plug-in scan finds them (an editable install's ``hydra_plugins`` path
+    hides them from the scan). Neither imports Ray here."""
     from hydra.core.plugins import Plugins
 
     from hydra_plugins.mirrorsim_launcher.mirrorsim_launcher import MirrorsimLauncher
+    from hydra_plugins.mirrorsim_launcher.mirrorsim_ray_launcher import MirrorsimRayLauncher
 
     Plugins.instance().register(MirrorsimLauncher)
+    Plugins.instance().register(MirrorsimRayLauncher)
 
 
 def plugin_options(overrides: list[str]) -> tuple[tuple[str, ...], bool]:

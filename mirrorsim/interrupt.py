@@ -108,19 +108,28 @@ def run_finished(run_dir: Path) -> None:
     _finished = Path(run_dir)
 
 
+def sweep_stopped() -> str | None:
+    """The running sweep stopped early: its progress bar closed, and ``"N of M jobs done"``
+    (None when no sweep runs)."""
+    if _sweep is None:
+        return None
+    if _sweep.on_stop is not None:
+        try:
+            _sweep.on_stop()
+        except Exception:  # a progress bar that cannot close must not hide the line
+            pass
+    from mirrorsim.report import collect
+
+    done = len(collect(_sweep.folder)) if _sweep.folder.is_dir() else 0
+    total = "?" if _sweep.total is None else _sweep.total
+    return f"{done} of {total} jobs done"
+
+
 def message(exc: BaseException) -> str:
     """The one line that ends an interrupted command."""
-    if _sweep is not None:
-        if _sweep.on_stop is not None:
-            try:
-                _sweep.on_stop()
-            except Exception:  # a progress bar that cannot close must not hide the line
-                pass
-        from mirrorsim.report import collect
-
-        done = len(collect(_sweep.folder)) if _sweep.folder.is_dir() else 0
-        total = "?" if _sweep.total is None else _sweep.total
-        return f"interrupted: {done} of {total} jobs done; run the same command to finish"
+    stopped = sweep_stopped()
+    if stopped is not None:
+        return f"interrupted: {stopped}; run the same command to finish"
     if isinstance(exc, RunInterrupted):
         return exc.message
     if _finished is not None:

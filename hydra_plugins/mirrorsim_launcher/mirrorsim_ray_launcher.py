@@ -1,0 +1,76 @@
+"""The ``mirrorsim_ray`` launcher: the ``mirrorsim`` launcher's batches as Ray tasks.
+
+``hydra/launcher=mirrorsim_ray`` runs a sweep on a Ray cluster (the ``ray`` extra): the jobs
+cut into batches of consecutive jobs, about ``batches_per_worker`` for each CPU the cluster has,
+each batch one Ray task that composes its config once and moves it from job to job
+(:mod:`mirrorsim.batch`, as the ``mirrorsim`` launcher's worker processes do). The job folders,
+their ``.hydra/`` records, the logs and the callbacks are the same. ``ray.init`` and
+``ray.remote`` take the keys of Hydra's own Ray launcher (``hydra/launcher=ray``), which
+composes every job in the launching process instead (:mod:`mirrorsim.ray_launch` says why that
+caps a large sweep). The module imports without Ray; Ray is needed only to launch.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+from hydra.core.config_store import ConfigStore
+from hydra.core.utils import JobReturn
+from hydra.plugins.launcher import Launcher
+from hydra.types import HydraContext, TaskFunction
+from omegaconf import DictConfig
+
+
+@dataclass
+class MirrorsimRayConf:
+    #: ``ray.init``'s arguments: ``address: null`` starts a local Ray on this machine (``num_cpus``
+    #: sets its size), ``address: auto`` joins the cluster started here by ``ray start``
+    init: dict[str, Any] = field(default_factory=lambda: {"address": None})
+    #: ``ray.remote``'s options for each batch's task (``max_retries``: a batch whose worker
+    #: died runs again, its finished jobs skipped; ``num_cpus``: CPUs a batch holds)
+    remote: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class MirrorsimRayLauncherConf:
+    _target_: str = (
+        "hydra_plugins.mirrorsim_launcher.mirrorsim_ray_launcher.MirrorsimRayLauncher"
+    )
+    #: batches a worker (a CPU of the cluster) gets over the sweep
+    batches_per_worker: int = 4
+    ray: MirrorsimRayConf = field(default_factory=MirrorsimRayConf)
+
+
+ConfigStore.instance().store(
+    group="hydra/launcher",
+    name="mirrorsim_ray",
+    node=MirrorsimRayLauncherConf,
+    provider="mirrorsim",
+)
+
+
+class MirrorsimRayLauncher(Launcher):
+    """A Hydra launcher running a sweep's batches as Ray tasks (:func:`mirrorsim.ray_launch.launch`)."""
+
+    def __init__(self, ray: DictConfig | dict, batches_per_worker: int = 4) -> None:
+        self.ray_cfg, self.batches_per_worker = ray, batches_per_worker
+        self.config: DictConfig | None = None
+        self.task_function: TaskFunction | None = None
+        self.hydra_context: HydraContext | None = None
+
+    def setup(
+        self, *, hydra_context: HydraContext, task_function: TaskFunction, config: DictConfig
+    ) -> None:
+        self.config, self.task_function, self.hydra_context = config, task_function, hydra_context
+
+    def launch(
+        self, job_overrides: Sequence[Sequence[str]], initial_job_idx: int
+    ) -> Sequence[JobReturn]:
+        from mirrorsim import ray_launch
+
+        return ray_launch.launch(self, job_overrides, initial_job_idx)
+
+    def __repr__(self) -> Any:
+        return f"MirrorsimRayLauncher(batches_per_worker={self.batches_per_worker})"
