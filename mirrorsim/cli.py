@@ -8,6 +8,7 @@ bad world, value or plug-in ends in one line on stderr and exit status 2, not a 
 
 from __future__ import annotations
 
+import importlib.util
 import logging
 import sys
 from itertools import islice
@@ -211,6 +212,7 @@ def check_locations(
         hydra = OmegaConf.to_container(_compose(job, hydra=True).hydra, resolve=False)
         # the folder's name is known only once Hydra runs (a date, the sweep's hash): its
         # fixed part is what can be checked now
+        check_launcher(hydra)
         template = str(hydra["sweep" if multirun else "run"]["dir"])
         what = "the sweep folder's location" if multirun else "the run folder's location"
         locations.check_folder(locations.static_prefix(template), what)
@@ -223,6 +225,17 @@ def check_locations(
         folder, cfg.world.name, app.world_hash(cfg.world), int(cfg.world.record_seed)
     )
     locations.check_file_slot(path, "the recording")
+
+
+def check_launcher(hydra: dict) -> None:
+    """The chosen launcher's optional extra is installed (``mirrorsim_ray`` imports Ray only
+    once it launches: after a sweep's checks, with a traceback)."""
+    target = str((hydra.get("launcher") or {}).get("_target_", ""))
+    if target.startswith("hydra_plugins.mirrorsim_launcher.mirrorsim_ray_launcher."):
+        if importlib.util.find_spec("ray") is None:
+            raise ConfigError(
+                "hydra/launcher=mirrorsim_ray needs Ray: pip install 'mirrorsim[ray]'"
+            )
 
 
 def _variations(first: DictConfig, others: list[tuple[int, str, list[str]]]):

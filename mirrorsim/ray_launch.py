@@ -50,7 +50,7 @@ def start(init: dict) -> None:
 
     if ray.is_initialized():
         return
-    init = dict(init)
+    init = {k: v for k, v in init.items() if v is not None}
     if init.get("address") is None:
         init.setdefault("object_store_memory", LOCAL_OBJECT_STORE)
     init.setdefault("include_dashboard", False)  # nothing here reads it: ~1 s and 100 MB less
@@ -90,7 +90,7 @@ def launch(launcher: Any, job_overrides: Sequence[Sequence[str]], initial_job_id
     Path(str(config.hydra.sweep.dir)).mkdir(parents=True, exist_ok=True)
     ray_cfg = _plain(launcher.ray_cfg)
     start(_plain(ray_cfg.get("init")))
-    remote = _plain(ray_cfg.get("remote"))
+    remote = {k: v for k, v in _plain(ray_cfg.get("remote")).items() if v is not None}
     per_task = float(remote.get("num_cpus", 1) or 1)
     workers = max(1, int(ray.cluster_resources().get("CPU", 1) // per_task))
     jobs = [(initial_job_idx + i, list(o)) for i, o in enumerate(job_overrides)]

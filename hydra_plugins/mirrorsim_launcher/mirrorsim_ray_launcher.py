@@ -25,19 +25,19 @@ from omegaconf import DictConfig
 
 @dataclass
 class MirrorsimRayConf:
-    #: ``ray.init``'s arguments: ``address: null`` starts a local Ray on this machine (``num_cpus``
-    #: sets its size), ``address: auto`` joins the cluster started here by ``ray start``
-    init: dict[str, Any] = field(default_factory=lambda: {"address": None})
-    #: ``ray.remote``'s options for each batch's task (``max_retries``: a batch whose worker
-    #: died runs again, its finished jobs skipped; ``num_cpus``: CPUs a batch holds)
-    remote: dict[str, Any] = field(default_factory=dict)
+    #: ``ray.init``'s arguments (null ones left out): ``address: null`` starts a local Ray on
+    #: this machine (``num_cpus``: its worker processes; null: one per core), ``address: auto``
+    #: joins the cluster this machine belongs to (``ray start``); other keys with ``+``
+    init: dict[str, Any] = field(default_factory=lambda: {"address": None, "num_cpus": None})
+    #: ``ray.remote``'s options for each batch's task: ``max_retries``, how often a batch whose
+    #: worker died runs again (Ray's default; its finished jobs are skipped), ``num_cpus``, the
+    #: CPUs a batch holds
+    remote: dict[str, Any] = field(default_factory=lambda: {"max_retries": 3, "num_cpus": 1})
 
 
 @dataclass
 class MirrorsimRayLauncherConf:
-    _target_: str = (
-        "hydra_plugins.mirrorsim_launcher.mirrorsim_ray_launcher.MirrorsimRayLauncher"
-    )
+    _target_: str = "hydra_plugins.mirrorsim_launcher.mirrorsim_ray_launcher.MirrorsimRayLauncher"
     #: batches a worker (a CPU of the cluster) gets over the sweep
     batches_per_worker: int = 4
     ray: MirrorsimRayConf = field(default_factory=MirrorsimRayConf)
@@ -52,7 +52,7 @@ ConfigStore.instance().store(
 
 
 class MirrorsimRayLauncher(Launcher):
-    """A Hydra launcher running a sweep's batches as Ray tasks (:func:`mirrorsim.ray_launch.launch`)."""
+    """A Hydra launcher: a sweep's batches as Ray tasks (:func:`mirrorsim.ray_launch.launch`)."""
 
     def __init__(self, ray: DictConfig | dict, batches_per_worker: int = 4) -> None:
         self.ray_cfg, self.batches_per_worker = ray, batches_per_worker
