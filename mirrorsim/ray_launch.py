@@ -51,9 +51,11 @@ def start(init: dict) -> None:
     if ray.is_initialized():
         return
     init = {k: v for k, v in init.items() if v is not None}
-    if init.get("address") is None:
+    if init.get("address") is None:  # a cluster's own settings are its own
         init.setdefault("object_store_memory", LOCAL_OBJECT_STORE)
-    init.setdefault("include_dashboard", False)  # nothing here reads it: ~1 s and 100 MB less
+        # a Ray of this command alone: nothing outside this machine talks to it
+        init.setdefault("_node_ip_address", "127.0.0.1")
+        init.setdefault("include_dashboard", False)  # nothing here reads it: ~1 s, 100 MB less
     ray.init(**init)
 
 

@@ -9,3 +9,4 @@ defaults:
 ray:
   init:
     num_cpus: 2   # worker processes running jobs at once
+    _node_ip_address: 127.0.0.1   # a Ray of this command alone: nothing outside talks to it
