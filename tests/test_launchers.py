@@ -6,6 +6,7 @@ Slow (each starts worker processes), and each needs its optional extra (`slurm`,
 from __future__ import annotations
 
 import json
+import sys
 
 import pytest
 
@@ -44,11 +45,62 @@ def test_submitit_local(in_tmp):
 
 
 @pytest.mark.slow
-def test_ray_local(in_tmp):
-    pytest.importorskip("hydra_plugins.hydra_ray_launcher")
-    proc = _sweep(in_tmp, "ray")
+@pytest.mark.parametrize("launcher", ["ray_local", "mirrorsim_ray"])
+def test_ray_local(in_tmp, launcher):
+    """Hydra's own Ray launcher (its preset: a local Ray of 2 workers) and mirrorsim's."""
+    pytest.importorskip("hydra_plugins.hydra_ray_launcher" if launcher == "ray_local" else "ray")
+    proc = _sweep(in_tmp, launcher)
     assert proc.returncode == 0, proc.stderr
     assert _novelties(in_tmp) == [0.2, 0.3]
+    (sweep,) = (in_tmp / "runs" / "sweeps").iterdir()
+    assert (sweep / "summary.csv").is_file()
+    for job in sweep.glob("*/metrics.json"):  # each job's record, as Hydra writes it
+        assert {p.name for p in (job.parent / ".hydra").iterdir()} == {
+            "config.yaml",
+            "hydra.yaml",
+            "overrides.yaml",
+        }
+
+
+def _hydra_config(*overrides: str):
+    from hydra import compose, initialize_config_dir
+
+    from mirrorsim.app import conf_dir, registry
+
+    registry()  # the plug-ins' configs (world/b21) go into Hydra's ConfigStore
+    with initialize_config_dir(config_dir=str(conf_dir()), version_base=None):
+        return compose("config", overrides=["+world=b21", *overrides], return_hydra_config=True)
+
+
+def test_mirrorsim_ray_composes_without_ray():
+    """The ``mirrorsim_ray`` launcher's config (Ray's ``init`` and ``remote`` keys) is there
+    whether or not Ray is installed, its usual keys set without ``+``."""
+    cfg = _hydra_config(
+        "hydra/launcher=mirrorsim_ray",
+        "hydra.launcher.ray.init.address=auto",
+        "hydra.launcher.ray.remote.max_retries=0",
+        "hydra.launcher.batches_per_worker=2",
+    )
+    launcher = cfg.hydra.launcher
+    assert launcher._target_.endswith("MirrorsimRayLauncher")
+    assert launcher.ray.init == {"address": "auto", "num_cpus": None}
+    assert launcher.ray.remote == {"max_retries": 0, "num_cpus": 1}
+    assert launcher.batches_per_worker == 2
+
+
+def test_mirrorsim_ray_needs_ray(in_tmp, monkeypatch, capsys):
+    """Without the ``ray`` extra, choosing the launcher is one line and exit status 2, before
+    anything runs."""
+    from mirrorsim import cli
+
+    monkeypatch.setitem(sys.modules, "ray", None)  # as if it were not installed
+    status = cli.main(["-m", "+world=b21", "hydra/launcher=mirrorsim_ray"])
+    assert status == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [
+        "mirrorsim: error: hydra/launcher=mirrorsim_ray needs Ray: pip install 'mirrorsim[ray]'"
+    ]
+    assert not (in_tmp / "runs").exists()
 
 
 def test_slurm_preset_composes():
