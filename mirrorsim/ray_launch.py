@@ -20,6 +20,7 @@ from __future__ import annotations
 import logging
 import os
 import sys
+import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -95,6 +96,7 @@ def launch(launcher: Any, job_overrides: Sequence[Sequence[str]], initial_job_id
     remote = {k: v for k, v in _plain(ray_cfg.get("remote")).items() if v is not None}
     per_task = float(remote.get("num_cpus", 1) or 1)
     workers = max(1, int(ray.cluster_resources().get("CPU", 1) // per_task))
+    start_s = time.perf_counter()
     jobs = [(initial_job_idx + i, list(o)) for i, o in enumerate(job_overrides)]
     parts = batch.batches(jobs, workers, int(launcher.batches_per_worker))
     log.debug(f"mirrorsim_ray launcher: {len(jobs)} jobs in {len(parts)} batches, {workers} CPUs")
@@ -113,16 +115,23 @@ def launch(launcher: Any, job_overrides: Sequence[Sequence[str]], initial_job_id
         )
     ]
     pending = {task.remote(part, *shared): i for i, part in enumerate(parts)}
+    sent = time.perf_counter() - start_s
     results: list[list[Any] | None] = [None] * len(parts)
     lost: list[BaseException] = []
     waiting = list(pending)
+    read = 0.0
     while waiting:
         ready, waiting = ray.wait(waiting, num_returns=1)
+        t0 = time.perf_counter()
         for ref in ready:
             try:
                 results[pending[ref]] = ray.get(ref)
             except ray.exceptions.RayError as exc:  # its worker died, retries spent
                 lost.append(exc)
+        read += time.perf_counter() - t0
+    # the launching process's own work, what no number of machines shares out
+    # (benchmarks/ray_scale.py reads it)
+    log.debug(f"mirrorsim_ray launcher: batches sent in {sent:.4f} s, results read in {read:.4f} s")
     if lost:
         _say_lost(lost, sum(len(parts[i]) for i, r in enumerate(results) if r is None))
     return [ret for part in results if part is not None for ret in part]

@@ -19,4 +19,6 @@ loggers:
     level: WARNING
   hydra_plugins.hydra_submitit_launcher.submitit_launcher:
     level: WARNING
+  hydra_plugins.hydra_ray_launcher._core:
+    level: WARNING
 disable_existing_loggers: false
