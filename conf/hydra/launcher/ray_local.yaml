@@ -10,3 +10,4 @@ ray:
   init:
     num_cpus: 2   # worker processes running jobs at once
     _node_ip_address: 127.0.0.1   # a Ray of this command alone: nothing outside talks to it
+    include_dashboard: false      # nothing reads it: a faster start, ~100 MB less
