@@ -42,6 +42,9 @@ from datetime import datetime
 from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "disable")
+# every local Ray here on the loopback address (Ray gives its processes the machine's network
+# address otherwise; mirrorsim_ray sets this itself for a Ray of its own, Hydra's launcher does not)
+os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
 
 TINY = [
     "+experiment=fig5_6",

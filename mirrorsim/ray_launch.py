@@ -34,6 +34,8 @@ log = logging.getLogger(__name__)
 #: the object store a local Ray gets unless told otherwise: a batch's arguments and returns
 #: are small, and Ray's default (30% of memory) is more than a small machine spares
 LOCAL_OBJECT_STORE = 78_643_200
+#: Ray's switch for clusters beyond this machine ("0": a local Ray on the loopback address)
+LOCAL_ONLY = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"
 #: exit status of a sweep that lost batches for good (not bad input: the same command resumes)
 EXIT_LOST = 1
 
@@ -45,18 +47,21 @@ def _plain(node: Any) -> dict:
 
 
 def start(init: dict) -> None:
-    """``ray.init(**init)`` unless Ray is running in this process already; a local Ray (no
-    ``address``) gets a small object store unless ``init`` sizes it."""
+    """``ray.init(**init)`` (its null values left out) unless Ray is running in this process
+    already. A Ray of the command's own (``address: local``, the default) gets a small object
+    store and no dashboard unless ``init`` says otherwise, and stays on the loopback address."""
     import ray
 
     if ray.is_initialized():
         return
     init = {k: v for k, v in init.items() if v is not None}
-    if init.get("address") is None:  # a cluster's own settings are its own
+    if init.get("address") == "local":  # a cluster's own settings are its own
         init.setdefault("object_store_memory", LOCAL_OBJECT_STORE)
-        # a Ray of this command alone: nothing outside this machine talks to it
-        init.setdefault("_node_ip_address", "127.0.0.1")
         init.setdefault("include_dashboard", False)  # nothing here reads it: ~1 s, 100 MB less
+        # nothing outside this machine joins it: on the loopback address (Ray otherwise gives
+        # its processes the machine's network address; this switch, named for the systems where
+        # it is the default, keeps a Ray to one node)
+        os.environ.setdefault(LOCAL_ONLY, "0")
     ray.init(**init)
 
 

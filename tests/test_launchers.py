@@ -46,9 +46,10 @@ def test_submitit_local(in_tmp):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("launcher", ["ray_local", "mirrorsim_ray"])
-def test_ray_local(in_tmp, launcher):
+def test_ray_local(in_tmp, monkeypatch, launcher):
     """Hydra's own Ray launcher (its preset: a local Ray of 2 workers) and mirrorsim's."""
     pytest.importorskip("hydra_plugins.hydra_ray_launcher" if launcher == "ray_local" else "ray")
+    monkeypatch.setenv("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")  # Ray on the loopback address
     proc = _sweep(in_tmp, launcher)
     assert proc.returncode == 0, proc.stderr
     assert _novelties(in_tmp) == [0.2, 0.3]
@@ -84,6 +85,7 @@ def test_mirrorsim_ray_composes_without_ray():
     launcher = cfg.hydra.launcher
     assert launcher._target_.endswith("MirrorsimRayLauncher")
     assert launcher.ray.init == {"address": "auto", "num_cpus": None}
+    assert _hydra_config("hydra/launcher=mirrorsim_ray").hydra.launcher.ray.init.address == "local"
     assert launcher.ray.remote == {"max_retries": 0, "num_cpus": 1}
     assert launcher.batches_per_worker == 2
 

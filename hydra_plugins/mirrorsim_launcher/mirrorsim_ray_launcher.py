@@ -25,10 +25,11 @@ from omegaconf import DictConfig
 
 @dataclass
 class MirrorsimRayConf:
-    #: ``ray.init``'s arguments (null ones left out): ``address: null`` starts a local Ray on
-    #: this machine (``num_cpus``: its worker processes; null: one per core), ``address: auto``
-    #: joins the cluster this machine belongs to (``ray start``); other keys with ``+``
-    init: dict[str, Any] = field(default_factory=lambda: {"address": None, "num_cpus": None})
+    #: ``ray.init``'s arguments (null ones left out): ``address: local`` starts a Ray of the
+    #: command's own on this machine (``num_cpus``: its worker processes; null: one per core),
+    #: ``address: auto`` joins the cluster this machine belongs to (``ray start``; or
+    #: ``RAY_ADDRESS``), ``<head>:6379`` the one there; other keys with ``+``
+    init: dict[str, Any] = field(default_factory=lambda: {"address": "local", "num_cpus": None})
     #: ``ray.remote``'s options for each batch's task: ``max_retries``, how often a batch whose
     #: worker died runs again (Ray's default; its finished jobs are skipped), ``num_cpus``, the
     #: CPUs a batch holds
