@@ -4,6 +4,7 @@ this machine, then fig5_6 with 10x the seeds (11000 jobs) projected onto k machi
     python benchmarks/ray_scale.py                       # 20 and 100 jobs a launcher, ~3 min
     python benchmarks/ray_scale.py --jobs 40,200 --machines 1,4,32
     python benchmarks/ray_scale.py --launchers mirrorsim,mirrorsim_ray
+    python benchmarks/ray_scale.py --repeat 3             # each sweep's quickest of 3 (load)
 
 Each launcher runs two sweeps of tiny fig5_6 jobs (one novelty value, ``N`` seeds, 20 learning
 and 20 recall steps, no controls) on as many workers as the machine has cores (a local Ray of
@@ -171,6 +172,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--job-s", type=float, default=FULL_JOB_S, help="CPU s of work a job")
     parser.add_argument("--cores", type=int, default=os.cpu_count() or 1, help="a machine's")
     parser.add_argument("--machines", default="1,2,4,8,16,64")
+    parser.add_argument("--repeat", type=int, default=1, help="sweeps of each size; the quickest")
     args = parser.parse_args(argv)
     try:
         small, large = (int(x) for x in args.jobs.split(","))
@@ -179,6 +181,8 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("--jobs takes two counts (e.g. 20,100), --machines counts (e.g. 1,4)")
     if not 0 < small < large:
         parser.error("--jobs: two counts, the first smaller")
+    if args.repeat < 1 or args.workers < 1 or args.cores < 1 or min(machines, default=0) < 1:
+        parser.error("--repeat, --workers, --cores and --machines take counts of at least 1")
     chosen = [x for x in args.launchers.split(",") if x]
     unknown = [x for x in chosen if x not in LAUNCHERS]
     if unknown:
@@ -192,9 +196,12 @@ def main(argv: list[str] | None = None) -> int:
         for launcher in chosen:
             runs = []
             for n in (small, large):
-                folder = Path(tmp) / f"{launcher}-{n}"
-                folder.mkdir()
-                runs.append(sweep(launcher, n, args.workers, folder))
+                tries = []
+                for r in range(args.repeat):  # the quickest: the least disturbed by other load
+                    folder = Path(tmp) / f"{launcher}-{n}-{r}"
+                    folder.mkdir()
+                    tries.append(sweep(launcher, n, args.workers, folder))
+                runs.append(min(tries, key=lambda s: s.wall))
             measured[launcher] = costs(*runs, args.workers)
     print(
         f"tiny fig5_6 jobs ({' '.join(TINY[1:])}): sweeps of {small} and {large}, "

@@ -144,8 +144,10 @@ def launch(launcher: Any, job_overrides: Sequence[Sequence[str]], initial_job_id
 
 def _say_lost(lost: list[BaseException], jobs: int) -> None:
     """End the command: the lost batches' cause, the jobs done, and how to finish."""
-    cause = str(lost[0]).strip().splitlines()[0] if str(lost[0]).strip() else ""
-    what = type(lost[0]).__name__ + (f" ({cause})" if cause else "")
+    # a batch that raised (not one whose worker died) carries the exception it raised
+    exc = getattr(lost[0], "cause", None) or lost[0]
+    cause = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
+    what = type(exc).__name__ + (f" ({cause})" if cause else "")
     done = interrupt.sweep_stopped() or "some jobs done"
     print(
         f"mirrorsim: {len(lost)} Ray batch(es) of {jobs} jobs lost: {what}; {done}; "
