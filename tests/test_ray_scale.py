@@ -63,35 +63,42 @@ def cluster(monkeypatch):
     port = _free_port()
     # short: Ray's socket paths under it must stay within the 107 characters a socket may have
     temp = tempfile.mkdtemp(prefix="ray-", dir="/tmp")
-    head = subprocess.Popen(
-        [
-            script("ray"),
-            "start",
-            "--head",
-            "--node-ip-address=127.0.0.1",
-            f"--port={port}",
-            f"--temp-dir={temp}",
-            "--num-cpus=2",
-            "--include-dashboard=false",
-            "--disable-usage-stats",
-            "--block",
-        ],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-    )
+    said = Path(temp) / "ray_start.log"  # a file, not a pipe: a pipe nobody reads fills up
+    with said.open("w") as out:
+        head = subprocess.Popen(
+            [
+                script("ray"),
+                "start",
+                "--head",
+                "--node-ip-address=127.0.0.1",
+                f"--port={port}",
+                f"--temp-dir={temp}",
+                "--num-cpus=2",
+                "--include-dashboard=false",
+                "--disable-usage-stats",
+                "--block",
+            ],
+            stdout=out,
+            stderr=subprocess.STDOUT,
+        )
     try:
-        for line in head.stdout:  # it says so once every process of the node runs
-            if "Ray runtime started" in line:
-                break
-        else:
-            pytest.fail(f"ray start ended with status {head.wait()}")
+        deadline = time.monotonic() + 120
+        # it says so once every process of the node runs
+        while "Ray runtime started" not in said.read_text():
+            if head.poll() is not None or time.monotonic() > deadline:
+                pytest.fail(f"ray start did not start: {said.read_text()[-2000:]}")
+            time.sleep(0.2)
         yield head, f"127.0.0.1:{port}"
     finally:
         head.terminate()  # --block: the head stops the processes it started
         try:
             head.wait(timeout=60)
-        except subprocess.TimeoutExpired:
+        except subprocess.TimeoutExpired:  # the processes it started, then itself
+            for pid in _children(head.pid):
+                try:
+                    os.kill(pid, signal.SIGKILL)
+                except ProcessLookupError:
+                    pass
             head.kill()
             head.wait()
         shutil.rmtree(temp, ignore_errors=True)
