@@ -54,22 +54,35 @@ def column(rows: list[dict], key: str) -> np.ndarray:
     return np.array([r.get(key, np.nan) for r in rows], dtype=float)
 
 
-def figure(path: Path, sweeps: list[tuple[str, list[dict]]], measure: str, title: str) -> Path:
+def _per_seed_level(rows: list[dict], key: str) -> tuple[float, float]:
+    per_seed = {(r["seed"], r[key]) for r in rows if isinstance(r.get(key), float)}
+    return mean_interval(np.array([v for _, v in sorted(per_seed)]))
+
+
+def figure(
+    path: Path,
+    sweeps: list[tuple[str, list[dict]]],
+    measure: str,
+    title: str,
+    levels: tuple[str, ...] = (),
+    min_runs: int = 5,
+) -> Path:
     import matplotlib
 
     matplotlib.use("Agg")
     from matplotlib.figure import Figure
 
-    nodes_all = np.concatenate([column(rows, "nodes") for _, rows in sweeps]).astype(int)
-    bins = size_bins(nodes_all)
+    # the bins of the sweep with the fewest runs, so that each sweep has min_runs in each
+    fewest = min((rows for _, rows in sweeps), key=len)
+    nodes_few = column(fewest, "nodes").astype(int)
+    bins = size_bins(nodes_few, min_runs=min_runs)
     fig = Figure(figsize=(10.5, 5.6), layout="constrained")
     ax = fig.subplots()
     first = sweeps[0][1]
     for suffix, label, colour in LEVELS:
         key = f"{measure}_{suffix}"
         if key in first[0]:
-            per_seed = {(r["seed"], r[key]) for r in first if isinstance(r.get(key), float)}
-            m, h = mean_interval(np.array([v for _, v in sorted(per_seed)]))
+            m, h = _per_seed_level(first, key)
             ax.axhline(m, color=colour, lw=1.5, label=f"{label} (mean over seeds)")
             ax.axhspan(m - h, m + h, color=colour, alpha=0.08, lw=0)
     colours = (("C0", "C9"), ("C3", "C1"), ("C2", "C8"), ("C4", "C6"), ("C5", "C7"))
@@ -80,16 +93,27 @@ def figure(path: Path, sweeps: list[tuple[str, list[dict]]], measure: str, title
         shuffled = column(rows, f"{measure}_shuffled")
         if np.isfinite(shuffled).any():
             _binned_curve(ax, bins, nodes, shuffled, light, "s--", f"{name}: shuffled coupling")
+        for control, style in zip(levels, (":", "-.", (0, (1, 3))), strict=False):
+            key = f"{measure}_{control}"
+            if key in rows[0]:
+                m, _ = _per_seed_level(rows, key)
+                ax.axhline(m, color=main, lw=1.2, ls=style, label=f"{name}: constant {control}")
     ax.set_xlabel("network size (nodes)")
     ax.set_ylabel(measure.replace("_", " "))
-    ax.set_ylim(bottom=min(0.0, ax.get_ylim()[0]))
-    ax.set_title(title, fontsize=10)
+    values = np.concatenate([column(rows, measure) for _, rows in sweeps])
+    if np.nanmin(values) >= 0:  # a measure that cannot be negative: its intervals are cut at 0
+        ax.set_ylim(bottom=-0.02 * ax.get_ylim()[1])
+        top = 1.25 * np.nanmax([np.nanmax(column(rows, measure)) for _, rows in sweeps])
+        ax.set_ylim(top=min(ax.get_ylim()[1], top))
+    ax.set_title(title, fontsize=10, wrap=True)
     ax.grid(alpha=0.3)
     fig.legend(*ax.get_legend_handles_labels(), fontsize=8, loc="outside right upper")
     fig.supxlabel(
         "Solid lines and bands: the mean of each sweep's runs per bin of network size with its "
-        f"95% interval; {bin_caption(bins, nodes_all)}. Dashed: the shuffled-coupling control, "
-        "binned alike.",
+        f"95% interval (cut at the axes); {bin_caption(bins, nodes_few, min_runs)} in each sweep. "
+        "Dashed: the shuffled-coupling control, "
+        "binned alike"
+        + ("; dotted / dash-dotted: constant targets (mean over seeds)." if levels else "."),
         fontsize=8,
         x=0.01,
         ha="left",
@@ -126,6 +150,8 @@ def main(argv=None) -> int:
     parser.add_argument("--names", nargs="+", help="one name per sweep (default: folder names)")
     parser.add_argument("--measure", default="scaled_score", help="the summary column to draw")
     parser.add_argument("--title", default=None)
+    parser.add_argument("--levels", nargs="*", default=[], help="constant controls drawn as levels")
+    parser.add_argument("--min-runs", type=int, default=5, help="fewest runs a size bin holds")
     parser.add_argument("--out", type=Path, default=Path("sweep_compare.png"))
     args = parser.parse_args(argv)
     names = args.names or [p.name for p in args.sweeps]
@@ -136,7 +162,8 @@ def main(argv=None) -> int:
         raise SystemExit(f"sweep_compare: error: not every sweep has the column {args.measure!r}")
     title = args.title or f"{args.measure.replace('_', ' ')} against network size"
     print(table(sweeps, args.measure))
-    print(f"wrote {figure(args.out, sweeps, args.measure, title)}")
+    out = figure(args.out, sweeps, args.measure, title, tuple(args.levels), args.min_runs)
+    print(f"wrote {out}")
     return 0
 
 
