@@ -264,13 +264,20 @@ class _Overlay:
         for rows in (slice(0, 44), slice(h - 46, h)):
             image[rows] = (image[rows] * 0.35).astype(np.uint8)
         white, blue, sand = (255, 255, 255), (150, 190, 255), (235, 205, 160)
-        demo = f"demonstrator (right): {SEGMENT_PHASES[frame.state['segment']]}"
+        solo = bool(frame.state.get("solo", False))
+        who = "demonstrator (right, unseen)" if solo else "demonstrator (right)"
+        demo = f"{who}: {SEGMENT_PHASES[frame.state['segment']]}"
         right = w - 8 - self.text.line(demo, 14, sand).shape[1]  # right-aligned, on line 1
         lines = [
             ((8, 4), f"recall episode {frame.episode + 1}/{self.episodes}", 14, white),
             ((150, 4), f"step {frame.step}   t = {frame.step * self.dt:.2f} s", 14, white),
             ((right, 4), demo, 14, sand),
-            ((8, 24), f"imitator (left): {self._node(frame.winner)}", 14, blue),
+            (
+                (8, 24),
+                f"imitator (left{', sees itself' if solo else ''}): {self._node(frame.winner)}",
+                14,
+                blue,
+            ),
             ((8, h - 42), "imitator:  " + self._goals(trace["imit_goals"][t]), 12, blue),
             ((8, h - 24), "demonstrator:  " + self._goals(trace["demo_goals"][t]), 12, sand),
             ((w - 200, h - 34), f"wrist distance {gap:5.1f} cm", 14, white),

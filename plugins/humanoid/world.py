@@ -374,8 +374,9 @@ class HumanoidWorld(World):
     def render_state(self) -> dict[str, Any]:
         segments = self.plan.segment
         segment = segments[min(max(self._t - 1, 0), len(segments) - 1)]  # the step just done
-        # both bodies and both glasses; the demonstrator's script segment (its task phase)
-        return {"qpos": self._qpos.copy(), "segment": int(segment)}
+        # both bodies and both glasses; the demonstrator's script segment (its task phase); whether
+        # the imitator perceives only itself (solo recall: the demonstrator performs unseen)
+        return {"qpos": self._qpos.copy(), "segment": int(segment), "solo": self._perceive_self}
 
     def render_unavailable(self) -> str | None:
         return drawing.gl_problem()
