@@ -21,7 +21,6 @@ the band, and the share of FORWARD commands: why two inverse models earn differe
 from __future__ import annotations
 
 import argparse
-import csv
 import sys
 from pathlib import Path
 
@@ -30,27 +29,15 @@ import numpy as np
 from mirrorsim import atomic
 from mirrorsim.report import _binned_curve, bin_caption, mean_interval, size_bins
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # its sibling, run from a checkout
+import sweep_compare  # noqa: E402
+
 
 def read(where: Path) -> list[dict]:
-    path = where / "summary.csv" if where.is_dir() else where
-    if not path.is_file():
-        raise SystemExit(f"fig9_compare: error: {path} does not exist (run mirrorsim-report)")
-    rows = []
-    for row in csv.DictReader(path.open()):
-        out = dict(row)
-        for key, value in row.items():
-            try:
-                out[key] = float(value)
-            except (TypeError, ValueError):
-                pass
-        rows.append(out)
-    if not rows or "energy" not in rows[0]:
-        raise SystemExit(f"fig9_compare: error: {path} is not a fig9 summary")
-    return rows
+    return sweep_compare.read(where, "fig9_compare", needs="energy")
 
 
-def column(rows, key) -> np.ndarray:
-    return np.array([r.get(key, np.nan) for r in rows], dtype=float)
+column = sweep_compare.column
 
 
 def per_seed_level(rows, key) -> tuple[float, float]:

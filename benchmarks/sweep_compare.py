@@ -31,11 +31,13 @@ TABLE_BINS = ((1, 9), (10, 29), (30, 10**6))
 LEVELS = (("handcrafted", "hand-crafted", "k"), ("random", "random wandering", "0.5"))
 
 
-def read(where: Path) -> list[dict]:
-    """The rows of a sweep's ``summary.csv``, numbers as floats."""
+def read(where: Path, prog: str = "sweep_compare", needs: str = "nodes") -> list[dict]:
+    """The rows of a sweep's ``summary.csv`` (``where`` is the sweep folder or the file), numbers
+    as floats; a missing file, or one without the column ``needs``, ends the program in one line
+    named ``prog``."""
     path = where / "summary.csv" if where.is_dir() else where
     if not path.is_file():
-        raise SystemExit(f"sweep_compare: error: {path} does not exist (run mirrorsim-report)")
+        raise SystemExit(f"{prog}: error: {path} does not exist (run mirrorsim-report)")
     rows = []
     for row in csv.DictReader(path.open()):
         out = dict(row)
@@ -45,8 +47,8 @@ def read(where: Path) -> list[dict]:
             except (TypeError, ValueError):
                 pass
         rows.append(out)
-    if not rows or "nodes" not in rows[0]:
-        raise SystemExit(f"sweep_compare: error: {path} is not a sweep summary")
+    if not rows or needs not in rows[0]:
+        raise SystemExit(f"{prog}: error: {path} is not a sweep summary with {needs!r}")
     return rows
 
 
