@@ -161,7 +161,8 @@ class MirrorSystem:
 
     def targets(self) -> np.ndarray:
         """Every node's first target, in node order (for saving next to the weights): for a
-        schema that reads the perception, its target when the node's own vector is perceived."""
+        schema that reads the perception, ``target(schema, 0, weight)`` with no perception (the
+        ``sequence`` schema's: the successor of its key nearest the node's vector)."""
         ids = self.attention.node_ids
         if len(ids) == 0:
             return np.zeros((0, self.attention.weights.shape[1]))

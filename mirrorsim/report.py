@@ -68,6 +68,19 @@ class Report:
         )
 
 
+def _protocol(rows: list[dict[str, Any]]) -> str:
+    """What of the recall protocol differs from the paper's in ``rows``, for a figure's subtitle:
+    ``", solo recall, sequence schema"`` (every run alike), ``""`` for the paper's own."""
+    parts = []
+    modes = {r.get("recall_mode", "watch") for r in rows}
+    if modes != {"watch"}:
+        parts.append("solo recall" if modes == {"solo"} else "watch and solo recalls")
+    schemas = {r.get("schema", "single_target") for r in rows}
+    if schemas != {"single_target"}:
+        parts.append(f"{'/'.join(sorted(schemas))} schema")
+    return "".join(f", {p}" for p in parts)
+
+
 def collect(sweep_dir: Path) -> list[dict[str, Any]]:
     """Every complete run's metrics under ``sweep_dir``, in a stable order."""
     rows = []
@@ -471,7 +484,7 @@ def make_report(sweep_dir: Path, quiet: bool = False, render: bool = True) -> Re
         for stem, spec in _world_figures(world).items():
             if not any(isinstance(r.get(spec.measure), int | float) for r in mine):
                 continue  # no run measured it (an option that was off: mirror_activation=false)
-            note = f"{world}: {report.describe()}"
+            note = f"{world}{_protocol(mine)}: {report.describe()}"
             figures.append(sweep_figure(sweep_dir / f"{stem}.png", mine, spec, note))
         pair = pick_pair(mine)
         if pair is not None:
