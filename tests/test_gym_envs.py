@@ -395,3 +395,23 @@ def test_policy_finds_a_sweep_jobs_recording_in_its_sweep_folder(b21_run, tmp_pa
     policy = mirrorsim.policy(job)
     returns, _ = play(policy, policy.make_env())
     assert float(np.mean(returns)) == metrics["energy"]
+
+
+def test_a_solo_sequence_runs_policy_scores_what_its_recall_scored(tmp_path_factory):
+    """Solo recall with sequence schemas through the Gymnasium loop: the observation is the
+    imitator's own state, the schema reads it, and the run's recall comes back step for step."""
+    solo = [*HUMANOID_RUN, "world.recall.mode=solo", "schema=sequence", "world.recall.steps=800"]
+    run_dir = _run(tmp_path_factory, "solo", [*solo, "world.velocity_encoding=tanh"], seed=0)
+    policy = mirrorsim.policy(run_dir, action="posture")
+    env = policy.make_env()
+    _, traces = play(policy, env)
+    metrics = metrics_of(run_dir)
+    assert metrics["recall_mode"] == "solo" and metrics["schema"] == "sequence"
+    measured = env.unwrapped.world.measure(traces)
+    for key in ("wrist_distance", "score", "no_winner_fraction"):
+        assert measured[key] == metrics[key], key
+    with np.load(run_dir / "recall_trace.npz") as saved:
+        assert np.array_equal(np.stack([t["winner"] for t in traces]), saved["winner"])
+        assert len(np.unique(saved["winner"])) > 3  # it moves on through nodes
+    env.close()
+    policy.close()
