@@ -337,6 +337,9 @@ def figure_references(
         )
         for n in names
     ]
+    chance = f"{spec.measure}_chance"  # a measure's chance level, where the runs hold one
+    if any(chance in row for row in rows):
+        controls.append((chance, "chance: independent sequences, the same node frequencies", True))
     return [*((key, label, False) for key, label in spec.references), *controls]
 
 
