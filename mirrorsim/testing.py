@@ -298,10 +298,23 @@ def check_schema_update(schema_update: Any, dim: int, seed: int = 0) -> None:
     schema = schema_update.create(w.copy(), w.copy())
     for _ in range(20):
         schema = schema_update.update(schema, w, rng.uniform(size=dim), 0.1)
+    # the optional parts (docs/plugins.md): told each learning stimulus, reading the perception
+    observed = getattr(schema_update, "observed", None)
+    if observed is not None:
+        begin = getattr(schema_update, "begin_sequence", None)
+        if begin is not None:
+            begin()
+        for _ in range(200):
+            observed(schema, rng.uniform(size=dim))
+    reads = bool(getattr(schema_update, "reads_perception", False))
     for step in (0, 1, 100):
-        t = np.asarray(schema_update.target(schema, step, w))
-        _require(t.shape == (dim,), f"schema target has shape {t.shape}, expected ({dim},)")
-        _require(bool(np.isfinite(t).all()), "schema target holds NaN or inf")
+        targets = [schema_update.target(schema, step, w)]
+        if reads:
+            targets.append(schema_update.target(schema, step, w, rng.uniform(size=dim)))
+        for target in targets:
+            t = np.asarray(target)
+            _require(t.shape == (dim,), f"schema target has shape {t.shape}, expected ({dim},)")
+            _require(bool(np.isfinite(t).all()), "schema target holds NaN or inf")
 
 
 def check_inverse_model(inverse_model: Any, world: World, seed: int = 0, steps: int = 20) -> None:

@@ -169,3 +169,18 @@ def test_the_docs_example_plugin_is_the_readmes(circle):
     from tests.conftest import ROOT, readme_plugin_source
 
     assert (ROOT / "docs" / "example_plugin.py").read_text() == readme_plugin_source()
+
+
+def test_a_sequence_schema_whose_perceived_target_is_misshapen_fails():
+    """The check tells a schema update each learning stimulus and reads its target for a
+    perception, as the mirror system does with the optional parts (docs/plugins.md)."""
+    from mirrorsim.testing import check_schema_update
+
+    class Broken(schemas.SequenceTargets):
+        def target(self, schema, step, weight, x=None):
+            good = super().target(schema, step, weight, x)
+            return good if x is None else good[:-1]  # drops a dimension when it reads x
+
+    check_schema_update(schemas.SequenceTargets(schemas.SequenceConfig()), 4)
+    with pytest.raises(ContractError, match="shape"):
+        check_schema_update(Broken(schemas.SequenceConfig()), 4)
