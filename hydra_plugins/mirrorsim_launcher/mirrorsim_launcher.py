@@ -33,11 +33,13 @@ ConfigStore.instance().store(
 )
 
 
-class MirrorsimLauncher(Launcher):
-    """A Hydra launcher running a sweep's jobs in batches (:func:`mirrorsim.batch.launch`)."""
+class BatchLauncher(Launcher):
+    """What the ``mirrorsim`` launchers share: Hydra's context kept at ``setup`` for the batches.
 
-    def __init__(self, n_jobs: int = -1, batches_per_worker: int = 4) -> None:
-        self.n_jobs, self.batches_per_worker = n_jobs, batches_per_worker
+    Abstract (``launch`` is the subclass's), so Hydra's plug-in discovery passes it over."""
+
+    def __init__(self, batches_per_worker: int = 4) -> None:
+        self.batches_per_worker = batches_per_worker
         self.config: DictConfig | None = None
         self.task_function: TaskFunction | None = None
         self.hydra_context: HydraContext | None = None
@@ -46,6 +48,14 @@ class MirrorsimLauncher(Launcher):
         self, *, hydra_context: HydraContext, task_function: TaskFunction, config: DictConfig
     ) -> None:
         self.config, self.task_function, self.hydra_context = config, task_function, hydra_context
+
+
+class MirrorsimLauncher(BatchLauncher):
+    """A Hydra launcher running a sweep's jobs in batches (:func:`mirrorsim.batch.launch`)."""
+
+    def __init__(self, n_jobs: int = -1, batches_per_worker: int = 4) -> None:
+        super().__init__(batches_per_worker)
+        self.n_jobs = n_jobs
 
     def launch(
         self, job_overrides: Sequence[Sequence[str]], initial_job_idx: int

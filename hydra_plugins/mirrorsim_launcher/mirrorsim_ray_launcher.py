@@ -18,9 +18,9 @@ from typing import Any
 
 from hydra.core.config_store import ConfigStore
 from hydra.core.utils import JobReturn
-from hydra.plugins.launcher import Launcher
-from hydra.types import HydraContext, TaskFunction
 from omegaconf import DictConfig
+
+from hydra_plugins.mirrorsim_launcher.mirrorsim_launcher import BatchLauncher
 
 
 @dataclass
@@ -52,19 +52,12 @@ ConfigStore.instance().store(
 )
 
 
-class MirrorsimRayLauncher(Launcher):
+class MirrorsimRayLauncher(BatchLauncher):
     """A Hydra launcher: a sweep's batches as Ray tasks (:func:`mirrorsim.ray_launch.launch`)."""
 
     def __init__(self, ray: DictConfig | dict, batches_per_worker: int = 4) -> None:
-        self.ray_cfg, self.batches_per_worker = ray, batches_per_worker
-        self.config: DictConfig | None = None
-        self.task_function: TaskFunction | None = None
-        self.hydra_context: HydraContext | None = None
-
-    def setup(
-        self, *, hydra_context: HydraContext, task_function: TaskFunction, config: DictConfig
-    ) -> None:
-        self.config, self.task_function, self.hydra_context = config, task_function, hydra_context
+        super().__init__(batches_per_worker)
+        self.ray_cfg = ray
 
     def launch(
         self, job_overrides: Sequence[Sequence[str]], initial_job_idx: int
