@@ -14,21 +14,16 @@ and their ratio (``--recall-only``: only that).
 from __future__ import annotations
 
 import argparse
-import time
+import sys
+from pathlib import Path
 
 import numpy as np
 from _mirrorsim_plugins.b21 import B21Config, B21World
 
 from mirrorsim.testing import rollout as run_episode
 
-
-def best_of(repeats: int, fn) -> float:
-    best = float("inf")
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # its siblings, run from a checkout
+from _timing import best_of  # noqa: E402
 
 
 def steps_per_second(model: str, phase: str, steps: int, repeats: int) -> float:
@@ -93,10 +88,6 @@ def bare_physics_us(world: B21World, steps: int, repeats: int, model: str) -> fl
 def recall_beside_physics(repeats: int, novelty: float) -> None:
     """A learnt run's recall step (``Run.recall``, the paper's model) beside the bare physics
     of its world: ``space.step`` plus the sonar casts; prints both and their ratios."""
-    import sys
-    from pathlib import Path
-
-    sys.path.insert(0, str(Path(__file__).parent))
     from _recall import recall_step_us
 
     recall_us, steps, run = recall_step_us(

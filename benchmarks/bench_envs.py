@@ -15,13 +15,16 @@ from __future__ import annotations
 import argparse
 import functools
 import os
+import sys
 import tempfile
-import time
 from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "disable")
 
 import mirrorsim  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # its siblings, run from a checkout
+from _timing import best_of  # noqa: E402
 
 WORLDS = {
     "b21": ["+world=b21", "attention.novelty=0.3", "world.learn.steps=4000"],
@@ -32,15 +35,6 @@ WORLDS = {
         "world.learn.steps=1500",
     ],
 }
-
-
-def best_of(repeats: int, fn) -> float:
-    best = float("inf")
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
 
 
 def gym_loop(policy, env) -> None:

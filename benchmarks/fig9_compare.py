@@ -26,9 +26,6 @@ from pathlib import Path
 
 import numpy as np
 
-from mirrorsim import atomic
-from mirrorsim.report import _binned_curve, bin_caption, mean_interval, size_bins
-
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # its sibling, run from a checkout
 import sweep_compare  # noqa: E402
 
@@ -40,63 +37,17 @@ def read(where: Path) -> list[dict]:
 column = sweep_compare.column
 
 
-def per_seed_level(rows, key) -> tuple[float, float]:
-    values = {(r["seed"], r[key]) for r in rows if isinstance(r.get(key), float)}
-    return mean_interval(np.array([v for _, v in sorted(values)]))
-
-
 def figure(path: Path, sweeps: list[tuple[str, list[dict]]]) -> Path:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    from matplotlib.figure import Figure
-
-    nodes_all = np.concatenate([column(rows, "nodes") for _, rows in sweeps]).astype(int)
-    bins = size_bins(nodes_all)
-    fig = Figure(figsize=(10.5, 5.6), layout="constrained")
-    ax = fig.subplots()
-    first = sweeps[0][1]
-    for key, label, colour in (
-        ("energy_handcrafted", "hand-crafted wall follower", "k"),
-        ("energy_random", "random wandering", "0.5"),
-    ):
-        m, h = per_seed_level(first, key)
-        ax.axhline(m, color=colour, lw=1.5, label=f"{label} (mean over seeds)")
-        ax.axhspan(m - h, m + h, color=colour, alpha=0.08, lw=0)
-    for k, (name, rows) in enumerate(sweeps):
-        main, light = ("C0", "C9") if k == 0 else ("C3", "C1")
-        nodes = column(rows, "nodes").astype(int)
-        _binned_curve(ax, bins, nodes, column(rows, "energy"), main, "o-", f"{name}: learned")
-        _binned_curve(
-            ax,
-            bins,
-            nodes,
-            column(rows, "energy_shuffled"),
-            light,
-            "s--",
-            f"{name}: shuffled coupling",
-        )
-        for key, style in (("energy_wallleft", ":"), ("energy_nowall", "-.")):
-            m, _ = per_seed_level(rows, key)
-            target = key.split("_")[1]
-            ax.axhline(m, color=main, lw=1.2, ls=style, label=f"{name}: constant {target} target")
-    ax.set_xlabel("network size (nodes)")
-    ax.set_ylabel("energy acquired in recall (units, after the avoidance penalty)")
-    ax.set_ylim(bottom=min(0.0, ax.get_ylim()[0]))
-    ax.set_title("Fig 9 with two inverse models: recalled energy against network size", fontsize=10)
-    ax.grid(alpha=0.3)
-    fig.legend(*ax.get_legend_handles_labels(), fontsize=8, loc="outside right upper")
-    fig.supxlabel(
-        "Solid lines and bands: the mean of each sweep's runs per bin of network size with its "
-        f"95% interval; {bin_caption(bins, nodes_all)}. Dashed: the shuffled-coupling control, "
-        "binned alike; dotted / dash-dotted: the constant wall-left / no-wall targets (mean over "
-        "seeds).",
-        fontsize=8,
-        x=0.01,
-        ha="left",
-        wrap=True,
+    """Each sweep's energy against network size with its shuffled coupling and its constant
+    wall-left / no-wall targets, the baselines once (:func:`sweep_compare.figure`)."""
+    return sweep_compare.figure(
+        path,
+        sweeps,
+        "energy",
+        "Fig 9 with two inverse models: recalled energy against network size",
+        levels=("wallleft", "nowall"),
+        ylabel="energy acquired in recall (units, after the avoidance penalty)",
     )
-    return atomic.save_figure(path, fig, dpi=130)
 
 
 def table(sweeps: list[tuple[str, list[dict]]]) -> str:

@@ -56,7 +56,7 @@ def column(rows: list[dict], key: str) -> np.ndarray:
     return np.array([r.get(key, np.nan) for r in rows], dtype=float)
 
 
-def _per_seed_level(rows: list[dict], key: str) -> tuple[float, float]:
+def per_seed_level(rows: list[dict], key: str) -> tuple[float, float]:
     per_seed = {(r["seed"], r[key]) for r in rows if isinstance(r.get(key), float)}
     return mean_interval(np.array([v for _, v in sorted(per_seed)]))
 
@@ -68,6 +68,7 @@ def figure(
     title: str,
     levels: tuple[str, ...] = (),
     min_runs: int = 5,
+    ylabel: str | None = None,
 ) -> Path:
     import matplotlib
 
@@ -81,10 +82,12 @@ def figure(
     fig = Figure(figsize=(10.5, 5.6), layout="constrained")
     ax = fig.subplots()
     first = sweeps[0][1]
+    drawn_levels: list[float] = []  # what the y axis must show of the levels
     for suffix, label, colour in LEVELS:
         key = f"{measure}_{suffix}"
         if key in first[0]:
-            m, h = _per_seed_level(first, key)
+            m, h = per_seed_level(first, key)
+            drawn_levels.append(m)
             ax.axhline(m, color=colour, lw=1.5, label=f"{label} (mean over seeds)")
             ax.axhspan(m - h, m + h, color=colour, alpha=0.08, lw=0)
     colours = (("C0", "C9"), ("C3", "C1"), ("C2", "C8"), ("C4", "C6"), ("C5", "C7"))
@@ -98,14 +101,17 @@ def figure(
         for control, style in zip(levels, (":", "-.", (0, (1, 3))), strict=False):
             key = f"{measure}_{control}"
             if key in rows[0]:
-                m, _ = _per_seed_level(rows, key)
+                m, _ = per_seed_level(rows, key)
+                drawn_levels.append(m)
                 ax.axhline(m, color=main, lw=1.2, ls=style, label=f"{name}: constant {control}")
     ax.set_xlabel("network size (nodes)")
-    ax.set_ylabel(measure.replace("_", " "))
+    ax.set_ylabel(ylabel or measure.replace("_", " "))
     values = np.concatenate([column(rows, measure) for _, rows in sweeps])
     if np.nanmin(values) >= 0:  # a measure that cannot be negative: its intervals are cut at 0
         ax.set_ylim(bottom=-0.02 * ax.get_ylim()[1])
+        # the runs' largest value with room, and every level drawn (the bands may be cut)
         top = 1.25 * np.nanmax([np.nanmax(column(rows, measure)) for _, rows in sweeps])
+        top = max([top, *(1.05 * m for m in drawn_levels)])
         ax.set_ylim(top=min(ax.get_ylim()[1], top))
     ax.set_title(title, fontsize=10, wrap=True)
     ax.grid(alpha=0.3)

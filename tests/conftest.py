@@ -22,6 +22,21 @@ def readme_plugin_source() -> str:
     return re.search(r"```python\n(.*?)```", section, re.S).group(1)
 
 
+def load_readme_plugin(folder: Path, name: str):
+    """The README's example plug-in written into ``folder`` and imported as module ``name``,
+    registered with mirrorsim as ``circle`` (the caller unregisters it and drops the module)."""
+    from mirrorsim import plugins
+
+    path = folder / f"{name}.py"
+    path.write_text(readme_plugin_source())
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+    plugins.register(module, name="circle")
+    return module
+
+
 @pytest.fixture
 def plugin_dir(tmp_path: Path) -> Path:
     """A folder holding the README's example plug-in as ``circle.py``."""
@@ -36,13 +51,7 @@ def circle(tmp_path: Path):
     """The README's example plug-in, registered from code for the test (llm-style fixture)."""
     from mirrorsim import plugins
 
-    path = tmp_path / "circle_plugin.py"
-    path.write_text(readme_plugin_source())
-    spec = importlib.util.spec_from_file_location("circle_plugin", path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["circle_plugin"] = module
-    spec.loader.exec_module(module)
-    plugins.register(module, name="circle")
+    module = load_readme_plugin(tmp_path, "circle_plugin")
     yield module
     plugins.unregister(module)
     sys.modules.pop("circle_plugin", None)

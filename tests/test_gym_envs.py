@@ -252,15 +252,20 @@ def test_b21_render_draws_the_robot_where_it_is():
     assert 0 < robot.sum() < 0.05 * len(pixels)  # one small disc
 
 
+def _fresh_python(code: str) -> str:
+    """What ``code`` prints in a new interpreter (it must succeed)."""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr[-2000:]
+    return out.stdout.strip()
+
+
 def test_registered_on_import_in_a_fresh_interpreter():
     code = (
         "import sys, gymnasium\n"
         "env = gymnasium.make('mirrorsim:mirrorsim/B21-v0', overrides=['world.recall.steps=5'])\n"
         "print(type(env.unwrapped).__name__, env.observation_space.shape)\n"
     )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
-    assert out.returncode == 0, out.stderr[-2000:]
-    assert out.stdout.strip() == "B21Env (20,)"
+    assert _fresh_python(code) == "B21Env (20,)"
     # importing mirrorsim imports neither Gymnasium nor a simulator; importing Gymnasium after
     # it registers both ids
     code = (
@@ -270,9 +275,7 @@ def test_registered_on_import_in_a_fresh_interpreter():
         "ids = [i for i in gymnasium.registry if i.startswith('mirrorsim/')]\n"
         "print(heavy, sorted(ids), 'mujoco' in sys.modules)\n"
     )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
-    assert out.returncode == 0, out.stderr[-2000:]
-    assert out.stdout.strip() == "[] ['mirrorsim/B21-v0', 'mirrorsim/Humanoid-v0'] False"
+    assert _fresh_python(code) == "[] ['mirrorsim/B21-v0', 'mirrorsim/Humanoid-v0'] False"
 
 
 # -- seeds, episodes and rewards ---------------------------------------------------------------

@@ -17,7 +17,7 @@ import pytest
 
 import mirrorsim
 from mirrorsim import pages, plugins, report
-from tests.conftest import readme_plugin_source
+from tests.conftest import load_readme_plugin
 
 SEEDS = (2, 9, 10)  # as text, 10 < 2 < 9: a numeric sort is told from a text sort
 
@@ -69,13 +69,7 @@ def site(tmp_path_factory):
     """A real sweep of the README's circle world, three runs in folders named the way Hydra names
     them, one with a recall video, and the report's pages."""
     root = tmp_path_factory.mktemp("site")
-    source = root / "circle_pages_plugin.py"
-    source.write_text(readme_plugin_source())
-    spec = importlib.util.spec_from_file_location("circle_pages_plugin", source)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["circle_pages_plugin"] = module
-    spec.loader.exec_module(module)
-    plugins.register(module, name="circle")
+    module = load_readme_plugin(root, "circle_pages_plugin")
     try:
         sweep = root / "sweep"
         for seed in SEEDS:
