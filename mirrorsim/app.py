@@ -174,6 +174,7 @@ def build_run(cfg: DictConfig, reg: plugins.Registry, progress: bool = False) ->
             observers=reg.pm.hook,
             progress=RunProgress(f"{world.name} seed {seed}") if progress else None,
             mirror_activation=bool(cfg.get("mirror_activation", True)),
+            compiled_recall=bool(cfg.get("compiled_recall", True)),
         )
     except BaseException:
         world.close()

@@ -139,6 +139,9 @@ class RunConfig:
         mirror_activation: in recall, the network also recognises the imitator's own state
             where the world has a self-view (:mod:`mirrorsim.mirror_activation`: the humanoid);
             it changes no action, only adds ``mirror_index`` and its kin to ``metrics.json``.
+        compiled_recall: step a recall episode in one compiled loop where the world has one for
+            the run's components (the humanoid, for the paper's model: ``plugins/humanoid/
+            fused.py``), the Python loop's numbers bit for bit; ``false`` keeps the Python loop.
     """
 
     world: Any = None
@@ -156,3 +159,4 @@ class RunConfig:
     control_traces: bool = True
     render: bool = True
     mirror_activation: bool = True
+    compiled_recall: bool = True

@@ -423,6 +423,14 @@ class GrowWhenRequired:
         s = int(score.argmin())
         return -1 if xx + 2.0 * score.item(s) > self._novel_sq else s
 
+    def recognition_arrays(self) -> tuple[np.ndarray, np.ndarray, float]:
+        """What :meth:`recognise` computes with, for a compiled recall loop that reproduces it:
+        ``(weights, half_sq, novel_sq)``, the live ``(N, dim)`` weights (C-contiguous, read-only),
+        ``0.5 * ||w_i||^2`` per node and ``(ln a_T)^2``. ``recognise(x)`` is the first ``i``
+        minimising ``score_i = half_sq_i - w_i . x`` (numpy's ``weights.dot(x)``), or -1 where
+        ``x . x + 2 score_i > novel_sq``. Valid until the network next changes."""
+        return _readonly(self._w_live), _readonly(self._half_sq_live), self._novel_sq
+
     def recognise_many(self, stimuli: np.ndarray) -> np.ndarray:
         """:meth:`recognise` of every row of a ``(T, dim)`` array, in one matrix product.
 

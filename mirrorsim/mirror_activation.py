@@ -88,7 +88,7 @@ class SelfRecognition:
         def keep_own() -> None:
             own_append(self_view())
 
-        if not (self.keep_views or not self.from_network):
+        if not self.needs_seen:
             return keep_own, None
         seen_append, learner = self.seen.append, self.learner
 
@@ -96,6 +96,18 @@ class SelfRecognition:
             seen_append(learner.perceived)
 
         return keep_own, keep_seen
+
+    @property
+    def needs_seen(self) -> bool:
+        """Whether each step's perception of the demonstrator is kept (``seen``)."""
+        return self.keep_views or not self.from_network
+
+    def keep_all(self, own: np.ndarray, seen: np.ndarray | None) -> None:
+        """An episode's raw self-views and perceived demonstrator, ``(T, dim)`` each, kept at
+        once (a compiled recall loop's: :meth:`~mirrorsim.world.World.compiled_recall_episode`),
+        in place of the per-step keepers."""
+        self.own = list(own)
+        self.seen = [] if seen is None else list(seen)
 
     def finish(self, winners: np.ndarray) -> dict[str, np.ndarray]:
         """The episode's ``self_winner`` and ``demo_node`` per step (``winners``: the recall's

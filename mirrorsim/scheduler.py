@@ -109,6 +109,9 @@ class Run:
             RunProgress`), or None.
         mirror_activation: in recall, also recognise the learner's own state where the world
             has a self-view (:mod:`mirrorsim.mirror_activation`); it changes no action.
+        compiled_recall: let the world step a recall episode in its compiled loop where it has
+            one for these components (:meth:`~mirrorsim.world.World.compiled_recall_episode`;
+            the same numbers); never with observer step hooks or frames kept.
     """
 
     def __init__(
@@ -124,8 +127,10 @@ class Run:
         observers: Any = None,
         progress: Any = None,
         mirror_activation: bool = True,
+        compiled_recall: bool = True,
     ) -> None:
         self.world = world
+        self.compiled_recall = compiled_recall
         self.mirror_activation = mirror_activation
         #: per recall episode of the learned mirror system: its (self, demonstrator) perceptions
         self.mirror_views: list[tuple[np.ndarray, np.ndarray]] = []
@@ -228,9 +233,32 @@ class Run:
         keep_own = keep_seen = None  # what the mirror activation keeps each step (if it runs)
         if selfrec is not None:
             keep_own, keep_seen = selfrec.keepers(world.self_stimulus)
-        rows: list[dict[str, Any]] = []
         step_end = self.hooks.step_end
         keep = None if self.frames is None else self.frames.keeper(self, phase, episode, learner)
+        out = None
+        compiled = self.compiled_recall and step_end is None and keep is None
+        if compiled and phase == "recall" and trace:
+            # the same steps in the world's compiled loop, where it has one for these components
+            out = world.compiled_recall_episode(self, learner, steps, selfrec)
+        if out is None:
+            out = self._steps(steps, learner, trace, keep_own, keep_seen, keep, phase, episode)
+        if self.hooks.episode_end is not None:
+            self.hooks.episode_end(run=self, phase=phase, episode=episode)
+        if self.progress is not None:
+            self.progress.advance(steps, phase)
+        if not trace:
+            return None
+        if selfrec is not None:  # the own body's nodes, recognised once the episode is over
+            out.update(selfrec.finish(out["winner"]))
+            if selfrec.views is not None:
+                self.mirror_views.append(selfrec.views)
+        return out
+
+    def _steps(self, steps, learner, trace, keep_own, keep_seen, keep, phase, episode):
+        """The step loop of :meth:`_episode`, in Python; the stacked trace (or None)."""
+        world = self.world
+        rows: list[dict[str, Any]] = []
+        step_end = self.hooks.step_end
         # bound once: the loop runs ~10^4 times an episode
         observe, agents_step = world.observe, self.schedule.step
         before, physics, after, world_trace = (
@@ -257,18 +285,9 @@ class Run:
                 keep(step)
             if step_end is not None:
                 step_end(run=self, phase=phase, episode=episode, step=step)
-        if self.hooks.episode_end is not None:
-            self.hooks.episode_end(run=self, phase=phase, episode=episode)
-        if self.progress is not None:
-            self.progress.advance(steps, phase)
         if not trace:
             return None
-        out = {key: np.asarray([row[key] for row in rows]) for key in rows[0]}
-        if selfrec is not None:  # the own body's nodes, recognised once the episode is over
-            out.update(selfrec.finish(out["winner"]))
-            if selfrec.views is not None:
-                self.mirror_views.append(selfrec.views)
-        return out
+        return {key: np.asarray([row[key] for row in rows]) for key in rows[0]}
 
     def record(self) -> Recording:
         """Watch the demonstrator for the learning phase's length; return the recording."""

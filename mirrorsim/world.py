@@ -164,6 +164,18 @@ class World(ABC):
     def demonstrator(self, phase: Phase) -> Controller | None:
         """The scripted demonstrator's controller for ``phase``, or None if it does not act."""
 
+    def compiled_recall_episode(
+        self, run: Any, learner: Any, steps: int, selfrec: Any
+    ) -> dict[str, np.ndarray] | None:
+        """Optional speed-up: step the recall episode just begun (``run.begin_episode``) in one
+        compiled loop and return its stacked trace, or None to have the scheduler step it in
+        Python (the default). A world that has one must give the Python loop's numbers bit for
+        bit, and answer None for components it does not reproduce (the humanoid's:
+        ``plugins/humanoid/fused.py``). ``selfrec`` is the episode's
+        :class:`~mirrorsim.mirror_activation.SelfRecognition` (None without one): the loop keeps
+        its views (``selfrec.keep_all``)."""
+        return None
+
     def self_stimulus(self) -> np.ndarray | None:
         """The learner's own state as the stimulus it perceives of the demonstrator (the same
         entries, frame and units, raw), for the mirror system to recognise its own body in

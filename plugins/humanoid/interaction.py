@@ -101,13 +101,16 @@ class Hand:
         self.eq = name2id(model, mujoco.mjtObj.mjOBJ_EQUALITY, f"{agent}_grasp")
         self.glass = name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"{agent}_glass")
         self.forearm = name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"{agent}/r_forearm")
-        self._wrist = data.site_xpos[name2id(model, mujoco.mjtObj.mjOBJ_SITE, f"{agent}/r_wrist")]
-        self._mouth = data.site_xpos[name2id(model, mujoco.mjtObj.mjOBJ_SITE, f"{agent}/mouth")]
+        self.wrist_site = name2id(model, mujoco.mjtObj.mjOBJ_SITE, f"{agent}/r_wrist")
+        self.mouth_site = name2id(model, mujoco.mjtObj.mjOBJ_SITE, f"{agent}/mouth")
+        self._wrist = data.site_xpos[self.wrist_site]
+        self._mouth = data.site_xpos[self.mouth_site]
         self.spot = model.site_pos[name2id(model, mujoco.mjtObj.mjOBJ_SITE, f"{agent}_spot")].copy()
         self._glass_pos = data.xpos[self.glass]
         jnt = model.body_jntadr[self.glass]
         self._qadr, self._vadr = model.jnt_qposadr[jnt], model.jnt_dofadr[jnt]
         self._r2 = radius * radius
+        self.radius_sq = self._r2  #: the boundary conditions' radius, squared
         self._drink_steps = drink_steps
         self.reset()
 

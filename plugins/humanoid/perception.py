@@ -130,6 +130,8 @@ class View:
         velocity_scale: np.ndarray | None = None,
         joints: int = 0,
     ):
+        #: (where the body's joints start, the glass's qpos and dof addresses, its body id)
+        self.layout = (joints, qpos_adr, dof_adr, glass_body)
         self._q = data.qpos[joints : joints + NJ]
         self._v = data.qvel[joints : joints + NJ]
         self._gpos = data.qpos[qpos_adr : qpos_adr + 3]
@@ -138,6 +140,7 @@ class View:
         self._gang = data.qvel[dof_adr + 3 : dof_adr + 6]
         self._gmat = data.xmat[glass_body].reshape(3, 3)
         self._base = np.asarray(base, dtype=float)
+        self.base = self._base  #: the body's torso origin in the world
         if velocity_scale is None:
             self._inv_scale = None
         else:  # per slice of velocities: two slice operations are cheaper than fancy indexing

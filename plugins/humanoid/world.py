@@ -248,6 +248,12 @@ class HumanoidWorld(World):
             "step": self._t,
         }
 
+    def compiled_recall_episode(self, run, learner, steps, selfrec):
+        """The paper's model's recall episode in one compiled loop, bit for bit (``fused.py``)."""
+        from . import fused  # numba: loaded by the first recall, not by every command
+
+        return fused.recall_episode(self, run, learner, steps, selfrec)
+
     def self_stimulus(self) -> np.ndarray:
         """The imitator's own joints and glass as the 34-D stimulus it sees of the demonstrator:
         the same entries, frame (its own torso's) and velocity encoding, noise-free (the

@@ -1,0 +1,395 @@
+"""A recall episode of the paper's model in one compiled loop, bit for bit the Python loop's.
+
+The scheduler's step loop (:meth:`mirrorsim.scheduler.Run._episode`) calls, per step, a dozen
+Python methods of the world and the components: about 35 us a step on this project's machines,
+twice the physics' own ~17 us. For the components of the paper's model (``minmax`` perception, a
+GWR network with ``single`` schemas or one constant target, ``humanoid_pid``), this module runs the
+same step in compiled code: the same view, perception noise (the episode's draws made at once,
+the same stream), winner search, command, PID, physics (``mj_step2``/``mj_step1`` of the same
+model and data), boundary conditions and trace, in the same order. Every product sum goes through
+numpy's own BLAS (:mod:`mirrorsim.native`), every other operation is the same IEEE operation, so
+the traces are those of the Python loop bit for bit (``tests/test_compiled_recall.py`` compares
+them, controls and mirror activation included).
+
+What the compiled loop does not do, it hands back: when a hand must take hold of its glass (a few
+times an episode) it returns, :meth:`~.interaction.Hand.attach` runs in Python on the same MuJoCo
+data, and the loop resumes where it stopped. Anything else (another plug-in, observer hooks,
+frames kept for rendering, the tanh encoding, the sequence schema, the reach inverse model) keeps
+the Python loop: :func:`recall_episode` answers None. ``compiled_recall=false`` turns it off.
+
+The per-node commands are computed before the episode by the inverse model itself
+(``command(target)`` of each node's target: a function of the target alone, the paper's model), so
+the compiled loop only looks them up.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import functools
+import glob
+import math
+import os
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from mirrorsim import native
+from mirrorsim.compiled import njit
+from mirrorsim.errors import StimulusError
+
+from .model import NJ
+from .pid import _pid_step
+
+_pid = njit(nogil=True)(_pid_step)  # the world's PID update, inlined into the loop
+
+# Why the loop returned.
+DONE, ATTACH_DEMO, ATTACH_IMIT, NONFINITE = range(4)
+# Where it resumes within a step.
+AT_START, AFTER_DEMO_HAND, AFTER_IMIT_HAND = range(3)
+# flags[]: episode state, read and written
+F_HOLDING, F_DESIRED0, F_DESIRED1, F_LAST_WINNER, F_RUN_LENGTH, F_T = range(6)
+# options[]: fixed for the episode
+O_SOLO, O_HOLD_CURRENT, O_CONSTANT, O_KEEP_OWN, O_KEEP_SEEN, O_NOISY, O_SUBSTEPS = range(7)
+O_DRINK_STEPS = 7
+
+
+@functools.cache
+def _mujoco_functions() -> tuple[int, int, int] | None:
+    """The addresses of ``mj_step1``, ``mj_step2`` and ``mju_quat2Vel`` in the MuJoCo library
+    the ``mujoco`` package loaded (None where it is not found)."""
+    root = os.path.dirname(mujoco.__file__)
+    for pattern in ("libmujoco.so*", "libmujoco*.dylib", "mujoco.dll"):
+        for path in sorted(glob.glob(os.path.join(root, pattern))):
+            try:
+                lib = ctypes.CDLL(path)
+                fns = [lib.mj_step1, lib.mj_step2, lib.mju_quat2Vel]
+            except (OSError, AttributeError):
+                continue
+            return tuple(ctypes.cast(f, ctypes.c_void_p).value for f in fns)
+    return None
+
+
+@njit(nogil=True)
+def _view(fns, blas, x, qpos, qvel, xmat, joints, qadr, dofadr, body, base):  # pragma: no cover
+    """``perception.View.__call__``: the 34-D stimulus of one body (raw velocities) into ``x``."""
+    for j in range(NJ):
+        x[j] = qpos[joints + j]
+        x[NJ + j] = qvel[joints + j]
+    for j in range(3):
+        x[22 + j] = qpos[qadr + j] - base[j]
+        x[28 + j] = qvel[dofadr + j]
+    native.call_ppd(fns[2], x.ctypes.data + 25 * 8, qpos.ctypes.data + (qadr + 3) * 8, 1.0)
+    # the body-frame angular velocity into the world frame: numpy's matmul, a dgemv
+    native.call_dgemv(
+        blas[1], native.ROW_MAJOR, native.NO_TRANS, 3, 3, 1.0, xmat.ctypes.data + body * 72, 3,
+        qvel.ctypes.data + (dofadr + 3) * 8, 1, 0.0, x.ctypes.data + 31 * 8, 1,
+    )  # fmt: skip
+
+
+@njit(nogil=True)
+def _near(blas, a, b, dx, r2):  # pragma: no cover - compiled
+    """``(a - b) @ (a - b) <= r2`` as numpy computes it."""
+    for j in range(3):
+        dx[j] = a[j] - b[j]
+    return native.dot(blas, dx, dx) <= r2
+
+
+@njit(nogil=True)
+def _hand(h, desired, blas, eq_active, gravcomp, xpos, site_xpos, hint, spot, r2, count, dx):
+    """``Hand.update`` of hand ``h``; True where it must take hold (Python attaches)."""
+    eq, glass, wrist, mouth = hint[h, 0], hint[h, 1], hint[h, 2], hint[h, 3]
+    if eq_active[eq]:
+        if _near(blas, xpos[glass], site_xpos[mouth], dx, r2):
+            count[h, 1] += 1
+        at_spot = _near(blas, xpos[glass], spot[h], dx, r2)
+        if not at_spot:
+            count[h, 0] = 1
+        if not desired and at_spot:
+            eq_active[eq] = 0
+            gravcomp[glass] = 0.0
+            if count[h, 0]:
+                count[h, 2] = 1
+    elif desired:
+        return _near(blas, site_xpos[wrist], xpos[glass], dx, r2)
+    return False
+
+
+@njit(nogil=True)
+def _steps(fns, blas, ptrs, start, steps, options, flags, data, pid_parts, plan,
+           views, percept, net, commands, hands, trace, scratch):  # fmt: skip  # pragma: no cover
+    """Run the recall steps from ``flags[F_T]`` (entering a step at ``start``) to ``steps``;
+    return (why, the step) where it stopped."""
+    qpos, qvel, xpos, xmat, site_xpos, eq_active, gravcomp = data
+    state, gains, pq, pv, pu = pid_parts
+    targets, desired_plan = plan
+    vint, vbase = views
+    lo, span, sd, noise = percept
+    weights, half_sq, novel_sq, coupling = net
+    postures, grasps = commands
+    hint, spot, r2, count = hands
+    wrists, glasses, mouths, attached, desired, goals, winners, own, seen = trace
+    s, x, scores, dx = scratch
+    m_ptr, d_ptr = ptrs
+    n = weights.shape[0]
+    last = targets.shape[0] - 1
+    stage = start
+    while flags[F_T] < steps:
+        t = flags[F_T]
+        if stage == AT_START:
+            # observe: what the imitator sees (the demonstrator, or in solo itself), own body
+            b = 1 if options[O_SOLO] else 0
+            _view(fns, blas, s, qpos, qvel, xmat, vint[b, 0], vint[b, 1], vint[b, 2], vint[b, 3],
+                  vbase[b])  # fmt: skip
+            if options[O_KEEP_OWN]:
+                _view(fns, blas, own[t], qpos, qvel, xmat, vint[1, 0], vint[1, 1], vint[1, 2],
+                      vint[1, 3], vbase[1])  # fmt: skip
+            # the demonstrator's script
+            p = t if t < last else last
+            for j in range(NJ):
+                state[0, j] = targets[p, j]
+            flags[F_DESIRED0] = 1 if desired_plan[p] else 0
+            # the imitator: perception (the minmax plug-in's check, scaling and noise)
+            if not math.isfinite(native.dot(blas, s, s)):
+                for j in range(s.shape[0]):
+                    if not math.isfinite(s[j]):
+                        return NONFINITE, t
+            for j in range(s.shape[0]):
+                v = (s[j] - lo[j]) / span[j]
+                if options[O_NOISY]:
+                    v = v + noise[t, j] * sd
+                x[j] = v
+            if options[O_KEEP_SEEN]:
+                seen[t, :] = x
+            if options[O_CONSTANT]:
+                winner = -1
+                k = 0
+            else:  # GrowWhenRequired.recognise, then MirrorSystem.recall's bookkeeping
+                winner = -1
+                if n > 0:
+                    xx = native.dot(blas, x, x)
+                    native.matvec(blas, weights, x, scores)
+                    best = 0
+                    for i in range(n):
+                        scores[i] = half_sq[i] - scores[i]
+                        if scores[i] < scores[best]:
+                            best = i
+                    winner = -1 if xx + 2.0 * scores[best] > novel_sq else best
+                if winner < 0:
+                    flags[F_LAST_WINNER], flags[F_RUN_LENGTH] = -1, 0
+                elif winner == flags[F_LAST_WINNER]:
+                    flags[F_RUN_LENGTH] += 1
+                else:
+                    flags[F_LAST_WINNER], flags[F_RUN_LENGTH] = winner, 0
+                k = coupling[winner] if winner >= 0 else -1
+            winners[t] = winner
+            if k < 0:  # no command: hold the posture (and the grip)
+                if not flags[F_HOLDING] and options[O_HOLD_CURRENT]:
+                    for j in range(NJ):
+                        state[0, NJ + j] = qpos[NJ + j]
+                flags[F_HOLDING] = 1
+            else:
+                for j in range(NJ):
+                    state[0, NJ + j] = postures[k, j]
+                flags[F_DESIRED1] = 1 if grasps[k] else 0
+                flags[F_HOLDING] = 0
+            # the physics, then the boundary conditions
+            for _ in range(options[O_SUBSTEPS]):
+                _pid(state, gains, pq, pv, pu)
+                native.call_pp(fns[1], m_ptr, d_ptr)
+                native.call_pp(fns[0], m_ptr, d_ptr)
+            if _hand(0, flags[F_DESIRED0], blas, eq_active, gravcomp, xpos, site_xpos, hint,
+                     spot, r2, count, dx):  # fmt: skip
+                return ATTACH_DEMO, t
+            stage = AFTER_DEMO_HAND
+        if stage == AFTER_DEMO_HAND:
+            if _hand(1, flags[F_DESIRED1], blas, eq_active, gravcomp, xpos, site_xpos, hint,
+                     spot, r2, count, dx):  # fmt: skip
+                return ATTACH_IMIT, t
+        # HumanoidWorld.trace
+        for h in range(2):
+            for j in range(3):
+                wrists[t, h, j] = site_xpos[hint[h, 2], j] - vbase[h, j]
+                glasses[t, h, j] = xpos[hint[h, 1], j] - vbase[h, j]
+                mouths[t, h, j] = site_xpos[hint[h, 3], j] - vbase[h, j]
+            attached[t, h] = eq_active[hint[h, 0]] != 0
+            goals[t, h, 0] = count[h, 0] != 0
+            goals[t, h, 1] = count[h, 1] >= options[O_DRINK_STEPS]
+            goals[t, h, 2] = count[h, 2] != 0
+        desired[t, 0] = flags[F_DESIRED0] != 0
+        desired[t, 1] = flags[F_DESIRED1] != 0
+        flags[F_T] = t + 1
+        stage = AT_START
+    return DONE, steps
+
+
+def recall_episode(world, run, learner, steps: int, selfrec) -> dict[str, np.ndarray] | None:
+    """The trace of a recall episode of ``steps`` steps, just begun (``Run.begin_episode``), run
+    compiled; None where its components are not the ones this loop reproduces (the caller then
+    steps it in Python).
+
+    Args:
+        world: the :class:`~.world.HumanoidWorld`.
+        run: the :class:`~mirrorsim.scheduler.Run`.
+        learner: the run's imitator, recalling.
+        steps: the episode's steps.
+        selfrec: the episode's :class:`~mirrorsim.mirror_activation.SelfRecognition`, or None.
+    """
+    parts = _parts(world, learner)
+    if parts is None:
+        return None
+    blas, fns, posture, grasp, net, constant = parts
+    cfg = world.config
+    d, pid = world.data, world._pid
+    # the episode's random draws, made at once where the Python loop makes one a step
+    if world._noisy:
+        batches = -(-steps // world._noise_rows)
+        for _ in range(batches):
+            world._noise = world._rng.standard_normal((world._noise_rows, 2 * NJ))
+        world._draw = steps - (batches - 1) * world._noise_rows
+    perception = learner.perception
+    sd = float(perception.config.noise)
+    noise = learner.rng.standard_normal((steps, world.stimulus_dim)) if sd > 0 else np.zeros((1, 1))
+    keep_own = selfrec is not None
+    keep_seen = keep_own and selfrec.needs_seen
+    dim = world.stimulus_dim
+    own = np.empty((steps if keep_own else 1, dim))
+    seen = np.empty((steps if keep_seen else 1, dim))
+    trace = (
+        np.empty((steps, 2, 3)),
+        np.empty((steps, 2, 3)),
+        np.empty((steps, 2, 3)),
+        np.empty((steps, 2), dtype=np.bool_),
+        np.empty((steps, 2), dtype=np.bool_),
+        np.empty((steps, 2, 3), dtype=np.bool_),
+        np.empty(steps, dtype=np.int64),
+        own,
+        seen,
+    )
+    hands = world.hands
+    hint = np.array(
+        [[h.eq, h.glass, h.wrist_site, h.mouth_site] for h in hands],
+        dtype=np.int64,
+    )
+    count = np.array([[h.picked, h.drink_count, h.put_down] for h in hands], dtype=np.int64)
+    views = (world._view, world._self_view)
+    vint = np.array([v.layout for v in views], dtype=np.int64)
+    vbase = np.array([v.base for v in views], dtype=float)
+    flags = np.array(
+        [world._holding, *world._desired, run.mirror._last_winner, run.mirror._run_length, 0],
+        dtype=np.int64,
+    )
+    options = np.array(
+        [
+            world._perceive_self,
+            cfg.hold_posture == "current",
+            constant,
+            keep_own,
+            keep_seen,
+            sd > 0,
+            cfg.substeps,
+            cfg.drink_steps,
+        ],
+        dtype=np.int64,
+    )
+    m = world.model
+    args = (
+        options,
+        flags,
+        (d.qpos, d.qvel, d.xpos, d.xmat, d.site_xpos, d.eq_active, m.body_gravcomp),
+        (pid._state, pid._gains, pid._q, pid._v, pid._u),
+        (world.plan.targets, world.plan.desired),
+        (vint, vbase),
+        (perception.lo, perception.span, sd, noise),
+        net,
+        (posture, grasp),
+        (hint, np.array([h.spot for h in hands]), float(hands[0].radius_sq), count),
+        trace,
+        (np.empty(dim), np.empty(dim), np.empty(max(len(net[0]), 1)), np.empty(3)),
+    )
+    ptrs = (m._address, d._address)
+    start = AT_START
+    while True:
+        why, t = _steps(fns, blas, ptrs, start, steps, *args)
+        if why == DONE:
+            break
+        if why == NONFINITE:
+            raise StimulusError("stimulus holds NaN or inf")
+        h = 0 if why == ATTACH_DEMO else 1
+        hands[h].attach()
+        start = AFTER_DEMO_HAND if h == 0 else AFTER_IMIT_HAND
+    # the world, the hands and the mirror system as the Python loop leaves them
+    for h, hand in enumerate(hands):
+        hand.picked, hand.drink_count, hand.put_down = (
+            bool(count[h, 0]),
+            int(count[h, 1]),
+            bool(count[h, 2]),
+        )
+    world._holding = bool(flags[F_HOLDING])
+    world._desired = [bool(flags[F_DESIRED0]), bool(flags[F_DESIRED1])]
+    world._t += steps
+    if not constant:
+        run.mirror._last_winner, run.mirror._run_length = int(flags[3]), int(flags[4])
+    learner.winner = int(trace[6][-1]) if steps else -1
+    learner.perceived = args[-1][1].copy()  # the last step's perception
+    if keep_own:
+        selfrec.keep_all(own, seen if keep_seen else None)
+    wrists, glasses, mouths, attached, desired, goals, winners = trace[:7]
+    out: dict[str, Any] = {}
+    for h, who in enumerate(("demo", "imit")):
+        out[f"{who}_wrist"] = wrists[:, h]
+        out[f"{who}_glass"] = glasses[:, h]
+        out[f"{who}_mouth"] = mouths[:, h]
+    for h, who in enumerate(("demo", "imit")):
+        out[f"{who}_attached"] = attached[:, h]
+    out["demo_desired"], out["imit_desired"] = desired[:, 0], desired[:, 1]
+    out["demo_goals"], out["imit_goals"] = goals[:, 0], goals[:, 1]
+    out["winner"] = winners
+    return {key: np.ascontiguousarray(value) for key, value in out.items()}
+
+
+def _parts(world, learner):
+    """(blas, fns, postures, grasps, net, constant) for the compiled loop, or None where the
+    components are not the paper model's."""
+    from _mirrorsim_plugins.perception import MinMaxPerception
+    from _mirrorsim_plugins.schemas import SingleTarget
+
+    from mirrorsim import controls as ctl
+    from mirrorsim.gwr import GrowWhenRequired
+
+    from .inverse_model import PIDInverseModel
+
+    if world.velocity_scale is not None or type(learner.perception) is not MinMaxPerception:
+        return None
+    if type(learner.inverse_model) is not PIDInverseModel:
+        return None
+    recaller = learner.recaller
+    blas, fns = native.numpy_blas(), _mujoco_functions()
+    if blas is None or fns is None:
+        return None
+    command = learner.inverse_model.command
+    dim = world.stimulus_dim
+    if type(recaller) is ctl.ConstantRecall:
+        c = command(recaller.target, None)
+        net = (np.zeros((0, dim)), np.zeros(0), 0.0, np.zeros(1, dtype=np.int64))
+        return blas, fns, c.posture[None, :].copy(), np.array([c.grasp]), net, True
+    if type(recaller) is not ctl.MirrorRecall:
+        return None
+    mirror = recaller.mirror
+    network = mirror.attention
+    if type(network) is not GrowWhenRequired or type(mirror.schema_update) is not SingleTarget:
+        return None
+    weights, half_sq, novel_sq = network.recognition_arrays()
+    ids, schema_update = network.node_ids, mirror.schema_update
+    n = len(ids)
+    posture = np.empty((max(n, 1), NJ))
+    grasp = np.zeros(max(n, 1), dtype=np.bool_)
+    for k in range(n):  # each node's command, by the inverse model itself
+        target = schema_update.target(mirror.schemas[int(ids[k])], 0, network.weights[k])
+        c = command(recaller.to_world(target), None)
+        posture[k], grasp[k] = c.posture, c.grasp
+    coupling = np.arange(max(n, 1), dtype=np.int64)
+    if recaller.coupling is not None:
+        coupling[:n] = np.asarray(recaller.coupling, dtype=np.int64)
+    net = (weights, half_sq, novel_sq, coupling)
+    return blas, fns, posture, grasp, net, False
