@@ -1,0 +1,184 @@
+"""The humanoid's compiled recall loop (``plugins/humanoid/fused.py``) gives the Python step loop's
+numbers bit for bit, for the paper's model and its controls; it stands aside for anything else."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from mirrorsim import app, native
+from mirrorsim.errors import StimulusError
+
+REDUCED = [
+    "attention.novelty=0.5",
+    "world.learn.episodes=2",
+    "world.learn.steps=1500",
+    "world.recall.episodes=2",
+    "world.recall.steps=1500",
+]
+
+
+def learnt_run(*overrides: str):
+    from mirrorsim.cli import check_overrides, name_inverse_model
+
+    args = ["+world=humanoid", "seed=1", *REDUCED, *overrides]
+    reg = app.registry(*app.plugin_options(args))
+    cfg = check_overrides(name_inverse_model(args, reg), reg)
+    run = app.build_run(cfg, reg)
+    run.learn(run.record())
+    return run
+
+
+def world_state(run) -> dict:
+    """What the world and the learner keep after an episode (the next one starts from it)."""
+    w = run.world
+    hands = [(h.picked, h.drink_count, h.put_down, h.attached) for h in w.hands]
+    return {
+        "qpos": w.data.qpos.copy(),
+        "qvel": w.data.qvel.copy(),
+        "pid": w._pid._state.copy(),
+        "hands": hands,
+        "t": w._t,
+        "desired": list(w._desired),
+        "holding": w._holding,
+        "winner": run.imitator.winner,
+        "perceived": run.imitator.perceived.copy(),
+        "rng": run.imitator.rng.bit_generator.state,
+    }
+
+
+def recalls(run, compiled: bool, names=("mirror", "shuffled", "rest")):
+    """Each recall's traces and the world's state after it, the loop chosen by ``compiled``."""
+    run.compiled_recall = compiled
+    out = {}
+    for name in names:
+        if name == "mirror":
+            traces = run.recall()
+            views = [tuple(v.copy() for v in pair) for pair in run.mirror_views]
+        else:
+            traces, views = run.recall(run.control_recaller(name), name), None
+        out[name] = (traces, views, world_state(run))
+    return out
+
+
+def assert_same(python, compiled):
+    for name, (traces, views, state) in python.items():
+        c_traces, c_views, c_state = compiled[name]
+        for a, b in zip(traces, c_traces, strict=True):
+            assert a.keys() == b.keys()
+            for key in a:
+                assert a[key].dtype == b[key].dtype, (name, key)
+                np.testing.assert_array_equal(a[key], b[key], err_msg=f"{name}: {key}")
+        if views is not None:
+            for pair, c_pair in zip(views, c_views, strict=True):
+                for a, b in zip(pair, c_pair, strict=True):
+                    np.testing.assert_array_equal(a, b)
+        for key, value in state.items():
+            if isinstance(value, np.ndarray):
+                np.testing.assert_array_equal(value, c_state[key], err_msg=key)
+            else:
+                assert value == c_state[key], key
+
+
+@pytest.fixture
+def compiled_calls(monkeypatch):
+    """How many recall episodes the compiled loop ran (not None)."""
+    from _mirrorsim_plugins.humanoid import fused
+
+    calls = []
+    original = fused.recall_episode
+
+    def counted(*args):
+        out = original(*args)
+        calls.append(out is not None)
+        return out
+
+    monkeypatch.setattr(fused, "recall_episode", counted)
+    return calls
+
+
+@pytest.mark.parametrize(
+    "overrides",
+    [
+        (),  # the paper's model, mirror activation on
+        ("world.grip=hand", "world.hold_posture=target"),
+        ("world.recall.mode=solo",),
+        ("world.substeps=2", "perception.noise=0", "mirror_activation=false"),
+    ],
+    ids=["paper", "grip-hand", "solo", "substeps-no-noise"],
+)
+def test_the_compiled_loop_gives_the_python_loops_numbers(overrides, compiled_calls):
+    run = learnt_run(*overrides)
+    python = recalls(run, compiled=False)
+    assert compiled_calls == []
+    run = learnt_run(*overrides)
+    compiled = recalls(run, compiled=True)
+    assert compiled_calls and all(compiled_calls)
+    assert_same(python, compiled)
+    # the boundary conditions were exercised: both took hold (each a hand-over to Python)
+    assert python["mirror"][0][0]["demo_attached"].any()
+    if "world.recall.mode=solo" not in overrides:
+        assert any(t["imit_attached"].any() for t in python["mirror"][0])
+
+
+@pytest.mark.parametrize(
+    "overrides",
+    [
+        ("world.velocity_encoding=tanh",),
+        ("schema=sequence",),
+        ("inverse_model=humanoid_reach",),
+        ("compiled_recall=false",),
+    ],
+)
+def test_other_components_keep_the_python_loop(overrides, compiled_calls):
+    run = learnt_run(*overrides)
+    run.recall()
+    assert not any(compiled_calls)
+
+
+def test_an_observer_step_hook_keeps_the_python_loop(compiled_calls):
+    run = learnt_run()
+    seen = []
+    run.hooks.step_end = lambda **kw: seen.append(kw["step"])
+    run.recall()
+    assert compiled_calls == [] and len(seen) == 2 * 1500
+
+
+def test_a_nan_in_the_view_is_a_stimulus_error_in_both_loops():
+    for compiled in (False, True):
+        run = learnt_run()
+        run.compiled_recall = compiled
+        original = run.world.initialize_episode
+
+        def broken(*args, original=original, world=run.world):
+            original(*args)
+            world.data.qvel[3] = np.nan  # a demonstrator's joint velocity
+
+        run.world.initialize_episode = broken
+        with pytest.raises(StimulusError, match="NaN or inf"):
+            run.recall()
+
+
+def test_numpy_blas_is_found_here():
+    # without it the compiled loop stands aside (correct, but the speed is gone): fail loudly
+    assert native.numpy_blas() is not None
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    rows=st.integers(1, 80),
+    cols=st.sampled_from([1, 3, 34, 35]),
+    seed=st.integers(0, 2**32 - 1),
+)
+def test_native_products_are_numpys_bit_for_bit(rows, cols, seed):
+    rng = np.random.default_rng(seed)
+    a = rng.standard_normal((rows, cols)) * 10.0 ** rng.integers(-3, 4)
+    x = rng.standard_normal(cols)
+    blas = native.numpy_blas()
+    out = np.empty(rows)
+    native.matvec(blas, a, x, out)
+    np.testing.assert_array_equal(out, a.dot(x))
+    np.testing.assert_array_equal(out, a @ x)
+    assert native.dot(blas, x, x) == x.dot(x) == x @ x
