@@ -177,35 +177,42 @@ def bench_learning(world: HumanoidWorld, episodes: int = 4) -> None:
 
 
 def recall_beside_physics(repeats: int, novelty: float) -> float:
-    """A learnt run's recall step (``Run.recall``: 3 x 3000 steps of the paper's model) beside
-    bare ``mj_step`` calls of its own compiled model replaying the same episodes' torques and
-    welds, timed in turn, best of ``repeats``; prints both and returns their ratio."""
+    """A learnt run's recall step (``Run.recall``: 3 x 3000 steps of the paper's model), in the
+    compiled loop (``plugins/humanoid/fused.py``, the default) and in the Python step loop
+    (``compiled_recall=false``), beside bare ``mj_step`` calls of its own compiled model replaying
+    the same episodes' torques and welds, timed in turn, best of ``repeats``; prints the three and
+    returns the compiled loop's ratio to mj_step. Checks that both loops' traces are equal."""
     from _recall import recall_step_us
 
-    recall_us, steps, run = recall_step_us(
-        ["+world=humanoid", f"attention.novelty={novelty}", "seed=0"], repeats
-    )
+    _, steps, run = recall_step_us(["+world=humanoid", f"attention.novelty={novelty}", "seed=0"], 1)
     world = run.world
     torques, welds = record_torques(world, steps)
-    raw_us = best(lambda: bench_raw_perform(world, torques, welds), repeats) / steps * 1e6
-    recall_us = min(recall_us, recall_step_us_again(run, repeats, steps))
-    ratio = recall_us / raw_us
+    raw_us = compiled_us = python_us = float("inf")
+    traces = {}
+    for _ in range(repeats):  # interleaved: a shared machine
+        raw_us = min(raw_us, bench_raw_perform(world, torques, welds) / steps * 1e6)
+        for compiled in (True, False):
+            run.compiled_recall = compiled
+            t0 = time.perf_counter()
+            traces[compiled] = run.recall()
+            us = (time.perf_counter() - t0) / steps * 1e6
+            if compiled:
+                compiled_us = min(compiled_us, us)
+            else:
+                python_us = min(python_us, us)
+    same = all(np.array_equal(a[k], b[k]) for a, b in zip(traces[True], traces[False]) for k in a)
+    ratio = compiled_us / raw_us
     print(
         f"recall step of a learnt run (novelty {novelty}, {len(run.network)} nodes, {steps} "
-        f"steps): {recall_us:6.1f} us; bare mj_step of its model: {raw_us:6.1f} us; "
-        f"ratio {ratio:.2f} (target <= 1.5)"
+        f"steps, best of {repeats}):\n"
+        f"  bare mj_step of its model      {raw_us:6.1f} us\n"
+        f"  compiled recall loop (default) {compiled_us:6.1f} us  ratio {ratio:.2f} "
+        f"(target <= 1.5)\n"
+        f"  Python step loop               {python_us:6.1f} us  ratio {python_us / raw_us:.2f}"
+        f"  ({python_us / compiled_us:.1f}x the compiled loop)\n"
+        f"  the two loops' traces: {'equal bit for bit' if same else 'DIFFERENT'}"
     )
     return ratio
-
-
-def recall_step_us_again(run, repeats: int, steps: int) -> float:
-    """The recall timed again after the bare physics (the two interleaved: a shared machine)."""
-    out = float("inf")
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        run.recall()
-        out = min(out, time.perf_counter() - t0)
-    return out / steps * 1e6
 
 
 def main() -> None:
