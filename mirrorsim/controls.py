@@ -35,7 +35,7 @@ import hashlib
 import json
 import math
 import sys
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -265,14 +265,14 @@ class SharedResults:
             atomic.savez(path, header=np.array(header), **arrays)
         return measures, traces
 
-    def arrays(self, name: str) -> dict[str, np.ndarray] | None:
-        """The arrays saved as ``name`` (:meth:`save_arrays`), or None."""
+    def arrays(self, name: str) -> Mapping[str, np.ndarray] | None:
+        """The arrays saved as ``name`` (:meth:`save_arrays`), each read when first asked for
+        (a job may need few of them), or None."""
         path = self.path(name)
         if path is None or not path.is_file():
             return None
         try:
-            with np.load(path) as z:
-                return {k: z[k] for k in z.files}
+            return _SavedArrays(path)
         except (OSError, ValueError):
             return None
 
@@ -283,18 +283,69 @@ class SharedResults:
 
 
 def _load(path: Path) -> tuple[dict, Traces] | None:
-    """A cached result, or None when the file does not read (it is then computed again)."""
+    """A cached result, or None when the file does not read (it is then computed again).
+
+    The traces are read when first looked into (:class:`_SavedEpisode`): a sweep's job needs only
+    the measures (its controls' traces are not kept), and decompressing them cost ~12 ms a file.
+    """
     try:
         with np.load(path) as z:
             header = json.loads(str(z["header"]))
-            traces: Traces = [{} for _ in range(int(header["episodes"]))]
+            keys: list[list[str]] = [[] for _ in range(int(header["episodes"]))]
             for name in z.files:
                 if name != "header":
                     key, _, i = name.rpartition("/")
-                    traces[int(i)][key] = z[name]
+                    keys[int(i)].append(key)
+        saved = _SavedArrays(path, z.files)
+        traces: Traces = [_SavedEpisode(saved, i, k) for i, k in enumerate(keys)]
         return dict(header["measures"]), traces
     except (OSError, ValueError, KeyError, IndexError):
         return None
+
+
+class _SavedArrays(Mapping):
+    """The arrays of an ``.npz`` file, each read (and kept) when first asked for."""
+
+    def __init__(self, path: Path, names: Iterable[str] | None = None) -> None:
+        self.path = path
+        if names is None:
+            with np.load(path) as z:
+                names = z.files
+        self._names = list(names)
+        self._arrays: dict[str, np.ndarray] = {}
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        array = self._arrays.get(name)
+        if array is None:
+            if name not in self._names:
+                raise KeyError(name)
+            with np.load(self.path) as z:
+                array = self._arrays[name] = z[name]
+        return array
+
+    def __iter__(self):
+        return iter(self._names)
+
+    def __len__(self) -> int:
+        return len(self._names)
+
+
+class _SavedEpisode(Mapping):
+    """One episode's trace of a saved result: its keys known, its arrays read when first asked."""
+
+    def __init__(self, saved: _SavedArrays, episode: int, keys: list[str]) -> None:
+        self._saved, self._episode, self._keys = saved, episode, keys
+
+    def __getitem__(self, key: str) -> np.ndarray:
+        if key not in self._keys:
+            raise KeyError(key)
+        return self._saved[f"{key}/{self._episode}"]
+
+    def __iter__(self):
+        return iter(self._keys)
+
+    def __len__(self) -> int:
+        return len(self._keys)
 
 
 def controls_hash(parts: dict[str, Any], code: Iterable[type] = ()) -> str:
