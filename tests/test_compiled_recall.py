@@ -49,7 +49,7 @@ def world_state(run) -> dict:
     }
 
 
-def recalls(run, compiled: bool, names=("mirror", "shuffled", "rest")):
+def recalls(run, compiled: bool, names=("mirror", "shuffled", "snapshot", "rest")):
     """Each recall's traces and the world's state after it, the loop chosen by ``compiled``."""
     run.compiled_recall = compiled
     out = {}

@@ -1,15 +1,16 @@
 """A recall episode of the paper's model in one compiled loop, bit for bit the Python loop's.
 
 The scheduler's step loop (:meth:`mirrorsim.scheduler.Run._episode`) calls, per step, a dozen
-Python methods of the world and the components: about 35 us a step on this project's machines,
-twice the physics' own ~17 us. For the components of the paper's model (``minmax`` perception, a
-GWR network with ``single`` schemas or one constant target, ``humanoid_pid``), this module runs the
-same step in compiled code: the same view, perception noise (the episode's draws made at once,
-the same stream), winner search, command, PID, physics (``mj_step2``/``mj_step1`` of the same
-model and data), boundary conditions and trace, in the same order. Every product sum goes through
-numpy's own BLAS (:mod:`mirrorsim.native`), every other operation is the same IEEE operation, so
-the traces are those of the Python loop bit for bit (``tests/test_compiled_recall.py`` compares
-them, controls and mirror activation included).
+Python methods of the world and the components: about 40 us a step on this project's machines,
+over twice the physics' own ~17 us. For the components of the paper's model (``minmax``
+perception, a GWR network with ``single`` schemas, ``humanoid_pid``; the ``shuffled``,
+``snapshot`` and constant controls too), this module runs the same step in compiled code: the same
+view, perception noise (the episode's draws made at once, the same stream), winner search,
+command, PID, physics (``mj_step2``/``mj_step1`` of the same model and data), boundary conditions
+and trace, in the same order. Every product sum goes through numpy's own BLAS
+(:mod:`mirrorsim.native`), every other operation is the same IEEE operation, so the traces are
+those of the Python loop bit for bit (``tests/test_compiled_recall.py`` compares them, controls
+and mirror activation included).
 
 What the compiled loop does not do, it hands back: when a hand must take hold of its glass (a few
 times an episode) it returns, :meth:`~.interaction.Hand.attach` runs in Python on the same MuJoCo
@@ -17,9 +18,11 @@ data, and the loop resumes where it stopped. Anything else (another plug-in, obs
 frames kept for rendering, the tanh encoding, the sequence schema, the reach inverse model) keeps
 the Python loop: :func:`recall_episode` answers None. ``compiled_recall=false`` turns it off.
 
-The per-node commands are computed before the episode by the inverse model itself
-(``command(target)`` of each node's target: a function of the target alone, the paper's model), so
-the compiled loop only looks them up.
+The commands are computed before the episode by the inverse model itself (``command(target)`` of
+each node's target, or of each stimulus ``snapshot`` draws, its draws made as the Python loop makes
+them: one call a step): the paper's model's command is a function of the target alone, so the
+compiled loop only looks them up. (The ``nearest`` control, made once per seed, keeps the Python
+loop: its search follows each step's perception.)
 """
 
 from __future__ import annotations
@@ -50,7 +53,7 @@ AT_START, AFTER_DEMO_HAND, AFTER_IMIT_HAND = range(3)
 # flags[]: episode state, read and written
 F_HOLDING, F_DESIRED0, F_DESIRED1, F_LAST_WINNER, F_RUN_LENGTH, F_T = range(6)
 # options[]: fixed for the episode
-O_SOLO, O_HOLD_CURRENT, O_CONSTANT, O_KEEP_OWN, O_KEEP_SEEN, O_NOISY, O_SUBSTEPS = range(7)
+O_SOLO, O_HOLD_CURRENT, O_TABLE, O_KEEP_OWN, O_KEEP_SEEN, O_NOISY, O_SUBSTEPS = range(7)
 O_DRINK_STEPS = 7
 
 
@@ -126,7 +129,7 @@ def _steps(fns, blas, ptrs, start, steps, options, flags, data, pid_parts, plan,
     vint, vbase = views
     lo, span, sd, noise = percept
     weights, half_sq, novel_sq, coupling = net
-    postures, grasps = commands
+    postures, grasps, rows = commands
     hint, spot, r2, count = hands
     wrists, glasses, mouths, attached, desired, goals, winners, own, seen = trace
     s, x, scores, dx = scratch
@@ -161,9 +164,9 @@ def _steps(fns, blas, ptrs, start, steps, options, flags, data, pid_parts, plan,
                 x[j] = v
             if options[O_KEEP_SEEN]:
                 seen[t, :] = x
-            if options[O_CONSTANT]:
+            if options[O_TABLE]:  # no network: this step's row of the table
                 winner = -1
-                k = 0
+                k = rows[t]
             else:  # GrowWhenRequired.recognise, then MirrorSystem.recall's bookkeeping
                 winner = -1
                 if n > 0:
@@ -235,10 +238,13 @@ def recall_episode(world, run, learner, steps: int, selfrec) -> dict[str, np.nda
         steps: the episode's steps.
         selfrec: the episode's :class:`~mirrorsim.mirror_activation.SelfRecognition`, or None.
     """
-    parts = _parts(world, learner)
+    parts = _parts(world, learner, steps)
     if parts is None:
         return None
-    blas, fns, posture, grasp, net, constant = parts
+    blas, fns, posture, grasp, net, rows = parts
+    table = rows is not None
+    if table and len(rows) == 1:  # one target every step
+        rows = np.zeros(steps, dtype=np.int64)
     cfg = world.config
     d, pid = world.data, world._pid
     # the episode's random draws, made at once where the Python loop makes one a step
@@ -283,7 +289,7 @@ def recall_episode(world, run, learner, steps: int, selfrec) -> dict[str, np.nda
         [
             world._perceive_self,
             cfg.hold_posture == "current",
-            constant,
+            table,
             keep_own,
             keep_seen,
             sd > 0,
@@ -302,7 +308,7 @@ def recall_episode(world, run, learner, steps: int, selfrec) -> dict[str, np.nda
         (vint, vbase),
         (perception.lo, perception.span, sd, noise),
         net,
-        (posture, grasp),
+        (posture, grasp, np.zeros(1, dtype=np.int64) if rows is None else rows),
         (hint, np.array([h.spot for h in hands]), float(hands[0].radius_sq), count),
         trace,
         (np.empty(dim), np.empty(dim), np.empty(max(len(net[0]), 1)), np.empty(3)),
@@ -328,7 +334,7 @@ def recall_episode(world, run, learner, steps: int, selfrec) -> dict[str, np.nda
     world._holding = bool(flags[F_HOLDING])
     world._desired = [bool(flags[F_DESIRED0]), bool(flags[F_DESIRED1])]
     world._t += steps
-    if not constant:
+    if not table:
         run.mirror._last_winner, run.mirror._run_length = int(flags[3]), int(flags[4])
     learner.winner = int(trace[6][-1]) if steps else -1
     learner.perceived = args[-1][1].copy()  # the last step's perception
@@ -348,9 +354,10 @@ def recall_episode(world, run, learner, steps: int, selfrec) -> dict[str, np.nda
     return {key: np.ascontiguousarray(value) for key, value in out.items()}
 
 
-def _parts(world, learner):
-    """(blas, fns, postures, grasps, net, constant) for the compiled loop, or None where the
-    components are not the paper model's."""
+def _parts(world, learner, steps: int):
+    """(blas, fns, postures, grasps, net, rows) for the compiled loop, or None where the
+    components are not the paper model's. ``rows``: None for a network's recall, else each
+    step's row of the command table (one row: every step)."""
     from _mirrorsim_plugins.perception import MinMaxPerception
     from _mirrorsim_plugins.schemas import SingleTarget
 
@@ -369,10 +376,22 @@ def _parts(world, learner):
         return None
     command = learner.inverse_model.command
     dim = world.stimulus_dim
+    no_net = (np.zeros((0, dim)), np.zeros(0), 0.0, np.zeros(1, dtype=np.int64))
     if type(recaller) is ctl.ConstantRecall:
         c = command(recaller.target, None)
-        net = (np.zeros((0, dim)), np.zeros(0), 0.0, np.zeros(1, dtype=np.int64))
-        return blas, fns, c.posture[None, :].copy(), np.array([c.grasp]), net, True
+        one = np.zeros(1, dtype=np.int64)
+        return blas, fns, c.posture[None, :].copy(), np.array([c.grasp]), no_net, one
+    if type(recaller) is ctl.SnapshotRecall:
+        # each step's draw, one call a step as the Python loop makes them (the same stream)
+        draw, n = recaller.rng.integers, len(recaller.stimuli)
+        picks = np.array([draw(n) for _ in range(steps)], dtype=np.int64)
+        unique, rows = np.unique(picks, return_inverse=True)
+        posture = np.empty((max(len(unique), 1), NJ))
+        grasp = np.zeros(max(len(unique), 1), dtype=np.bool_)
+        for k, i in enumerate(unique):  # each drawn stimulus's command, by the inverse model
+            c = command(recaller.stimuli[i], None)
+            posture[k], grasp[k] = c.posture, c.grasp
+        return blas, fns, posture, grasp, no_net, rows.astype(np.int64).reshape(-1)
     if type(recaller) is not ctl.MirrorRecall:
         return None
     mirror = recaller.mirror
@@ -392,4 +411,4 @@ def _parts(world, learner):
     if recaller.coupling is not None:
         coupling[:n] = np.asarray(recaller.coupling, dtype=np.int64)
     net = (weights, half_sq, novel_sq, coupling)
-    return blas, fns, posture, grasp, net, False
+    return blas, fns, posture, grasp, net, None
