@@ -23,8 +23,9 @@ without the controls, and from them the full sweep's work and the controls' shar
 against 9000 bare ``mj_step`` calls of the humanoid's model timed in the same run (fig5_6), and the
 full sweep's wall time extrapolated (the smallest sweep's wall plus the rest of the work over the
 cores). The sweeps run on one worker: each seed's shared results are then made once, as in a full
-sweep, where a small one on two workers would make some twice. A job's cost outside its task is
-timed apart, Hydra's ``run_job`` against the mirrorsim launcher's, interleaved in one process.
+sweep, where a small one on two workers would make some twice; with one BLAS thread, as a full
+sweep's workers have (``ONE_BLAS_THREAD``). A job's cost outside its task is timed apart, Hydra's
+``run_job`` against the mirrorsim launcher's, interleaved in one process.
 """
 
 from __future__ import annotations
@@ -47,6 +48,11 @@ FULL = {"fig5_6": ("humanoid", 22 * 50), "fig9": ("b21", 15 * 5)}
 DEFAULT_NOVELTY = {"fig5_6": "0.2,0.3,0.4,0.45,0.5,0.52", "fig9": "0.1,0.2,0.3,0.4,0.46,0.5"}
 #: the full sweeps' seeds (what each seed's shared results are made for once)
 FULL_SEEDS = {"fig5_6": 50, "fig9": 5}
+#: A full sweep's worker has one BLAS thread (joblib gives each of its n_jobs = cores workers
+#: cores // n_jobs); a one-worker sweep runs its jobs in the launching process, whose idle BLAS
+#: threads would spin on the other core (measured: +0.45 CPU s a job, no wall time). So the
+#: one-worker sweeps here get what a full sweep's workers get.
+ONE_BLAS_THREAD = {k: "1" for k in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")}
 COMPARED = ("nodes", "edges", "wrist_distance", "scaled_score", "energy", "energy_handcrafted")
 
 
@@ -87,6 +93,7 @@ def project(experiment: str, novelties: list[str], seeds: int, folder: Path, *ex
         check=True,
         capture_output=True,
         text=True,
+        env={**os.environ, **ONE_BLAS_THREAD},
     )
     wall = time.perf_counter() - start
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
