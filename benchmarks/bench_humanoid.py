@@ -200,7 +200,11 @@ def recall_beside_physics(repeats: int, novelty: float) -> float:
                 compiled_us = min(compiled_us, us)
             else:
                 python_us = min(python_us, us)
-    same = all(np.array_equal(a[k], b[k]) for a, b in zip(traces[True], traces[False], strict=True) for k in a)
+    same = all(
+        np.array_equal(a[k], b[k])
+        for a, b in zip(traces[True], traces[False], strict=True)
+        for k in a
+    )
     ratio = compiled_us / raw_us
     print(
         f"recall step of a learnt run (novelty {novelty}, {len(run.network)} nodes, {steps} "
