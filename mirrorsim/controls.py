@@ -178,6 +178,20 @@ class NearestRecall:
             return -1, None
         return self.last, self.to_world(self.points[i])
 
+    def kept(self, steps: int, last: int, searched: int, found=None) -> None:
+        """An episode's steps made elsewhere (a compiled recall loop: ``steps`` calls, the last
+        match ``last``, ``searched`` of them searched, and where this recall keeps what it found,
+        ``found``: its ``(T, dim)`` perceptions, rows and squared distances), as the calls would
+        have left this control."""
+        self.t += steps
+        self.last = last
+        self.searched += searched
+        if found is not None and not self.memo:
+            out = self._out[self.episode]
+            out[0].extend(found[0])
+            out[1].extend(int(i) for i in found[1])
+            out[2].extend(float(d) for d in found[2])
+
     def memo_out(self) -> dict[str, np.ndarray]:
         """What this recall perceived and found, per episode: the next recall's ``memo``
         (empty for a recall that was given one: a memo is made once)."""

@@ -9,6 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mirrorsim import app, native
+from mirrorsim import controls as ctl
 from mirrorsim.errors import StimulusError
 
 REDUCED = [
@@ -49,7 +50,7 @@ def world_state(run) -> dict:
     }
 
 
-def recalls(run, compiled: bool, names=("mirror", "shuffled", "snapshot", "rest")):
+def recalls(run, compiled: bool, names=("mirror", "shuffled", "nearest", "snapshot", "rest")):
     """Each recall's traces and the world's state after it, the loop chosen by ``compiled``."""
     run.compiled_recall = compiled
     out = {}
@@ -121,6 +122,36 @@ def test_the_compiled_loop_gives_the_python_loops_numbers(overrides, compiled_ca
     assert python["mirror"][0][0]["demo_attached"].any()
     if "world.recall.mode=solo" not in overrides:
         assert any(t["imit_attached"].any() for t in python["mirror"][0])
+
+
+def test_the_nearest_control_with_its_remembered_search_as_in_python(compiled_calls):
+    def nearest_recalls(compiled: bool):
+        run = learnt_run()
+        run.compiled_recall = compiled
+        first = run.control_recaller("nearest")  # no memo: every step searched, then kept
+        out = [(run.recall(first, "nearest"), first.searched, first.memo_out())]
+        memo = out[0][2]
+        # a memo that answers every step but one of episode 1, which is searched (the index is
+        # built then, mid-episode)
+        broken = {k: v.copy() for k, v in memo.items()}
+        broken["x/1"][100, 0] += 1e-3
+        for remembered in (memo, broken):
+            novelty = float(run.network.novelty)
+            again = ctl.NearestRecall(run.learnt, novelty, run.perception, remembered)
+            out.append((run.recall(again, "nearest"), again.searched, again.memo_out()))
+        return out, world_state(run)
+
+    python, python_state = nearest_recalls(False)
+    compiled, compiled_state = nearest_recalls(True)
+    assert compiled_calls and all(compiled_calls)
+    assert [p[1] for p in python] == [c[1] for c in compiled]
+    assert python[0][1] == 2 * 1500 and python[1][1] == 0 and python[2][1] >= 1
+    for (p_traces, _, p_memo), (c_traces, _, c_memo) in zip(python, compiled, strict=True):
+        assert_same({"n": (p_traces, None, python_state)}, {"n": (c_traces, None, compiled_state)})
+        assert p_memo.keys() == c_memo.keys()
+        for key in p_memo:
+            assert p_memo[key].dtype == c_memo[key].dtype
+            np.testing.assert_array_equal(p_memo[key], c_memo[key])
 
 
 @pytest.mark.parametrize(

@@ -38,6 +38,7 @@ import mujoco
 import numpy as np
 
 from mirrorsim import native
+from mirrorsim._nearest_kernel import nearest
 from mirrorsim.compiled import njit
 from mirrorsim.errors import StimulusError
 
@@ -47,14 +48,17 @@ from .pid import _pid_step
 _pid = njit(nogil=True)(_pid_step)  # the world's PID update, inlined into the loop
 
 # Why the loop returned.
-DONE, ATTACH_DEMO, ATTACH_IMIT, NONFINITE = range(4)
+DONE, ATTACH_DEMO, ATTACH_IMIT, NONFINITE, NEED_COMMAND, NEED_INDEX = range(6)
 # Where it resumes within a step.
 AT_START, AFTER_DEMO_HAND, AFTER_IMIT_HAND = range(3)
 # flags[]: episode state, read and written
 F_HOLDING, F_DESIRED0, F_DESIRED1, F_LAST_WINNER, F_RUN_LENGTH, F_T = range(6)
+F_NEAR_LAST, F_SEARCHED, F_NEED_ROW = range(6, 9)  # the nearest control's
 # options[]: fixed for the episode
-O_SOLO, O_HOLD_CURRENT, O_TABLE, O_KEEP_OWN, O_KEEP_SEEN, O_NOISY, O_SUBSTEPS = range(7)
-O_DRINK_STEPS = 7
+O_SOLO, O_HOLD_CURRENT, O_MODE, O_KEEP_OWN, O_KEEP_SEEN, O_NOISY, O_SUBSTEPS = range(7)
+O_DRINK_STEPS, O_MEMO_STEPS, O_RECORD, O_INDEXED = range(7, 11)
+# options[O_MODE]: what turns a perception into a command
+NETWORK, TABLE, NEAREST = range(3)
 
 
 @functools.cache
@@ -119,8 +123,42 @@ def _hand(h, desired, blas, eq_active, gravcomp, xpos, site_xpos, hint, spot, r2
 
 
 @njit(nogil=True)
-def _steps(fns, blas, ptrs, start, steps, options, flags, data, pid_parts, plan,
-           views, percept, net, commands, hands, trace, scratch):  # fmt: skip  # pragma: no cover
+def _nearest(blas, x, flags, options, near, memo, found):  # pragma: no cover - compiled
+    """``NearestRecall.__call__``'s row and squared distance for ``x`` at step ``flags[F_T]``,
+    and whether it searched; row -2 where it must search and the index is not built yet."""
+    points, projected, centres, radii, mean, axes, chunk, gap, xc, xp = near
+    memo_x, memo_i, memo_d = memo
+    t = flags[F_T]
+    if t < options[O_MEMO_STEPS]:
+        same = True
+        for j in range(x.shape[0]):
+            if memo_x[t, j] != x[j]:
+                same = False
+                break
+        if same:
+            return memo_i[t], memo_d[t], False
+    if not options[O_INDEXED]:
+        return -2, 0.0, False
+    bound = math.inf
+    last = flags[F_NEAR_LAST]
+    if last >= 0:  # no nearer point lies beyond the last step's match: a tight start
+        for j in range(x.shape[0]):
+            gap[j] = points[last, j] - x[j]
+        bound = native.dot(blas, gap, gap) * (1 + 1e-9)
+    for j in range(x.shape[0]):  # Index.nearest's projection, (x - mean) @ axes: numpy's dgemv
+        xc[j] = x[j] - mean[j]
+    d, k = axes.shape
+    native.call_dgemv(
+        blas[1], native.ROW_MAJOR, native.TRANS, d, k, 1.0, axes.ctypes.data, k,
+        xc.ctypes.data, 1, 0.0, xp.ctypes.data, 1,
+    )  # fmt: skip
+    i, d2 = nearest(points, projected, centres, radii, chunk, x, xp, bound)
+    return i, d2, True
+
+
+@njit(nogil=True)
+def _steps(fns, blas, ptrs, start, steps, options, flags, data, pid_parts, plan, views,
+           percept, net, commands, hands, trace, scratch, near, memo, found):  # fmt: skip
     """Run the recall steps from ``flags[F_T]`` (entering a step at ``start``) to ``steps``;
     return (why, the step) where it stopped."""
     qpos, qvel, xpos, xmat, site_xpos, eq_active, gravcomp = data
@@ -129,7 +167,7 @@ def _steps(fns, blas, ptrs, start, steps, options, flags, data, pid_parts, plan,
     vint, vbase = views
     lo, span, sd, noise = percept
     weights, half_sq, novel_sq, coupling = net
-    postures, grasps, rows = commands
+    postures, grasps, rows, known = commands
     hint, spot, r2, count = hands
     wrists, glasses, mouths, attached, desired, goals, winners, own, seen = trace
     s, x, scores, dx = scratch
@@ -162,11 +200,25 @@ def _steps(fns, blas, ptrs, start, steps, options, flags, data, pid_parts, plan,
                 if options[O_NOISY]:
                     v = v + noise[t, j] * sd
                 x[j] = v
-            if options[O_KEEP_SEEN]:
-                seen[t, :] = x
-            if options[O_TABLE]:  # no network: this step's row of the table
+            if options[O_MODE] == TABLE:  # no network: this step's row of the table
                 winner = -1
                 k = rows[t]
+            elif options[O_MODE] == NEAREST:  # the nearest learnt stimulus, if not novel
+                i, d2, searched = _nearest(blas, x, flags, options, near, memo, found)
+                if i == -2:
+                    return NEED_INDEX, t  # (nothing of the step is changed yet: it starts again)
+                winner = i if d2 <= novel_sq else -1
+                k = winner
+                if k >= 0 and not known[k]:
+                    flags[F_NEED_ROW] = k
+                    return NEED_COMMAND, t
+                if searched:
+                    flags[F_SEARCHED] += 1
+                if options[O_RECORD]:
+                    found[0][t, :] = x
+                    found[1][t] = i
+                    found[2][t] = d2
+                flags[F_NEAR_LAST] = i
             else:  # GrowWhenRequired.recognise, then MirrorSystem.recall's bookkeeping
                 winner = -1
                 if n > 0:
@@ -186,6 +238,8 @@ def _steps(fns, blas, ptrs, start, steps, options, flags, data, pid_parts, plan,
                     flags[F_LAST_WINNER], flags[F_RUN_LENGTH] = winner, 0
                 k = coupling[winner] if winner >= 0 else -1
             winners[t] = winner
+            if options[O_KEEP_SEEN]:
+                seen[t, :] = x
             if k < 0:  # no command: hold the posture (and the grip)
                 if not flags[F_HOLDING] and options[O_HOLD_CURRENT]:
                     for j in range(NJ):
@@ -238,13 +292,9 @@ def recall_episode(world, run, learner, steps: int, selfrec) -> dict[str, np.nda
         steps: the episode's steps.
         selfrec: the episode's :class:`~mirrorsim.mirror_activation.SelfRecognition`, or None.
     """
-    parts = _parts(world, learner, steps)
-    if parts is None:
+    plan = _commands(world, learner, steps)
+    if plan is None:
         return None
-    blas, fns, posture, grasp, net, rows = parts
-    table = rows is not None
-    if table and len(rows) == 1:  # one target every step
-        rows = np.zeros(steps, dtype=np.int64)
     cfg = world.config
     d, pid = world.data, world._pid
     # the episode's random draws, made at once where the Python loop makes one a step
@@ -273,33 +323,45 @@ def recall_episode(world, run, learner, steps: int, selfrec) -> dict[str, np.nda
         seen,
     )
     hands = world.hands
-    hint = np.array(
-        [[h.eq, h.glass, h.wrist_site, h.mouth_site] for h in hands],
-        dtype=np.int64,
-    )
+    hint = np.array([[h.eq, h.glass, h.wrist_site, h.mouth_site] for h in hands], dtype=np.int64)
     count = np.array([[h.picked, h.drink_count, h.put_down] for h in hands], dtype=np.int64)
     views = (world._view, world._self_view)
     vint = np.array([v.layout for v in views], dtype=np.int64)
     vbase = np.array([v.base for v in views], dtype=float)
+    mirror, near = run.mirror, plan.nearest
     flags = np.array(
-        [world._holding, *world._desired, run.mirror._last_winner, run.mirror._run_length, 0],
+        [
+            world._holding,
+            *world._desired,
+            mirror._last_winner,
+            mirror._run_length,
+            0,
+            -1 if near is None else near.last,
+            0,
+            -1,
+        ],
         dtype=np.int64,
     )
+    memo, found, memo_steps = _memo(near, steps, dim)
     options = np.array(
         [
             world._perceive_self,
             cfg.hold_posture == "current",
-            table,
+            plan.mode,
             keep_own,
             keep_seen,
             sd > 0,
             cfg.substeps,
             cfg.drink_steps,
+            memo_steps,
+            near is not None and not near.memo,
+            near is not None and near._index is not None,
         ],
         dtype=np.int64,
     )
     m = world.model
-    args = (
+    x = np.empty(dim)
+    args = [
         options,
         flags,
         (d.qpos, d.qvel, d.xpos, d.xmat, d.site_xpos, d.eq_active, m.body_gravcomp),
@@ -307,37 +369,56 @@ def recall_episode(world, run, learner, steps: int, selfrec) -> dict[str, np.nda
         (world.plan.targets, world.plan.desired),
         (vint, vbase),
         (perception.lo, perception.span, sd, noise),
-        net,
-        (posture, grasp, np.zeros(1, dtype=np.int64) if rows is None else rows),
+        plan.net,
+        (plan.posture, plan.grasp, plan.rows, plan.known),
         (hint, np.array([h.spot for h in hands]), float(hands[0].radius_sq), count),
         trace,
-        (np.empty(dim), np.empty(dim), np.empty(max(len(net[0]), 1)), np.empty(3)),
-    )
+        (np.empty(dim), x, np.empty(max(len(plan.net[0]), 1)), np.empty(3)),
+        _search(near, dim),
+        memo,
+        found,
+    ]
     ptrs = (m._address, d._address)
     start = AT_START
     while True:
-        why, t = _steps(fns, blas, ptrs, start, steps, *args)
+        why, t = _steps(plan.fns, plan.blas, ptrs, start, steps, *args)
         if why == DONE:
             break
         if why == NONFINITE:
             raise StimulusError("stimulus holds NaN or inf")
+        if why == NEED_COMMAND:  # a stimulus the nearest control found: its command, once
+            i = int(flags[F_NEED_ROW])
+            c = plan.command(near.to_world(near.points[i]), None)
+            plan.posture[i], plan.grasp[i], plan.known[i] = c.posture, c.grasp, True
+            start = AT_START  # the step again: nothing of it was changed
+            continue
+        if why == NEED_INDEX:  # a perception the remembered search does not answer
+            near.index  # noqa: B018 - built on first use, as the Python loop builds it
+            options[O_INDEXED] = 1
+            args[-3] = _search(near, dim)
+            start = AT_START
+            continue
         h = 0 if why == ATTACH_DEMO else 1
         hands[h].attach()
         start = AFTER_DEMO_HAND if h == 0 else AFTER_IMIT_HAND
-    # the world, the hands and the mirror system as the Python loop leaves them
+    # the world, the hands, the mirror system and the control as the Python loop leaves them
     for h, hand in enumerate(hands):
-        hand.picked, hand.drink_count, hand.put_down = (
-            bool(count[h, 0]),
-            int(count[h, 1]),
-            bool(count[h, 2]),
-        )
+        hand.picked, hand.drink_count = bool(count[h, 0]), int(count[h, 1])
+        hand.put_down = bool(count[h, 2])
     world._holding = bool(flags[F_HOLDING])
     world._desired = [bool(flags[F_DESIRED0]), bool(flags[F_DESIRED1])]
     world._t += steps
-    if not table:
-        run.mirror._last_winner, run.mirror._run_length = int(flags[3]), int(flags[4])
+    if plan.mode == NETWORK:
+        mirror._last_winner, mirror._run_length = int(flags[3]), int(flags[4])
+    if near is not None:
+        near.kept(
+            steps,
+            int(flags[F_NEAR_LAST]),
+            int(flags[F_SEARCHED]),
+            found if options[O_RECORD] else None,
+        )
     learner.winner = int(trace[6][-1]) if steps else -1
-    learner.perceived = args[-1][1].copy()  # the last step's perception
+    learner.perceived = x.copy()  # the last step's perception
     if keep_own:
         selfrec.keep_all(own, seen if keep_seen else None)
     wrists, glasses, mouths, attached, desired, goals, winners = trace[:7]
@@ -354,10 +435,57 @@ def recall_episode(world, run, learner, steps: int, selfrec) -> dict[str, np.nda
     return {key: np.ascontiguousarray(value) for key, value in out.items()}
 
 
-def _parts(world, learner, steps: int):
-    """(blas, fns, postures, grasps, net, rows) for the compiled loop, or None where the
-    components are not the paper model's. ``rows``: None for a network's recall, else each
-    step's row of the command table (one row: every step)."""
+def _search(near, dim: int) -> tuple:
+    """The nearest control's search arrays (its index's, once built; placeholders before)."""
+    empty2, empty1 = np.zeros((1, 1)), np.zeros(1)
+    index = None if near is None else near._index
+    scratch = (np.empty(dim), np.empty(dim))
+    if index is None:
+        return (empty2, empty2, empty2, empty1, empty1, empty2, 1, np.empty(dim), *scratch)
+    xp = np.empty(index.axes.shape[1])
+    parts = (index.points, index.projected, index.centres, index.radii, index.mean, index.axes)
+    return (*parts, _nearest_chunk(), np.empty(dim), scratch[0], xp)
+
+
+def _nearest_chunk() -> int:
+    from mirrorsim._nearest_kernel import CHUNK
+
+    return CHUNK
+
+
+def _memo(near, steps: int, dim: int) -> tuple[tuple, tuple, int]:
+    """(the remembered search of this episode, the arrays a first search fills, how many steps
+    the memo covers) of the nearest control (placeholders for the others)."""
+    found = (np.empty((1, dim)), np.zeros(1, dtype=np.int64), np.zeros(1))
+    memo = (np.zeros((1, dim)), np.zeros(1, dtype=np.int64), np.zeros(1))
+    if near is None:
+        return memo, found, 0
+    xs, rows, dists = near._seen
+    covered = 0
+    if xs is not None:
+        memo = (np.ascontiguousarray(xs, dtype=float), np.asarray(rows, dtype=np.int64),
+                np.asarray(dists, dtype=float))  # fmt: skip
+        covered = len(xs)
+    if not near.memo:
+        found = (np.empty((steps, dim)), np.empty(steps, dtype=np.int64), np.empty(steps))
+    return memo, found, covered
+
+
+class _Commands:
+    """What turns a perception into a command in the compiled loop, for one recall."""
+
+    def __init__(self, blas, fns, mode, posture, grasp, net, command, rows=None, nearest=None):
+        self.blas, self.fns, self.mode, self.command = blas, fns, mode, command
+        self.posture, self.grasp, self.net = posture, grasp, net
+        n = len(posture)
+        self.rows = np.zeros(1, dtype=np.int64) if rows is None else rows
+        self.known = np.ones(n, dtype=np.bool_) if nearest is None else np.zeros(n, np.bool_)
+        self.nearest = nearest
+
+
+def _commands(world, learner, steps: int) -> _Commands | None:
+    """The commands of the learner's recall for the compiled loop, or None where its components
+    are not the paper model's (or its controls')."""
     from _mirrorsim_plugins.perception import MinMaxPerception
     from _mirrorsim_plugins.schemas import SingleTarget
 
@@ -377,11 +505,13 @@ def _parts(world, learner, steps: int):
     command = learner.inverse_model.command
     dim = world.stimulus_dim
     no_net = (np.zeros((0, dim)), np.zeros(0), 0.0, np.zeros(1, dtype=np.int64))
-    if type(recaller) is ctl.ConstantRecall:
+    kind = type(recaller)
+    if kind is ctl.ConstantRecall:
         c = command(recaller.target, None)
-        one = np.zeros(1, dtype=np.int64)
-        return blas, fns, c.posture[None, :].copy(), np.array([c.grasp]), no_net, one
-    if type(recaller) is ctl.SnapshotRecall:
+        rows = np.zeros(steps, dtype=np.int64)
+        posture, grasp = c.posture[None, :].copy(), np.array([c.grasp])
+        return _Commands(blas, fns, TABLE, posture, grasp, no_net, command, rows)
+    if kind is ctl.SnapshotRecall:
         # each step's draw, one call a step as the Python loop makes them (the same stream)
         draw, n = recaller.rng.integers, len(recaller.stimuli)
         picks = np.array([draw(n) for _ in range(steps)], dtype=np.int64)
@@ -391,8 +521,15 @@ def _parts(world, learner, steps: int):
         for k, i in enumerate(unique):  # each drawn stimulus's command, by the inverse model
             c = command(recaller.stimuli[i], None)
             posture[k], grasp[k] = c.posture, c.grasp
-        return blas, fns, posture, grasp, no_net, rows.astype(np.int64).reshape(-1)
-    if type(recaller) is not ctl.MirrorRecall:
+        rows = rows.astype(np.int64).reshape(-1)
+        return _Commands(blas, fns, TABLE, posture, grasp, no_net, command, rows)
+    if kind is ctl.NearestRecall:
+        # a command per learnt stimulus, made the first time the search finds it
+        n = len(recaller.points)
+        net = (no_net[0], no_net[1], recaller.radius_sq, no_net[3])
+        posture, grasp = np.zeros((n, NJ)), np.zeros(n, dtype=np.bool_)
+        return _Commands(blas, fns, NEAREST, posture, grasp, net, command, nearest=recaller)
+    if kind is not ctl.MirrorRecall:
         return None
     mirror = recaller.mirror
     network = mirror.attention
@@ -411,4 +548,4 @@ def _parts(world, learner, steps: int):
     if recaller.coupling is not None:
         coupling[:n] = np.asarray(recaller.coupling, dtype=np.int64)
     net = (weights, half_sq, novel_sq, coupling)
-    return blas, fns, posture, grasp, net, None
+    return _Commands(blas, fns, NETWORK, posture, grasp, net, command)
