@@ -21,8 +21,8 @@ that many worker processes for the Ray launchers). From the two:
 The projection for ``--full-jobs`` jobs of ``--job-s`` CPU seconds of work each on k machines of
 ``--cores`` cores: start-up + max(jobs x (work + overhead) / (k x cores), jobs x serial work).
 The ``mirrorsim`` launcher runs on one machine only. The default work per job is this
-project's measured full fig5_6 work over its jobs (docs/results.md, "Speed": 22.9 CPU min /
-1100 jobs, ``benchmarks/bench_sweep.py``); with 10x the seeds each seed keeps its 22 jobs, so
+project's measured full fig5_6 work over its jobs (docs/results.md, "Speed": 12.9 CPU min /
+1100 jobs, the full sweep's own CPU time with the compiled recall loop); with 10x the seeds each seed keeps its 22 jobs, so
 the share per job stays. Not simulated: a shared filesystem's latency and the report's reading
 of 11000 run folders at the end. One run on a shared machine: compare ratios, not seconds.
 """
@@ -56,8 +56,8 @@ TINY = [
     "world.recall.steps=20",
     "controls=[]",
 ]
-#: 22.9 CPU min of work for the 1100 jobs of fig5_6 (docs/results.md, bench_sweep.py)
-FULL_JOB_S = 22.9 * 60 / 1100
+#: 776 CPU s (12.9 min) of work for the 1100 jobs of fig5_6, measured (docs/results.md, "Speed")
+FULL_JOB_S = 776 / 1100
 LAUNCHERS = {
     "mirrorsim": ("the mirrorsim launcher (joblib's processes)", "hydra.launcher.n_jobs={w}"),
     "mirrorsim_ray": (
