@@ -22,9 +22,10 @@ The projection for ``--full-jobs`` jobs of ``--job-s`` CPU seconds of work each 
 ``--cores`` cores: start-up + max(jobs x (work + overhead) / (k x cores), jobs x serial work).
 The ``mirrorsim`` launcher runs on one machine only. The default work per job is this
 project's measured full fig5_6 work over its jobs (docs/results.md, "Speed": 12.9 CPU min /
-1100 jobs, the full sweep's own CPU time with the compiled recall loop); with 10x the seeds each seed keeps its 22 jobs, so
-the share per job stays. Not simulated: a shared filesystem's latency and the report's reading
-of 11000 run folders at the end. One run on a shared machine: compare ratios, not seconds.
+1100 jobs, the full sweep's own CPU time with the compiled recall loop); with 10x the seeds
+each seed keeps its 22 jobs, so the share per job stays. Not simulated: a shared filesystem's
+latency and the report's reading of 11000 run folders at the end. One run on a shared machine:
+compare ratios, not seconds.
 """
 
 from __future__ import annotations

@@ -328,6 +328,57 @@ def check_inverse_model(inverse_model: Any, world: World, seed: int = 0, steps: 
         world.step()
 
 
+def check_compiled_recall(run: Any, controls: tuple[str, ...] = ("shuffled",)) -> None:
+    """A world's compiled recall loop (:meth:`~mirrorsim.world.World.compiled_recall_episode`)
+    gives the Python step loop's traces bit for bit.
+
+    ``run`` is a learnt :class:`~mirrorsim.scheduler.Run` (``run.learn(run.record())``) of the
+    components the loop stands in for. Its recall, and each of ``controls``', is made both ways;
+    every trace array must be equal, dtype and shape included, and the compiled loop must have
+    run (not answered None) for at least one of them.
+    """
+    world = run.world
+    used: list[bool] = []
+    original = world.compiled_recall_episode
+
+    def spy(*args: Any) -> Any:
+        out = original(*args)
+        used.append(out is not None)
+        return out
+
+    before = run.compiled_recall
+    world.compiled_recall_episode = spy  # the instance's attribute: only this check sees it
+    results = {}
+    try:
+        for compiled in (False, True):
+            run.compiled_recall = compiled
+            recalls = [("mirror", run.recall())]
+            recalls += [(n, run.recall(run.control_recaller(n), n)) for n in controls]
+            results[compiled] = recalls
+    finally:
+        del world.compiled_recall_episode
+        run.compiled_recall = before
+    _require(
+        any(used),
+        f"{world.name}: compiled_recall_episode answered None for every recall: it has no "
+        "compiled loop for these components",
+    )
+    for (name, python), (_, compiled) in zip(results[False], results[True], strict=True):
+        for episode, (a, b) in enumerate(zip(python, compiled, strict=True)):
+            _require(
+                set(a) == set(b),
+                f"{world.name}: the compiled {name} recall's trace keys differ from the Python "
+                f"loop's: {sorted(set(a) ^ set(b))}",
+            )
+            for key in a:
+                x, y = np.asarray(a[key]), np.asarray(b[key])
+                _require(
+                    x.dtype == y.dtype and x.shape == y.shape and np.array_equal(x, y),
+                    f"{world.name}: the compiled {name} recall's {key!r} (episode {episode}) is "
+                    "not the Python loop's bit for bit",
+                )
+
+
 def check_plugin(plugin: Any, seed: int = 0) -> None:
     """Register ``plugin`` alone and run the matching check on every component it registers."""
     pm = pluggy.PluginManager(hookspecs.PROJECT)

@@ -192,6 +192,33 @@ def test_a_nan_in_the_view_is_a_stimulus_error_in_both_loops():
             run.recall()
 
 
+def test_the_conformance_check_passes_the_humanoids_loop_and_catches_a_wrong_one():
+    from mirrorsim.testing import ContractError, check_compiled_recall
+
+    run = learnt_run("world.recall.episodes=1", "world.recall.steps=400")
+    check_compiled_recall(run, controls=("shuffled", "rest"))
+    world = type(run.world)
+    original = world.compiled_recall_episode
+
+    def off_by_one_step(self, *args):
+        out = original(self, *args)
+        if out is not None:
+            out["imit_wrist"] = out["imit_wrist"].copy()
+            out["imit_wrist"][-1, 2] += 1e-12  # a last bit's worth, at the last step
+        return out
+
+    world.compiled_recall_episode = off_by_one_step
+    try:
+        with pytest.raises(ContractError, match="'imit_wrist' .* not the Python loop's"):
+            check_compiled_recall(run)
+    finally:
+        world.compiled_recall_episode = original
+    # components the loop does not reproduce: no compiled loop ran, and the check says so
+    run = learnt_run("world.velocity_encoding=tanh", "world.recall.episodes=1")
+    with pytest.raises(ContractError, match="answered None for every recall"):
+        check_compiled_recall(run, controls=())
+
+
 def test_numpy_blas_is_found_here():
     # without it the compiled loop stands aside (correct, but the speed is gone): fail loudly
     assert native.numpy_blas() is not None
