@@ -46,6 +46,7 @@ def world_state(run) -> dict:
         "holding": w._holding,
         "winner": run.imitator.winner,
         "perceived": run.imitator.perceived.copy(),
+        "observed": run.observation.stimulus.copy(),
         "rng": run.imitator.rng.bit_generator.state,
     }
 

@@ -360,7 +360,7 @@ def recall_episode(world, run, learner, steps: int, selfrec) -> dict[str, np.nda
         dtype=np.int64,
     )
     m = world.model
-    x = np.empty(dim)
+    x, seen_last = np.empty(dim), np.empty(dim)  # the last step's perception and raw view
     args = [
         options,
         flags,
@@ -373,7 +373,7 @@ def recall_episode(world, run, learner, steps: int, selfrec) -> dict[str, np.nda
         (plan.posture, plan.grasp, plan.rows, plan.known),
         (hint, np.array([h.spot for h in hands]), float(hands[0].radius_sq), count),
         trace,
-        (np.empty(dim), x, np.empty(max(len(plan.net[0]), 1)), np.empty(3)),
+        (seen_last, x, np.empty(max(len(plan.net[0]), 1)), np.empty(3)),
         _search(near, dim),
         memo,
         found,
@@ -419,6 +419,9 @@ def recall_episode(world, run, learner, steps: int, selfrec) -> dict[str, np.nda
         )
     learner.winner = int(trace[6][-1]) if steps else -1
     learner.perceived = x.copy()  # the last step's perception
+    if steps:  # the last observation, as the Python loop leaves it (its state read too late)
+        noise_row = world._noise[world._draw - 1] if world._noisy else None
+        run.observation = world.observation_of(seen_last.copy(), noise_row, world._t - 1)
     if keep_own:
         selfrec.keep_all(own, seen if keep_seen else None)
     wrists, glasses, mouths, attached, desired, goals, winners = trace[:7]

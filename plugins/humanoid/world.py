@@ -231,6 +231,13 @@ class HumanoidWorld(World):
         view = self._self_view if self._perceive_self else self._view
         return Observation(view(), True, _ImitatorState(self, noise))
 
+    def observation_of(self, stimulus: np.ndarray, noise: np.ndarray | None, t: int) -> Observation:
+        """The observation of step ``t`` of this episode (``stimulus`` as seen, ``noise`` on the
+        joints): what ``observe()`` returned then; its state reads only in that step."""
+        state = _ImitatorState(self, noise)
+        state._t = t
+        return Observation(stimulus, True, state)
+
     def _imitator_state(self, noise: np.ndarray | None) -> dict[str, Any]:
         """The imitator's own state now (``Observation.state``), ``noise`` on its joints."""
         proprio = np.concatenate(self._imit_joints)
