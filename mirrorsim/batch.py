@@ -152,6 +152,30 @@ class JobConfig:
                 node[path[-1]] = value
 
 
+def by_seed(jobs: Sequence[Job]) -> list[Job]:
+    """``jobs`` ordered by their ``seed`` override (then as given), so a seed's jobs run one after
+    another in one batch.
+
+    A seed's first job makes what its other jobs share (the per-seed controls: ``nearest``'s
+    search, ``snapshot``, the constants; ~2 CPU s a seed for the humanoid), and Hydra's sweeper
+    orders a ``novelty x seed`` sweep novelty first: cut into consecutive batches, two workers
+    then start on the same seeds at once and both make their shared results (34 of fig5_6's 50
+    seeds twice, ~80 CPU s). Jobs without a ``seed`` override keep their order.
+    """
+
+    def seed(job: Job) -> int:
+        for override in job[1]:
+            key, _, value = override.partition("=")
+            if key.lstrip("+~") == "seed":
+                try:
+                    return int(value)
+                except ValueError:
+                    return -1
+        return -1
+
+    return sorted(jobs, key=lambda job: (seed(job), job[0]))
+
+
 def batches(jobs: Sequence[Job], workers: int, per_worker: int = 4) -> list[list[Job]]:
     """``jobs`` cut into runs of consecutive jobs, about ``per_worker`` batches a worker (so a
     worker that finishes early takes another batch while the rest run: none waits long)."""
@@ -266,7 +290,7 @@ def launch(launcher: Any, job_overrides: Sequence[Sequence[str]], initial_job_id
         import os
 
         n_jobs = max(1, (os.cpu_count() or 1) + 1 + n_jobs)
-    parts = batches(jobs, n_jobs, int(launcher.batches_per_worker))
+    parts = batches(by_seed(jobs), n_jobs, int(launcher.batches_per_worker))
     # debug, not info: the sweep's first line and its progress bar say what runs
     log.debug(f"mirrorsim launcher: {len(jobs)} jobs in {len(parts)} batches on {n_jobs} workers")
     for idx, overrides in jobs:
@@ -281,4 +305,12 @@ def launch(launcher: Any, job_overrides: Sequence[Sequence[str]], initial_job_id
         results = Parallel(n_jobs=n_jobs, backend="loky", pre_dispatch="all")(
             delayed(run_batch)(part, *args) for part in parts
         )
-    return [ret for part in results for ret in part]
+    return in_job_order(jobs, parts, results)
+
+
+def in_job_order(jobs: Sequence[Job], parts: Sequence[Sequence[Job]], results) -> list:
+    """The batches' JobReturns (``results[i]`` those of ``parts[i]``) in the order of ``jobs``
+    (the batches ran them by seed: :func:`by_seed`)."""
+    order = [idx for part in parts for idx, _ in part]
+    returns = dict(zip(order, (ret for part in results for ret in part), strict=True))
+    return [returns[idx] for idx, _ in jobs]

@@ -103,7 +103,7 @@ def launch(launcher: Any, job_overrides: Sequence[Sequence[str]], initial_job_id
     workers = max(1, int(ray.cluster_resources().get("CPU", 1) // per_task))
     start_s = time.perf_counter()
     jobs = [(initial_job_idx + i, list(o)) for i, o in enumerate(job_overrides)]
-    parts = batch.batches(jobs, workers, int(launcher.batches_per_worker))
+    parts = batch.batches(batch.by_seed(jobs), workers, int(launcher.batches_per_worker))
     log.debug(f"mirrorsim_ray launcher: {len(jobs)} jobs in {len(parts)} batches, {workers} CPUs")
     for idx, overrides in jobs:
         log.debug(f"\t#{idx} : {' '.join(filter_overrides(overrides))}")
@@ -139,7 +139,7 @@ def launch(launcher: Any, job_overrides: Sequence[Sequence[str]], initial_job_id
     log.debug(f"mirrorsim_ray launcher: batches sent in {sent:.4f} s, results read in {read:.4f} s")
     if lost:
         _say_lost(lost, sum(len(parts[i]) for i, r in enumerate(results) if r is None))
-    return [ret for part in results if part is not None for ret in part]
+    return batch.in_job_order(jobs, parts, results)
 
 
 def _say_lost(lost: list[BaseException], jobs: int) -> None:

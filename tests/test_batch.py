@@ -109,3 +109,26 @@ def test_batches_are_runs_of_consecutive_jobs_a_few_per_worker():
     assert [len(p) for p in parts] == [3, 3, 3, 1]
     assert [j for p in parts for j in p] == jobs
     assert batch.batches([], 2) == []
+
+
+def test_a_seeds_jobs_go_together_and_come_back_in_job_order():
+    # Hydra's order for novelty x seed: novelty first
+    grid = [(n, s) for n in (0.1, 0.2, 0.3) for s in range(4)]
+    jobs = [
+        (i, ["+experiment=x", f"attention.novelty={n}", f"seed={s}"])
+        for i, (n, s) in enumerate(grid)
+    ]
+    ordered = batch.by_seed(jobs)
+    assert [o[-1] for _, o in ordered] == [f"seed={s}" for s in range(4) for _ in range(3)]
+    assert [o[1] for _, o in ordered[:3]] == [f"attention.novelty={n}" for n in (0.1, 0.2, 0.3)]
+    parts = batch.batches(ordered, workers=2, per_worker=1)
+    # the two workers start on different seeds, and each seed is in one batch only
+    firsts = {p[0][1][-1] for p in parts}
+    assert len(firsts) == len(parts) == 2
+    seeds_in = [{o[-1] for _, o in p} for p in parts]
+    assert not seeds_in[0] & seeds_in[1]
+    results = [[f"ret{i}" for i, _ in p] for p in parts]
+    assert batch.in_job_order(jobs, parts, results) == [f"ret{i}" for i, _ in jobs]
+    # jobs without a seed keep their order
+    plain = [(i, [f"attention.novelty={i}"]) for i in range(5)]
+    assert batch.by_seed(plain) == plain

@@ -125,6 +125,17 @@ def test_the_compiled_loop_gives_the_python_loops_numbers(overrides, compiled_ca
         assert any(t["imit_attached"].any() for t in python["mirror"][0])
 
 
+def test_the_loop_in_slices_gives_the_same_numbers(compiled_calls, monkeypatch):
+    # a call runs at most SLICE steps (a Ctrl-C is taken between calls): resuming changes nothing
+    from _mirrorsim_plugins.humanoid import fused
+
+    python = recalls(learnt_run(), compiled=False, names=("mirror", "nearest"))
+    monkeypatch.setattr(fused, "SLICE", 333)
+    compiled = recalls(learnt_run(), compiled=True, names=("mirror", "nearest"))
+    assert compiled_calls and all(compiled_calls)
+    assert_same(python, compiled)
+
+
 def test_the_nearest_control_with_its_remembered_search_as_in_python(compiled_calls):
     def nearest_recalls(compiled: bool):
         run = learnt_run()

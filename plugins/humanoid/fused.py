@@ -49,6 +49,8 @@ _pid = njit(nogil=True)(_pid_step)  # the world's PID update, inlined into the l
 
 # Why the loop returned.
 DONE, ATTACH_DEMO, ATTACH_IMIT, NONFINITE, NEED_COMMAND, NEED_INDEX = range(6)
+#: Steps a call of the loop runs at most (~0.1 s): a signal (Ctrl-C) is handled between calls.
+SLICE = 5000
 # Where it resumes within a step.
 AT_START, AFTER_DEMO_HAND, AFTER_IMIT_HAND = range(3)
 # flags[]: episode state, read and written
@@ -381,8 +383,13 @@ def recall_episode(world, run, learner, steps: int, selfrec) -> dict[str, np.nda
     ptrs = (m._address, d._address)
     start = AT_START
     while True:
-        why, t = _steps(plan.fns, plan.blas, ptrs, start, steps, *args)
+        # at most SLICE steps a call: Python takes a Ctrl-C only between calls
+        stop = min(steps, int(flags[F_T]) + SLICE)
+        why, t = _steps(plan.fns, plan.blas, ptrs, start, stop, *args)
         if why == DONE:
+            if stop < steps:
+                start = AT_START
+                continue
             break
         if why == NONFINITE:
             raise StimulusError("stimulus holds NaN or inf")
