@@ -4,25 +4,27 @@ The scheduler's step loop (:meth:`mirrorsim.scheduler.Run._episode`) calls, per 
 Python methods of the world and the components: about 40 us a step on this project's machines,
 over twice the physics' own ~17 us. For the components of the paper's model (``minmax``
 perception, a GWR network with ``single`` schemas, ``humanoid_pid``; the ``shuffled``,
-``snapshot`` and constant controls too), this module runs the same step in compiled code: the same
-view, perception noise (the episode's draws made at once, the same stream), winner search,
-command, PID, physics (``mj_step2``/``mj_step1`` of the same model and data), boundary conditions
-and trace, in the same order. Every product sum goes through numpy's own BLAS
+``nearest``, ``snapshot`` and constant controls too), this module runs the same step in compiled
+code: the same view, perception noise (the episode's draws made at once, the same stream), winner
+search, command, PID, physics (``mj_step2``/``mj_step1`` of the same model and data), boundary
+conditions and trace, in the same order. Every product sum goes through numpy's own BLAS
 (:mod:`mirrorsim.native`), every other operation is the same IEEE operation, so the traces are
 those of the Python loop bit for bit (``tests/test_compiled_recall.py`` compares them, controls
 and mirror activation included).
 
 What the compiled loop does not do, it hands back: when a hand must take hold of its glass (a few
 times an episode) it returns, :meth:`~.interaction.Hand.attach` runs in Python on the same MuJoCo
-data, and the loop resumes where it stopped. Anything else (another plug-in, observer hooks,
-frames kept for rendering, the tanh encoding, the sequence schema, the reach inverse model) keeps
-the Python loop: :func:`recall_episode` answers None. ``compiled_recall=false`` turns it off.
+data, and the loop resumes where it stopped; so for a stimulus the ``nearest`` search finds for
+the first time (its command is made), and for the search's index (built when a remembered search
+first fails to answer, as the Python loop builds it). A call runs at most :data:`SLICE` steps, so
+Python takes a Ctrl-C within ~0.1 s. Anything else (another plug-in, observer hooks, frames kept
+for rendering, the tanh encoding, the sequence schema, the reach inverse model) keeps the Python
+loop: :func:`recall_episode` answers None. ``compiled_recall=false`` turns it off.
 
-The commands are computed before the episode by the inverse model itself (``command(target)`` of
-each node's target, or of each stimulus ``snapshot`` draws, its draws made as the Python loop makes
-them: one call a step): the paper's model's command is a function of the target alone, so the
-compiled loop only looks them up. (The ``nearest`` control, made once per seed, keeps the Python
-loop: its search follows each step's perception.)
+The commands are computed by the inverse model itself (``command(target)`` of each node's target,
+of each stimulus ``snapshot`` draws, its draws made as the Python loop makes them: one call a
+step, or of each stimulus ``nearest`` finds): the paper's model's command is a function of the
+target alone, so the compiled loop only looks them up.
 """
 
 from __future__ import annotations
