@@ -163,26 +163,43 @@ def by_seed(jobs: Sequence[Job]) -> list[Job]:
     seeds twice, ~80 CPU s). Jobs without a ``seed`` override keep their order.
     """
 
-    def seed(job: Job) -> int:
-        for override in job[1]:
-            key, _, value = override.partition("=")
-            if key.lstrip("+~") == "seed":
-                try:
-                    return int(value)
-                except ValueError:
-                    return -1
-        return -1
+    return sorted(jobs, key=lambda job: (_seed(job), job[0]))
 
-    return sorted(jobs, key=lambda job: (seed(job), job[0]))
+
+def _seed(job: Job) -> int:
+    """The job's ``seed`` override, -1 where it has none (or not a whole number)."""
+    for override in job[1]:
+        key, _, value = override.partition("=")
+        if key.lstrip("+~") == "seed":
+            try:
+                return int(value)
+            except ValueError:
+                return -1
+    return -1
 
 
 def batches(jobs: Sequence[Job], workers: int, per_worker: int = 4) -> list[list[Job]]:
     """``jobs`` cut into runs of consecutive jobs, about ``per_worker`` batches a worker (so a
-    worker that finishes early takes another batch while the rest run: none waits long)."""
+    worker that finishes early takes another batch while the rest run: none waits long).
+
+    Where the jobs have at least as many seeds as there are batches, a batch ends only where the
+    ``seed`` changes, once it has its size: a seed's jobs are then in one batch (:func:`by_seed`),
+    and two batches running at once never both make a seed's shared results. With fewer seeds
+    (fig9: 5), whole seeds would make too few batches to keep the workers busy to the end."""
     if not jobs:
         return []
-    size = max(1, math.ceil(len(jobs) / (max(1, workers) * per_worker)))
-    return [list(jobs[i : i + size]) for i in range(0, len(jobs), size)]
+    count = max(1, workers) * per_worker
+    size = max(1, math.ceil(len(jobs) / count))
+    whole_seeds = len({_seed(job) for job in jobs} - {-1}) >= count
+    out: list[list[Job]] = []
+    current: list[Job] = []
+    for job in jobs:
+        if len(current) >= size and (not whole_seeds or _seed(job) != _seed(current[-1])):
+            out.append(current)
+            current = []
+        current.append(job)
+    out.append(current)
+    return out
 
 
 def run_batch(

@@ -129,6 +129,15 @@ def test_a_seeds_jobs_go_together_and_come_back_in_job_order():
     assert not seeds_in[0] & seeds_in[1]
     results = [[f"ret{i}" for i, _ in p] for p in parts]
     assert batch.in_job_order(jobs, parts, results) == [f"ret{i}" for i, _ in jobs]
+    # with at least as many seeds as batches, a seed's jobs are in one batch only
+    many = batch.by_seed(
+        [(i, [f"attention.novelty={n}", f"seed={s}"]) for i, (n, s) in enumerate(
+            (n, s) for n in range(3) for s in range(8))]
+    )  # fmt: skip
+    parts = batch.batches(many, workers=2, per_worker=2)
+    assert len(parts) >= 3
+    owners = [{o[-1] for _, o in p} for p in parts]
+    assert all(not (a & b) for i, a in enumerate(owners) for b in owners[i + 1 :])
     # jobs without a seed keep their order
     plain = [(i, [f"attention.novelty={i}"]) for i in range(5)]
     assert batch.by_seed(plain) == plain
