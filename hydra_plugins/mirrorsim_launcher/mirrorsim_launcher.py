@@ -24,9 +24,9 @@ class MirrorsimLauncherConf:
     _target_: str = "hydra_plugins.mirrorsim_launcher.mirrorsim_launcher.MirrorsimLauncher"
     #: worker processes; -1: one per core, 1: every job in the launching process
     n_jobs: int = -1
-    #: batches a worker gets over the sweep (more: a shorter tail at the end, a compose more
-    #: each; 8: fig5_6's last batches leave a worker idle ~15 s, where 4 left it ~25 s)
-    batches_per_worker: int = 8
+    #: batches a worker gets over the sweep (more: a better balance, a compose more each; 8
+    #: measured the same wall time for fig5_6 as 4: 6 min 42 s against 6 min 37 s)
+    batches_per_worker: int = 4
 
 
 ConfigStore.instance().store(
@@ -54,7 +54,7 @@ class BatchLauncher(Launcher):
 class MirrorsimLauncher(BatchLauncher):
     """A Hydra launcher running a sweep's jobs in batches (:func:`mirrorsim.batch.launch`)."""
 
-    def __init__(self, n_jobs: int = -1, batches_per_worker: int = 8) -> None:
+    def __init__(self, n_jobs: int = -1, batches_per_worker: int = 4) -> None:
         super().__init__(batches_per_worker)
         self.n_jobs = n_jobs
 
