@@ -111,7 +111,7 @@ class Run:
             has a self-view (:mod:`mirrorsim.mirror_activation`); it changes no action.
         compiled_recall: let the world step a recall episode in its compiled loop where it has
             one for these components (:meth:`~mirrorsim.world.World.compiled_recall_episode`;
-            the same numbers); never with observer step hooks or frames kept.
+            the same numbers); never with observer step hooks.
     """
 
     def __init__(
@@ -236,10 +236,12 @@ class Run:
         step_end = self.hooks.step_end
         keep = None if self.frames is None else self.frames.keeper(self, phase, episode, learner)
         out = None
-        compiled = self.compiled_recall and step_end is None and keep is None
-        if compiled and phase == "recall" and trace:
+        if self.compiled_recall and step_end is None and phase == "recall" and trace:
             # the same steps in the world's compiled loop, where it has one for these components
-            out = world.compiled_recall_episode(self, learner, steps, selfrec)
+            if keep is None:
+                out = world.compiled_recall_episode(self, learner, steps, selfrec)
+            else:  # (a world written before frames were handed to it gets none)
+                out = world.compiled_recall_episode(self, learner, steps, selfrec, keep=keep)
         if out is None:
             out = self._steps(steps, learner, trace, keep_own, keep_seen, keep, phase, episode)
         if self.hooks.episode_end is not None:

@@ -165,7 +165,7 @@ class World(ABC):
         """The scripted demonstrator's controller for ``phase``, or None if it does not act."""
 
     def compiled_recall_episode(
-        self, run: Any, learner: Any, steps: int, selfrec: Any
+        self, run: Any, learner: Any, steps: int, selfrec: Any, keep: Any = None
     ) -> dict[str, np.ndarray] | None:
         """Optional speed-up: step the recall episode just begun (``run.begin_episode``) in one
         compiled loop and return its stacked trace, or None to have the scheduler step it in
@@ -173,7 +173,10 @@ class World(ABC):
         bit, and answer None for components it does not reproduce (the humanoid's:
         ``plugins/humanoid/fused.py``). ``selfrec`` is the episode's
         :class:`~mirrorsim.mirror_activation.SelfRecognition` (None without one): the loop keeps
-        its views (``selfrec.keep_all``)."""
+        its views (``selfrec.keep_all``). ``keep``, where frames are kept for rendering, is to
+        be called as the Python loop calls it: ``keep(step)`` after the trace of every step
+        divisible by ``keep.every``, with the world (``render_state``) and ``learner.winner`` as
+        they are then; a loop that cannot do that answers None."""
         return None
 
     def self_stimulus(self) -> np.ndarray | None:

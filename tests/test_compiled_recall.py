@@ -125,6 +125,27 @@ def test_the_compiled_loop_gives_the_python_loops_numbers(overrides, compiled_ca
         assert any(t["imit_attached"].any() for t in python["mirror"][0])
 
 
+def test_frames_for_the_video_are_kept_as_in_python(compiled_calls):
+    from mirrorsim.frames import FrameKeeper
+
+    def kept(compiled: bool):
+        run = learnt_run("world.recall.mode=solo")
+        run.frames = FrameKeeper({"recall": 50}, episodes={"recall": (1,)})
+        out = recalls(run, compiled, names=("mirror", "shuffled"))
+        return out, run.frames.frames
+
+    python, python_frames = kept(False)
+    compiled, compiled_frames = kept(True)
+    assert compiled_calls and all(compiled_calls)
+    assert_same(python, compiled)
+    assert len(python_frames) == 1500 // 50  # episode 1 of the mirror recall only
+    for a, b in zip(python_frames, compiled_frames, strict=True):
+        assert (a.phase, a.episode, a.step, a.winner) == (b.phase, b.episode, b.step, b.winner)
+        assert a.state.keys() == b.state.keys()
+        for key in a.state:
+            np.testing.assert_array_equal(a.state[key], b.state[key])
+
+
 def test_the_loop_in_slices_gives_the_same_numbers(compiled_calls, monkeypatch):
     # a call runs at most SLICE steps (a Ctrl-C is taken between calls): resuming changes nothing
     from _mirrorsim_plugins.humanoid import fused

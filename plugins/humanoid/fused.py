@@ -17,8 +17,9 @@ times an episode) it returns, :meth:`~.interaction.Hand.attach` runs in Python o
 data, and the loop resumes where it stopped; so for a stimulus the ``nearest`` search finds for
 the first time (its command is made), and for the search's index (built when a remembered search
 first fails to answer, as the Python loop builds it). A call runs at most :data:`SLICE` steps, so
-Python takes a Ctrl-C within ~0.1 s. Anything else (another plug-in, observer hooks, frames kept
-for rendering, the tanh encoding, the sequence schema, the reach inverse model) keeps the Python
+Python takes a Ctrl-C within ~0.1 s. A frame kept for the video returns too (the keeper runs in
+Python, with the world as the Python loop has it then). Anything else (another plug-in, observer
+step hooks, the tanh encoding, the sequence schema, the reach inverse model) keeps the Python
 loop: :func:`recall_episode` answers None. ``compiled_recall=false`` turns it off.
 
 The commands are computed by the inverse model itself (``command(target)`` of each node's target,
@@ -50,7 +51,7 @@ from .pid import _pid_step
 _pid = njit(nogil=True)(_pid_step)  # the world's PID update, inlined into the loop
 
 # Why the loop returned.
-DONE, ATTACH_DEMO, ATTACH_IMIT, NONFINITE, NEED_COMMAND, NEED_INDEX = range(6)
+DONE, ATTACH_DEMO, ATTACH_IMIT, NONFINITE, NEED_COMMAND, NEED_INDEX, KEEP_FRAME = range(7)
 #: Steps a call of the loop runs at most (~0.1 s): a signal (Ctrl-C) is handled between calls.
 SLICE = 5000
 # Where it resumes within a step.
@@ -60,7 +61,7 @@ F_HOLDING, F_DESIRED0, F_DESIRED1, F_LAST_WINNER, F_RUN_LENGTH, F_T = range(6)
 F_NEAR_LAST, F_SEARCHED, F_NEED_ROW = range(6, 9)  # the nearest control's
 # options[]: fixed for the episode
 O_SOLO, O_HOLD_CURRENT, O_MODE, O_KEEP_OWN, O_KEEP_SEEN, O_NOISY, O_SUBSTEPS = range(7)
-O_DRINK_STEPS, O_MEMO_STEPS, O_RECORD, O_INDEXED = range(7, 11)
+O_DRINK_STEPS, O_MEMO_STEPS, O_RECORD, O_INDEXED, O_KEEP_EVERY = range(7, 12)
 # options[O_MODE]: what turns a perception into a command
 NETWORK, TABLE, NEAREST = range(3)
 
@@ -281,10 +282,14 @@ def _steps(fns, blas, ptrs, start, steps, options, flags, data, pid_parts, plan,
         desired[t, 1] = flags[F_DESIRED1] != 0
         flags[F_T] = t + 1
         stage = AT_START
+        if options[O_KEEP_EVERY] > 0 and t % options[O_KEEP_EVERY] == 0:
+            return KEEP_FRAME, t  # a frame for the video, kept in Python
     return DONE, steps
 
 
-def recall_episode(world, run, learner, steps: int, selfrec) -> dict[str, np.ndarray] | None:
+def recall_episode(
+    world, run, learner, steps: int, selfrec, keep=None
+) -> dict[str, np.ndarray] | None:
     """The trace of a recall episode of ``steps`` steps, just begun (``Run.begin_episode``), run
     compiled; None where its components are not the ones this loop reproduces (the caller then
     steps it in Python).
@@ -295,6 +300,7 @@ def recall_episode(world, run, learner, steps: int, selfrec) -> dict[str, np.nda
         learner: the run's imitator, recalling.
         steps: the episode's steps.
         selfrec: the episode's :class:`~mirrorsim.mirror_activation.SelfRecognition`, or None.
+        keep: the episode's frame keeper (``keep(step)`` every ``keep.every`` steps), or None.
     """
     plan = _commands(world, learner, steps)
     if plan is None:
@@ -360,9 +366,11 @@ def recall_episode(world, run, learner, steps: int, selfrec) -> dict[str, np.nda
             memo_steps,
             near is not None and not near.memo,
             near is not None and near._index is not None,
+            0 if keep is None else int(keep.every),
         ],
         dtype=np.int64,
     )
+    t0 = world._t
     m = world.model
     x, seen_last = np.empty(dim), np.empty(dim)  # the last step's perception and raw view
     args = [
@@ -401,6 +409,12 @@ def recall_episode(world, run, learner, steps: int, selfrec) -> dict[str, np.nda
             plan.posture[i], plan.grasp[i], plan.known[i] = c.posture, c.grasp, True
             start = AT_START  # the step again: nothing of it was changed
             continue
+        if why == KEEP_FRAME:  # the world and the learner as the Python loop has them then
+            world._t = t0 + t + 1
+            learner.winner = int(trace[6][t])
+            keep(t)
+            start = AT_START
+            continue
         if why == NEED_INDEX:  # a perception the remembered search does not answer
             near.index  # noqa: B018 - built on first use, as the Python loop builds it
             options[O_INDEXED] = 1
@@ -416,7 +430,7 @@ def recall_episode(world, run, learner, steps: int, selfrec) -> dict[str, np.nda
         hand.put_down = bool(count[h, 2])
     world._holding = bool(flags[F_HOLDING])
     world._desired = [bool(flags[F_DESIRED0]), bool(flags[F_DESIRED1])]
-    world._t += steps
+    world._t = t0 + steps
     if plan.mode == NETWORK:
         mirror._last_winner, mirror._run_length = int(flags[3]), int(flags[4])
     if near is not None:

@@ -255,11 +255,11 @@ class HumanoidWorld(World):
             "step": self._t,
         }
 
-    def compiled_recall_episode(self, run, learner, steps, selfrec):
+    def compiled_recall_episode(self, run, learner, steps, selfrec, keep=None):
         """The paper's model's recall episode in one compiled loop, bit for bit (``fused.py``)."""
         from . import fused  # numba: loaded by the first recall, not by every command
 
-        return fused.recall_episode(self, run, learner, steps, selfrec)
+        return fused.recall_episode(self, run, learner, steps, selfrec, keep)
 
     def self_stimulus(self) -> np.ndarray:
         """The imitator's own joints and glass as the 34-D stimulus it sees of the demonstrator:
