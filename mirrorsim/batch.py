@@ -3,14 +3,14 @@
 Hydra's launchers compose every job's config afresh (defaults list, structured configs: ~0.1-0.2 s
 a job), deep-copy it twice more in ``run_job`` (~0.05 s each) and send each job to a worker on its
 own, with Hydra's global state pickled along. A sweep's jobs differ only in the values they sweep,
-so here a worker gets a *batch* of consecutive jobs, composes the first as Hydra does, and moves
-that one config from job to job by setting the values that differ (:class:`JobConfig`): the
-config Hydra would compose for the job, node for node (``tests/test_batch.py`` checks it), in a
-millisecond. A job whose overrides differ in anything but plain values (a config group, an
-addition, a deletion, a hydra key) is composed in full. Each job then gets what Hydra's
-``run_job`` gives it (:func:`run_one`): its folder, its ``.hydra/`` record (``config.yaml``,
-``hydra.yaml``, ``overrides.yaml``: the same bytes), its log file, the callbacks, the
-environment; the task gets the config without its ``hydra`` node, read-only (the next job's
+so here a worker gets a *batch* of jobs (a seed's together: :func:`by_seed`), composes the first as
+Hydra does, and moves that one config from job to job by setting the values that differ
+(:class:`JobConfig`): the config Hydra would compose for the job, node for node
+(``tests/test_batch.py`` checks it), in a millisecond. A job whose overrides differ in anything but
+plain values (a config group, an addition, a deletion, a hydra key) is composed in full. Each job
+then gets what Hydra's ``run_job`` gives it (:func:`run_one`): its folder, its ``.hydra/`` record
+(``config.yaml``, ``hydra.yaml``, ``overrides.yaml``: the same bytes), its log file, the callbacks,
+the environment; the task gets the config without its ``hydra`` node, read-only (the next job's
 values go into the same object). The JobReturns carry the status, the return value and the
 overrides, not the configs (no launcher or sweeper of a mirrorsim sweep reads them).
 

@@ -1,8 +1,9 @@
 """The ``mirrorsim`` launcher: Hydra's joblib launcher's processes, a batch of jobs per task.
 
 ``hydra/launcher=mirrorsim`` (the paper's experiments choose it): ``n_jobs`` worker processes
-(-1: one per core), each given batches of consecutive jobs (about ``batches_per_worker`` each),
-composing the config once per batch and deriving each job's from it (:mod:`mirrorsim.batch`).
+(-1: one per core), each given batches of jobs (about ``batches_per_worker`` each; a seed's
+jobs together, :func:`mirrorsim.batch.by_seed`), composing the config once per batch and
+deriving each job's from it (:mod:`mirrorsim.batch`).
 The job folders, their ``.hydra/`` records, the logs and the callbacks are Hydra's own.
 """
 

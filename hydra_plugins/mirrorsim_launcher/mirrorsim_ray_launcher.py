@@ -1,8 +1,8 @@
 """The ``mirrorsim_ray`` launcher: the ``mirrorsim`` launcher's batches as Ray tasks.
 
 ``hydra/launcher=mirrorsim_ray`` runs a sweep on a Ray cluster (the ``ray`` extra): the jobs
-cut into batches of consecutive jobs, about ``batches_per_worker`` for each CPU the cluster has,
-each batch one Ray task that composes its config once and moves it from job to job
+cut into batches (a seed's jobs together), about ``batches_per_worker`` for each CPU the
+cluster has, each batch one Ray task that composes its config once and moves it from job to job
 (:mod:`mirrorsim.batch`, as the ``mirrorsim`` launcher's worker processes do). The job folders,
 their ``.hydra/`` records, the logs and the callbacks are the same. ``ray.init`` and
 ``ray.remote`` take the keys of Hydra's own Ray launcher (``hydra/launcher=ray``), which
