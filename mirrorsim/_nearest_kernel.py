@@ -14,7 +14,10 @@ Chunks are searched nearest bound first, and the search stops at the first chunk
 past the best distance found; a point's full distance is summed only when its projected one is
 below the best. The caller's starting bound (the novelty radius, or the distance to the last
 step's match) prunes from the start. The answer is the point a full scan finds (ties: the lowest
-row). About 110 us a query on the humanoid's 60000 stimuli, against ~300 us for a k-d tree.
+row, whatever order the chunks are visited in: a point's projected distance is taken as its
+lower bound with a little slack for rounding, so an exact duplicate of the best is never passed
+over). Only the chunks the starting bound leaves in are sorted. About 50 us a query on the
+humanoid's 60000 stimuli (~100 us sorting every chunk), against ~300 us for a k-d tree.
 """
 
 from __future__ import annotations
@@ -69,25 +72,38 @@ def nearest(points, projected, centres, radii, size, x, xp, bound_sq):
     k = projected.shape[1]
     m = centres.shape[0]
     lower = np.empty(m)
+    # only the chunks the starting bound leaves in are sorted (the order of the rest never
+    # matters: the answer is the lowest-row nearest point whatever order finds it)
+    candidates = np.empty(m, dtype=np.int64)
+    count = 0
     for c in range(m):
         s = 0.0
         for j in range(k):
             t = centres[c, j] - xp[j]
             s += t * t
-        lower[c] = max(np.sqrt(s) - radii[c], 0.0)
-    order = np.argsort(lower)
+        low = max(np.sqrt(s) - radii[c], 0.0)
+        lower[c] = low
+        if low * low <= bound_sq:
+            candidates[count] = c
+            count += 1
+    kept = candidates[:count]
+    order = kept[np.argsort(lower[kept])]
     best, arg = bound_sq, -1
     for c in order:
         if lower[c] * lower[c] > best:
             break
         for i in range(c * size, min((c + 1) * size, n)):
+            # the projected distance is a lower bound up to rounding (the projections are sums
+            # of their own): a little slack, or a point at exactly the best distance (a duplicate
+            # of the best, whose row may be lower) could be passed over
+            limit = best * (1.0 + 1e-9) + 1e-12
             s = 0.0
             for j in range(k):
                 t = projected[i, j] - xp[j]
                 s += t * t
-                if s > best:
+                if s > limit:
                     break
-            if s > best:
+            if s > limit:
                 continue
             s = 0.0
             for j in range(d):

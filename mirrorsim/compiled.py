@@ -12,8 +12,10 @@ numba's own fallbacks apply.
 
 from __future__ import annotations
 
+import functools
+import hashlib
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 
@@ -26,20 +28,37 @@ def cache_dir() -> str:
     return str(Path(base) / "mirrorsim" / "numba")
 
 
-def njit(**options) -> Callable[[Callable], Callable]:
+def njit(depends: Sequence[str | Path] = (), **options) -> Callable[[Callable], Callable]:
     """``numba.njit(cache=True, **options)``, caching in :func:`cache_dir`.
 
     numba picks a function's cache folder when it is decorated, from ``numba.config.CACHE_DIR``;
     it is set for that moment only, so other numba users in the process are not affected.
+
+    Args:
+        depends: the source files of the compiled functions this one calls from other modules.
+            numba checks a cached function against its own file only, so a changed callee
+            would leave the caller's cache stale (its old code inlined); a hash of these files
+            names the cache's subfolder instead, so a change in any of them compiles afresh.
     """
     import numba
 
     def decorate(func: Callable) -> Callable:
         before = numba.config.CACHE_DIR
-        numba.config.CACHE_DIR = cache_dir()
+        folder = cache_dir()
+        if depends:
+            folder = os.path.join(folder, f"with-{_files_hash(tuple(map(str, depends)))}")
+        numba.config.CACHE_DIR = folder
         try:
             return numba.njit(cache=True, **options)(func)
         finally:
             numba.config.CACHE_DIR = before
 
     return decorate
+
+
+@functools.cache
+def _files_hash(files: tuple[str, ...]) -> str:
+    h = hashlib.sha256()
+    for name in sorted(files):
+        h.update(Path(name).read_bytes())
+    return h.hexdigest()[:16]

@@ -81,6 +81,49 @@ def test_nearest_is_the_exact_nearest_learnt_stimulus_unless_novel(n, dim, novel
             assert np.array_equal(target, points[winner])
 
 
+def _every_chunk_sorted(points, projected, centres, radii, size, x, xp, bound_sq):
+    """The search before its candidates were filtered: every chunk's bound (summed in the same
+    order), every chunk sorted; the reference."""
+    n, d = points.shape
+    lower = np.empty(len(centres))
+    for c in range(len(centres)):
+        s = 0.0
+        for j in range(len(xp)):
+            s += (centres[c, j] - xp[j]) ** 2
+        lower[c] = max(math.sqrt(s) - radii[c], 0.0)
+    best, arg = bound_sq, -1
+    for c in np.argsort(lower):
+        if lower[c] * lower[c] > best:
+            break
+        for i in range(c * size, min((c + 1) * size, n)):
+            s = 0.0
+            for j in range(d):
+                s += (points[i, j] - x[j]) ** 2
+            if s < best or (s == best and (arg < 0 or i < arg)):
+                best, arg = s, i
+    return arg, best
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(1, 400), st.integers(0, 2**31), st.booleans())
+def test_the_search_finds_what_sorting_every_chunk_finds(n, seed, from_last):
+    from mirrorsim._nearest_kernel import CHUNK, Index
+
+    rng = np.random.default_rng(seed)
+    points = np.cumsum(rng.normal(0, 0.05, (n, 5)), axis=0)  # a walk, as a demonstration is
+    index = Index(points)
+    last = 0
+    for x in points[rng.integers(n, size=10)] + rng.normal(0, 0.2, (10, 5)):
+        bound = math.inf
+        if from_last:  # as the control starts: from the last step's match
+            gap = points[last] - x
+            bound = float(gap @ gap) * (1 + 1e-9)
+        xp = np.ascontiguousarray((x - index.mean) @ index.axes)
+        args = (index.points, index.projected, index.centres, index.radii, CHUNK, x, xp, bound)
+        assert index.nearest(x, bound) == _every_chunk_sorted(*args)
+        last = index.nearest(x, bound)[0]
+
+
 def test_nearest_recognises_as_a_network_of_every_stimulus_would():
     rng = np.random.default_rng(3)
     points = rng.uniform(0, 1, (40, 3))

@@ -40,15 +40,17 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from mirrorsim import native
+from mirrorsim import _nearest_kernel, native
 from mirrorsim._nearest_kernel import nearest
 from mirrorsim.compiled import njit
 from mirrorsim.errors import StimulusError
 
+from . import pid as pid_module
 from .model import NJ
-from .pid import _pid_step
 
-_pid = njit(nogil=True)(_pid_step)  # the world's PID update, inlined into the loop
+_pid = njit(nogil=True)(pid_module._pid_step)  # the world's PID update, inlined into the loop
+#: the files of the compiled functions the loop inlines: a change in any compiles it afresh
+DEPENDS = (pid_module.__file__, _nearest_kernel.__file__, native.__file__)
 
 # Why the loop returned.
 DONE, ATTACH_DEMO, ATTACH_IMIT, NONFINITE, NEED_COMMAND, NEED_INDEX, KEEP_FRAME = range(7)
@@ -82,7 +84,7 @@ def _mujoco_functions() -> tuple[int, int, int] | None:
     return None
 
 
-@njit(nogil=True)
+@njit(nogil=True, depends=DEPENDS)
 def _view(fns, blas, x, qpos, qvel, xmat, joints, qadr, dofadr, body, base):  # pragma: no cover
     """``perception.View.__call__``: the 34-D stimulus of one body (raw velocities) into ``x``."""
     for j in range(NJ):
@@ -99,7 +101,7 @@ def _view(fns, blas, x, qpos, qvel, xmat, joints, qadr, dofadr, body, base):  # 
     )  # fmt: skip
 
 
-@njit(nogil=True)
+@njit(nogil=True, depends=DEPENDS)
 def _near(blas, a, b, dx, r2):  # pragma: no cover - compiled
     """``(a - b) @ (a - b) <= r2`` as numpy computes it."""
     for j in range(3):
@@ -107,7 +109,7 @@ def _near(blas, a, b, dx, r2):  # pragma: no cover - compiled
     return native.dot(blas, dx, dx) <= r2
 
 
-@njit(nogil=True)
+@njit(nogil=True, depends=DEPENDS)
 def _hand(h, desired, blas, eq_active, gravcomp, xpos, site_xpos, hint, spot, r2, count, dx):
     """``Hand.update`` of hand ``h``; True where it must take hold (Python attaches)."""
     eq, glass, wrist, mouth = hint[h, 0], hint[h, 1], hint[h, 2], hint[h, 3]
@@ -127,7 +129,7 @@ def _hand(h, desired, blas, eq_active, gravcomp, xpos, site_xpos, hint, spot, r2
     return False
 
 
-@njit(nogil=True)
+@njit(nogil=True, depends=DEPENDS)
 def _nearest(blas, x, flags, options, near, memo, found):  # pragma: no cover - compiled
     """``NearestRecall.__call__``'s row and squared distance for ``x`` at step ``flags[F_T]``,
     and whether it searched; row -2 where it must search and the index is not built yet."""
@@ -161,7 +163,7 @@ def _nearest(blas, x, flags, options, near, memo, found):  # pragma: no cover - 
     return i, d2, True
 
 
-@njit(nogil=True)
+@njit(nogil=True, depends=DEPENDS)
 def _steps(fns, blas, ptrs, start, steps, options, flags, data, pid_parts, plan, views,
            percept, net, commands, hands, trace, scratch, near, memo, found):  # fmt: skip
     """Run the recall steps from ``flags[F_T]`` (entering a step at ``start``) to ``steps``;
