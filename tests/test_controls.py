@@ -124,6 +124,26 @@ def test_the_search_finds_what_sorting_every_chunk_finds(n, seed, from_last):
         last = index.nearest(x, bound)[0]
 
 
+@settings(max_examples=30, deadline=None)
+@given(st.integers(2, 400), st.integers(0, 2**31))
+def test_the_search_gives_the_lowest_of_exact_duplicates(n, seed):
+    from mirrorsim._nearest_kernel import Index
+
+    rng = np.random.default_rng(seed)
+    points = np.cumsum(rng.normal(0, 0.05, (n, 5)), axis=0)
+    copies = rng.choice(n, size=max(2, n // 5), replace=False)
+    points[copies] = points[copies[0]]  # one stimulus, seen again and again
+    index = Index(points)
+    for bound in (math.inf, 1.0):
+        row, d2 = index.nearest(points[copies[0]].copy(), bound)
+        assert (row, d2) == (int(copies.min()), 0.0)
+    # and near them: the lowest of the equally near
+    x = points[copies[0]] + 1e-3
+    row, _ = index.nearest(x, math.inf)
+    d = ((points - x) ** 2).sum(axis=1)
+    assert row == int(np.flatnonzero(d == d[row]).min())
+
+
 def test_nearest_recognises_as_a_network_of_every_stimulus_would():
     rng = np.random.default_rng(3)
     points = rng.uniform(0, 1, (40, 3))
