@@ -125,13 +125,11 @@ def matvec(blas, a, x, out):  # pragma: no cover - compiled
 
 
 def _library_paths() -> list[str]:
-    """The BLAS libraries a numpy wheel ships beside itself (Linux, macOS, Windows layouts)."""
+    """The BLAS libraries a numpy wheel ships beside itself: ``numpy.libs`` next to the package
+    (Linux, Windows) or ``numpy/.dylibs`` (macOS)."""
     root = os.path.dirname(np.__file__)
-    found: list[str] = []
-    for folder in ("numpy.libs", os.path.join("numpy", ".dylibs"), "numpy.libs"):
-        for pattern in ("*openblas*.so*", "*openblas*.dylib", "*openblas*.dll"):
-            found += glob.glob(os.path.join(root, os.pardir, folder, pattern))
-    found += glob.glob(os.path.join(root, ".dylibs", "*openblas*"))
+    folders = (os.path.join(root, os.pardir, "numpy.libs"), os.path.join(root, ".dylibs"))
+    found = [p for folder in folders for p in glob.glob(os.path.join(folder, "*openblas*"))]
     return sorted(set(found))
 
 

@@ -434,7 +434,8 @@ def recall_episode(
     world._desired = [bool(flags[F_DESIRED0]), bool(flags[F_DESIRED1])]
     world._t = t0 + steps
     if plan.mode == NETWORK:
-        mirror._last_winner, mirror._run_length = int(flags[3]), int(flags[4])
+        mirror._last_winner = int(flags[F_LAST_WINNER])
+        mirror._run_length = int(flags[F_RUN_LENGTH])
     if near is not None:
         near.kept(
             steps,
@@ -464,21 +465,18 @@ def recall_episode(
 
 
 def _search(near, dim: int) -> tuple:
-    """The nearest control's search arrays (its index's, once built; placeholders before)."""
-    empty2, empty1 = np.zeros((1, 1)), np.zeros(1)
+    """The nearest control's search arrays (its index's, once built; placeholders before),
+    then its scratch: the gap to the last match, the centred and the projected perception."""
     index = None if near is None else near._index
-    scratch = (np.empty(dim), np.empty(dim))
     if index is None:
-        return (empty2, empty2, empty2, empty1, empty1, empty2, 1, np.empty(dim), *scratch)
-    xp = np.empty(index.axes.shape[1])
-    parts = (index.points, index.projected, index.centres, index.radii, index.mean, index.axes)
-    return (*parts, _nearest_chunk(), np.empty(dim), scratch[0], xp)
-
-
-def _nearest_chunk() -> int:
-    from mirrorsim._nearest_kernel import CHUNK
-
-    return CHUNK
+        empty2, empty1 = np.zeros((1, 1)), np.zeros(1)
+        parts = (empty2, empty2, empty2, empty1, empty1, empty2, 1)
+        projected = np.empty(dim)
+    else:
+        parts = (index.points, index.projected, index.centres, index.radii, index.mean,
+                 index.axes, _nearest_kernel.CHUNK)  # fmt: skip
+        projected = np.empty(index.axes.shape[1])
+    return (*parts, np.empty(dim), np.empty(dim), projected)
 
 
 def _memo(near, steps: int, dim: int) -> tuple[tuple, tuple, int]:
