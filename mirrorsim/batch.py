@@ -183,20 +183,36 @@ def batches(jobs: Sequence[Job], workers: int, per_worker: int = 4) -> list[list
     worker that finishes early takes another batch while the rest run: none waits long).
 
     Where the jobs have at least as many seeds as there are batches, a batch ends only where the
-    ``seed`` changes, once it has its size: a seed's jobs are then in one batch (:func:`by_seed`),
-    and two batches running at once never both make a seed's shared results. With fewer seeds
-    (fig9: 5), whole seeds would make too few batches to keep the workers busy to the end."""
+    ``seed`` changes: a seed's jobs are then in one batch (:func:`by_seed`), and two batches
+    running at once never both make a seed's shared results. Those batches shrink as the sweep
+    goes (:func:`_shrinking`), down to one seed each, so the workers finish together. With fewer
+    seeds (fig9: 5), whole seeds would make too few batches to keep the workers busy to the end:
+    runs of equal length instead."""
     if not jobs:
         return []
     count = max(1, workers) * per_worker
+    if len({_seed(job) for job in jobs} - {-1}) >= count:
+        return _shrinking(jobs, count)
     size = max(1, math.ceil(len(jobs) / count))
-    whole_seeds = len({_seed(job) for job in jobs} - {-1}) >= count
+    return [list(jobs[i : i + size]) for i in range(0, len(jobs), size)]
+
+
+def _shrinking(jobs: Sequence[Job], count: int) -> list[list[Job]]:
+    """Whole seeds a batch, each batch ``1 / count`` of the jobs still left (guided scheduling).
+
+    Equal batches of ``1 / count`` each left one worker alone on its last batch while the other
+    had none: fig5_6's last 80 s of 370 ran on one core. Shrinking batches end in batches of one
+    seed (fig5_6: ~13 s), and there are only a few more of them (19 instead of 8 for fig5_6: a
+    compose each)."""
     out: list[list[Job]] = []
     current: list[Job] = []
-    for job in jobs:
-        if len(current) >= size and (not whole_seeds or _seed(job) != _seed(current[-1])):
-            out.append(current)
-            current = []
+    left = len(jobs)
+    for i, job in enumerate(jobs):
+        if current and _seed(job) != _seed(jobs[i - 1]):
+            if len(current) >= math.ceil(left / count):
+                out.append(current)
+                left -= len(current)
+                current = []
         current.append(job)
     out.append(current)
     return out

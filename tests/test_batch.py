@@ -104,11 +104,34 @@ def test_a_task_cannot_leave_a_change_for_the_next_job(hydra):
 
 
 def test_batches_are_runs_of_consecutive_jobs_a_few_per_worker():
-    jobs = [(i, [f"seed={i}"]) for i in range(10)]
+    jobs = [(i, [f"attention.novelty={i}"]) for i in range(10)]  # no seeds: equal runs
     parts = batch.batches(jobs, workers=2, per_worker=2)
     assert [len(p) for p in parts] == [3, 3, 3, 1]
     assert [j for p in parts for j in p] == jobs
+    seeded = [(i, [f"seed={i}"]) for i in range(10)]  # a seed each: shrinking runs
+    parts = batch.batches(seeded, workers=2, per_worker=2)
+    assert [len(p) for p in parts] == [3, 2, 2, 1, 1, 1]
+    assert [j for p in parts for j in p] == seeded
     assert batch.batches([], 2) == []
+
+
+def test_whole_seed_batches_shrink_to_one_seed_so_the_workers_finish_together():
+    # fig5_6's shape: 22 thresholds x 50 seeds on 2 workers
+    grid = [(n, s) for n in range(22) for s in range(50)]
+    jobs = batch.by_seed(
+        [(i, [f"attention.novelty={n}", f"seed={s}"]) for i, (n, s) in enumerate(grid)]
+    )
+    parts = batch.batches(jobs, workers=2, per_worker=4)
+    assert [j for p in parts for j in p] == jobs  # every job once, in the given order
+    seeds = [[batch._seed(j) for j in p] for p in parts]
+    assert all(len(set(s)) * 22 == len(s) for s in seeds)  # whole seeds only
+    owners = [set(s) for s in seeds]
+    assert sum(len(o) for o in owners) == 50  # no seed in two batches
+    sizes = [len(p) for p in parts]
+    assert sizes == sorted(sizes, reverse=True)
+    assert sizes[0] >= len(jobs) / 8  # the first batch: an eighth of the sweep
+    assert sizes[-4:] == [22] * 4  # the last: a seed each (a short wait for the other worker)
+    assert len(parts) < 25  # not a batch a seed: a compose each
 
 
 def test_a_seeds_jobs_go_together_and_come_back_in_job_order():
@@ -122,11 +145,11 @@ def test_a_seeds_jobs_go_together_and_come_back_in_job_order():
     assert [o[-1] for _, o in ordered] == [f"seed={s}" for s in range(4) for _ in range(3)]
     assert [o[1] for _, o in ordered[:3]] == [f"attention.novelty={n}" for n in (0.1, 0.2, 0.3)]
     parts = batch.batches(ordered, workers=2, per_worker=1)
-    # the two workers start on different seeds, and each seed is in one batch only
+    # the batches start on different seeds, and each seed is in one batch only
     firsts = {p[0][1][-1] for p in parts}
-    assert len(firsts) == len(parts) == 2
+    assert len(firsts) == len(parts) >= 2
     seeds_in = [{o[-1] for _, o in p} for p in parts]
-    assert not seeds_in[0] & seeds_in[1]
+    assert sum(map(len, seeds_in)) == len(set().union(*seeds_in)) == 4
     results = [[f"ret{i}" for i, _ in p] for p in parts]
     assert batch.in_job_order(jobs, parts, results) == [f"ret{i}" for i, _ in jobs]
     # with at least as many seeds as batches, a seed's jobs are in one batch only

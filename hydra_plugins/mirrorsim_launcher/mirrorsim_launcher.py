@@ -25,8 +25,8 @@ class MirrorsimLauncherConf:
     _target_: str = "hydra_plugins.mirrorsim_launcher.mirrorsim_launcher.MirrorsimLauncher"
     #: worker processes; -1: one per core, 1: every job in the launching process
     n_jobs: int = -1
-    #: batches a worker gets over the sweep (more: a better balance, a compose more each; 8
-    #: measured the same wall time for fig5_6 as 4: 6 min 42 s against 6 min 37 s)
+    #: the first batch is 1 / (n_jobs x this) of the sweep; with whole seeds a batch, each next
+    #: one that share of the jobs left, down to one seed (``mirrorsim.batch.batches``)
     batches_per_worker: int = 4
 
 
