@@ -34,6 +34,7 @@ import functools
 import hashlib
 import json
 import math
+import struct
 import sys
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
@@ -134,6 +135,9 @@ class NearestRecall:
         self.to_world = perception.to_world
         self.memo = dict(memo or {})
         self.searched = 0  # steps this recall had to search (not remembered)
+        #: the largest squared distance this recall accepted and the smallest it rejected: any
+        #: threshold ``lo <= radius_sq < hi`` decides every step of it alike (:meth:`within`)
+        self.decided = (-math.inf, math.inf)
         self._out: dict[int, tuple[list, list, list]] = {}
         self.reset(0)
 
@@ -174,18 +178,37 @@ class NearestRecall:
             out[1].append(i)
             out[2].append(d2)
         self.last = int(i)
+        lo, hi = self.decided
         if not d2 <= self.radius_sq:
+            self.decided = (lo, min(hi, d2))
             return -1, None
+        self.decided = (max(lo, d2), hi)
         return self.last, self.to_world(self.points[i])
 
-    def kept(self, steps: int, last: int, searched: int, found=None) -> None:
+    def within(self) -> tuple[float, float]:
+        """The thresholds (squared radii ``lo <= r < hi``) that would make this recall, so far,
+        step for step: each step's nearest row and distance depend only on the steps before, so
+        a threshold on the same side of every distance met accepts the same steps and meets the
+        same ones next."""
+        return self.decided
+
+    def kept(
+        self,
+        steps: int,
+        last: int,
+        searched: int,
+        found=None,
+        decided: tuple[float, float] | None = None,
+    ) -> None:
         """An episode's steps made elsewhere (a compiled recall loop: ``steps`` calls, the last
-        match ``last``, ``searched`` of them searched, and where this recall keeps what it found,
-        ``found``: its ``(T, dim)`` perceptions, rows and squared distances), as the calls would
-        have left this control."""
+        match ``last``, ``searched`` of them searched, where this recall keeps what it found,
+        ``found``: its ``(T, dim)`` perceptions, rows and squared distances, and ``decided``: the
+        recall's :attr:`decided` after them), as the calls would have left this control."""
         self.t += steps
         self.last = last
         self.searched += searched
+        if decided is not None:
+            self.decided = decided
         if found is not None and not self.memo:
             out = self._out[self.episode]
             out[0].extend(found[0])
@@ -279,6 +302,23 @@ class SharedResults:
             atomic.savez(path, header=np.array(header), **arrays)
         return measures, traces
 
+    def within(self, name: str, value: float) -> str | None:
+        """The name of a result kept under :func:`within_name` ``(name, lo, hi)`` with
+        ``lo <= value < hi``, or None."""
+        if self.folder is None:
+            return None
+        suffix = f"-{self.key}.npz"
+        pattern = f"{name}-{'?' * 16}-{'?' * 16}{suffix}"
+        for path in sorted(self.folder.glob(pattern)):
+            kept = path.name[: -len(suffix)]
+            try:
+                lo, hi = (_unbits(h) for h in kept[len(name) + 1 :].split("-"))
+            except ValueError:
+                continue
+            if lo <= value < hi:
+                return kept
+        return None
+
     def arrays(self, name: str) -> Mapping[str, np.ndarray] | None:
         """The arrays saved as ``name`` (:meth:`save_arrays`), each read when first asked for
         (a job may need few of them), or None."""
@@ -294,6 +334,20 @@ class SharedResults:
         path = self.path(name)
         if path is not None:
             atomic.savez(path, **arrays)
+
+
+def within_name(name: str, lo: float, hi: float) -> str:
+    """The shared name of a result that holds for every value in ``[lo, hi)``
+    (:meth:`SharedResults.within` finds it): the two floats' bits, exactly."""
+    return f"{name}-{_bits(lo)}-{_bits(hi)}"
+
+
+def _bits(value: float) -> str:
+    return struct.pack(">d", float(value)).hex()
+
+
+def _unbits(text: str) -> float:
+    return struct.unpack(">d", bytes.fromhex(text))[0]
 
 
 def _load(path: Path) -> tuple[dict, Traces] | None:

@@ -16,7 +16,6 @@ Randomness: one seed per run; every component gets its own generator derived fro
 
 from __future__ import annotations
 
-import hashlib
 import math
 import time
 import zlib
@@ -37,6 +36,8 @@ from mirrorsim.world import Observation, Phase, World
 
 #: The shared file that remembers the ``nearest`` control's search (per seed).
 NEAREST_MEMO = "nearest-search"
+#: the shared name of nearest recalls, each with the range of thresholds it serves
+NEAREST_WITHIN = "nearest-within"
 
 
 def derive_rng(seed: int, name: str) -> np.random.Generator:
@@ -410,50 +411,28 @@ class Run:
 
     def _nearest(self, shared: ctl.SharedResults, compute: Callable[[], Any]) -> Any:
         """The ``nearest`` control's measures and traces, shared by the seed's jobs whose
-        threshold sorts the remembered search's every step alike.
+        thresholds would make the same recall.
 
-        With the seed's remembered search (:data:`NEAREST_MEMO`) answering every step of a
-        recall (``searched == 0``: each perception equal to the remembered one, bit for bit), the
-        recall is a function of which steps the threshold accepts and nothing else of the job's:
-        the same world, seeds and targets, step by step. So such a recall is kept under the hash
-        of that accept mask, and a job whose threshold gives the same mask takes it (every
-        threshold of fig5_6 accepts every step: one recall per seed instead of one per job). The
-        seed's first recall, which makes the remembered search, is kept too: it is the recall that
-        search describes. A later recall that had to search is not kept: its perceptions followed
-        its own actions away from the remembered ones.
+        Each step's nearest learnt stimulus (row and distance) depends only on the steps before
+        (the same world, seeds and learnt stimuli for every job of a seed), and the threshold
+        only decides whether it is taken. So a recall that met its largest accepted squared
+        distance ``lo`` and its smallest rejected one ``hi`` is, step for step, the recall of
+        every threshold ``lo <= radius_sq < hi`` (:meth:`~mirrorsim.controls.NearestRecall.
+        within`); it is kept under that range (:data:`NEAREST_WITHIN`) and a job whose threshold
+        falls in it takes it. Every fig5_6 threshold accepts every step of most seeds: one recall
+        per seed instead of one per job; where a threshold rejects some steps, the jobs between
+        the same two distances still share one.
         """
-        memo = shared.arrays(NEAREST_MEMO)
         novelty = getattr(self.network, "novelty", None)
         if novelty is None or shared.folder is None:
             return compute()
-        if memo is None:
-            # the seed's first: its recall is the one the search it remembers describes, so a
-            # job whose threshold accepts the same of those steps follows it step for step
-            self._memo_made = None
-            results = compute()
-            name = self._accepting(self._memo_made, float(novelty))
-            if name is not None:
-                shared.get(name, lambda: results)
-            return results
-        name = self._accepting(memo, float(novelty))
-        if name is None:
-            return compute()
-        return shared.get(name, compute, keep=lambda: self._control.searched == 0)
-
-    def _accepting(self, memo: dict | None, novelty: float) -> str | None:
-        """The shared name of a nearest recall with ``memo`` whose threshold is ``novelty``:
-        the hash of the steps it accepts; None when ``memo`` does not cover the recall."""
-        if not memo:
-            return None
-        radius_sq = math.log(novelty) ** 2  # NearestRecall's threshold, the same way
-        steps = self.lengths.recall_steps
-        mask = hashlib.sha256()
-        for ep in range(self.lengths.recall_episodes):
-            d = memo.get(f"d/{ep}")
-            if d is None or len(d) < steps:
-                return None
-            mask.update(np.packbits(d[:steps] <= radius_sq).tobytes())
-        return f"nearest-accepting-{mask.hexdigest()[:16]}"
+        radius_sq = math.log(float(novelty)) ** 2  # NearestRecall's threshold, the same way
+        name = shared.within(NEAREST_WITHIN, radius_sq)
+        if name is not None:
+            return shared.get(name, compute)
+        results = compute()
+        lo, hi = self._control.within()
+        return shared.get(ctl.within_name(NEAREST_WITHIN, lo, hi), lambda: results)
 
     def _add_reference(self, metrics: dict, name: str, measures: dict, traces) -> None:
         self.reference_traces[name] = traces
@@ -504,7 +483,6 @@ class Run:
                 # the perception follows the learner's own actions, as the B21's does, later jobs
                 # miss it after a few steps anyway)
                 memo = recaller.memo_out() if hasattr(recaller, "memo_out") else None
-                self._memo_made = memo
                 if memo:
                     shared.save_arrays(NEAREST_MEMO, memo)
                 return results

@@ -3,6 +3,8 @@ numbers bit for bit, for the paper's model and its controls; it stands aside for
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -162,24 +164,36 @@ def test_the_nearest_control_with_its_remembered_search_as_in_python(compiled_ca
         run = learnt_run()
         run.compiled_recall = compiled
         first = run.control_recaller("nearest")  # no memo: every step searched, then kept
-        out = [(run.recall(first, "nearest"), first.searched, first.memo_out())]
+        out = [(run.recall(first, "nearest"), first.searched, first.memo_out(), first.decided)]
         memo = out[0][2]
         # a memo that answers every step but one of episode 1, which is searched (the index is
         # built then, mid-episode)
         broken = {k: v.copy() for k, v in memo.items()}
         broken["x/1"][100, 0] += 1e-3
-        for remembered in (memo, broken):
-            novelty = float(run.network.novelty)
+        # and a threshold that rejects the farther half of the remembered steps: the recall
+        # leaves the remembered one, and the largest distance taken and the smallest refused
+        # (the thresholds that would make it: NearestRecall.within) are the same both ways
+        median = float(np.median(np.concatenate([memo["d/0"], memo["d/1"]])))
+        strict = math.exp(-math.sqrt(median))  # radius_sq = ln(novelty) ** 2 = the median
+        for remembered, novelty in (
+            (memo, float(run.network.novelty)),
+            (broken, float(run.network.novelty)),
+            (memo, strict),
+        ):
             again = ctl.NearestRecall(run.learnt, novelty, run.perception, remembered)
-            out.append((run.recall(again, "nearest"), again.searched, again.memo_out()))
+            recalled = run.recall(again, "nearest")
+            out.append((recalled, again.searched, again.memo_out(), again.decided))
         return out, world_state(run)
 
     python, python_state = nearest_recalls(False)
     compiled, compiled_state = nearest_recalls(True)
     assert compiled_calls and all(compiled_calls)
     assert [p[1] for p in python] == [c[1] for c in compiled]
+    assert [p[3] for p in python] == [c[3] for c in compiled]
     assert python[0][1] == 2 * 1500 and python[1][1] == 0 and python[2][1] >= 1
-    for (p_traces, _, p_memo), (c_traces, _, c_memo) in zip(python, compiled, strict=True):
+    lo, hi = python[3][3]
+    assert python[3][1] > 0 and lo < hi < math.inf  # it left the memo; it refused some steps
+    for (p_traces, _, p_memo, _), (c_traces, _, c_memo, _) in zip(python, compiled, strict=True):
         assert_same({"n": (p_traces, None, python_state)}, {"n": (c_traces, None, compiled_state)})
         assert p_memo.keys() == c_memo.keys()
         for key in p_memo:

@@ -89,7 +89,8 @@ def _every_chunk_sorted(points, projected, centres, radii, size, x, xp, bound_sq
     for c in range(len(centres)):
         s = 0.0
         for j in range(len(xp)):
-            s += (centres[c, j] - xp[j]) ** 2
+            t = centres[c, j] - xp[j]
+            s += t * t  # not t ** 2: numpy's scalar power is libm's pow, not always t * t
         lower[c] = max(math.sqrt(s) - radii[c], 0.0)
     best, arg = bound_sq, -1
     for c in np.argsort(lower):
@@ -98,7 +99,8 @@ def _every_chunk_sorted(points, projected, centres, radii, size, x, xp, bound_sq
         for i in range(c * size, min((c + 1) * size, n)):
             s = 0.0
             for j in range(d):
-                s += (points[i, j] - x[j]) ** 2
+                t = points[i, j] - x[j]
+                s += t * t
             if s < best or (s == best and (arg < 0 or i < arg)):
                 best, arg = s, i
     return arg, best
@@ -195,9 +197,9 @@ def test_controls_that_ignore_the_network_are_computed_once_per_seed(circle, in_
     a = mirrorsim.run([*OVERRIDES, "attention.novelty=0.8"], run_dir=in_tmp / "a").metrics
     cache = sorted(p.name.rsplit("-", 1)[0] for p in (in_tmp / "runs/datasets/controls").iterdir())
     # shuffled is not cached; the nearest control's search is ("nearest-search"), and its
-    # recall, for the seed's runs whose thresholds accept the same steps ("nearest-accepting-")
+    # recall, for the seed's runs whose thresholds would make it ("nearest-within-")
     assert [c.split("-")[0] for c in cache] == ["centre", "nearest", "nearest", "snapshot"]
-    assert cache[1].startswith("nearest-accepting-") and cache[2] == "nearest-search"
+    assert cache[1] == "nearest-search" and cache[2].startswith("nearest-within-")
     b = mirrorsim.run([*OVERRIDES, "attention.novelty=0.95"], run_dir=in_tmp / "b").metrics
     assert a["nodes"] != b["nodes"]
     assert a["distance_snapshot"] == b["distance_snapshot"]  # read back for another network
@@ -332,7 +334,7 @@ def test_nearest_recall_is_shared_by_thresholds_that_accept_the_same_steps(tmp_p
     # stimulus lies < 5.6 away; -ln(0.002) = 6.2): the same mask for the three
     shared = tmp_path / "shared"
     run(0.002, shared, "first")  # makes the seed's remembered search, and keeps its recall
-    kept = list((shared / "controls").glob("nearest-accepting-*.npz"))
+    kept = list((shared / "controls").glob("nearest-within-*.npz"))
     assert len(kept) == 1
     made = kept[0].stat().st_ino  # an atomic write of it again would be a new file
     run(0.0021, shared, "second")  # takes the kept recall
@@ -342,5 +344,68 @@ def test_nearest_recall_is_shared_by_thresholds_that_accept_the_same_steps(tmp_p
     assert nearest and nearest == {k: reused[k] for k in nearest}
     assert alone_traces.keys() == reused_traces.keys()
     assert all(np.array_equal(alone_traces[k], reused_traces[k]) for k in alone_traces)
-    assert list((shared / "controls").glob("nearest-accepting-*.npz")) == kept
+    assert list((shared / "controls").glob("nearest-within-*.npz")) == kept
     assert kept[0].stat().st_ino == made  # taken, not made again
+
+
+def test_a_nearest_recall_serves_every_threshold_between_the_same_two_distances(tmp_path):
+    """A nearest recall that refused some steps, and so left the seed's remembered one, is kept
+    with the thresholds that would make it (between its largest distance taken and its smallest
+    refused): a job whose threshold lies in that range takes it, the same bit for bit as its own;
+    one beyond makes its own."""
+    import math
+
+    import mirrorsim
+
+    small = [
+        "+world=humanoid",
+        "world.learn.episodes=2",
+        "world.recall.episodes=1",
+        "world.recall.steps=300",
+        "figures=false",
+        "seed=1",
+    ]
+
+    def run(novelty, folder, name):
+        result = mirrorsim.run(
+            [*small, f"attention.novelty={novelty!r}", f"datasets_dir={folder}"],
+            run_dir=tmp_path / name,
+        )
+        with np.load(result.run_dir / "recall_trace.npz") as z:
+            traces = {k: z[k] for k in z.files if k.startswith("nearest/")}
+        return {k: v for k, v in result.metrics.items() if k.endswith("_nearest")}, traces
+
+    def ranges(folder):
+        out = {}
+        for path in (folder / "controls").glob("nearest-within-*.npz"):
+            lo, hi = path.name.split("-")[2:4]
+            out[path.name] = tuple(ctl._unbits(h) for h in (lo, hi))
+        return out
+
+    def novelty_of(radius_sq):  # NearestRecall's radius_sq is ln(novelty) ** 2
+        return math.exp(-math.sqrt(radius_sq))
+
+    shared = tmp_path / "shared"
+    run(0.002, shared, "first")  # accepts every step: makes the seed's remembered search
+    ((lo, hi),) = ranges(shared).values()
+    assert hi == math.inf
+    with np.load(next((shared / "controls").glob("nearest-search-*.npz"))) as z:
+        d = np.sort(z["d/0"])
+    # a threshold between two remembered distances in the upper half: it refuses some steps
+    strict = novelty_of(float(d[200] + d[201]) / 2)
+    run(strict, shared, "strict")
+    made = ranges(shared)
+    assert len(made) == 2
+    (a, b) = next(r for r in made.values() if r != (lo, hi))
+    assert a <= math.log(strict) ** 2 < b < math.inf
+    # another threshold in that range takes the kept recall; one past it makes its own
+    inside = novelty_of(a + (math.log(strict) ** 2 - a) / 2)
+    assert inside != strict
+    taken, taken_traces = run(inside, shared, "inside")
+    assert ranges(shared) == made
+    alone, alone_traces = run(inside, tmp_path / "alone", "alone")
+    assert taken == alone
+    assert taken_traces.keys() == alone_traces.keys()
+    assert all(np.array_equal(taken_traces[k], alone_traces[k]) for k in taken_traces)
+    run(novelty_of(b + 1e-6), shared, "beyond")
+    assert len(ranges(shared)) == 3

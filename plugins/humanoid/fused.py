@@ -165,9 +165,11 @@ def _nearest(blas, x, flags, options, near, memo, found):  # pragma: no cover - 
 
 @njit(nogil=True, depends=DEPENDS)
 def _steps(fns, blas, ptrs, start, steps, options, flags, data, pid_parts, plan, views,
-           percept, net, commands, hands, trace, scratch, near, memo, found):  # fmt: skip
+           percept, net, commands, hands, trace, scratch, near, memo, found,
+           decided):  # fmt: skip
     """Run the recall steps from ``flags[F_T]`` (entering a step at ``start``) to ``steps``;
-    return (why, the step) where it stopped."""
+    return (why, the step) where it stopped. ``decided``: the nearest control's largest squared
+    distance accepted and smallest rejected so far (``NearestRecall.decided``)."""
     qpos, qvel, xpos, xmat, site_xpos, eq_active, gravcomp = data
     state, gains, pq, pv, pu = pid_parts
     targets, desired_plan = plan
@@ -221,6 +223,10 @@ def _steps(fns, blas, ptrs, start, steps, options, flags, data, pid_parts, plan,
                     return NEED_COMMAND, t
                 if searched:
                     flags[F_SEARCHED] += 1
+                if winner >= 0:
+                    decided[0] = max(decided[0], d2)
+                else:
+                    decided[1] = min(decided[1], d2)
                 if options[O_RECORD]:
                     found[0][t, :] = x
                     found[1][t] = i
@@ -391,7 +397,9 @@ def recall_episode(
         _search(near, dim),
         memo,
         found,
+        np.array(near.decided if near is not None else (-math.inf, math.inf)),
     ]
+    search_arg = len(args) - 4  # _search's arrays, replaced once the index is built
     ptrs = (m._address, d._address)
     start = AT_START
     while True:
@@ -420,7 +428,7 @@ def recall_episode(
         if why == NEED_INDEX:  # a perception the remembered search does not answer
             near.index  # noqa: B018 - built on first use, as the Python loop builds it
             options[O_INDEXED] = 1
-            args[-3] = _search(near, dim)
+            args[search_arg] = _search(near, dim)
             start = AT_START
             continue
         h = 0 if why == ATTACH_DEMO else 1
@@ -442,6 +450,7 @@ def recall_episode(
             int(flags[F_NEAR_LAST]),
             int(flags[F_SEARCHED]),
             found if options[O_RECORD] else None,
+            (float(args[-1][0]), float(args[-1][1])),
         )
     learner.winner = int(trace[6][-1]) if steps else -1
     learner.perceived = x.copy()  # the last step's perception
