@@ -74,8 +74,8 @@ class SelfRecognition:
     ) -> None:
         self.network, self.perception, self.rng, self.learner = network, perception, rng, learner
         self.from_network, self.keep_views = from_network, keep_views
-        self.own: list[np.ndarray] = []
-        self.seen: list[np.ndarray] = []
+        self.own: list[np.ndarray] | np.ndarray = []
+        self.seen: list[np.ndarray] | np.ndarray = []
         #: after :meth:`finish` with ``keep_views``: the perceived (self, demonstrator) sequences
         self.views: tuple[np.ndarray, np.ndarray] | None = None
 
@@ -106,17 +106,18 @@ class SelfRecognition:
         """An episode's raw self-views and perceived demonstrator, ``(T, dim)`` each, kept at
         once (a compiled recall loop's: :meth:`~mirrorsim.world.World.compiled_recall_episode`),
         in place of the per-step keepers."""
-        self.own = list(own)
-        self.seen = [] if seen is None else list(seen)
+        # the arrays themselves: finish() would stack a list of their rows back into them
+        self.own = own
+        self.seen = [] if seen is None else seen
 
     def finish(self, winners: np.ndarray) -> dict[str, np.ndarray]:
         """The episode's ``self_winner`` and ``demo_node`` per step (``winners``: the recall's
         winner per step, the demonstrator's node where ``from_network``)."""
-        if not self.own:
+        if not len(self.own):
             empty = np.zeros(0, dtype=np.int64)
             return {"self_winner": empty, "demo_node": empty}
-        x = self.perception(np.stack(self.own), self.rng)
-        seen = np.stack(self.seen) if self.seen else None
+        x = self.perception(_rows(self.own), self.rng)
+        seen = _rows(self.seen) if len(self.seen) else None
         if self.from_network:
             demo = np.asarray(winners, dtype=np.int64)
         else:
@@ -124,6 +125,11 @@ class SelfRecognition:
         if self.keep_views:
             self.views = (x, seen)
         return {"self_winner": recognise_all(self.network, x), "demo_node": demo}
+
+
+def _rows(kept: list[np.ndarray] | np.ndarray) -> np.ndarray:
+    """The kept per-step vectors as one ``(T, dim)`` array (kept whole by :meth:`keep_all`)."""
+    return kept if isinstance(kept, np.ndarray) else np.stack(kept)
 
 
 def recognise_all(network: Any, stimuli: np.ndarray) -> np.ndarray:

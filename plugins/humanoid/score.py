@@ -19,6 +19,8 @@ Each recall episode's trace holds (per step, see ``HumanoidWorld.trace``) ``demo
 
 from __future__ import annotations
 
+import functools
+import math
 from collections.abc import Mapping
 
 import numpy as np
@@ -31,15 +33,23 @@ def distances(demo: np.ndarray, imit: np.ndarray) -> np.ndarray:
 
 
 def windowed_distances(demo: np.ndarray, imit: np.ndarray, window: int) -> np.ndarray:
-    """Per-step distance from ``imit[t]`` to the nearest of ``demo[t - window + 1 .. t]``.
+    """Per-step distance from ``imit[t]`` to the nearest of ``demo[t - window + 1 .. t]``
+    (before the first step: the first).
 
     The squared distances are summed x, y, z in that order as ``np.linalg.norm`` sums them, and
     the square root is taken of the smallest (a square root is monotonic and correctly rounded:
-    the smallest root is the root of the smallest), so the values are the norms' bit for bit,
-    without the ``(T, 3, W)`` array of differences.
+    the smallest root is the root of the smallest), so the values are the norms' bit for bit.
+    Compiled (:func:`_windowed`): the numpy way (``_windowed_numpy``, the reference) made three
+    ``(T, window)`` arrays, ~15 ms a recall of 9000 steps, measured for every control.
     """
-    demo = np.asarray(demo, float)
-    imit = np.asarray(imit, float)
+    demo = np.ascontiguousarray(demo, dtype=float)
+    imit = np.ascontiguousarray(imit, dtype=float)
+    if demo.shape != imit.shape or demo.ndim != 2 or demo.shape[1] != 3 or window < 1:
+        return _windowed_numpy(demo, imit, window)
+    return _windowed()(demo, imit, int(window))
+
+
+def _windowed_numpy(demo: np.ndarray, imit: np.ndarray, window: int) -> np.ndarray:
     padded = np.concatenate([np.repeat(demo[:1], window - 1, axis=0), demo])
     windows = sliding_window_view(padded, window, axis=0)  # (T, 3, W), a view
     squared = None
@@ -48,6 +58,30 @@ def windowed_distances(demo: np.ndarray, imit: np.ndarray, window: int) -> np.nd
         gap *= gap
         squared = gap if squared is None else np.add(squared, gap, out=squared)
     return np.sqrt(squared.min(axis=1))
+
+
+@functools.cache
+def _windowed():
+    from mirrorsim.compiled import njit
+
+    @njit(nogil=True)
+    def windowed(demo, imit, window):  # pragma: no cover - compiled
+        n = demo.shape[0]
+        out = np.empty(n)
+        for t in range(n):
+            best = np.inf
+            for w in range(window):
+                j = max(t - window + 1 + w, 0)
+                dx = demo[j, 0] - imit[t, 0]
+                dy = demo[j, 1] - imit[t, 1]
+                dz = demo[j, 2] - imit[t, 2]
+                s = dx * dx + dy * dy + dz * dz
+                if s < best:
+                    best = s
+            out[t] = math.sqrt(best)
+        return out
+
+    return windowed
 
 
 def episode_score(goals: np.ndarray, bonus: float = 1.0) -> float:
