@@ -236,18 +236,28 @@ class RuleInverseModel:
         ranges = observation.state.get("ranges", observation.stimulus)
         ranges = ranges.tolist() if hasattr(ranges, "tolist") else list(ranges)
         current, current_wall = perceive(self.sonar, ranges, self.config)
+        goal, goal_wall, front = self.goal(target)
+        return decide(
+            current, goal, self.sonar, ranges, self.config, current_wall, goal_wall, front
+        )
+
+    def goal(self, target) -> tuple[State, SideWall | None, float | None]:
+        """What ``target`` shows: its state, its side wall and (``ahead``) its front range,
+        remembered by the target's bytes (the compiled recall loop asks it too: ``fused.py``)."""
         key = (target.dtype.str, target.tobytes()) if isinstance(target, np.ndarray) else None
         known = self._goals.get(key) if key is not None else None
         if known is None:
-            target = target.tolist() if hasattr(target, "tolist") else list(target)
-            goal, goal_wall = perceive(self.sonar, target, self.config)
-            front = front_range(self.sonar, target) if goal.side == "ahead" else None
-            known = (goal, goal_wall, front)
+            known = goal_of(self.sonar, target, self.config)
             if key is not None:
                 if len(self._goals) >= 4096:  # random targets (a control): keep it small
                     self._goals.clear()
                 self._goals[key] = known
-        goal, goal_wall, front = known
-        return decide(
-            current, goal, self.sonar, ranges, self.config, current_wall, goal_wall, front
-        )
+        return known
+
+
+def goal_of(sonar: SonarArray, target, config: RulesConfig) -> tuple:
+    """A target's (state, side wall, front range or None): what the rules read off it."""
+    target = target.tolist() if hasattr(target, "tolist") else list(target)
+    goal, goal_wall = perceive(sonar, target, config)
+    front = front_range(sonar, target) if goal.side == "ahead" else None
+    return goal, goal_wall, front

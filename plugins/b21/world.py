@@ -278,6 +278,13 @@ class B21World(World):
             },
         )
 
+    def compiled_recall_episode(self, run, learner, steps, selfrec, keep=None):
+        """The recall episode of the paper's components in one compiled loop, bit for bit the
+        Python loop's (``fused.py``); None for anything else."""
+        from . import fused  # numba: loaded by the first recall, not by every command
+
+        return fused.recall_episode(self, run, learner, steps, selfrec, keep)
+
     def human_ranges(self) -> np.ndarray:
         """The human's noise-free view of the walls (what its scripted wall following reads)."""
         c = self.config
