@@ -14,18 +14,19 @@ IEEE operations:
 * the recaller: GWR recognition (numpy's ``dgemv``), the mirror system's winner bookkeeping, the
   ``nearest`` control's compiled exact search (:mod:`mirrorsim._nearest_kernel`) and memo;
 * the rules (:mod:`.rules`): ``perceive`` of the current sonar and ``decide``; each target's
-  side of it (its state, wall, front range) is read in Python beforehand by the rules' own
-  :func:`~.rules.goal_of`. ``math.hypot`` is CPython's own algorithm (not libm's ``hypot``),
-  ported in :func:`py_hypot`; ``sum`` over a list is a left-to-right sum (CPython 3.11);
+  side of it (:func:`~.rules.goal_of`: its state, wall, front range) is read before the episode
+  by the same compiled ``perceive``, every learnt stimulus at once for ``nearest``; the rules'
+  memo of goals is left as the Python loop leaves it. ``math.hypot`` is CPython's own algorithm
+  (not libm's ``hypot``), ported in :func:`py_hypot`; ``sum`` over a list is a left-to-right
+  sum (CPython 3.11);
 * the world's step: interrupts, obstacle avoidance, the motion table, ``Arena.drive``, pymunk's
   ``cpSpaceStep`` on the same space (chipmunk's C functions called by address, as the pymunk
   properties call them), the analytic sonar, the sonar noise (the world generator's only draw in
   a recall step: drawn for the episode at once, ``normal(0, s, (T, n))``), the energy, the trace.
 
 What it cannot do it hands back to Python and resumes: the wanderer's draws (``rng.integers`` is
-not batch-equivalent: :class:`~.wander.Wanderer` itself runs, in Python, whenever it must draw),
-the goal of a stimulus the ``nearest`` search finds for the first time, and the search's index
-(built when a remembered search first fails to answer). A call runs at most :data:`SLICE` steps,
+not batch-equivalent: :class:`~.wander.Wanderer` itself runs, in Python, whenever it must draw)
+and the ``nearest`` search's index (built when a remembered search first fails to answer). A call runs at most :data:`SLICE` steps,
 so a Ctrl-C is taken within ~0.1 s. Anything else (another perception, schema, inverse model or
 sonar model, observer step hooks, frames kept for a video, a baseline driving the robot, a
 platform whose C calling convention for chipmunk's ``cpVect`` is not checked here, a numpy whose
@@ -57,13 +58,13 @@ from .actions import FORWARD, LEFT, RIGHT
 DEPENDS = (_nearest_kernel.__file__, native.__file__)
 
 # Why the loop returned.
-DONE, NONFINITE, NEED_WANDER, NEED_GOAL, NEED_INDEX = range(5)
+DONE, NONFINITE, NEED_WANDER, NEED_INDEX = range(4)
 #: Steps a call of the loop runs at most (~0.1 s): a signal (Ctrl-C) is handled between calls.
 SLICE = 5000
 # fl[]: episode state, read and written
 F_T, F_WT, F_AVOIDING, F_AVOID_DIR, F_INT_TURN, F_INT_FORWARD, F_INT_DIR = range(7)
 F_COMMAND, F_W_ACTION, F_W_LEFT, F_WANDERED, F_LAST_WINNER, F_RUN_LENGTH = range(7, 13)
-F_NEAR_LAST, F_SEARCHED, F_NEED_ROW = range(13, 16)
+F_NEAR_LAST, F_SEARCHED = range(13, 15)
 # opt[]: fixed for the episode
 O_MODE, O_NOISY, O_SONAR_NOISY, O_MEMO_STEPS, O_RECORD, O_INDEXED = range(6)
 O_INTERRUPT_EVERY, O_TURN_STEPS, O_FORWARD_STEPS, O_FIT_OFFSET = range(6, 10)
@@ -437,6 +438,21 @@ def _decide(r, idx, geo, opt, par, goals, g):  # pragma: no cover - compiled
     return FORWARD
 
 
+@njit()
+def _goals_of(targets, idx, geo, opt, par, sides, numbers):  # pragma: no cover - compiled
+    """``rules.goal_of`` of every row of ``targets``: its side and whether it has a front range
+    into ``sides``, its wall's distance and convergence and its front range into ``numbers``
+    (NaN where None)."""
+    for g in range(targets.shape[0]):
+        row = targets[g]
+        side, _, _, d, c = _perceive(row, idx, geo, opt, par)
+        wall = side == S_LEFT or side == S_RIGHT
+        sides[g, 0], sides[g, 1] = side, side == S_AHEAD
+        numbers[g, 0] = d if wall else math.nan
+        numbers[g, 1] = c if wall else math.nan
+        numbers[g, 2] = _min_of(row, idx[0]) if side == S_AHEAD else math.nan
+
+
 # -- the recallers -------------------------------------------------------------------------------
 @njit(depends=DEPENDS)
 def _nearest(blas, x, fl, opt, near, memo):  # pragma: no cover - compiled
@@ -521,7 +537,6 @@ def _steps(fns, ptrs, blas, stop, fl, opt, par, idx, geo, motion, r, prev, perce
     smallest rejected so far (``NearestRecall.decided``)."""
     lo, span, noise, w_noise = percept
     weights, half_sq, coupling, rows = net
-    known = goals[2]
     values, winners = trace
     pose, scores = prev[2], prev[3]
     n = weights.shape[0]
@@ -552,9 +567,6 @@ def _steps(fns, ptrs, blas, stop, fl, opt, par, idx, geo, motion, r, prev, perce
                 return NEED_INDEX, t  # (nothing of the step is changed yet: it starts again)
             winner = i if d2 <= par[P_NOVEL_SQ] else -1
             k = winner
-            if k >= 0 and not known[k]:
-                fl[F_NEED_ROW] = k
-                return NEED_GOAL, t
         else:  # GrowWhenRequired.recognise
             winner = -1
             if n > 0:
@@ -697,7 +709,7 @@ def recall_episode(world, run, learner, steps: int, selfrec, keep=None) -> dict 
     fl = np.array(
         [0, world.t, world._avoiding, world._avoid_dir, world._int_turn, world._int_forward,
          world._int_dir, -1, wander.action, wander.left, 0, mirror._last_winner,
-         mirror._run_length, -1 if near is None else near.last, 0, -1],
+         mirror._run_length, -1 if near is None else near.last, 0],
         dtype=np.int64,
     )  # fmt: skip
     memo, found, memo_steps = _memo(near, steps, dim)
@@ -722,6 +734,8 @@ def recall_episode(world, run, learner, steps: int, selfrec, keep=None) -> dict 
            ix(sonar.front_left), ix(sonar.front_right))  # fmt: skip
     geo = (np.array(sonar.cos_list), np.array(sonar.sin_list), np.asarray(sonar.bearings, float))
     motion = np.array([world._robot_motion[k] for k in (FORWARD, LEFT, RIGHT)], dtype=float)
+    goals = (np.zeros((len(plan.matrix), 2), dtype=np.int64), np.zeros((len(plan.matrix), 3)))
+    _goals_of(plan.matrix, idx, geo, opt, par, *goals)
     r = np.array(world._ranges_list, dtype=float)
     pose = np.array(world._pose, dtype=float)
     prev = (np.empty(dim), np.empty(3), pose, np.empty(max(len(plan.net[0]), 1)))
@@ -740,7 +754,7 @@ def recall_episode(world, run, learner, steps: int, selfrec, keep=None) -> dict 
         prev,
         (learner.perception.lo, learner.perception.span, noise, w_noise),
         plan.net,
-        plan.goals,
+        goals,
         (values, winners),
         x,
         _search(near, dim),
@@ -763,9 +777,6 @@ def recall_episode(world, run, learner, steps: int, selfrec, keep=None) -> dict 
             wander.action, wander.left = int(fl[F_W_ACTION]), int(fl[F_W_LEFT])  # (0: it draws)
             fl[F_W_ACTION] = wander(im.rng)
             fl[F_W_LEFT], fl[F_WANDERED] = wander.left, 1
-            continue
-        if why == NEED_GOAL:  # a stimulus the nearest control found: its goal, once
-            plan.learn_goal(int(fl[F_NEED_ROW]))
             continue
         if why == NEED_INDEX:  # a perception the remembered search does not answer
             near.index  # noqa: B018 - built on first use, as the Python loop builds it
@@ -870,36 +881,14 @@ def _memo(near, steps: int, dim: int) -> tuple[tuple, tuple, int]:
 
 class _Plan:
     """What turns a perception into a command in the compiled loop, for one recall: the mode,
-    the network (or the table of a control's targets), each target's goal as the rules read it
-    (``goals``: sides, numbers, known), and the targets themselves (for the rules' memo)."""
+    the network (or the table of a control's targets, by row), and the targets: ``matrix``,
+    one a row in world units (each one's goal is read off it by the compiled ``perceive``),
+    and ``target(k)``, the very array the Python loop hands the rules (for their memo)."""
 
-    def __init__(self, mode, targets, net, novel_sq, sonar, rules, nearest=None) -> None:
-        self.mode, self.targets, self.net, self.novel_sq = mode, targets, net, novel_sq
-        self.sonar, self.rules, self.nearest = sonar, rules, nearest
-        n = max(len(targets), 1)
-        self.goals = (np.zeros((n, 2), dtype=np.int64), np.zeros((n, 3)), np.zeros(n, np.bool_))
+    def __init__(self, mode, matrix, target, net, novel_sq, nearest=None) -> None:
+        self.mode, self.matrix, self.target, self.net = mode, matrix, target, net
+        self.novel_sq, self.nearest = novel_sq, nearest
         self.blas, self.fns = native.numpy_blas(), _chipmunk()
-        if nearest is None:
-            for k in range(len(targets)):
-                self.learn_goal(k)
-
-    def target(self, k: int) -> np.ndarray:
-        t = self.targets[k]
-        return t() if callable(t) else t
-
-    def learn_goal(self, k: int) -> None:
-        """Target ``k``'s goal, read by the rules' own :func:`~.rules.goal_of`."""
-        from .rules import goal_of
-
-        goal, wall, front = goal_of(self.sonar, self.target(k), self.rules)
-        sides, numbers, known = self.goals
-        sides[k] = SIDES[goal.side], front is not None
-        numbers[k] = (
-            math.nan if wall is None else wall.distance,
-            math.nan if wall is None else wall.convergence,
-            math.nan if front is None else front,
-        )
-        known[k] = True
 
     def remember_goals(self, im, winners: np.ndarray) -> None:
         """The rules' memo of goals (by the target's bytes) as the episode's commands leave it:
@@ -920,7 +909,7 @@ class _Plan:
         for k in asked.tolist():
             if k not in targets:
                 targets[k] = self.target(k)
-            im.goal(targets[k])
+            im.goal(targets[k])  # (each known already, or read as the Python loop reads it)
 
 
 def _plan(world, learner, steps: int, selfrec, keep) -> _Plan | None:
@@ -957,26 +946,31 @@ def _plan(world, learner, steps: int, selfrec, keep) -> _Plan | None:
         return None
     if native.numpy_blas() is None or _chipmunk() is None or not _same_arithmetic():
         return None
-    sonar, rules, dim = world.sonar, im.config, world.sonar.count
+    dim = world.sonar.count
     recaller = learner.recaller
     kind = type(recaller)
     no_net = (np.zeros((1, dim)), np.zeros(1), np.zeros(1, dtype=np.int64))
     if kind is ctl.ConstantRecall:
         rows = np.zeros(steps, dtype=np.int64)
-        return _Plan(TABLE, [recaller.target], (*no_net, rows), 0.0, sonar, rules)
+        target = recaller.target
+        matrix = np.array([target], dtype=float)
+        return _Plan(TABLE, matrix, lambda k: target, (*no_net, rows), 0.0)
     if kind is ctl.SnapshotRecall:
         # each step's draw, one call a step as the Python loop makes them (the same stream)
         draw, n = recaller.rng.integers, len(recaller.stimuli)
         picks = np.array([draw(n) for _ in range(steps)], dtype=np.int64)
         unique, rows = np.unique(picks, return_inverse=True)
-        targets = [recaller.stimuli[i] for i in unique]
+        stimuli = recaller.stimuli
+        matrix = np.ascontiguousarray(stimuli[unique], dtype=float)
         rows = rows.astype(np.int64).reshape(-1)
-        return _Plan(TABLE, targets, (*no_net, rows), 0.0, sonar, rules)
+        return _Plan(TABLE, matrix, lambda k: stimuli[unique[k]], (*no_net, rows), 0.0)
     if kind is ctl.NearestRecall:
         points, to_world = recaller.points, recaller.to_world
-        targets = [functools.partial(to_world, points[i]) for i in range(len(points))]
+        # to_world of every learnt stimulus at once: the same elementwise operations, row by row
+        matrix = np.ascontiguousarray(to_world(points), dtype=float)
         net = (*no_net, np.zeros(1, dtype=np.int64))
-        return _Plan(NEAREST, targets, net, recaller.radius_sq, sonar, rules, nearest=recaller)
+        target = lambda k: to_world(points[k])  # noqa: E731
+        return _Plan(NEAREST, matrix, target, net, recaller.radius_sq, nearest=recaller)
     if kind is not ctl.MirrorRecall:
         return None
     mirror = recaller.mirror
@@ -998,4 +992,5 @@ def _plan(world, learner, steps: int, selfrec, keep) -> _Plan | None:
     if n == 0:
         weights, half_sq = no_net[0][:0], no_net[1][:0]
     net = (np.ascontiguousarray(weights), np.ascontiguousarray(half_sq), coupling, no_net[2])
-    return _Plan(NETWORK, targets, net, novel_sq, sonar, rules)
+    matrix = np.array(targets, dtype=float).reshape(n, dim)
+    return _Plan(NETWORK, matrix, targets.__getitem__, net, novel_sq)
