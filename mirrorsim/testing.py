@@ -372,8 +372,10 @@ def check_compiled_recall(run: Any, controls: tuple[str, ...] = ("shuffled",)) -
             )
             for key in a:
                 x, y = np.asarray(a[key]), np.asarray(b[key])
+                # bit for bit: a NaN (the B21's absent human) equals itself, -0.0 is not 0.0
+                same = x.dtype == y.dtype and x.shape == y.shape and x.tobytes() == y.tobytes()
                 _require(
-                    x.dtype == y.dtype and x.shape == y.shape and np.array_equal(x, y),
+                    same,
                     f"{world.name}: the compiled {name} recall's {key!r} (episode {episode}) is "
                     "not the Python loop's bit for bit",
                 )

@@ -26,11 +26,13 @@ IEEE operations:
 
 What it cannot do it hands back to Python and resumes: the wanderer's draws (``rng.integers`` is
 not batch-equivalent: :class:`~.wander.Wanderer` itself runs, in Python, whenever it must draw)
-and the ``nearest`` search's index (built when a remembered search first fails to answer). A call runs at most :data:`SLICE` steps,
-so a Ctrl-C is taken within ~0.1 s. Anything else (another perception, schema, inverse model or
-sonar model, observer step hooks, frames kept for a video, a baseline driving the robot, a
-platform whose C calling convention for chipmunk's ``cpVect`` is not checked here, a numpy whose
-``cos``/``sin`` differ from libm's) keeps the Python loop: :func:`recall_episode` answers None.
+and the ``nearest`` search's index (built when a remembered search first fails to answer). A
+call runs at most :data:`SLICE` steps, so a Ctrl-C is taken within ~0.1 s. Anything else
+(another perception, schema, inverse model or sonar model, observer step hooks, frames kept for
+a video, a baseline driving the robot, a platform whose C calling convention for chipmunk's
+``cpVect`` is not checked here, a Python whose ``hypot``, ``sum`` or ``%`` or a numpy whose
+``cos``/``sin`` are not the ones ported) keeps the Python loop: :func:`recall_episode` answers
+None.
 """
 
 from __future__ import annotations
@@ -541,8 +543,7 @@ def _steps(fns, ptrs, blas, stop, fl, opt, par, idx, geo, motion, r, prev, perce
     pose, scores = prev[2], prev[3]
     n = weights.shape[0]
     dim = r.shape[0]
-    front, avoid_front, left, right, front_left, front_right = (
-        idx[0], idx[3], idx[1], idx[2], idx[4], idx[5])  # fmt: skip
+    left, right, avoid_front, front_left, front_right = idx[1], idx[2], idx[3], idx[4], idx[5]
     spin = par[P_SPIN]
     while fl[F_T] < stop:
         t = fl[F_T]
@@ -713,26 +714,14 @@ def recall_episode(world, run, learner, steps: int, selfrec, keep=None) -> dict 
         dtype=np.int64,
     )  # fmt: skip
     memo, found, memo_steps = _memo(near, steps, dim)
+    par, idx, geo = _geometry(world, rules)
+    par[P_NOVEL_SQ], par[P_SD] = plan.novel_sq, sd
     opt = np.array(
         [plan.mode, sd > 0, sonar_noisy, memo_steps, near is not None and not near.memo,
          near is not None and near._index is not None, c.recall.interrupt_every,
          c.interrupt_turn_steps, c.interrupt_forward_steps, sonar.fit_offset],
         dtype=np.int64,
     )  # fmt: skip
-    par = np.array(
-        [c.dt, world._spin, c.avoid_release, c.avoid_distance, c.arena_size, sonar.radius,
-         sonar.max_range, sonar.max_range * 0.999, *world._energy_args[2:], rules.ahead,
-         rules.wall_range, rules.near, rules.far, math.radians(rules.parallel_deg),
-         math.radians(rules.approach_gain_deg), math.radians(rules.max_approach_deg),
-         math.radians(rules.tolerance_deg), rules.ahead_tolerance, plan.novel_sq, sd,
-         c.forward_speed],
-        dtype=float,
-    )  # fmt: skip
-    assert len(par) == P_FORWARD_SPEED + 1
-    ix = lambda a: np.asarray(a, dtype=np.int64)  # noqa: E731
-    idx = (ix(sonar.front), ix(sonar.left), ix(sonar.right), ix(sonar.avoid_front),
-           ix(sonar.front_left), ix(sonar.front_right))  # fmt: skip
-    geo = (np.array(sonar.cos_list), np.array(sonar.sin_list), np.asarray(sonar.bearings, float))
     motion = np.array([world._robot_motion[k] for k in (FORWARD, LEFT, RIGHT)], dtype=float)
     goals = (np.zeros((len(plan.matrix), 2), dtype=np.int64), np.zeros((len(plan.matrix), 3)))
     _goals_of(plan.matrix, idx, geo, opt, par, *goals)
@@ -789,6 +778,48 @@ def recall_episode(world, run, learner, steps: int, selfrec, keep=None) -> dict 
     out: dict[str, Any] = {key: values[:, j] for j, key in enumerate(KEYS)}
     out["winner"] = winners
     return {key: np.ascontiguousarray(value) for key, value in out.items()}
+
+
+def _geometry(world, rules) -> tuple[np.ndarray, tuple, tuple]:
+    """The world's and the rules' numbers (``par``; the threshold and the noise left 0), the
+    sonar's index lists (``idx``) and its cosines, sines and bearings (``geo``)."""
+    c, sonar = world.config, world.sonar
+    par = np.array(
+        [c.dt, world._spin, c.avoid_release, c.avoid_distance, c.arena_size, sonar.radius,
+         sonar.max_range, sonar.max_range * 0.999, *world._energy_args[2:], rules.ahead,
+         rules.wall_range, rules.near, rules.far, math.radians(rules.parallel_deg),
+         math.radians(rules.approach_gain_deg), math.radians(rules.max_approach_deg),
+         math.radians(rules.tolerance_deg), rules.ahead_tolerance, 0.0, 0.0, c.forward_speed],
+        dtype=float,
+    )  # fmt: skip
+    assert len(par) == P_FORWARD_SPEED + 1
+    ix = lambda a: np.asarray(a, dtype=np.int64)  # noqa: E731
+    idx = (ix(sonar.front), ix(sonar.left), ix(sonar.right), ix(sonar.avoid_front),
+           ix(sonar.front_left), ix(sonar.front_right))  # fmt: skip
+    geo = (np.array(sonar.cos_list), np.array(sonar.sin_list), np.asarray(sonar.bearings, float))
+    return par, idx, geo
+
+
+@njit()
+def _decide_all(currents, rows, idx, geo, opt, par, goals, out):  # pragma: no cover - compiled
+    for t in range(currents.shape[0]):
+        out[t] = _decide(currents[t], idx, geo, opt, par, goals, rows[t])
+
+
+def rule_commands(world, inverse_model, currents: np.ndarray, targets: np.ndarray) -> np.ndarray:
+    """The compiled rules' command for each row of ``currents`` (the sonar) toward the same row
+    of ``targets`` (world units): what ``inverse_model.command(target, observation)`` answers
+    (the tests compare them)."""
+    par, idx, geo = _geometry(world, inverse_model.config)
+    opt = np.zeros(O_FIT_OFFSET + 1, dtype=np.int64)
+    opt[O_FIT_OFFSET] = world.sonar.fit_offset
+    targets = np.ascontiguousarray(targets, dtype=float)
+    goals = (np.zeros((len(targets), 2), dtype=np.int64), np.zeros((len(targets), 3)))
+    _goals_of(targets, idx, geo, opt, par, *goals)
+    out = np.empty(len(targets), dtype=np.int64)
+    rows = np.arange(len(targets), dtype=np.int64)
+    _decide_all(np.ascontiguousarray(currents, dtype=float), rows, idx, geo, opt, par, goals, out)
+    return out
 
 
 def _leave(world, run, learner, steps, plan, fl, state, trace, found, decided) -> None:
