@@ -7,8 +7,9 @@ Prints, for the record phase (robot + human + camera + scripted controllers) and
 default) and with pymunk ray casts, their ratio, the bare sonar cost per snapshot, the largest
 difference between the two sonar models' readings over a long walk (they must agree), and the
 world time of a full default run (10000 record + 3 x 6000 recall steps). First, a learnt run's
-recall step beside the bare physics of its world (pymunk ``space.step`` plus the sonar casts),
-and their ratio (``--recall-only``: only that).
+recall step, compiled (``plugins/b21/fused.py``) and in the Python loop, beside the bare physics
+of its world (pymunk ``space.step`` plus the sonar casts), their ratios, and whether the two
+loops' traces are the same bit for bit (``--recall-only``: only that).
 """
 
 from __future__ import annotations
@@ -86,8 +87,10 @@ def bare_physics_us(world: B21World, steps: int, repeats: int, model: str) -> fl
 
 
 def recall_beside_physics(repeats: int, novelty: float) -> None:
-    """A learnt run's recall step (``Run.recall``, the paper's model) beside the bare physics
-    of its world: ``space.step`` plus the sonar casts; prints both and their ratios."""
+    """A learnt run's recall step (``Run.recall``, the paper's model; the compiled loop and the
+    Python loop, and each of the per-job controls a fig9 job runs) beside the bare physics of its
+    world: ``space.step`` plus the sonar casts; prints them, their ratios, and whether the two
+    loops' traces are the same bit for bit."""
     from _recall import recall_step_us
 
     recall_us, steps, run = recall_step_us(
@@ -97,15 +100,46 @@ def recall_beside_physics(repeats: int, novelty: float) -> None:
     raycast = bare_physics_us(world, steps, repeats, "raycast")
     analytic = bare_physics_us(world, steps, repeats, "analytic")
     model = world.config.sonar_model
+    timed: dict[str, dict[bool, float]] = {}
+    same = True
+    for name in ("mirror", "shuffled", "nearest"):
+        traces = {}
+        for compiled in (True, False):
+            run.compiled_recall = compiled
+
+            def recall(name=name, compiled=compiled, traces=traces):
+                recaller = None if name == "mirror" else run.control_recaller(name)
+                traces[compiled] = run.recall(recaller, name)
+
+            timed.setdefault(name, {})[compiled] = best_of(repeats, recall) / steps * 1e6
+        for a, b in zip(traces[True], traces[False], strict=True):
+            same &= a.keys() == b.keys() and all(
+                a[k].dtype == b[k].dtype and a[k].tobytes() == b[k].tobytes() for k in a
+            )
+    run.compiled_recall = True
+    compiled_us, python_us = timed["mirror"][True], timed["mirror"][False]
     print(
         f"recall step of a learnt run (novelty {novelty}, {len(run.network)} nodes, {steps} "
-        f"steps, {model} sonar): {recall_us:.1f} us"
+        f"steps, {model} sonar): compiled {compiled_us:.1f} us (first recall, loading the "
+        f"compiled code: {recall_us:.1f} us), Python loop {python_us:.1f} us "
+        f"({python_us / compiled_us:.1f}x)"
     )
     print(
-        f"  bare space.step + 20 sonar ray casts: {raycast:.1f} us, ratio {recall_us / raycast:.2f}"
-        f" (target <= 1.5); + analytic sonar: {analytic:.1f} us, ratio "
-        f"{recall_us / analytic:.2f}"
+        f"  bare space.step + 20 sonar ray casts: {raycast:.1f} us, ratio "
+        f"{compiled_us / raycast:.2f} (Python loop {python_us / raycast:.2f}; target <= 1.5); "
+        "+ analytic sonar: "
+        f"{analytic:.1f} us, ratio {compiled_us / analytic:.2f} (Python loop "
+        f"{python_us / analytic:.2f})"
     )
+    for name in ("shuffled", "nearest"):
+        c, py = timed[name][True], timed[name][False]
+        print(f"  the {name} control's recall step: compiled {c:.1f} us, Python loop {py:.1f} us")
+    print(
+        "  the compiled loop's traces (mirror, shuffled, nearest): "
+        + ("the Python loop's bit for bit" if same else "DIFFERENT from the Python loop's")
+    )
+    if not same:
+        raise SystemExit(1)
 
 
 def main() -> None:
