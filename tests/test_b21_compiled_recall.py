@@ -22,8 +22,8 @@ REDUCED = [
     "world.recall.steps=1500",
     "world.recall.interrupt_every=400",  # three interrupts an episode
 ]
-#: every recall a fig9 job makes (the learned mirror system, its controls)
-NAMES = ("mirror", "shuffled", "nearest", "snapshot", "nowall", "wallleft")
+#: every recall a fig9 job makes (the learned mirror system, its controls, the baselines)
+NAMES = ("mirror", "shuffled", "nearest", "snapshot", "nowall", "wallleft", "handcrafted", "random")
 
 
 def learnt_run(*overrides: str):
@@ -86,9 +86,19 @@ def recalls(run, compiled: bool, names=NAMES):
     """Each recall's traces and the state after it, the loop chosen by ``compiled``."""
     run.compiled_recall = compiled
     out = {}
+    baselines = run.world.baselines()
     for name in names:
         if name == "mirror":
             traces, state = run.recall(), {}
+        elif name in baselines:
+            controller = baselines[name]
+            traces = run.recall_baseline(name, controller)
+            agent = run.schedule.agents[-1]  # the last episode's
+            state = {
+                "agent rng": agent.rng.bit_generator.state,
+                "side": getattr(controller, "side", None),
+                "wanderer": vars(controller.wanderer).copy() if name == "random" else None,
+            }
         else:
             recaller = run.control_recaller(name)
             traces, state = run.recall(recaller, name), control_state(recaller)
@@ -226,15 +236,12 @@ def test_other_components_keep_the_python_loop(overrides, compiled_calls):
     assert not any(compiled_calls)
 
 
-def test_an_observer_step_hook_and_the_baselines_keep_the_python_loop(compiled_calls):
+def test_an_observer_step_hook_keeps_the_python_loop(compiled_calls):
     run = learnt_run("world.recall.episodes=1", "world.recall.steps=200")
-    for name, controller in run.world.baselines().items():
-        run.recall_baseline(name, controller)
-    assert compiled_calls == [False, False]  # asked, and answered None: a baseline drives
     seen = []
     run.hooks.step_end = lambda **kw: seen.append(kw["step"])
     run.recall()
-    assert compiled_calls == [False, False] and len(seen) == 200
+    assert compiled_calls == [] and len(seen) == 200
 
 
 def test_a_nan_in_the_sonar_is_a_stimulus_error_in_both_loops():

@@ -66,16 +66,18 @@ SLICE = 5000
 # fl[]: episode state, read and written
 F_T, F_WT, F_AVOIDING, F_AVOID_DIR, F_INT_TURN, F_INT_FORWARD, F_INT_DIR = range(7)
 F_COMMAND, F_W_ACTION, F_W_LEFT, F_WANDERED, F_LAST_WINNER, F_RUN_LENGTH = range(7, 13)
-F_NEAR_LAST, F_SEARCHED = range(13, 15)
+F_NEAR_LAST, F_SEARCHED, F_HAND_SIDE, F_WINNER = range(13, 17)
 # opt[]: fixed for the episode
 O_MODE, O_NOISY, O_SONAR_NOISY, O_MEMO_STEPS, O_RECORD, O_INDEXED = range(6)
 O_INTERRUPT_EVERY, O_TURN_STEPS, O_FORWARD_STEPS, O_FIT_OFFSET = range(6, 10)
-# opt[O_MODE]: what turns a perception into a target
-NETWORK, TABLE, NEAREST = range(3)
+# opt[O_MODE]: what turns a perception into a target, or the baseline that drives the robot
+NETWORK, TABLE, NEAREST, HANDCRAFTED, RANDOM = range(5)
 # par[]: the world's and the rules' numbers
 P_DT, P_SPIN, P_RELEASE, P_AVOID, P_SIZE, P_RADIUS, P_MAX_RANGE, P_LIMIT = range(8)
 P_BAND_MIN, P_BAND_MAX, P_MAX_ANGLE, P_AHEAD, P_WALL_RANGE, P_NEAR, P_FAR = range(8, 15)
 P_PAR, P_GAIN, P_LIM, P_TOL, P_AHEAD_TOL, P_NOVEL_SQ, P_SD, P_FORWARD_SPEED = range(15, 23)
+# the hand-crafted follower's WallFollowParams
+P_H_TARGET, P_H_FRONT, P_H_LOST, P_H_GAIN, P_H_MAX, P_H_TOL = range(23, 29)
 # a perceptual state's side
 S_LEFT, S_RIGHT, S_AHEAD, S_NONE = range(4)
 SIDES = {"left": S_LEFT, "right": S_RIGHT, "ahead": S_AHEAD, "none": S_NONE}
@@ -455,6 +457,45 @@ def _goals_of(targets, idx, geo, opt, par, sides, numbers):  # pragma: no cover 
         numbers[g, 2] = _min_of(row, idx[0]) if side == S_AHEAD else math.nan
 
 
+@njit()
+def _seen(r, idx, side, geo, opt, par):  # pragma: no cover - compiled
+    """``HandcraftedFollower._seen``: the side wall's distance, or inf (none, or lost)."""
+    ok, d, _ = _side_wall(r, idx[1] if side > 0 else idx[2], side, geo, opt, par)
+    return d if ok and not d > par[P_H_LOST] else math.inf
+
+
+@njit()
+def _follow(r, idx, fl, geo, opt, par):  # pragma: no cover - compiled
+    """``HandcraftedFollower.__call__`` (``fl[F_HAND_SIDE]``: its side, 0 for None), then
+    ``wallfollow.follow_wall``."""
+    side = fl[F_HAND_SIDE]
+    if side == 0 or _seen(r, idx, side, geo, opt, par) == math.inf:
+        left, right = _seen(r, idx, 1, geo, opt, par), _seen(r, idx, -1, geo, opt, par)
+        if (right if right < left else left) < math.inf:
+            side = 1 if left <= right else -1
+            fl[F_HAND_SIDE] = side
+    if side == 0:
+        if _min_of(r, idx[0]) < par[P_H_FRONT]:
+            side = -1 if _open_side(r, idx) > 0 else 1  # turn toward the open side
+            fl[F_HAND_SIDE] = side
+            return _away(side)
+        return FORWARD
+    if _min_of(r, idx[0]) < par[P_H_FRONT]:
+        return _away(side)
+    ok, d, c = _side_wall(r, idx[1] if side > 0 else idx[2], side, geo, opt, par)
+    if not ok or d > par[P_H_LOST]:
+        return FORWARD
+    limit, tol = par[P_H_MAX], par[P_H_TOL]
+    want = par[P_H_GAIN] * (d - par[P_H_TARGET])
+    want = want if want < limit else limit  # max(-limit, min(limit, want))
+    want = want if want > -limit else -limit
+    if c < want - tol:
+        return _toward(side)
+    if c > want + tol:
+        return _away(side)
+    return FORWARD
+
+
 # -- the recallers -------------------------------------------------------------------------------
 @njit(depends=DEPENDS)
 def _nearest(blas, x, fl, opt, near, memo):  # pragma: no cover - compiled
@@ -531,86 +572,117 @@ def _sense(fns, ptrs, geo, par, opt, r, pose, noise_row):  # pragma: no cover - 
 
 
 @njit(depends=DEPENDS)
+def _imitate(blas, fl, opt, par, idx, geo, r, percept, net, goals, x, near, memo, found,
+             decided, scores):  # fmt: skip
+    """The imitator's step ``fl[F_T]``: the perception of the sonar ``r`` into ``x``, the
+    recaller (its winner into ``fl[F_WINNER]``), the rules or the wanderer: the command; -1
+    where the wanderer must draw, -2 where the search needs its index, -3 for a NaN or inf in
+    the sonar (then nothing of the step is changed)."""
+    lo, span, noise, _ = percept
+    weights, half_sq, coupling, rows = net
+    n = weights.shape[0]
+    dim = r.shape[0]
+    t = fl[F_T]
+    # the imitator: perception (the minmax plug-in's check, scaling and noise)
+    if not math.isfinite(native.dot(blas, r, r)):
+        for j in range(dim):
+            if not math.isfinite(r[j]):
+                return -3
+    for j in range(dim):
+        v = (r[j] - lo[j]) / span[j]
+        if opt[O_NOISY]:
+            v = v + noise[t, j] * par[P_SD]
+        x[j] = v
+    # the recaller: its winner and the target's row (nothing kept until the command is made)
+    searched, i, d2 = False, -1, 0.0
+    if opt[O_MODE] == TABLE:  # a control's target of this step
+        winner = -1
+        k = rows[t]
+    elif opt[O_MODE] == NEAREST:
+        i, d2, searched = _nearest(blas, x, fl, opt, near, memo)
+        if i == -2:
+            return -2
+        winner = i if d2 <= par[P_NOVEL_SQ] else -1
+        k = winner
+    else:  # GrowWhenRequired.recognise
+        winner = -1
+        if n > 0:
+            xx = native.dot(blas, x, x)
+            native.matvec(blas, weights, x, scores)
+            best = 0
+            for m in range(n):
+                scores[m] = half_sq[m] - scores[m]
+                if scores[m] < scores[best]:
+                    best = m
+            winner = -1 if xx + 2.0 * scores[best] > par[P_NOVEL_SQ] else best
+        k = coupling[winner] if winner >= 0 else -1
+    # the inverse model: the rules toward the target, or wandering
+    if k < 0:
+        if fl[F_WANDERED]:  # Python's Wanderer drew this step's move
+            fl[F_WANDERED] = 0
+        elif fl[F_W_LEFT] <= 0:
+            return -1
+        else:
+            fl[F_W_LEFT] -= 1
+        command = fl[F_W_ACTION]
+    else:
+        command = _decide(r, idx, geo, opt, par, goals, k)
+    # the recaller's bookkeeping
+    if opt[O_MODE] == NEAREST:
+        if searched:
+            fl[F_SEARCHED] += 1
+        if winner >= 0:
+            decided[0] = max(decided[0], d2)
+        else:
+            decided[1] = min(decided[1], d2)
+        if opt[O_RECORD]:
+            found[0][t, :] = x
+            found[1][t] = i
+            found[2][t] = d2
+        fl[F_NEAR_LAST] = i
+    elif opt[O_MODE] == NETWORK:  # MirrorSystem.recall's
+        if winner < 0:
+            fl[F_LAST_WINNER], fl[F_RUN_LENGTH] = -1, 0
+        elif winner == fl[F_LAST_WINNER]:
+            fl[F_RUN_LENGTH] += 1
+        else:
+            fl[F_LAST_WINNER], fl[F_RUN_LENGTH] = winner, 0
+    fl[F_WINNER] = winner
+    return command
+
+
+@njit(depends=DEPENDS)
 def _steps(fns, ptrs, blas, stop, fl, opt, par, idx, geo, motion, r, prev, percept, net,
            goals, trace, x, near, memo, found, decided):  # fmt: skip
     """Run the recall steps from ``fl[F_T]`` to ``stop``; return (why, the step) where it
     stopped. ``prev``: the observation's ranges and pose before the last step (the run's last
     observation); ``decided``: the nearest control's largest squared distance accepted and
     smallest rejected so far (``NearestRecall.decided``)."""
-    lo, span, noise, w_noise = percept
-    weights, half_sq, coupling, rows = net
+    w_noise = percept[3]
     values, winners = trace
     pose, scores = prev[2], prev[3]
-    n = weights.shape[0]
     dim = r.shape[0]
     left, right, avoid_front, front_left, front_right = idx[1], idx[2], idx[3], idx[4], idx[5]
     spin = par[P_SPIN]
     while fl[F_T] < stop:
         t = fl[F_T]
-        # the imitator: perception (the minmax plug-in's check, scaling and noise)
-        if not math.isfinite(native.dot(blas, r, r)):
-            for j in range(dim):
-                if not math.isfinite(r[j]):
-                    return NONFINITE, t
-        for j in range(dim):
-            v = (r[j] - lo[j]) / span[j]
-            if opt[O_NOISY]:
-                v = v + noise[t, j] * par[P_SD]
-            x[j] = v
-        # the recaller: its winner and the target's row (nothing kept until the command is made)
-        searched, i, d2 = False, -1, 0.0
-        if opt[O_MODE] == TABLE:  # a control's target of this step
-            winner = -1
-            k = rows[t]
-        elif opt[O_MODE] == NEAREST:
-            i, d2, searched = _nearest(blas, x, fl, opt, near, memo)
-            if i == -2:
-                return NEED_INDEX, t  # (nothing of the step is changed yet: it starts again)
-            winner = i if d2 <= par[P_NOVEL_SQ] else -1
-            k = winner
-        else:  # GrowWhenRequired.recognise
-            winner = -1
-            if n > 0:
-                xx = native.dot(blas, x, x)
-                native.matvec(blas, weights, x, scores)
-                best = 0
-                for m in range(n):
-                    scores[m] = half_sq[m] - scores[m]
-                    if scores[m] < scores[best]:
-                        best = m
-                winner = -1 if xx + 2.0 * scores[best] > par[P_NOVEL_SQ] else best
-            k = coupling[winner] if winner >= 0 else -1
-        # the inverse model: the rules toward the target, or wandering
-        if k < 0:
+        winner = -1
+        if opt[O_MODE] == HANDCRAFTED:  # a baseline drives: no perception, no recaller
+            command = _follow(r, idx, fl, geo, opt, par)
+        elif opt[O_MODE] == RANDOM:
             if fl[F_WANDERED]:  # Python's Wanderer drew this step's move
                 fl[F_WANDERED] = 0
             elif fl[F_W_LEFT] <= 0:
-                return NEED_WANDER, t  # (nothing of the step is changed yet)
+                return NEED_WANDER, t
             else:
                 fl[F_W_LEFT] -= 1
             command = fl[F_W_ACTION]
         else:
-            command = _decide(r, idx, geo, opt, par, goals, k)
-        # the recaller's bookkeeping
-        if opt[O_MODE] == NEAREST:
-            if searched:
-                fl[F_SEARCHED] += 1
-            if winner >= 0:
-                decided[0] = max(decided[0], d2)
-            else:
-                decided[1] = min(decided[1], d2)
-            if opt[O_RECORD]:
-                found[0][t, :] = x
-                found[1][t] = i
-                found[2][t] = d2
-            fl[F_NEAR_LAST] = i
-        elif opt[O_MODE] == NETWORK:  # MirrorSystem.recall's
-            if winner < 0:
-                fl[F_LAST_WINNER], fl[F_RUN_LENGTH] = -1, 0
-            elif winner == fl[F_LAST_WINNER]:
-                fl[F_RUN_LENGTH] += 1
-            else:
-                fl[F_LAST_WINNER], fl[F_RUN_LENGTH] = winner, 0
+            command = _imitate(blas, fl, opt, par, idx, geo, r, percept, net, goals, x, near,
+                               memo, found, decided, scores)  # fmt: skip
+            if command < 0:  # (nothing of the step is changed yet: it starts again)
+                return (NEED_WANDER, NEED_INDEX, NONFINITE)[-1 - command], t
+            winner = fl[F_WINNER]
         winners[t] = winner
         # B21World.step: the interrupt, the avoidance, the command
         fl[F_COMMAND] = command
@@ -694,11 +766,10 @@ def recall_episode(world, run, learner, steps: int, selfrec, keep=None) -> dict 
     if plan is None:
         return None
     c = world.config
-    arena, sonar, im = world.arena, world.sonar, learner.inverse_model
-    rules = im.config
+    arena, sonar = world.arena, world.sonar
     dim = sonar.count
     # the episode's random draws, made at once where the Python loop makes one a step
-    sd = float(learner.perception.config.noise)
+    sd = plan.sd
     noise = learner.rng.standard_normal((steps, dim)) if sd > 0 else np.zeros((1, 1))
     sonar_noisy = c.sonar_noise > 0
     w_noise = world.rng.normal(0.0, c.sonar_noise, (steps, dim)) if sonar_noisy else None
@@ -706,15 +777,15 @@ def recall_episode(world, run, learner, steps: int, selfrec, keep=None) -> dict 
         w_noise = np.zeros((steps, 1))
     near = plan.nearest
     mirror = run.mirror
-    wander = im.wander
+    wander = plan.wanderer
     fl = np.array(
         [0, world.t, world._avoiding, world._avoid_dir, world._int_turn, world._int_forward,
          world._int_dir, -1, wander.action, wander.left, 0, mirror._last_winner,
-         mirror._run_length, -1 if near is None else near.last, 0],
+         mirror._run_length, -1 if near is None else near.last, 0, plan.side(), -1],
         dtype=np.int64,
     )  # fmt: skip
     memo, found, memo_steps = _memo(near, steps, dim)
-    par, idx, geo = _geometry(world, rules)
+    par, idx, geo = _geometry(world, plan.rules, plan.follower)
     par[P_NOVEL_SQ], par[P_SD] = plan.novel_sq, sd
     opt = np.array(
         [plan.mode, sd > 0, sonar_noisy, memo_steps, near is not None and not near.memo,
@@ -741,7 +812,7 @@ def recall_episode(world, run, learner, steps: int, selfrec, keep=None) -> dict 
         motion,
         r,
         prev,
-        (learner.perception.lo, learner.perception.span, noise, w_noise),
+        (*plan.scaling, noise, w_noise),
         plan.net,
         goals,
         (values, winners),
@@ -764,7 +835,7 @@ def recall_episode(world, run, learner, steps: int, selfrec, keep=None) -> dict 
             raise StimulusError("stimulus holds NaN or inf")
         if why == NEED_WANDER:  # the wanderer draws its next move, in Python (its generator)
             wander.action, wander.left = int(fl[F_W_ACTION]), int(fl[F_W_LEFT])  # (0: it draws)
-            fl[F_W_ACTION] = wander(im.rng)
+            fl[F_W_ACTION] = wander(plan.wander_rng)
             fl[F_W_LEFT], fl[F_WANDERED] = wander.left, 1
             continue
         if why == NEED_INDEX:  # a perception the remembered search does not answer
@@ -780,19 +851,26 @@ def recall_episode(world, run, learner, steps: int, selfrec, keep=None) -> dict 
     return {key: np.ascontiguousarray(value) for key, value in out.items()}
 
 
-def _geometry(world, rules) -> tuple[np.ndarray, tuple, tuple]:
-    """The world's and the rules' numbers (``par``; the threshold and the noise left 0), the
-    sonar's index lists (``idx``) and its cosines, sines and bearings (``geo``)."""
+def _geometry(world, rules, follower=None) -> tuple[np.ndarray, tuple, tuple]:
+    """The world's, the rules' (None: the defaults) and the hand-crafted follower's (None: its
+    world's) numbers (``par``; the threshold and the noise left 0), the sonar's index lists
+    (``idx``) and its cosines, sines and bearings (``geo``)."""
+    from .config import RulesConfig
+
     c, sonar = world.config, world.sonar
+    rules = RulesConfig() if rules is None else rules
+    h = (follower or world._baselines["handcrafted"]).params
+    hand = (h.target, h.front_turn, h.lost, h.gain, h.max_approach, h.tolerance)
     par = np.array(
         [c.dt, world._spin, c.avoid_release, c.avoid_distance, c.arena_size, sonar.radius,
          sonar.max_range, sonar.max_range * 0.999, *world._energy_args[2:], rules.ahead,
          rules.wall_range, rules.near, rules.far, math.radians(rules.parallel_deg),
          math.radians(rules.approach_gain_deg), math.radians(rules.max_approach_deg),
-         math.radians(rules.tolerance_deg), rules.ahead_tolerance, 0.0, 0.0, c.forward_speed],
+         math.radians(rules.tolerance_deg), rules.ahead_tolerance, 0.0, 0.0, c.forward_speed,
+         *hand],
         dtype=float,
     )  # fmt: skip
-    assert len(par) == P_FORWARD_SPEED + 1
+    assert len(par) == P_H_TOL + 1
     ix = lambda a: np.asarray(a, dtype=np.int64)  # noqa: E731
     idx = (ix(sonar.front), ix(sonar.left), ix(sonar.right), ix(sonar.avoid_front),
            ix(sonar.front_left), ix(sonar.front_right))  # fmt: skip
@@ -827,9 +905,11 @@ def _leave(world, run, learner, steps, plan, fl, state, trace, found, decided) -
     as the Python loop leaves them."""
     r, pose, prev, x = state
     values, winners = trace
-    near, im = plan.nearest, learner.inverse_model
-    wander = im.wander
+    near, im = plan.nearest, plan.inverse_model
+    wander = plan.wanderer
     wander.action, wander.left = int(fl[F_W_ACTION]), int(fl[F_W_LEFT])
+    if plan.follower is not None:
+        plan.follower.side = None if fl[F_HAND_SIDE] == 0 else int(fl[F_HAND_SIDE])
     if plan.mode == NETWORK:
         run.mirror._last_winner = int(fl[F_LAST_WINNER])
         run.mirror._run_length = int(fl[F_RUN_LENGTH])
@@ -841,9 +921,8 @@ def _leave(world, run, learner, steps, plan, fl, state, trace, found, decided) -
             found if not near.memo else None,
             (float(decided[0]), float(decided[1])),
         )
-    plan.remember_goals(im, winners)
-    if steps == 0:
-        return
+    if im is not None:
+        plan.remember_goals(im, winners)
     world.arena.space._bodies_to_check.clear()  # (Space.step's check of the bodies added)
     world.t = int(fl[F_WT])
     world._pending = None
@@ -858,8 +937,9 @@ def _leave(world, run, learner, steps, plan, fl, state, trace, found, decided) -
     world._energy = float(last[3])
     world._observation = _observation(r.copy(), world._pose)
     run.observation = _observation(prev[0].copy(), tuple(float(v) for v in prev[1]))
-    learner.winner = int(winners[-1])
-    learner.perceived = x.copy()
+    if plan.mode in (NETWORK, TABLE, NEAREST):  # (a baseline's winner is always -1)
+        learner.winner = int(winners[-1])
+        learner.perceived = x.copy()
 
 
 def _observation(ranges: np.ndarray, pose: tuple) -> Observation:
@@ -920,6 +1000,16 @@ class _Plan:
         self.mode, self.matrix, self.target, self.net = mode, matrix, target, net
         self.novel_sq, self.nearest = novel_sq, nearest
         self.blas, self.fns = native.numpy_blas(), _chipmunk()
+        # the imitator's (set by _plan) or the baseline's
+        self.inverse_model = self.rules = self.follower = None
+        dim = matrix.shape[1]
+        self.sd, self.scaling = 0.0, (np.zeros(dim), np.ones(dim))
+        self.wanderer, self.wander_rng = None, None
+
+    def side(self) -> int:
+        """The hand-crafted follower's side (0 for None)."""
+        side = None if self.follower is None else self.follower.side
+        return 0 if side is None else int(side)
 
     def remember_goals(self, im, winners: np.ndarray) -> None:
         """The rules' memo of goals (by the target's bytes) as the episode's commands leave it:
@@ -947,17 +1037,14 @@ def _plan(world, learner, steps: int, selfrec, keep) -> _Plan | None:
     """The recall's plan for the compiled loop, or None where its components (or this platform)
     are not the ones the loop reproduces."""
     from _mirrorsim_plugins.perception import MinMaxPerception
-    from _mirrorsim_plugins.schemas import SingleTarget
 
-    from mirrorsim import controls as ctl
-    from mirrorsim.agent import Imitator
-    from mirrorsim.gwr import GrowWhenRequired
+    from mirrorsim.agent import Baseline, Imitator
 
     from .rules import RuleInverseModel
     from .wander import Wanderer
     from .world import B21World
 
-    if selfrec is not None or keep is not None or not isinstance(learner, Imitator):
+    if selfrec is not None or keep is not None:
         return None
     c, arena = world.config, world.arena
     if c.sonar_model != "analytic" or world.phase != "recall" or arena is None:
@@ -968,16 +1055,56 @@ def _plan(world, learner, steps: int, selfrec, keep) -> _Plan | None:
                  "act_learner"):  # fmt: skip
         if getattr(type(world), name) is not getattr(B21World, name):
             return None
+    if steps < 1 or native.numpy_blas() is None or _chipmunk() is None:
+        return None
+    if not _same_arithmetic():
+        return None
+    dim = world.sonar.count
+    if type(learner) is Baseline:
+        return _baseline(world, learner, dim)
+    if type(learner) is not Imitator:
+        return None
     perception, im = learner.perception, learner.inverse_model
     if type(perception) is not MinMaxPerception or type(im) is not RuleInverseModel:
         return None
     if type(im.wander) is not Wanderer or im.sonar is not world.sonar:
         return None
-    if perception.dim != world.sonar.count or steps < 1:
+    if perception.dim != dim:
         return None
-    if native.numpy_blas() is None or _chipmunk() is None or not _same_arithmetic():
-        return None
-    dim = world.sonar.count
+    plan = _recall_plan(learner, steps, dim)
+    if plan is not None:
+        plan.inverse_model, plan.rules = im, im.config
+        plan.sd, plan.scaling = float(perception.config.noise), (perception.lo, perception.span)
+        plan.wanderer, plan.wander_rng = im.wander, im.rng
+    return plan
+
+
+def _baseline(world, agent, dim: int) -> _Plan | None:
+    """The plan of a baseline driving the robot (``handcrafted``, ``random``), or None."""
+    from .wallfollow import HandcraftedFollower
+    from .wander import RandomWandering, Wanderer
+
+    controller = agent.controller
+    net = (np.zeros((1, dim)), np.zeros(1), np.zeros(1, dtype=np.int64), np.zeros(1, np.int64))
+    if type(controller) is HandcraftedFollower and controller.sonar is world.sonar:
+        plan = _Plan(HANDCRAFTED, np.zeros((0, dim)), None, net, 0.0)
+        plan.follower = controller
+        plan.wanderer = Wanderer(0.5, 1, 1)  # (unused: it never wanders)
+        return plan
+    if type(controller) is RandomWandering and type(controller.wanderer) is Wanderer:
+        plan = _Plan(RANDOM, np.zeros((0, dim)), None, net, 0.0)
+        plan.wanderer, plan.wander_rng = controller.wanderer, agent.rng
+        return plan
+    return None
+
+
+def _recall_plan(learner, steps: int, dim: int) -> _Plan | None:
+    """The plan of the imitator's recall (its recaller's), or None."""
+    from _mirrorsim_plugins.schemas import SingleTarget
+
+    from mirrorsim import controls as ctl
+    from mirrorsim.gwr import GrowWhenRequired
+
     recaller = learner.recaller
     kind = type(recaller)
     no_net = (np.zeros((1, dim)), np.zeros(1), np.zeros(1, dtype=np.int64))
