@@ -120,8 +120,8 @@ def recall_beside_physics(repeats: int, novelty: float) -> None:
     compiled_us, python_us = timed["mirror"][True], timed["mirror"][False]
     print(
         f"recall step of a learnt run (novelty {novelty}, {len(run.network)} nodes, {steps} "
-        f"steps, {model} sonar): compiled {compiled_us:.1f} us (first recall, loading the "
-        f"compiled code: {recall_us:.1f} us), Python loop {python_us:.1f} us "
+        f"steps, {model} sonar): compiled {compiled_us:.1f} us (the first recalls, the "
+        f"compiled code loaded by the first: {recall_us:.1f} us), Python loop {python_us:.1f} us "
         f"({python_us / compiled_us:.1f}x)"
     )
     print(
