@@ -5,8 +5,9 @@ perception, the recaller, the rule inverse model and :meth:`~.world.B21World.ste
 Python a step against ~10 us of pymunk and sonar. For the paper's components (``minmax``
 perception; the learned mirror system of a GWR network with ``single`` schemas, or the
 ``shuffled``, ``nearest``, ``snapshot`` and constant controls; the ``b21_rules`` inverse model;
-the analytic sonar) this module runs the same step compiled, in the same order and with the same
-IEEE operations:
+the analytic sonar), and for the world's two baselines (``handcrafted``: ``follow_wall`` on the
+robot's sonar; ``random``: the wanderer), this module runs the same step compiled, in the same
+order and with the same IEEE operations:
 
 * the perception: the episode's noise drawn at once (``standard_normal((T, dim))`` is the stream
   of T one-step draws), the scaling, the finite check (numpy's own BLAS ``ddot``:
@@ -757,7 +758,7 @@ def recall_episode(world, run, learner, steps: int, selfrec, keep=None) -> dict 
     Args:
         world: the :class:`~.world.B21World`.
         run: the :class:`~mirrorsim.scheduler.Run`.
-        learner: the run's imitator, recalling.
+        learner: the run's imitator, recalling, or a baseline's agent driving the robot.
         steps: the episode's steps.
         selfrec: the episode's self-recognition (the B21 has no self-view: None), or None.
         keep: the episode's frame keeper, or None (frames keep the Python loop).
