@@ -16,7 +16,7 @@ below the best. The caller's starting bound (the novelty radius, or the distance
 step's match) prunes from the start. The answer is the point a full scan finds (ties: the lowest
 row, whatever order the chunks are visited in: a point's projected distance is taken as its
 lower bound with a little slack for rounding, so an exact duplicate of the best is never passed
-over). Only the chunks the starting bound leaves in are sorted. About 50 us a query on the
+over). Only the chunks the starting bound leaves in are sorted. About 47 us a query on the
 humanoid's 60000 stimuli (~100 us sorting every chunk), against ~300 us for a k-d tree.
 """
 
@@ -26,8 +26,9 @@ import numpy as np
 
 from mirrorsim.compiled import njit
 
-#: consecutive learnt stimuli per chunk
-CHUNK = 64
+#: consecutive learnt stimuli per chunk (32: 47 us a query on the humanoid's 60000, 59 with 64,
+#: 56 with 16, 110 with 128; the B21's 9500: 22 us, 23 with 64)
+CHUNK = 32
 #: principal axes of the projection
 AXES = 16
 
