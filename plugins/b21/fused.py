@@ -49,8 +49,8 @@ from llvmlite import ir
 from numba import types
 from numba.extending import intrinsic
 
-from mirrorsim import _nearest_kernel, native
-from mirrorsim._nearest_kernel import nearest
+from mirrorsim import _nearest_step, native
+from mirrorsim._nearest_step import memo_arrays, remembered_or_nearest, search_arrays
 from mirrorsim.compiled import njit
 from mirrorsim.errors import StimulusError
 from mirrorsim.world import Observation
@@ -58,7 +58,7 @@ from mirrorsim.world import Observation
 from .actions import FORWARD, LEFT, RIGHT
 
 #: the files of the compiled functions the loop inlines: a change in any compiles it afresh
-DEPENDS = (_nearest_kernel.__file__, native.__file__)
+DEPENDS = (_nearest_step.__file__, *_nearest_step.DEPENDS)
 
 # Why the loop returned.
 DONE, NONFINITE, NEED_WANDER, NEED_INDEX = range(4)
@@ -498,40 +498,6 @@ def _follow(r, idx, fl, geo, opt, par):  # pragma: no cover - compiled
 
 
 # -- the recallers -------------------------------------------------------------------------------
-@njit(depends=DEPENDS)
-def _nearest(blas, x, fl, opt, near, memo):  # pragma: no cover - compiled
-    """``NearestRecall.__call__``'s row and squared distance for ``x`` at step ``fl[F_T]``, and
-    whether it searched; row -2 where it must search and the index is not built yet."""
-    points, projected, centres, radii, mean, axes, chunk, gap, xc, xp = near
-    memo_x, memo_i, memo_d = memo
-    t = fl[F_T]
-    if t < opt[O_MEMO_STEPS]:
-        same = True
-        for j in range(x.shape[0]):
-            if memo_x[t, j] != x[j]:
-                same = False
-                break
-        if same:
-            return memo_i[t], memo_d[t], False
-    if not opt[O_INDEXED]:
-        return -2, 0.0, False
-    bound = math.inf
-    last = fl[F_NEAR_LAST]
-    if last >= 0:  # no nearer point lies beyond the last step's match: a tight start
-        for j in range(x.shape[0]):
-            gap[j] = points[last, j] - x[j]
-        bound = native.dot(blas, gap, gap) * (1 + 1e-9)
-    for j in range(x.shape[0]):  # Index.nearest's projection, (x - mean) @ axes: numpy's dgemv
-        xc[j] = x[j] - mean[j]
-    d, k = axes.shape
-    native.call_dgemv(
-        blas[1], native.ROW_MAJOR, native.TRANS, d, k, 1.0, axes.ctypes.data, k,
-        xc.ctypes.data, 1, 0.0, xp.ctypes.data, 1,
-    )  # fmt: skip
-    i, d2 = nearest(points, projected, centres, radii, chunk, x, xp, bound)
-    return i, d2, True
-
-
 # -- the world -----------------------------------------------------------------------------------
 @njit()
 def _sense(fns, ptrs, geo, par, opt, r, pose, noise_row):  # pragma: no cover - compiled
@@ -600,7 +566,16 @@ def _imitate(blas, fl, opt, par, idx, geo, r, percept, net, goals, x, near, memo
         winner = -1
         k = rows[t]
     elif opt[O_MODE] == NEAREST:
-        i, d2, searched = _nearest(blas, x, fl, opt, near, memo)
+        i, d2, searched = remembered_or_nearest(
+            blas,
+            x,
+            fl[F_T],
+            opt[O_MEMO_STEPS],
+            opt[O_INDEXED],
+            fl[F_NEAR_LAST],
+            near,
+            memo,
+        )
         if i == -2:
             return -2
         winner = i if d2 <= par[P_NOVEL_SQ] else -1
@@ -785,7 +760,7 @@ def recall_episode(world, run, learner, steps: int, selfrec, keep=None) -> dict 
          mirror._run_length, -1 if near is None else near.last, 0, plan.side(), -1],
         dtype=np.int64,
     )  # fmt: skip
-    memo, found, memo_steps = _memo(near, steps, dim)
+    memo, found, memo_steps = memo_arrays(near, steps, dim)
     par, idx, geo = _geometry(world, plan.rules, plan.follower)
     par[P_NOVEL_SQ], par[P_SD] = plan.novel_sq, sd
     opt = np.array(
@@ -818,7 +793,7 @@ def recall_episode(world, run, learner, steps: int, selfrec, keep=None) -> dict 
         goals,
         (values, winners),
         x,
-        _search(near, dim),
+        search_arrays(near, dim),
         memo,
         found,
         np.array(near.decided if near is not None else (-math.inf, math.inf)),
@@ -842,7 +817,7 @@ def recall_episode(world, run, learner, steps: int, selfrec, keep=None) -> dict 
         if why == NEED_INDEX:  # a perception the remembered search does not answer
             near.index  # noqa: B018 - built on first use, as the Python loop builds it
             opt[O_INDEXED] = 1
-            args[search_arg] = _search(near, dim)
+            args[search_arg] = search_arrays(near, dim)
             continue
         raise AssertionError(why)  # pragma: no cover
     _leave(world, run, learner, steps, plan, fl, (r, pose, prev, x), (values, winners), found,
@@ -956,39 +931,6 @@ def _observation(ranges: np.ndarray, pose: tuple) -> Observation:
             "human_distance": math.nan,
         },
     )
-
-
-def _search(near, dim: int) -> tuple:
-    """The nearest control's search arrays (its index's, once built; placeholders before),
-    then its scratch: the gap to the last match, the centred and the projected perception."""
-    index = None if near is None else near._index
-    if index is None:
-        empty2, empty1 = np.zeros((1, 1)), np.zeros(1)
-        parts = (empty2, empty2, empty2, empty1, empty1, empty2, 1)
-        projected = np.empty(dim)
-    else:
-        parts = (index.points, index.projected, index.centres, index.radii, index.mean,
-                 index.axes, _nearest_kernel.CHUNK)  # fmt: skip
-        projected = np.empty(index.axes.shape[1])
-    return (*parts, np.empty(dim), np.empty(dim), projected)
-
-
-def _memo(near, steps: int, dim: int) -> tuple[tuple, tuple, int]:
-    """(the remembered search of this episode, the arrays a first search fills, how many steps
-    the memo covers) of the nearest control (placeholders for the others)."""
-    found = (np.empty((1, dim)), np.zeros(1, dtype=np.int64), np.zeros(1))
-    memo = (np.zeros((1, dim)), np.zeros(1, dtype=np.int64), np.zeros(1))
-    if near is None:
-        return memo, found, 0
-    xs, rows, dists = near._seen
-    covered = 0
-    if xs is not None:
-        memo = (np.ascontiguousarray(xs, dtype=float), np.asarray(rows, dtype=np.int64),
-                np.asarray(dists, dtype=float))  # fmt: skip
-        covered = len(xs)
-    if not near.memo:
-        found = (np.empty((steps, dim)), np.empty(steps, dtype=np.int64), np.empty(steps))
-    return memo, found, covered
 
 
 class _Plan:

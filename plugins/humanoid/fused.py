@@ -40,8 +40,8 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from mirrorsim import _nearest_kernel, native
-from mirrorsim._nearest_kernel import nearest
+from mirrorsim import _nearest_step, native
+from mirrorsim._nearest_step import memo_arrays, remembered_or_nearest, search_arrays
 from mirrorsim.compiled import njit
 from mirrorsim.errors import StimulusError
 
@@ -50,7 +50,7 @@ from .model import NJ
 
 _pid = njit(nogil=True)(pid_module._pid_step)  # the world's PID update, inlined into the loop
 #: the files of the compiled functions the loop inlines: a change in any compiles it afresh
-DEPENDS = (pid_module.__file__, _nearest_kernel.__file__, native.__file__)
+DEPENDS = (pid_module.__file__, _nearest_step.__file__, *_nearest_step.DEPENDS)
 
 # Why the loop returned.
 DONE, ATTACH_DEMO, ATTACH_IMIT, NONFINITE, NEED_COMMAND, NEED_INDEX, KEEP_FRAME = range(7)
@@ -130,40 +130,6 @@ def _hand(h, desired, blas, eq_active, gravcomp, xpos, site_xpos, hint, spot, r2
 
 
 @njit(nogil=True, depends=DEPENDS)
-def _nearest(blas, x, flags, options, near, memo, found):  # pragma: no cover - compiled
-    """``NearestRecall.__call__``'s row and squared distance for ``x`` at step ``flags[F_T]``,
-    and whether it searched; row -2 where it must search and the index is not built yet."""
-    points, projected, centres, radii, mean, axes, chunk, gap, xc, xp = near
-    memo_x, memo_i, memo_d = memo
-    t = flags[F_T]
-    if t < options[O_MEMO_STEPS]:
-        same = True
-        for j in range(x.shape[0]):
-            if memo_x[t, j] != x[j]:
-                same = False
-                break
-        if same:
-            return memo_i[t], memo_d[t], False
-    if not options[O_INDEXED]:
-        return -2, 0.0, False
-    bound = math.inf
-    last = flags[F_NEAR_LAST]
-    if last >= 0:  # no nearer point lies beyond the last step's match: a tight start
-        for j in range(x.shape[0]):
-            gap[j] = points[last, j] - x[j]
-        bound = native.dot(blas, gap, gap) * (1 + 1e-9)
-    for j in range(x.shape[0]):  # Index.nearest's projection, (x - mean) @ axes: numpy's dgemv
-        xc[j] = x[j] - mean[j]
-    d, k = axes.shape
-    native.call_dgemv(
-        blas[1], native.ROW_MAJOR, native.TRANS, d, k, 1.0, axes.ctypes.data, k,
-        xc.ctypes.data, 1, 0.0, xp.ctypes.data, 1,
-    )  # fmt: skip
-    i, d2 = nearest(points, projected, centres, radii, chunk, x, xp, bound)
-    return i, d2, True
-
-
-@njit(nogil=True, depends=DEPENDS)
 def _steps(fns, blas, ptrs, start, steps, options, flags, data, pid_parts, plan, views,
            percept, net, commands, hands, trace, scratch, near, memo, found,
            decided):  # fmt: skip
@@ -213,7 +179,16 @@ def _steps(fns, blas, ptrs, start, steps, options, flags, data, pid_parts, plan,
                 winner = -1
                 k = rows[t]
             elif options[O_MODE] == NEAREST:  # the nearest learnt stimulus, if not novel
-                i, d2, searched = _nearest(blas, x, flags, options, near, memo, found)
+                i, d2, searched = remembered_or_nearest(
+                    blas,
+                    x,
+                    flags[F_T],
+                    options[O_MEMO_STEPS],
+                    options[O_INDEXED],
+                    flags[F_NEAR_LAST],
+                    near,
+                    memo,
+                )
                 if i == -2:
                     return NEED_INDEX, t  # (nothing of the step is changed yet: it starts again)
                 winner = i if d2 <= novel_sq else -1
@@ -360,7 +335,7 @@ def recall_episode(
         ],
         dtype=np.int64,
     )
-    memo, found, memo_steps = _memo(near, steps, dim)
+    memo, found, memo_steps = memo_arrays(near, steps, dim)
     options = np.array(
         [
             world._perceive_self,
@@ -394,7 +369,7 @@ def recall_episode(
         (hint, np.array([h.spot for h in hands]), float(hands[0].radius_sq), count),
         trace,
         (seen_last, x, np.empty(max(len(plan.net[0]), 1)), np.empty(3)),
-        _search(near, dim),
+        search_arrays(near, dim),
         memo,
         found,
         np.array(near.decided if near is not None else (-math.inf, math.inf)),
@@ -428,7 +403,7 @@ def recall_episode(
         if why == NEED_INDEX:  # a perception the remembered search does not answer
             near.index  # noqa: B018 - built on first use, as the Python loop builds it
             options[O_INDEXED] = 1
-            args[search_arg] = _search(near, dim)
+            args[search_arg] = search_arrays(near, dim)
             start = AT_START
             continue
         h = 0 if why == ATTACH_DEMO else 1
@@ -471,39 +446,6 @@ def recall_episode(
     out["demo_goals"], out["imit_goals"] = goals[:, 0], goals[:, 1]
     out["winner"] = winners
     return {key: np.ascontiguousarray(value) for key, value in out.items()}
-
-
-def _search(near, dim: int) -> tuple:
-    """The nearest control's search arrays (its index's, once built; placeholders before),
-    then its scratch: the gap to the last match, the centred and the projected perception."""
-    index = None if near is None else near._index
-    if index is None:
-        empty2, empty1 = np.zeros((1, 1)), np.zeros(1)
-        parts = (empty2, empty2, empty2, empty1, empty1, empty2, 1)
-        projected = np.empty(dim)
-    else:
-        parts = (index.points, index.projected, index.centres, index.radii, index.mean,
-                 index.axes, _nearest_kernel.CHUNK)  # fmt: skip
-        projected = np.empty(index.axes.shape[1])
-    return (*parts, np.empty(dim), np.empty(dim), projected)
-
-
-def _memo(near, steps: int, dim: int) -> tuple[tuple, tuple, int]:
-    """(the remembered search of this episode, the arrays a first search fills, how many steps
-    the memo covers) of the nearest control (placeholders for the others)."""
-    found = (np.empty((1, dim)), np.zeros(1, dtype=np.int64), np.zeros(1))
-    memo = (np.zeros((1, dim)), np.zeros(1, dtype=np.int64), np.zeros(1))
-    if near is None:
-        return memo, found, 0
-    xs, rows, dists = near._seen
-    covered = 0
-    if xs is not None:
-        memo = (np.ascontiguousarray(xs, dtype=float), np.asarray(rows, dtype=np.int64),
-                np.asarray(dists, dtype=float))  # fmt: skip
-        covered = len(xs)
-    if not near.memo:
-        found = (np.empty((steps, dim)), np.empty(steps, dtype=np.int64), np.empty(steps))
-    return memo, found, covered
 
 
 class _Commands:
