@@ -84,3 +84,18 @@ def memo_arrays(near, steps: int, dim: int) -> tuple[tuple, tuple, int]:
     if not near.memo:
         found = (np.empty((steps, dim)), np.empty(steps, dtype=np.int64), np.empty(steps))
     return memo, found, covered
+
+
+@njit(nogil=True)
+def note_step(decided, found, record, t, x, i, d2, accepted):  # pragma: no cover - compiled
+    """What ``NearestRecall`` keeps of step ``t`` (perception ``x``, nearest row ``i`` at squared
+    distance ``d2``, taken or not): the largest distance taken and the smallest refused
+    (``decided``), and where it records (``record``) its first search, ``found``."""
+    if accepted:
+        decided[0] = max(decided[0], d2)
+    else:
+        decided[1] = min(decided[1], d2)
+    if record:
+        found[0][t, :] = x
+        found[1][t] = i
+        found[2][t] = d2

@@ -85,3 +85,18 @@ def run_command(*args: str, cwd: Path, timeout: float = 300, command: str = "mir
     return subprocess.run(
         [script(command), *args], cwd=cwd, capture_output=True, text=True, timeout=timeout
     )
+
+
+def count_compiled(monkeypatch, fused) -> list[bool]:
+    """Per recall episode, whether the compiled loop of module ``fused`` (a world's
+    ``fused.py``) ran it (its ``recall_episode`` answered, not None)."""
+    calls: list[bool] = []
+    original = fused.recall_episode
+
+    def counted(*args):
+        out = original(*args)
+        calls.append(out is not None)
+        return out
+
+    monkeypatch.setattr(fused, "recall_episode", counted)
+    return calls

@@ -14,6 +14,7 @@ from mirrorsim import app
 from mirrorsim import controls as ctl
 from mirrorsim.errors import StimulusError
 from mirrorsim.world import Observation
+from tests.conftest import count_compiled
 
 REDUCED = [
     "attention.novelty=0.3",
@@ -125,16 +126,7 @@ def compiled_calls(monkeypatch):
     """How many recall episodes the compiled loop ran (not None)."""
     from _mirrorsim_plugins.b21 import fused
 
-    calls = []
-    original = fused.recall_episode
-
-    def counted(*args):
-        out = original(*args)
-        calls.append(out is not None)
-        return out
-
-    monkeypatch.setattr(fused, "recall_episode", counted)
-    return calls
+    return count_compiled(monkeypatch, fused)
 
 
 @pytest.fixture

@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 from mirrorsim import app, native
 from mirrorsim import controls as ctl
 from mirrorsim.errors import StimulusError
+from tests.conftest import count_compiled
 
 REDUCED = [
     "attention.novelty=0.5",
@@ -91,16 +92,7 @@ def compiled_calls(monkeypatch):
     """How many recall episodes the compiled loop ran (not None)."""
     from _mirrorsim_plugins.humanoid import fused
 
-    calls = []
-    original = fused.recall_episode
-
-    def counted(*args):
-        out = original(*args)
-        calls.append(out is not None)
-        return out
-
-    monkeypatch.setattr(fused, "recall_episode", counted)
-    return calls
+    return count_compiled(monkeypatch, fused)
 
 
 @pytest.mark.parametrize(

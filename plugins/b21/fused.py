@@ -50,7 +50,12 @@ from numba import types
 from numba.extending import intrinsic
 
 from mirrorsim import _nearest_step, native
-from mirrorsim._nearest_step import memo_arrays, remembered_or_nearest, search_arrays
+from mirrorsim._nearest_step import (
+    memo_arrays,
+    note_step,
+    remembered_or_nearest,
+    search_arrays,
+)
 from mirrorsim.compiled import njit
 from mirrorsim.errors import StimulusError
 from mirrorsim.world import Observation
@@ -607,14 +612,7 @@ def _imitate(blas, fl, opt, par, idx, geo, r, percept, net, goals, x, near, memo
     if opt[O_MODE] == NEAREST:
         if searched:
             fl[F_SEARCHED] += 1
-        if winner >= 0:
-            decided[0] = max(decided[0], d2)
-        else:
-            decided[1] = min(decided[1], d2)
-        if opt[O_RECORD]:
-            found[0][t, :] = x
-            found[1][t] = i
-            found[2][t] = d2
+        note_step(decided, found, opt[O_RECORD], t, x, i, d2, winner >= 0)
         fl[F_NEAR_LAST] = i
     elif opt[O_MODE] == NETWORK:  # MirrorSystem.recall's
         if winner < 0:

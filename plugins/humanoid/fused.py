@@ -41,7 +41,12 @@ import mujoco
 import numpy as np
 
 from mirrorsim import _nearest_step, native
-from mirrorsim._nearest_step import memo_arrays, remembered_or_nearest, search_arrays
+from mirrorsim._nearest_step import (
+    memo_arrays,
+    note_step,
+    remembered_or_nearest,
+    search_arrays,
+)
 from mirrorsim.compiled import njit
 from mirrorsim.errors import StimulusError
 
@@ -198,14 +203,7 @@ def _steps(fns, blas, ptrs, start, steps, options, flags, data, pid_parts, plan,
                     return NEED_COMMAND, t
                 if searched:
                     flags[F_SEARCHED] += 1
-                if winner >= 0:
-                    decided[0] = max(decided[0], d2)
-                else:
-                    decided[1] = min(decided[1], d2)
-                if options[O_RECORD]:
-                    found[0][t, :] = x
-                    found[1][t] = i
-                    found[2][t] = d2
+                note_step(decided, found, options[O_RECORD], t, x, i, d2, winner >= 0)
                 flags[F_NEAR_LAST] = i
             else:  # GrowWhenRequired.recognise, then MirrorSystem.recall's bookkeeping
                 winner = -1
