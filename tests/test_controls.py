@@ -306,29 +306,38 @@ def test_shared_results_made_by_other_code_are_not_reused(tmp_path):
         sys.modules.pop("mine_rules", None)
 
 
+#: a small humanoid run whose nearest control the sharing tests run in one folder or another
+SMALL_HUMANOID = [
+    "+world=humanoid",
+    "world.learn.episodes=2",
+    "world.recall.episodes=1",
+    "world.recall.steps=300",
+    "figures=false",
+    "seed=1",
+]
+
+
+def _nearest_run(novelty: float, folder, run_dir):
+    """The small run's metrics and its ``nearest`` control's traces, shared results in
+    ``folder``."""
+    import mirrorsim
+
+    result = mirrorsim.run(
+        [*SMALL_HUMANOID, f"attention.novelty={novelty!r}", f"datasets_dir={folder}"],
+        run_dir=run_dir,
+    )
+    with np.load(result.run_dir / "recall_trace.npz") as z:
+        traces = {k: z[k] for k in z.files if k.startswith("nearest/")}
+    return result.metrics, traces
+
+
 def test_nearest_recall_is_shared_by_thresholds_that_accept_the_same_steps(tmp_path):
     """A seed's jobs whose thresholds accept the same remembered steps share one nearest recall
     (the humanoid's perception does not follow its own actions): the same measures and traces,
     bit for bit, as a job that computes its own from nothing."""
-    import mirrorsim
-
-    small = [
-        "+world=humanoid",
-        "world.learn.episodes=2",
-        "world.recall.episodes=1",
-        "world.recall.steps=300",
-        "figures=false",
-        "seed=1",
-    ]
 
     def run(novelty, folder, name):
-        result = mirrorsim.run(
-            [*small, f"attention.novelty={novelty}", f"datasets_dir={folder}"],
-            run_dir=tmp_path / name,
-        )
-        with np.load(result.run_dir / "recall_trace.npz") as z:
-            traces = {k: z[k] for k in z.files if k.startswith("nearest/")}
-        return result.metrics, traces
+        return _nearest_run(novelty, folder, tmp_path / name)
 
     # thresholds so low that every step of this small run is accepted (the nearest learnt
     # stimulus lies < 5.6 away; -ln(0.002) = 6.2): the same mask for the three
@@ -353,27 +362,10 @@ def test_a_nearest_recall_serves_every_threshold_between_the_same_two_distances(
     with the thresholds that would make it (between its largest distance taken and its smallest
     refused): a job whose threshold lies in that range takes it, the same bit for bit as its own;
     one beyond makes its own."""
-    import math
-
-    import mirrorsim
-
-    small = [
-        "+world=humanoid",
-        "world.learn.episodes=2",
-        "world.recall.episodes=1",
-        "world.recall.steps=300",
-        "figures=false",
-        "seed=1",
-    ]
 
     def run(novelty, folder, name):
-        result = mirrorsim.run(
-            [*small, f"attention.novelty={novelty!r}", f"datasets_dir={folder}"],
-            run_dir=tmp_path / name,
-        )
-        with np.load(result.run_dir / "recall_trace.npz") as z:
-            traces = {k: z[k] for k in z.files if k.startswith("nearest/")}
-        return {k: v for k, v in result.metrics.items() if k.endswith("_nearest")}, traces
+        metrics, traces = _nearest_run(novelty, folder, tmp_path / name)
+        return {k: v for k, v in metrics.items() if k.endswith("_nearest")}, traces
 
     def ranges(folder):
         out = {}
