@@ -30,7 +30,7 @@ not batch-equivalent: :class:`~.wander.Wanderer` itself runs, in Python, wheneve
 and the ``nearest`` search's index (built when a remembered search first fails to answer). A
 call runs at most :data:`SLICE` steps, so a Ctrl-C is taken within ~0.1 s. Anything else
 (another perception, schema, inverse model or sonar model, observer step hooks, frames kept for
-a video, a baseline driving the robot, a platform whose C calling convention for chipmunk's
+a video, a baseline other than those two, a platform whose C calling convention for chipmunk's
 ``cpVect`` is not checked here, a Python whose ``hypot``, ``sum`` or ``%`` or a numpy whose
 ``cos``/``sin`` are not the ones ported) keeps the Python loop: :func:`recall_episode` answers
 None.
