@@ -6,6 +6,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from omegaconf import OmegaConf, open_dict
 
 from mirrorsim import app, batch
@@ -164,3 +166,34 @@ def test_a_seeds_jobs_go_together_and_come_back_in_job_order():
     # jobs without a seed keep their order
     plain = [(i, [f"attention.novelty={i}"]) for i in range(5)]
     assert batch.by_seed(plain) == plain
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    st.lists(st.integers(0, 30), min_size=1, max_size=300),
+    st.integers(1, 8),
+    st.integers(1, 6),
+)
+def test_batches_hold_every_job_once_in_order_and_whole_seeds_when_there_are_enough(
+    seeds, workers, per_worker
+):
+    jobs = batch.by_seed(
+        [(i, [f"attention.novelty={i}", f"seed={s}"]) for i, s in enumerate(seeds)]
+    )
+    parts = batch.batches(jobs, workers, per_worker)
+    assert [j for p in parts for j in p] == jobs
+    assert all(parts)
+    count = workers * per_worker
+    if len(set(seeds)) < count:  # runs of equal length, the last shorter
+        size = -(-len(jobs) // count)
+        assert [len(p) for p in parts[:-1]] == [size] * (len(parts) - 1)
+        return
+    owners = [{batch._seed(j) for j in p} for p in parts]
+    assert sum(map(len, owners)) == len(set(seeds))  # no seed in two batches
+    left = len(jobs)
+    for p in parts[:-1]:  # each at least its share of what was left, and no more seeds than that
+        share = -(-left // count)
+        assert len(p) >= share
+        without_last = len(p) - sum(1 for j in p if batch._seed(j) == batch._seed(p[-1]))
+        assert without_last < share
+        left -= len(p)
