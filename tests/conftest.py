@@ -100,3 +100,15 @@ def count_compiled(monkeypatch, fused) -> list[bool]:
 
     monkeypatch.setattr(fused, "recall_episode", counted)
     return calls
+
+
+def learnt_run_of(args: list[str]):
+    """The :class:`~mirrorsim.scheduler.Run` that ``mirrorsim <args>`` builds, its
+    demonstration recorded and learnt (not recalled)."""
+    from mirrorsim import app
+    from mirrorsim.cli import check_overrides, name_inverse_model
+
+    reg = app.registry(*app.plugin_options(args))
+    run = app.build_run(check_overrides(name_inverse_model(list(args), reg), reg), reg)
+    run.learn(run.record())
+    return run

@@ -10,11 +10,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mirrorsim import app
 from mirrorsim import controls as ctl
 from mirrorsim.errors import StimulusError
 from mirrorsim.world import Observation
-from tests.conftest import count_compiled
+from tests.conftest import count_compiled, learnt_run_of
 
 REDUCED = [
     "attention.novelty=0.3",
@@ -28,14 +27,7 @@ NAMES = ("mirror", "shuffled", "nearest", "snapshot", "nowall", "wallleft", "han
 
 
 def learnt_run(*overrides: str):
-    from mirrorsim.cli import check_overrides, name_inverse_model
-
-    args = ["+world=b21", "seed=1", *REDUCED, *overrides]
-    reg = app.registry(*app.plugin_options(args))
-    cfg = check_overrides(name_inverse_model(args, reg), reg)
-    run = app.build_run(cfg, reg)
-    run.learn(run.record())
-    return run
+    return learnt_run_of(["+world=b21", "seed=1", *REDUCED, *overrides])
 
 
 def _bits(value) -> bytes:

@@ -10,10 +10,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mirrorsim import app, native
 from mirrorsim import controls as ctl
+from mirrorsim import native
 from mirrorsim.errors import StimulusError
-from tests.conftest import count_compiled
+from tests.conftest import count_compiled, learnt_run_of
 
 REDUCED = [
     "attention.novelty=0.5",
@@ -25,14 +25,7 @@ REDUCED = [
 
 
 def learnt_run(*overrides: str):
-    from mirrorsim.cli import check_overrides, name_inverse_model
-
-    args = ["+world=humanoid", "seed=1", *REDUCED, *overrides]
-    reg = app.registry(*app.plugin_options(args))
-    cfg = check_overrides(name_inverse_model(args, reg), reg)
-    run = app.build_run(cfg, reg)
-    run.learn(run.record())
-    return run
+    return learnt_run_of(["+world=humanoid", "seed=1", *REDUCED, *overrides])
 
 
 def world_state(run) -> dict:

@@ -49,10 +49,11 @@ from llvmlite import ir
 from numba import types
 from numba.extending import intrinsic
 
-from mirrorsim import _nearest_step, native
-from mirrorsim._nearest_step import (
+from mirrorsim import _recall_kernel, native
+from mirrorsim._recall_kernel import (
     memo_arrays,
     note_step,
+    recognise,
     remembered_or_nearest,
     search_arrays,
 )
@@ -63,7 +64,7 @@ from mirrorsim.world import Observation
 from .actions import FORWARD, LEFT, RIGHT
 
 #: the files of the compiled functions the loop inlines: a change in any compiles it afresh
-DEPENDS = (_nearest_step.__file__, *_nearest_step.DEPENDS)
+DEPENDS = (_recall_kernel.__file__, *_recall_kernel.DEPENDS)
 
 # Why the loop returned.
 DONE, NONFINITE, NEED_WANDER, NEED_INDEX = range(4)
@@ -552,7 +553,6 @@ def _imitate(blas, fl, opt, par, idx, geo, r, percept, net, goals, x, near, memo
     the sonar (then nothing of the step is changed)."""
     lo, span, noise, _ = percept
     weights, half_sq, coupling, rows = net
-    n = weights.shape[0]
     dim = r.shape[0]
     t = fl[F_T]
     # the imitator: perception (the minmax plug-in's check, scaling and noise)
@@ -586,16 +586,7 @@ def _imitate(blas, fl, opt, par, idx, geo, r, percept, net, goals, x, near, memo
         winner = i if d2 <= par[P_NOVEL_SQ] else -1
         k = winner
     else:  # GrowWhenRequired.recognise
-        winner = -1
-        if n > 0:
-            xx = native.dot(blas, x, x)
-            native.matvec(blas, weights, x, scores)
-            best = 0
-            for m in range(n):
-                scores[m] = half_sq[m] - scores[m]
-                if scores[m] < scores[best]:
-                    best = m
-            winner = -1 if xx + 2.0 * scores[best] > par[P_NOVEL_SQ] else best
+        winner = recognise(blas, weights, half_sq, par[P_NOVEL_SQ], x, scores)
         k = coupling[winner] if winner >= 0 else -1
     # the inverse model: the rules toward the target, or wandering
     if k < 0:

@@ -40,10 +40,11 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from mirrorsim import _nearest_step, native
-from mirrorsim._nearest_step import (
+from mirrorsim import _recall_kernel, native
+from mirrorsim._recall_kernel import (
     memo_arrays,
     note_step,
+    recognise,
     remembered_or_nearest,
     search_arrays,
 )
@@ -55,7 +56,7 @@ from .model import NJ
 
 _pid = njit(nogil=True)(pid_module._pid_step)  # the world's PID update, inlined into the loop
 #: the files of the compiled functions the loop inlines: a change in any compiles it afresh
-DEPENDS = (pid_module.__file__, _nearest_step.__file__, *_nearest_step.DEPENDS)
+DEPENDS = (pid_module.__file__, _recall_kernel.__file__, *_recall_kernel.DEPENDS)
 
 # Why the loop returned.
 DONE, ATTACH_DEMO, ATTACH_IMIT, NONFINITE, NEED_COMMAND, NEED_INDEX, KEEP_FRAME = range(7)
@@ -152,7 +153,6 @@ def _steps(fns, blas, ptrs, start, steps, options, flags, data, pid_parts, plan,
     wrists, glasses, mouths, attached, desired, goals, winners, own, seen = trace
     s, x, scores, dx = scratch
     m_ptr, d_ptr = ptrs
-    n = weights.shape[0]
     last = targets.shape[0] - 1
     stage = start
     while flags[F_T] < steps:
@@ -206,16 +206,7 @@ def _steps(fns, blas, ptrs, start, steps, options, flags, data, pid_parts, plan,
                 note_step(decided, found, options[O_RECORD], t, x, i, d2, winner >= 0)
                 flags[F_NEAR_LAST] = i
             else:  # GrowWhenRequired.recognise, then MirrorSystem.recall's bookkeeping
-                winner = -1
-                if n > 0:
-                    xx = native.dot(blas, x, x)
-                    native.matvec(blas, weights, x, scores)
-                    best = 0
-                    for i in range(n):
-                        scores[i] = half_sq[i] - scores[i]
-                        if scores[i] < scores[best]:
-                            best = i
-                    winner = -1 if xx + 2.0 * scores[best] > novel_sq else best
+                winner = recognise(blas, weights, half_sq, novel_sq, x, scores)
                 if winner < 0:
                     flags[F_LAST_WINNER], flags[F_RUN_LENGTH] = -1, 0
                 elif winner == flags[F_LAST_WINNER]:

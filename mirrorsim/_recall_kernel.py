@@ -1,7 +1,8 @@
-"""The ``nearest`` control's step inside a compiled recall loop (the humanoid's and the B21's
-``fused.py``), as :class:`mirrorsim.controls.NearestRecall` takes it: the remembered answer where
-the perception is the remembered one bit for bit, else the exact search
-(:mod:`mirrorsim._nearest_kernel`) from the last step's match; and the arrays a loop gives it.
+"""What the worlds' compiled recall loops (the humanoid's and the B21's ``fused.py``) share, each
+bit for bit its Python counterpart: the GWR's recognition (:func:`recognise`), and the ``nearest``
+control's step as :class:`mirrorsim.controls.NearestRecall` takes it (the remembered answer where
+the perception is the remembered one bit for bit, else the exact search of
+:mod:`mirrorsim._nearest_kernel` from the last step's match) with the arrays a loop gives it.
 """
 
 from __future__ import annotations
@@ -14,9 +15,28 @@ from mirrorsim import _nearest_kernel, native
 from mirrorsim._nearest_kernel import nearest
 from mirrorsim.compiled import njit
 
-#: the files of the compiled functions :func:`remembered_or_nearest` inlines; a loop that calls
-#: it names these and this file in its own ``njit(depends=...)``
+#: the files of the compiled functions this module inlines; a loop that calls them names these
+#: and this file in its own ``njit(depends=...)``
 DEPENDS = (_nearest_kernel.__file__, native.__file__)
+
+
+@njit(nogil=True, depends=DEPENDS)
+def recognise(blas, weights, half_sq, novel_sq, x, scores):  # pragma: no cover - compiled
+    """``GrowWhenRequired.recognise(x)`` from its :meth:`~mirrorsim.gwr.GrowWhenRequired.
+    recognition_arrays`: the first node minimising ``half_sq_i - w_i . x`` (numpy's
+    ``weights.dot(x)``: its BLAS), or -1 where ``x . x + 2 score`` is past ``novel_sq``;
+    ``scores`` is scratch of at least the nodes' count."""
+    n = weights.shape[0]
+    if n == 0:
+        return -1
+    xx = native.dot(blas, x, x)
+    native.matvec(blas, weights, x, scores)
+    best = 0
+    for i in range(n):
+        scores[i] = half_sq[i] - scores[i]
+        if scores[i] < scores[best]:
+            best = i
+    return -1 if xx + 2.0 * scores[best] > novel_sq else best
 
 
 @njit(nogil=True, depends=DEPENDS)
