@@ -24,10 +24,12 @@ def learnt_run(overrides: list[str], folder: Path) -> Run:
     cfg = check_overrides(name_inverse_model(list(overrides), reg), reg)
     run = app.build_run(cfg, reg)
     w = run.world.config
-    path = datasets.cache_path(folder, run.world.name, app.world_hash(cfg.world), w.record_seed)
+    path = datasets.cache_path(
+        folder, run.world.name, app.world_hash(cfg.world, type(run.world)), w.record_seed
+    )
     expect = {
         "world": run.world.name,
-        "config_hash": app.world_hash(cfg.world),
+        "config_hash": app.world_hash(cfg.world, type(run.world)),
         "record_seed": int(w.record_seed),
     }
     recording, _ = datasets.load_or_record_episodes(

@@ -140,10 +140,14 @@ class RunResult:
     reused: bool = False
 
 
-def world_hash(world_cfg: DictConfig) -> str:
-    """Hash of everything in the world config that shapes the recording (not the recall)."""
+def world_hash(world_cfg: DictConfig, world_type: type | None = None) -> str:
+    """Hash of everything that shapes the recording (not the recall): the world config and the
+    source of the world's plug-in package and of the engine's recording step (``world_type``:
+    the world's class; a recording made by other code is never taken for this code's)."""
     plain = OmegaConf.to_container(world_cfg, resolve=True)
     plain.pop("recall", None)
+    if world_type is not None:
+        plain = {**plain, "code": ctl.package_fingerprint([world_type])}
     return datasets.config_hash(plain)
 
 
@@ -156,6 +160,9 @@ def build_run(cfg: DictConfig, reg: plugins.Registry, progress: bool = False) ->
     try:
         dim = world.stimulus_dim
         perception = reg.create("perception", cfg.perception, dim=dim)
+        # a perception that scales per quantity reads the world's layout (optional method)
+        if callable(getattr(perception, "use_layout", None)):
+            perception.use_layout(dict(world.stimulus_layout))
         seed = int(cfg.seed)
         attention_seed = int(derive_rng(seed, "attention").integers(2**31))
         attention = reg.create("attention", cfg.attention, dim=dim, seed=attention_seed)
@@ -236,7 +243,7 @@ def _execute(
     inverse_node = _inverse_model(cfg, world)
     try:
         controls = ctl.resolve(cfg.controls, world.constant_controls)
-        h = world_hash(cfg.world)
+        h = world_hash(cfg.world, type(world))
         folder = Path(cfg.datasets_dir or datasets_dir or DEFAULT_DATASETS)
         path = datasets.cache_path(folder, world.name, h, int(w.record_seed))
         where.recording, where.episodes = path, int(w.learn.episodes)

@@ -222,7 +222,10 @@ def check_locations(
     folder = Path(folder or app.DEFAULT_DATASETS)
     locations.check_folder(folder, "the recordings' folder (datasets_dir)")
     path = datasets.cache_path(
-        folder, cfg.world.name, app.world_hash(cfg.world), int(cfg.world.record_seed)
+        folder,
+        cfg.world.name,
+        app.world_hash(cfg.world, reg.get("world", cfg.world.name).factory),
+        int(cfg.world.record_seed),
     )
     locations.check_file_slot(path, "the recording")
 

@@ -425,21 +425,38 @@ def controls_hash(parts: dict[str, Any], code: Iterable[type] = ()) -> str:
     return config_hash({**parts, "controls_version": VERSION, "code": code_fingerprint(code)})
 
 
-def code_fingerprint(classes: Iterable[type]) -> str:
-    """A hash of the source files behind ``classes`` (a plug-in package: all its modules) and of
-    the engine's recall loop; computed once per process for the same files."""
+#: The engine's modules that a recording or a recall's numbers come from (kernels included).
+ENGINE_FILES = (
+    "scheduler.py", "agent.py", "controls.py", "world.py", "gwr.py", "mirror.py", "native.py",
+    "compiled.py", "_gwr_kernel.py", "_nearest_kernel.py", "_recall_kernel.py",
+)  # fmt: skip
+
+
+def _source_files(classes: Iterable[type]) -> set[Path]:
+    """The source files behind ``classes``: a plug-in package's every module (a world's rules
+    and kernels may live beside its class), else the class's own file."""
     files: set[Path] = set()
-    for cls in [*classes, MirrorRecall]:
+    for cls in classes:
         module = sys.modules.get(getattr(cls, "__module__", ""))
         path = Path(getattr(module, "__file__", None) or "")
         if not path.is_file():
             continue
         package = path.parent
-        # a package's every module (a world's rules may live beside its class); else the file
         files.update(package.glob("*.py") if (package / "__init__.py").is_file() else [path])
     engine = Path(__file__).parent
-    files.update(engine / name for name in ("scheduler.py", "agent.py", "controls.py"))
-    return _fingerprint(tuple(sorted(files)))
+    files.update(engine / name for name in ENGINE_FILES)
+    return files
+
+
+def package_fingerprint(classes: Iterable[type]) -> str:
+    """A hash of the source files behind ``classes`` and of the engine's (:data:`ENGINE_FILES`);
+    computed once per process for the same files."""
+    return _fingerprint(tuple(sorted(_source_files(classes))))
+
+
+def code_fingerprint(classes: Iterable[type]) -> str:
+    """:func:`package_fingerprint` of ``classes`` and of the engine's recall loop."""
+    return package_fingerprint([*classes, MirrorRecall])
 
 
 @functools.cache

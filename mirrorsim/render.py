@@ -160,7 +160,7 @@ def render_run(run_dir: Path | str) -> list[Path]:
         w = run.world.config
         expect = {
             "world": run.world.name,
-            "config_hash": app.world_hash(cfg.world),
+            "config_hash": app.world_hash(cfg.world, type(run.world)),
             "record_seed": int(w.record_seed),
         }
         with tempfile.TemporaryDirectory() as spare:

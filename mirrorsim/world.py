@@ -95,6 +95,8 @@ class World(ABC):
     Class attributes a subclass sets:
         name: the name under which it is registered (``+world=<name>``).
         stimulus_dim: length of ``Observation.stimulus``.
+        stimulus_layout: the stimulus's quantities, name -> slice (or indices), for a perception
+            that scales per quantity (``perception.scale=quantity``); empty: one quantity.
         default_inverse_model: the inverse model used when the config says ``inverse_model: world``.
         has_demonstrator_in_recall: whether the demonstrator performs again during recall (humanoid)
             or the learner acts alone (B21).
@@ -118,6 +120,7 @@ class World(ABC):
 
     name: str = ""
     stimulus_dim: int = 0
+    stimulus_layout: Mapping[str, Any] = {}
     default_inverse_model: str = ""
     has_demonstrator_in_recall: bool = False
     #: File stems of the generic figures, after the paper's numbering (e.g. ``"fig8a_network"``).

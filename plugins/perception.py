@@ -7,6 +7,12 @@ threshold ``a_T`` then asks for a node wherever the stimulus is more than ``-ln(
 every node, in units of "one full demonstrated range per dimension". Noise ``noise * N(0, 1)`` is
 added in those units at every call, drawn from the run's generator (so each repetition of a sweep
 sees its own noise on the shared recording).
+
+The paper is silent on the scaling. Two other readings are options beside the default (measured in
+docs/results.md): ``scale="quantity"`` gives every dimension of one quantity (the world's
+``stimulus_layout``: the humanoid's joint angles, joint velocities, glass position, ...) the same
+span, the largest of its dimensions', so a dimension that moved only by noise stays small; and
+``span_floor`` keeps each dimension's span at least that fraction of its quantity's largest span.
 """
 
 from __future__ import annotations
@@ -20,6 +26,9 @@ from mirrorsim import hookimpl
 from mirrorsim.config import ComponentConfig, require
 from mirrorsim.errors import StimulusError
 
+#: ``dimension``: each dimension its own range (the default); ``quantity``: one span per quantity.
+SCALES = ("dimension", "quantity")
+
 
 @dataclass
 class MinMaxConfig(ComponentConfig):
@@ -29,14 +38,30 @@ class MinMaxConfig(ComponentConfig):
         noise: standard deviation of the Gaussian noise added to each scaled dimension.
         min_span: smallest range a dimension is scaled by (raw units), so a dimension that barely
             moved in the demonstration does not turn its noise into huge distances.
+        scale: ``dimension`` (each dimension spans [0, 1] over the recording) or ``quantity``
+            (each dimension is divided by the largest span of its quantity, the world's
+            ``stimulus_layout``; a world without one is one quantity).
+        span_floor: each dimension's span is at least this fraction of the largest span of its
+            quantity (0: no floor), so a dimension that moved only by noise is not stretched to
+            [0, 1].
     """
 
     noise: float = 0.01
     min_span: float = 1e-3
+    scale: str = "dimension"
+    span_floor: float = 0.0
 
     def __post_init__(self) -> None:
         require(self.noise >= 0, "noise", f"must be non-negative, got {self.noise}")
         require(self.min_span > 0, "min_span", f"must be positive, got {self.min_span}")
+        require(
+            self.scale in SCALES, "scale", f"must be one of {', '.join(SCALES)}, got {self.scale!r}"
+        )
+        require(
+            0.0 <= self.span_floor <= 1.0,
+            "span_floor",
+            f"must be between 0 and 1, got {self.span_floor}",
+        )
 
 
 class MinMaxPerception:
@@ -47,6 +72,18 @@ class MinMaxPerception:
         self.dim = dim
         self.lo = np.zeros(dim)
         self.span = np.ones(dim)
+        #: each dimension's quantity (an index per dimension); :meth:`use_layout` sets it
+        self.quantity = np.zeros(dim, dtype=np.int64)
+
+    def use_layout(self, layout) -> None:
+        """Take the world's ``stimulus_layout`` (quantity name -> slice or indices of the
+        stimulus): ``scale="quantity"`` and ``span_floor`` act per quantity. Dimensions it does
+        not name form one quantity of their own."""
+        quantity = np.full(self.dim, -1, dtype=np.int64)
+        for k, where in enumerate((layout or {}).values()):
+            quantity[where] = k
+        quantity[quantity < 0] = len(layout or {})
+        self.quantity = quantity
 
     def fit(self, stimuli: np.ndarray) -> None:
         stimuli = np.asarray(stimuli, dtype=float)
@@ -56,7 +93,15 @@ class MinMaxPerception:
                 f"got shape {stimuli.shape}"
             )
         self.lo = stimuli.min(axis=0)
-        self.span = np.maximum(stimuli.max(axis=0) - self.lo, self.config.min_span)
+        span = np.maximum(stimuli.max(axis=0) - self.lo, self.config.min_span)
+        c = self.config
+        if c.scale == "quantity" or c.span_floor > 0:
+            # the largest span of each dimension's quantity
+            largest = np.zeros(self.quantity.max() + 1)
+            np.maximum.at(largest, self.quantity, span)
+            largest = largest[self.quantity]
+            span = largest if c.scale == "quantity" else np.maximum(span, c.span_floor * largest)
+        self.span = span
 
     def __call__(self, stimulus: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         s = np.asarray(stimulus, dtype=float)

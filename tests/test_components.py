@@ -88,3 +88,63 @@ def test_network_figure_adds_a_close_up_only_when_nodes_crowd(tmp_path):
     wide = matplotlib.image.imread(network_figure(tmp_path / "c.png", crowded, edges)).shape[1]
     plain = matplotlib.image.imread(network_figure(tmp_path / "s.png", spread, edges[:19])).shape[1]
     assert wide > 1.5 * plain  # the crowded network got a second, close-up panel
+
+
+def _fitted(config: MinMaxConfig, data: np.ndarray, layout) -> MinMaxPerception:
+    p = MinMaxPerception(config, dim=data.shape[1])
+    p.use_layout(layout)
+    p.fit(data)
+    return p
+
+
+def test_minmax_scales_one_span_per_quantity_when_asked():
+    rng = np.random.default_rng(1)
+    # quantity "a": a wide dimension and one that moved only by noise; "b": one of its own
+    data = np.column_stack(
+        [rng.uniform(0, 4, 400), rng.normal(2, 0.01, 400), rng.uniform(-1, 1, 400)]
+    )
+    layout = {"a": slice(0, 2), "b": [2]}
+    per_dim = _fitted(MinMaxConfig(name="minmax", noise=0.0), data, layout)
+    per_quantity = _fitted(MinMaxConfig(name="minmax", noise=0.0, scale="quantity"), data, layout)
+    assert np.array_equal(per_dim.lo, per_quantity.lo)  # each dimension keeps its own offset
+    assert per_quantity.span[0] == per_quantity.span[1] == per_dim.span[0]
+    assert per_quantity.span[2] == per_dim.span[2]
+    x = per_quantity(data, rng)
+    assert x[:, 1].max() < 0.02  # the noise-only dimension is not stretched to [0, 1]
+    assert np.isclose(per_dim(data, rng)[:, 1].max(), 1.0)
+    assert np.allclose(per_quantity.to_world(x), data)
+
+
+def test_minmax_span_floor_is_a_fraction_of_its_quantitys_largest_span():
+    rng = np.random.default_rng(2)
+    data = np.column_stack([rng.uniform(0, 10, 300), rng.normal(0, 0.01, 300)])
+    floored = _fitted(MinMaxConfig(name="minmax", span_floor=0.2), data, {"q": slice(0, 2)})
+    plain = _fitted(MinMaxConfig(name="minmax"), data, {"q": slice(0, 2)})
+    assert floored.span[0] == plain.span[0]
+    assert floored.span[1] == pytest.approx(0.2 * plain.span[0])
+    # a dimension outside every named quantity is a quantity of its own: no floor from others
+    alone = _fitted(MinMaxConfig(name="minmax", span_floor=0.2), data, {"q": [0]})
+    assert alone.span[1] == plain.span[1]
+
+
+@pytest.mark.parametrize(
+    ("option", "match"), [({"scale": "global"}, "scale"), ({"span_floor": 1.5}, "span_floor")]
+)
+def test_minmax_refuses_a_bad_scaling_option(option, match):
+    from mirrorsim.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=match):
+        MinMaxConfig(name="minmax", **option)
+
+
+def test_the_worlds_layout_reaches_the_perception():
+    from mirrorsim import app
+
+    reg = app.registry()  # first: the plug-ins bring their config groups
+    run = app.build_run(app.compose(["+world=humanoid", "perception.scale=quantity"]), reg)
+    try:
+        q = run.perception.quantity
+        assert len(set(q[0:11].tolist())) == 1 and q[0] != q[11]  # angles one, velocities another
+        assert len(set(q.tolist())) == 6
+    finally:
+        run.world.close()

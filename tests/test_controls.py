@@ -4,6 +4,7 @@ target, under the same recall protocol (mirrorsim.controls)."""
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -401,3 +402,41 @@ def test_a_nearest_recall_serves_every_threshold_between_the_same_two_distances(
     assert all(np.array_equal(taken_traces[k], alone_traces[k]) for k in taken_traces)
     run(novelty_of(b + 1e-6), shared, "beyond")
     assert len(ranges(shared)) == 3
+
+
+def test_cached_results_are_keyed_by_every_file_a_compiled_loop_depends_on():
+    # a kernel change must never let a cached recording or per-seed result outlive it
+    from _mirrorsim_plugins.b21 import B21World
+    from _mirrorsim_plugins.b21 import fused as b21_fused
+    from _mirrorsim_plugins.humanoid import fused as humanoid_fused
+    from _mirrorsim_plugins.humanoid.world import HumanoidWorld
+
+    for world, loop in ((B21World, b21_fused), (HumanoidWorld, humanoid_fused)):
+        covered = {p.resolve() for p in ctl._source_files([world])}
+        needed = {Path(f).resolve() for f in (loop.__file__, *loop.DEPENDS)}
+        assert needed <= covered, needed - covered
+
+
+def test_a_recordings_key_changes_with_its_worlds_source(tmp_path, monkeypatch):
+    import importlib
+    import sys
+
+    from omegaconf import OmegaConf
+
+    from mirrorsim import app
+
+    package = tmp_path / "someones_world"
+    package.mkdir()
+    (package / "__init__.py").write_text("class World:\n    step = 1\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    world = importlib.import_module("someones_world").World
+    cfg = OmegaConf.create({"name": "someones", "record_seed": 0, "recall": {"steps": 3}})
+    before = app.world_hash(cfg, world)
+    assert before != app.world_hash(cfg)  # the code is part of the key
+    (package / "__init__.py").write_text("class World:\n    step = 2\n")
+    ctl._fingerprint.cache_clear()
+    after = app.world_hash(cfg, world)
+    assert after != before
+    cfg.recall.steps = 4  # the recall's lengths never shape a recording
+    assert app.world_hash(cfg, world) == after
+    sys.modules.pop("someones_world", None)

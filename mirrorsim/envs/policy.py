@@ -168,7 +168,7 @@ def _recording(run, cfg, metrics: dict, run_dir: Path) -> datasets.Recording:
     from elsewhere, a sweep job's recording is still found in its sweep folder's ``datasets/``.
     """
     w = run.world.config
-    expect = {"world": run.world.name, "config_hash": app.world_hash(cfg.world)}
+    expect = {"world": run.world.name, "config_hash": app.world_hash(cfg.world, type(run.world))}
     expect["record_seed"] = int(w.record_seed)
     named = metrics.get("dataset")
     if named:
