@@ -1,12 +1,13 @@
 """The paper's findings, checked on the paper's sweeps: each finding, our number, PASS or MISS.
 
 Reads the ``summary.csv`` of a fig9 and / or a fig5_6 sweep (runs them first with ``--run``) and
-prints, for seeds 0-4 (``--seeds``), every finding issue 9 asks of the paper's model, beside the
-paper's own sentence:
+prints, for seeds 0-4 (``--seeds``, ``--first``), every finding issues 9 and 20 ask of the paper's
+model, beside the paper's own sentence:
 
     python benchmarks/paper_findings.py --run                 # both sweeps, seeds 0-4, then check
     python benchmarks/paper_findings.py runs/sweeps/fig9-XXXX runs/sweeps/fig5_6-YYYY
     python benchmarks/paper_findings.py --run --world b21     # one world
+    python benchmarks/paper_findings.py --full --first 5      # the held-out seeds 5-9
 
 Without folders it reads the sweep folders of ``mirrorsim -m +experiment=fig9 'seed=range(0,5)'``
 and ``... +experiment=fig5_6 'seed=range(0,5)'`` (with ``--full``: of the full experiments).
@@ -36,7 +37,7 @@ def sweep_dir(world: str, full: bool, seeds: int) -> Path:
     return Path("runs") / "sweeps" / sweep_name(sweep_overrides(world, full, seeds))
 
 
-def load(folder: Path, seeds: int) -> list[dict]:
+def load(folder: Path, seeds: int, first: int = 0) -> list[dict]:
     path = Path(folder) / "summary.csv"
     if not path.is_file():
         sys.exit(f"paper_findings: {path} is missing: run the sweep first (or pass --run)")
@@ -50,7 +51,7 @@ def load(folder: Path, seeds: int) -> list[dict]:
                 parsed[k] = float(v)
             except (TypeError, ValueError):
                 parsed[k] = v
-        if parsed.get("seed", 0) < seeds:
+        if first <= parsed.get("seed", 0) < first + seeds:
             out.append(parsed)
     return out
 
@@ -116,8 +117,8 @@ def humanoid(rows, f: Findings) -> None:
         'fact not very successfully in achieving the task"; they "cut corners ... missing the '
         'glass, or missing the mouth"',
         f"< 10 nodes: scaled score {s_small.mean():.2f} (<= 0.5), goal A reached in "
-        f"{a_small.mean():.2f} of episodes (< 1: the glass missed in some)",
-        bool(len(s_small)) and s_small.mean() <= 0.5 and a_small.mean() < 1.0,
+        f"{a_small.mean():.2f} of episodes (< 0.5: the glass missed in most)",
+        bool(len(s_small)) and s_small.mean() <= 0.5 and a_small.mean() < 0.5,
     )
     shuffled = column(rows, "scaled_score_shuffled", big)
     if len(shuffled):
@@ -133,12 +134,23 @@ def humanoid(rows, f: Findings) -> None:
             f.check("(no control in the paper)", f"control {c}: scaled score {v.mean():.2f}", None)
     d = column(rows, "wrist_distance", lambda r: r["nodes"] > 5)
     rest = column(rows, "wrist_distance_rest")
+    bins = []
+    for lo, hi in ((6, 9), (10, 19), (20, 29), (30, 44), (45, 1000)):
+        v = column(rows, "wrist_distance", lambda r, lo=lo, hi=hi: lo <= r["nodes"] <= hi)
+        if len(v):
+            bins.append((f"{lo}-{hi if hi < 1000 else ''}", v.mean()))
+    close = bool(len(rest)) and all(m <= 0.5 * rest.mean() for _, m in bins)
     f.check(
         "\"the path trajectories are consistently close to the demonstrator's, for all network "
         'sizes greater than 5"',
         f"> 5 nodes: wrist distance {100 * d.mean():.1f} cm (max of a run {100 * d.max():.1f}); "
-        + (f"an imitator at rest: {100 * rest.mean():.1f} cm" if len(rest) else ""),
-        None,
+        + ", ".join(f"{k} nodes {100 * m:.1f}" for k, m in bins)
+        + (
+            f" cm; each bin <= half an imitator at rest's {100 * rest.mean():.1f} cm"
+            if len(rest)
+            else ""
+        ),
+        close,
     )
 
 
@@ -170,13 +182,21 @@ def b21(rows, f: Findings, small_max: int) -> None:
             f"{learned_small.mean() / snapshot.mean():.2f}x (>= 1.3)",
             learned_small.mean() >= 1.3 * snapshot.mean(),
         )
-    shuffled = e("energy_shuffled", small)
-    if len(shuffled):
+    ratios = []
+    for lo, hi in ((1, small_max), (small_max + 1, 30), (31, 1000)):
+        sel = lambda r, lo=lo, hi=hi: lo <= r["nodes"] <= hi  # noqa: E731
+        learned_bin, shuffled_bin = e("energy", sel), e("energy_shuffled", sel)
+        if len(learned_bin) and len(shuffled_bin):
+            ratios.append(
+                (f"{lo}-{hi if hi < 1000 else ''}", shuffled_bin.mean(), learned_bin.mean())
+            )
+    if ratios:
         f.check(
             "(no control in the paper) the node -> schema coupling matters",
-            f"shuffled coupling at <= {small_max} nodes {shuffled.mean():.0f} against learned "
-            f"{learned_small.mean():.0f} (<= half)",
-            shuffled.mean() <= 0.5 * learned_small.mean(),
+            "shuffled coupling against learned, by size: "
+            + ", ".join(f"{k} nodes {s:.0f} / {v:.0f}" for k, s, v in ratios)
+            + " (each <= half)",
+            all(s <= 0.5 * v for _, s, v in ratios),
         )
     nowall = e("energy_nowall")
     if len(nowall):
@@ -203,8 +223,12 @@ def b21(rows, f: Findings, small_max: int) -> None:
     f.check(
         '"We see that small networks are preferred"',
         f"<= {small_max} nodes {learned_small.mean():.0f} against > 30 nodes "
-        + (f"{large.mean():.0f}" if len(large) else "(none)"),
-        bool(len(large)) and learned_small.mean() > large.mean(),
+        + (
+            f"{large.mean():.0f}: {learned_small.mean() / large.mean():.2f}x (>= 1.2)"
+            if len(large)
+            else "(none)"
+        ),
+        bool(len(large)) and learned_small.mean() >= 1.2 * large.mean(),
     )
     a = e("energy", lambda r: 30 <= r["nodes"] <= 40)
     b = e("energy", lambda r: r["nodes"] > 40)
@@ -230,13 +254,16 @@ def main(argv=None) -> int:
     parser.add_argument("--run", action="store_true", help="run the sweeps first")
     parser.add_argument("--full", action="store_true", help="the full experiments' folders")
     parser.add_argument("--world", choices=("b21", "humanoid"), action="append")
-    parser.add_argument("--seeds", type=int, default=5, help="seeds 0..N-1 (default 5)")
+    parser.add_argument("--seeds", type=int, default=5, help="N seeds (default 5)")
+    parser.add_argument(
+        "--first", type=int, default=0, help="the first seed (default 0; 5: held-out seeds 5-9)"
+    )
     parser.add_argument("--small", type=int, default=10, help="b21: 'small' networks, nodes")
     args = parser.parse_args(argv)
     worlds = args.world or ["b21", "humanoid"]
     folders = {}
     for folder in args.folders:
-        rows = load(folder, args.seeds)
+        rows = load(folder, args.seeds, args.first)
         folders[str(rows[0]["world"])] = folder
     for world in worlds:
         if world in folders:
@@ -248,7 +275,7 @@ def main(argv=None) -> int:
         folders[world] = sweep_dir(world, args.full, args.seeds)
     f = Findings()
     for world in worlds:
-        rows = load(folders[world], args.seeds)
+        rows = load(folders[world], args.seeds, args.first)
         print(f"\n{folders[world]}")
         if world == "humanoid":
             humanoid(rows, f)
