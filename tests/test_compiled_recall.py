@@ -91,12 +91,13 @@ def compiled_calls(monkeypatch):
 @pytest.mark.parametrize(
     "overrides",
     [
-        (),  # the paper's model, mirror activation on
+        (),  # the paper's model, mirror activation on, the worded boundary conditions
+        ("world.conditions=sphere",),
         ("world.grip=hand", "world.hold_posture=target"),
         ("world.recall.mode=solo",),
         ("world.substeps=2", "perception.noise=0", "mirror_activation=false"),
     ],
-    ids=["paper", "grip-hand", "solo", "substeps-no-noise"],
+    ids=["paper", "conditions-sphere", "grip-hand", "solo", "substeps-no-noise"],
 )
 def test_the_compiled_loop_gives_the_python_loops_numbers(overrides, compiled_calls):
     run = learnt_run(*overrides)
@@ -106,8 +107,10 @@ def test_the_compiled_loop_gives_the_python_loops_numbers(overrides, compiled_ca
     compiled = recalls(run, compiled=True)
     assert compiled_calls and all(compiled_calls)
     assert_same(python, compiled)
-    # the boundary conditions were exercised: both took hold (each a hand-over to Python)
+    # the boundary conditions were exercised: both took hold (each a hand-over to Python), and
+    # the demonstrator picked up, drank and put down
     assert python["mirror"][0][0]["demo_attached"].any()
+    assert python["mirror"][0][0]["demo_goals"][-1].all()
     if "world.recall.mode=solo" not in overrides:
         assert any(t["imit_attached"].any() for t in python["mirror"][0])
 

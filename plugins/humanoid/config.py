@@ -30,8 +30,15 @@ class HumanoidConfig(WorldConfig):
         timing_noise: std of the log-normal factor on each segment's duration of the script.
         proprio_noise: std of the noise on the imitator's perceived joint angles, rad.
         proprio_vel_noise: std of the noise on its perceived joint velocities, rad/s.
-        radius: the boundary conditions: radius of the spheres round the glass, the mouth and the
-            table spot, m (the paper's ~4 cm).
+        radius: the boundary conditions' radius round the glass, the mouth and the table, m (the
+            paper's ~4 cm).
+        conditions: how the boundary conditions read (the same for both humanoids; see
+            ``interaction.py``): ``worded`` (the paper's words: a drink while the wrist or the
+            glass is within ``radius`` of the mouth; put down wherever over the table the glass
+            centre comes within ``radius`` of its resting height; picked up once carried more
+            than ``radius`` above it) or ``sphere`` (spheres of ``radius``: a drink only with the
+            glass centre at the mouth, put down only at the glass's own table spot, picked up
+            once carried out of the spot's sphere).
         grip: how the attach boundary condition puts the glass in the hand (the same for both
             humanoids; see ``interaction.py``): ``where`` (welded in its current pose relative to
             the forearm, wherever in the 4 cm sphere the wrist is) or ``hand`` (snapped into one
@@ -63,6 +70,7 @@ class HumanoidConfig(WorldConfig):
     proprio_noise: float = 0.005
     proprio_vel_noise: float = 0.02
     radius: float = 0.04
+    conditions: str = "worded"
     grip: str = "where"
     drink_steps: int = 20
     bonus: float = 1.0
@@ -85,6 +93,11 @@ class HumanoidConfig(WorldConfig):
             value = getattr(self, option)
             require(value >= 0, f"world.{option}", f"must be non-negative, got {value}")
         require(0 < self.radius <= 0.5, "world.radius", f"must be in (0, 0.5] m, got {self.radius}")
+        require(
+            self.conditions in ("worded", "sphere"),
+            "world.conditions",
+            f"must be 'worded' or 'sphere', got {self.conditions!r}",
+        )
         require(
             self.grip in ("hand", "where"),
             "world.grip",

@@ -8,9 +8,10 @@ perception, a GWR network with ``single`` schemas, ``humanoid_pid``; the ``shuff
 code: the same view, perception noise (the episode's draws made at once, the same stream), winner
 search, command, PID, physics (``mj_step2``/``mj_step1`` of the same model and data), boundary
 conditions and trace, in the same order. Every product sum goes through numpy's own BLAS
-(:mod:`mirrorsim.native`), every other operation is the same IEEE operation, so the traces are
-those of the Python loop bit for bit (``tests/test_compiled_recall.py`` compares them, controls
-and mirror activation included).
+(:mod:`mirrorsim.native`), the boundary conditions are the one compiled function
+:meth:`~.interaction.Hand.update` calls (:func:`~.interaction.boundary_conditions`), every other
+operation is the same IEEE operation, so the traces are those of the Python loop bit for bit
+(``tests/test_compiled_recall.py`` compares them, controls and mirror activation included).
 
 What the compiled loop does not do, it hands back: when a hand must take hold of its glass (a few
 times an episode) it returns, :meth:`~.interaction.Hand.attach` runs in Python on the same MuJoCo
@@ -51,12 +52,19 @@ from mirrorsim._recall_kernel import (
 from mirrorsim.compiled import njit
 from mirrorsim.errors import StimulusError
 
+from . import interaction
 from . import pid as pid_module
 from .model import NJ
 
 _pid = njit(nogil=True)(pid_module._pid_step)  # the world's PID update, inlined into the loop
+_conditions = njit(nogil=True)(interaction.boundary_conditions)  # Hand.update's decision
 #: the files of the compiled functions the loop inlines: a change in any compiles it afresh
-DEPENDS = (pid_module.__file__, _recall_kernel.__file__, *_recall_kernel.DEPENDS)
+DEPENDS = (
+    pid_module.__file__,
+    interaction.__file__,
+    _recall_kernel.__file__,
+    *_recall_kernel.DEPENDS,
+)
 
 # Why the loop returned.
 DONE, ATTACH_DEMO, ATTACH_IMIT, NONFINITE, NEED_COMMAND, NEED_INDEX, KEEP_FRAME = range(7)
@@ -69,7 +77,7 @@ F_HOLDING, F_DESIRED0, F_DESIRED1, F_LAST_WINNER, F_RUN_LENGTH, F_T = range(6)
 F_NEAR_LAST, F_SEARCHED, F_NEED_ROW = range(6, 9)  # the nearest control's
 # options[]: fixed for the episode
 O_SOLO, O_HOLD_CURRENT, O_MODE, O_KEEP_OWN, O_KEEP_SEEN, O_NOISY, O_SUBSTEPS = range(7)
-O_DRINK_STEPS, O_MEMO_STEPS, O_RECORD, O_INDEXED, O_KEEP_EVERY = range(7, 12)
+O_DRINK_STEPS, O_MEMO_STEPS, O_RECORD, O_INDEXED, O_KEEP_EVERY, O_WORDED = range(7, 13)
 # options[O_MODE]: what turns a perception into a command
 NETWORK, TABLE, NEAREST = range(3)
 
@@ -108,31 +116,16 @@ def _view(fns, blas, x, qpos, qvel, xmat, joints, qadr, dofadr, body, base):  # 
 
 
 @njit(nogil=True, depends=DEPENDS)
-def _near(blas, a, b, dx, r2):  # pragma: no cover - compiled
-    """``(a - b) @ (a - b) <= r2`` as numpy computes it."""
-    for j in range(3):
-        dx[j] = a[j] - b[j]
-    return native.dot(blas, dx, dx) <= r2
-
-
-@njit(nogil=True, depends=DEPENDS)
-def _hand(h, desired, blas, eq_active, gravcomp, xpos, site_xpos, hint, spot, r2, count, dx):
-    """``Hand.update`` of hand ``h``; True where it must take hold (Python attaches)."""
+def _hand(h, desired, worded, eq_active, gravcomp, xpos, site_xpos, hint, spot, table, r2, count):
+    """``Hand.update`` of hand ``h``: :func:`~.interaction.boundary_conditions`, compiled as it
+    calls it; True where it must take hold (Python attaches)."""
     eq, glass, wrist, mouth = hint[h, 0], hint[h, 1], hint[h, 2], hint[h, 3]
-    if eq_active[eq]:
-        if _near(blas, xpos[glass], site_xpos[mouth], dx, r2):
-            count[h, 1] += 1
-        at_spot = _near(blas, xpos[glass], spot[h], dx, r2)
-        if not at_spot:
-            count[h, 0] = 1
-        if not desired and at_spot:
-            eq_active[eq] = 0
-            gravcomp[glass] = 0.0
-            if count[h, 0]:
-                count[h, 2] = 1
-    elif desired:
-        return _near(blas, site_xpos[wrist], xpos[glass], dx, r2)
-    return False
+    what = _conditions(eq_active[eq] != 0, desired != 0, site_xpos[wrist], xpos[glass],
+                       site_xpos[mouth], spot[h], table[h], r2, worded, count[h])  # fmt: skip
+    if what == interaction.RELEASE:  # Hand.release
+        eq_active[eq] = 0
+        gravcomp[glass] = 0.0
+    return what == interaction.ATTACH
 
 
 @njit(nogil=True, depends=DEPENDS)
@@ -149,9 +142,10 @@ def _steps(fns, blas, ptrs, start, steps, options, flags, data, pid_parts, plan,
     lo, span, sd, noise = percept
     weights, half_sq, novel_sq, coupling = net
     postures, grasps, rows, known = commands
-    hint, spot, r2, count = hands
+    hint, spot, table, r2, count = hands
+    worded = options[O_WORDED] != 0
     wrists, glasses, mouths, attached, desired, goals, winners, own, seen = trace
-    s, x, scores, dx = scratch
+    s, x, scores = scratch
     m_ptr, d_ptr = ptrs
     last = targets.shape[0] - 1
     stage = start
@@ -232,13 +226,13 @@ def _steps(fns, blas, ptrs, start, steps, options, flags, data, pid_parts, plan,
                 _pid(state, gains, pq, pv, pu)
                 native.call_pp(fns[1], m_ptr, d_ptr)
                 native.call_pp(fns[0], m_ptr, d_ptr)
-            if _hand(0, flags[F_DESIRED0], blas, eq_active, gravcomp, xpos, site_xpos, hint,
-                     spot, r2, count, dx):  # fmt: skip
+            if _hand(0, flags[F_DESIRED0], worded, eq_active, gravcomp, xpos, site_xpos, hint,
+                     spot, table, r2, count):  # fmt: skip
                 return ATTACH_DEMO, t
             stage = AFTER_DEMO_HAND
         if stage == AFTER_DEMO_HAND:
-            if _hand(1, flags[F_DESIRED1], blas, eq_active, gravcomp, xpos, site_xpos, hint,
-                     spot, r2, count, dx):  # fmt: skip
+            if _hand(1, flags[F_DESIRED1], worded, eq_active, gravcomp, xpos, site_xpos, hint,
+                     spot, table, r2, count):  # fmt: skip
                 return ATTACH_IMIT, t
         # HumanoidWorld.trace
         for h in range(2):
@@ -306,7 +300,7 @@ def recall_episode(
     )
     hands = world.hands
     hint = np.array([[h.eq, h.glass, h.wrist_site, h.mouth_site] for h in hands], dtype=np.int64)
-    count = np.array([[h.picked, h.drink_count, h.put_down] for h in hands], dtype=np.int64)
+    count = np.array([h.counts for h in hands], dtype=np.int64)
     views = (world._view, world._self_view)
     vint = np.array([v.layout for v in views], dtype=np.int64)
     vbase = np.array([v.base for v in views], dtype=float)
@@ -339,6 +333,7 @@ def recall_episode(
             near is not None and not near.memo,
             near is not None and near._index is not None,
             0 if keep is None else int(keep.every),
+            hands[0].conditions == "worded",
         ],
         dtype=np.int64,
     )
@@ -355,9 +350,15 @@ def recall_episode(
         (perception.lo, perception.span, sd, noise),
         plan.net,
         (plan.posture, plan.grasp, plan.rows, plan.known),
-        (hint, np.array([h.spot for h in hands]), float(hands[0].radius_sq), count),
+        (
+            hint,
+            np.array([h.spot for h in hands]),
+            np.array([h.table for h in hands]),
+            float(hands[0].radius_sq),
+            count,
+        ),
         trace,
-        (seen_last, x, np.empty(max(len(plan.net[0]), 1)), np.empty(3)),
+        (seen_last, x, np.empty(max(len(plan.net[0]), 1))),
         search_arrays(near, dim),
         memo,
         found,
@@ -400,8 +401,7 @@ def recall_episode(
         start = AFTER_DEMO_HAND if h == 0 else AFTER_IMIT_HAND
     # the world, the hands, the mirror system and the control as the Python loop leaves them
     for h, hand in enumerate(hands):
-        hand.picked, hand.drink_count = bool(count[h, 0]), int(count[h, 1])
-        hand.put_down = bool(count[h, 2])
+        hand.counts[:] = count[h]
     world._holding = bool(flags[F_HOLDING])
     world._desired = [bool(flags[F_DESIRED0]), bool(flags[F_DESIRED1])]
     world._t = t0 + steps

@@ -19,20 +19,36 @@ humanoids:
   does not fly in under the weld's pull. Nothing steers the arm: the wrist still has to come within
   ``radius`` while attachment is desired.
 
-The boundary conditions (spheres of ``radius``, ~4 cm, round the glass, the mouth and the table
-spot where the glass first rests):
+The boundary conditions (paper section 4: "when the wrist is close enough to pick up the glass,
+when the wrist/glass is close enough to the mouth to 'drink', and when the wrist/glass is close
+enough to the table to put down the glass", a radius of ~4 cm) are read one of two ways,
+``conditions`` (``world.conditions``), the same for both humanoids:
 
-* **attach** when attachment is desired, the glass is not held and the wrist is within ``radius``
-  of the glass centre;
-* **release** when attachment is no longer desired, the glass is held and its centre is within
-  ``radius`` of the table spot (a glass held elsewhere stays in the hand);
-* **drink** is counted on every step the glass is held with its centre within ``radius`` of the
-  mouth.
+* ``worded`` (the default, the paper's words):
+
+  * **attach** when attachment is desired, the glass is not held and the wrist is within
+    ``radius`` of the glass centre;
+  * **drink** is counted on every step the glass is held and the wrist *or* the glass centre is
+    within ``radius`` of the mouth;
+  * **release** (put down) when attachment is no longer desired, the glass is held and its centre
+    is within ``radius`` of the table, wherever on the table: over the table top (any x, y of it)
+    and within ``radius`` of its resting height (the height of its table spot); a glass held
+    elsewhere stays in the hand;
+  * goal A (picked up) is a held glass carried off the table: its centre more than ``radius``
+    above its resting height.
+
+* ``sphere`` (this module's reading before; spheres of ``radius`` round the glass, the mouth and
+  the table spot where the glass first rests): attach as above; **drink** only with the glass
+  centre within ``radius`` of the mouth; **release** only with the glass centre within ``radius``
+  of its table spot; goal A: a held glass carried out of the spot's sphere.
 
 :class:`Hand` also keeps the goals of the paper's score, cumulative over the episode: A picked up
-(attached and carried out of the table spot's sphere: a glass grasped and let go where it stood
-was not picked up), B drunk (held at the mouth for at least ``drink_steps`` steps in all), C put
-down (released at the table spot after a pick-up).
+(as above: a glass grasped and let go where it stood was not picked up), B drunk (a drink counted
+on at least ``drink_steps`` steps in all), C put down (released on the table after a pick-up).
+
+The decision of one step, :func:`boundary_conditions`, is one function that both recall loops
+call compiled (numba): :meth:`Hand.update` here, and the compiled recall loop (``fused.py``), so
+their traces stay bit for bit the same.
 """
 
 from __future__ import annotations
@@ -43,6 +59,9 @@ import mujoco
 import numpy as np
 
 GRIPS = ("hand", "where")
+CONDITIONS = ("worded", "sphere")
+#: what :func:`boundary_conditions` returns: nothing to do, take hold of the glass, let it go
+NOTHING, ATTACH, RELEASE = range(3)
 
 
 @functools.cache
@@ -77,6 +96,68 @@ def _relative(d, body1: int, body2: int) -> tuple[np.ndarray, np.ndarray]:
     return rel_pos, rel_quat
 
 
+def boundary_conditions(held, desired, wrist, glass, mouth, spot, table, r2, worded, goals):
+    """One hand's boundary conditions for one step (the module docstring's): what the caller does
+    to the weld, :data:`NOTHING`, :data:`ATTACH` or :data:`RELEASE`; the goals updated in place.
+
+    The one source of this arithmetic: :meth:`Hand.update` and the compiled recall loop
+    (``fused.py``) both call it compiled (:func:`_compiled`, numba). Squared distances are summed
+    x, y, z in that order, no fused multiply-adds.
+
+    Args:
+        held: the glass is attached to the wrist.
+        desired: attachment is desired.
+        wrist, glass, mouth: the wrist site, the glass centre and the mouth site, world frame, m.
+        spot: where the glass rests on the table (its centre), world frame, m.
+        table: the table top's extent, ``(x_lo, x_hi, y_lo, y_hi)``, world frame, m.
+        r2: the boundary conditions' radius, squared, m^2.
+        worded: the ``worded`` conditions (else ``sphere``).
+        goals: ``[A picked up (0/1), drink steps counted, C put down (0/1)]``, int64.
+    """
+    if not held:
+        if not desired:
+            return NOTHING
+        e0, e1, e2 = wrist[0] - glass[0], wrist[1] - glass[1], wrist[2] - glass[2]
+        return ATTACH if e0 * e0 + e1 * e1 + e2 * e2 <= r2 else NOTHING
+    e0, e1, e2 = glass[0] - mouth[0], glass[1] - mouth[1], glass[2] - mouth[2]
+    drink = e0 * e0 + e1 * e1 + e2 * e2 <= r2
+    if worded:
+        if not drink:
+            e0, e1, e2 = wrist[0] - mouth[0], wrist[1] - mouth[1], wrist[2] - mouth[2]
+            drink = e0 * e0 + e1 * e1 + e2 * e2 <= r2
+        up = glass[2] - spot[2]  # above the resting height
+        lifted = up > 0.0 and up * up > r2
+        over = table[0] <= glass[0] <= table[1] and table[2] <= glass[1] <= table[3]
+        at_table = over and up * up <= r2
+    else:
+        e0, e1, e2 = glass[0] - spot[0], glass[1] - spot[1], glass[2] - spot[2]
+        at_table = e0 * e0 + e1 * e1 + e2 * e2 <= r2
+        lifted = not at_table
+    if drink:
+        goals[1] += 1
+    if lifted:
+        goals[0] = 1  # carried off the table: goal A
+    if not desired and at_table:
+        if goals[0]:
+            goals[2] = 1  # goal C needs a glass that was picked up first
+        return RELEASE
+    return NOTHING
+
+
+_kernel = None
+
+
+def _compiled():
+    """:func:`boundary_conditions` compiled by numba, at the first :class:`Hand` made (loading
+    the plug-in stays free of numba)."""
+    global _kernel
+    if _kernel is None:
+        from mirrorsim.compiled import njit
+
+        _kernel = njit(nogil=True)(boundary_conditions)
+    return _kernel
+
+
 class Hand:
     """One humanoid's right hand, its glass and its goals.
 
@@ -87,13 +168,24 @@ class Hand:
         drink_steps: steps at the mouth that count as a drink.
         grip: ``"where"`` (weld the glass in its current pose relative to the forearm) or
             ``"hand"`` (snap it into the fixed grip :func:`grip_pose`).
+        conditions: ``"worded"`` (the paper's words) or ``"sphere"`` (spheres round the mouth
+            and the table spot); see the module docstring.
     """
 
     def __init__(
-        self, model, data, agent: str, radius: float, drink_steps: int, grip: str = "where"
+        self,
+        model,
+        data,
+        agent: str,
+        radius: float,
+        drink_steps: int,
+        grip: str = "where",
+        conditions: str = "worded",
     ) -> None:
         if grip not in GRIPS:
             raise ValueError(f"grip must be one of {GRIPS}, got {grip!r}")
+        if conditions not in CONDITIONS:
+            raise ValueError(f"conditions must be one of {CONDITIONS}, got {conditions!r}")
         name2id = mujoco.mj_name2id
         self._m, self._d = model, data
         self.grip = grip
@@ -106,6 +198,15 @@ class Hand:
         self._wrist = data.site_xpos[self.wrist_site]
         self._mouth = data.site_xpos[self.mouth_site]
         self.spot = model.site_pos[name2id(model, mujoco.mjtObj.mjOBJ_SITE, f"{agent}_spot")].copy()
+        table = name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "table")  # a box, not rotated
+        (x, y, _), (dx, dy, _) = model.geom_pos[table], model.geom_size[table]
+        #: the table top's extent, (x_lo, x_hi, y_lo, y_hi), world frame, m
+        self.table = np.array([x - dx, x + dx, y - dy, y + dy])
+        self.conditions = conditions
+        self._worded = conditions == "worded"
+        self._step = _compiled()
+        #: [A picked up (0/1), drink steps counted, C put down (0/1)]
+        self.counts = np.zeros(3, dtype=np.int64)
         self._glass_pos = data.xpos[self.glass]
         jnt = model.body_jntadr[self.glass]
         self._qadr, self._vadr = model.jnt_qposadr[jnt], model.jnt_dofadr[jnt]
@@ -117,13 +218,26 @@ class Hand:
     def reset(self) -> None:
         """Release the glass and forget the goals (the glass pose is reset by the caller)."""
         self.release()
-        self.picked = False
-        self.drink_count = 0
-        self.put_down = False
+        self.counts[:] = 0
 
     @property
     def attached(self) -> bool:
         return bool(self._d.eq_active[self.eq])
+
+    @property
+    def picked(self) -> bool:
+        """Goal A: the glass was attached and carried off the table (see the module docstring)."""
+        return bool(self.counts[0])
+
+    @property
+    def drink_count(self) -> int:
+        """Steps a drink was counted."""
+        return int(self.counts[1])
+
+    @property
+    def put_down(self) -> bool:
+        """Goal C: the glass was released on the table after a pick-up."""
+        return bool(self.counts[2])
 
     @property
     def drunk(self) -> bool:
@@ -173,23 +287,22 @@ class Hand:
 
     def update(self, desired: bool) -> None:
         """Apply the boundary conditions for one step (positions must be current)."""
-        if self._d.eq_active[self.eq]:
-            g = self._glass_pos
-            dx = g - self._mouth
-            if dx @ dx <= self._r2:
-                self.drink_count += 1
-            dx = g - self.spot
-            at_spot = dx @ dx <= self._r2
-            if not at_spot:
-                self.picked = True  # carried off the table: goal A
-            if not desired and at_spot:
-                self.release()
-                if self.picked:
-                    self.put_down = True  # goal C needs a glass that was picked up first
-        elif desired:
-            dx = self._wrist - self._glass_pos
-            if dx @ dx <= self._r2:
-                self.attach()
+        what = self._step(
+            bool(self._d.eq_active[self.eq]),
+            bool(desired),
+            self._wrist,
+            self._glass_pos,
+            self._mouth,
+            self.spot,
+            self.table,
+            self._r2,
+            self._worded,
+            self.counts,
+        )
+        if what == ATTACH:
+            self.attach()
+        elif what == RELEASE:
+            self.release()
 
     def goals(self) -> np.ndarray:
         """The goals reached so far: [A picked up, B drunk, C put down] as booleans."""

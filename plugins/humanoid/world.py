@@ -74,6 +74,7 @@ class HumanoidWorld(World):
 
     name = "humanoid"
     stimulus_dim = perception.DIM
+    stimulus_layout = perception.LAYOUT
     default_inverse_model = "humanoid_pid"
     has_demonstrator_in_recall = True
     headline_measures = ("scaled_score", "wrist_distance")
@@ -136,7 +137,7 @@ class HumanoidWorld(World):
         self._qpos, self._qvel = d.qpos, d.qvel
         self._pid = PID(config.pid, config.timestep, d.qpos[: 2 * NJ], d.qvel[: 2 * NJ], d.ctrl)
         self.hands = tuple(
-            Hand(m, d, agent, config.radius, config.drink_steps, config.grip)
+            Hand(m, d, agent, config.radius, config.drink_steps, config.grip, config.conditions)
             for agent in model.AGENTS
         )
         self._base = {agent: model.base_position(agent) for agent in model.AGENTS}

@@ -17,6 +17,7 @@ def test_defaults_are_the_papers():
     assert PIDConfig().name == "humanoid_pid" and ReachConfig().name == "humanoid_reach"
     assert cfg.velocity_encoding == "raw"  # the paper's input: velocities as they are
     assert cfg.grip == "where"  # the glass welded where it is when the boundary condition fires
+    assert cfg.conditions == "worded"  # the boundary conditions as the paper words them
 
 
 @pytest.mark.parametrize(
@@ -36,6 +37,7 @@ def test_defaults_are_the_papers():
         ("distance_window", 0),
         ("hold_posture", "wander"),
         ("grip", "fist"),
+        ("conditions", "cube"),
         ("velocity_encoding", "log"),
         ("joint_velocity_scale", 0.0),
         ("glass_velocity_scale", -0.1),

@@ -172,3 +172,128 @@ def _inverse(quat):
     out = np.empty(4)
     mujoco.mju_negQuat(out, quat)
     return out
+
+
+# -- the boundary conditions as the paper words them (``world.conditions``) ------------------------
+
+
+def _hand_at(conditions, *, held, wrist=None, glass=None):
+    """The imitator's hand of a fresh world under ``conditions``, its glass held or not, with the
+    wrist and the glass centre put where given (world frame; positions as ``update`` reads them)."""
+    world = HumanoidWorld(HumanoidConfig(conditions=conditions))
+    world.initialize_episode("recall", 0, np.random.default_rng(0))
+    hand = world.hands[1]
+    d = world.data
+    if held:
+        d.eq_active[hand.eq] = 1
+    if wrist is not None:
+        d.site_xpos[hand.wrist_site] = wrist
+    if glass is not None:
+        d.xpos[hand.glass] = glass
+    return world, hand
+
+
+def _mouth(conditions):
+    world, hand = _hand_at(conditions, held=False)
+    return world.data.site_xpos[hand.mouth_site].copy()
+
+
+@pytest.mark.parametrize("conditions, drinks", [("worded", 1), ("sphere", 0)])
+def test_a_drink_counts_with_the_wrist_at_the_mouth_under_worded(conditions, drinks):
+    """The paper: 'when the wrist/glass is close enough to the mouth to drink'. The glass 5 cm
+    off the mouth, the wrist at it: a drink under ``worded``, none under ``sphere``."""
+    mouth = _mouth(conditions)
+    _, hand = _hand_at(conditions, held=True, wrist=mouth, glass=mouth + (0.03, 0, -0.04))
+    hand.update(True)
+    assert hand.attached and hand.drink_count == drinks
+    # the glass centre at the mouth counts under both; a glass not held counts under neither
+    _, hand = _hand_at(conditions, held=True, wrist=mouth + (0, 0, -0.05), glass=mouth)
+    hand.update(True)
+    assert hand.drink_count == 1
+    _, hand = _hand_at(conditions, held=False, wrist=mouth, glass=mouth)
+    hand.update(False)
+    assert hand.drink_count == 0
+
+
+@pytest.mark.parametrize("conditions, released", [("worded", True), ("sphere", False)])
+def test_a_put_down_anywhere_on_the_table_releases_under_worded(conditions, released):
+    """The paper: 'when the wrist/glass is close enough to the table to put down the glass'. A
+    held glass lifted off the table, then lowered to its resting height 20 cm from its spot
+    (still over the table): released, and goal C, under ``worded``; kept under ``sphere``."""
+    world, hand = _hand_at(conditions, held=True)
+    lifted = hand.spot + (0.12, 0.16, 0.10)
+    world.data.xpos[hand.glass] = lifted
+    hand.update(True)
+    assert hand.picked and hand.attached
+    elsewhere = hand.spot + (0.12, 0.16, 0.002)  # 20 cm off the spot, 2 mm above the rest height
+    world.data.xpos[hand.glass] = elsewhere
+    hand.update(True)  # still desired: kept
+    assert hand.attached
+    hand.update(False)
+    assert hand.attached is not released and hand.put_down is released
+    np.testing.assert_array_equal(hand.goals(), [True, False, released])
+
+
+def test_worded_keeps_a_glass_off_the_table_or_above_it():
+    """Under ``worded`` a glass at its resting height but beyond the table top's edge, or more
+    than ``radius`` above the table, is not put down."""
+    world, hand = _hand_at("worded", held=True)
+    x_hi = hand.table[1]
+    assert x_hi == pytest.approx(0.73)  # the table box: x 0.17 .. 0.73, y -1 .. 1
+    for glass in (
+        (x_hi + 0.01, hand.spot[1], hand.spot[2]),
+        hand.spot + (0, 0, 1.01 * world.config.radius),
+    ):
+        world.data.xpos[hand.glass] = glass
+        hand.update(False)
+        assert hand.attached
+    world.data.xpos[hand.glass] = (x_hi - 0.01, hand.spot[1], hand.spot[2] - 0.001)
+    hand.update(False)
+    assert not hand.attached
+
+
+@pytest.mark.parametrize("conditions", ["worded", "sphere"])
+def test_goal_a_needs_the_glass_lifted_off_the_table_under_worded(conditions):
+    """Goal A under ``worded``: carried more than ``radius`` above the resting height; a glass
+    slid 20 cm along the table was not picked up (under ``sphere``, out of the spot's sphere,
+    it was)."""
+    world, hand = _hand_at(conditions, held=True)
+    radius = world.config.radius
+    world.data.xpos[hand.glass] = hand.spot + (0.12, 0.16, 0.0)
+    hand.update(True)
+    assert hand.picked is (conditions == "sphere")
+    hand.update(False)  # let go there: put down under worded, but not a pick-up first
+    assert not hand.put_down
+    world, hand = _hand_at(conditions, held=True)
+    world.data.xpos[hand.glass] = hand.spot + (0, 0, 0.99 * radius)
+    hand.update(True)
+    assert not hand.picked
+    world.data.xpos[hand.glass] = hand.spot + (0, 0, 1.01 * radius)
+    hand.update(True)
+    assert hand.picked
+
+
+@pytest.mark.parametrize("conditions", ["worded", "sphere"])
+def test_the_attach_condition_is_the_same_under_both(conditions):
+    world, hand = _hand_at(conditions, held=False)
+    radius = world.config.radius
+    world.data.site_xpos[hand.wrist_site] = hand.spot + (0.99 * radius, 0, 0)
+    world.data.xpos[hand.glass] = hand.spot
+    hand.update(False)
+    assert not hand.attached  # not desired
+    world.data.site_xpos[hand.wrist_site] = hand.spot + (1.01 * radius, 0, 0)
+    world.data.xpos[hand.glass] = hand.spot
+    hand.update(True)
+    assert not hand.attached  # too far
+    world.data.site_xpos[hand.wrist_site] = hand.spot + (0.99 * radius, 0, 0)
+    world.data.xpos[hand.glass] = hand.spot
+    hand.update(True)
+    assert hand.attached
+
+
+def test_an_unknown_reading_of_the_conditions_is_refused():
+    from _mirrorsim_plugins.humanoid.interaction import Hand
+
+    world = HumanoidWorld(HumanoidConfig())
+    with pytest.raises(ValueError, match="conditions"):
+        Hand(world.model, world.data, "imit", 0.04, 20, conditions="cube")
