@@ -1,5 +1,6 @@
 """The B21's compiled recall loop (``plugins/b21/fused.py``) gives the Python step loop's numbers
-bit for bit, for the paper's model and its controls; it stands aside for anything else."""
+bit for bit, for the paper's model and its controls, under both readings of a target by the rules
+(``b21_rules``: its state; ``b21_rules_continuous``); it stands aside for anything else."""
 
 from __future__ import annotations
 
@@ -137,13 +138,24 @@ def wander_draws(monkeypatch):
     return draws
 
 
+CONTINUOUS = "inverse_model=b21_rules_continuous"
+
+
 @pytest.mark.parametrize(
     "overrides",
-    [(), ("perception.noise=0", "world.sonar_noise=0"), ("attention.novelty=0.1",)],
-    ids=["paper", "no-noise", "small-network"],
+    [
+        (),
+        ("perception.noise=0", "world.sonar_noise=0"),
+        ("attention.novelty=0.1",),
+        (CONTINUOUS,),
+        (CONTINUOUS, "attention.novelty=0.1"),
+    ],
+    ids=["paper", "no-noise", "small-network", "continuous", "continuous-small-network"],
 )
 def test_the_compiled_loop_gives_the_python_loops_numbers(overrides, compiled_calls, wander_draws):
-    python = recalls(learnt_run(*overrides), compiled=False)
+    run = learnt_run(*overrides)
+    assert run.inverse_model.config.target == ("continuous" if CONTINUOUS in overrides else "state")
+    python = recalls(run, compiled=False)
     assert compiled_calls == []
     drawn = sum(wander_draws)
     compiled = recalls(learnt_run(*overrides), compiled=True)
@@ -251,11 +263,13 @@ def test_the_conformance_check_passes_the_b21s_loop():
     check_compiled_recall(run, controls=("shuffled", "nearest", "snapshot", "nowall"))
 
 
-def test_the_compiled_rules_command_as_the_rule_inverse_model():
-    from _mirrorsim_plugins.b21 import fused
+@pytest.mark.parametrize("target", ["state", "continuous"])
+def test_the_compiled_rules_command_as_the_rule_inverse_model(target):
+    from _mirrorsim_plugins.b21 import RuleInverseModel, RulesConfig, fused
 
     run = learnt_run("world.recall.episodes=1", "world.recall.steps=200")
-    world, im = run.world, run.inverse_model
+    world = run.world
+    im = RuleInverseModel(RulesConfig(target=target), world)
     rng = np.random.default_rng(5)
     top = world.sonar.max_range
     # the sonar: recorded and random snapshots; targets: learnt stimuli and random ones

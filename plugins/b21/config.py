@@ -25,6 +25,9 @@ from mirrorsim.config import (
 #: also sees any shape a user adds to the arena. Both give the same ranges in the empty arena.
 SONAR_MODELS = ("analytic", "raycast")
 
+#: How the rule inverse model reads a target (:attr:`RulesConfig.target`).
+RULE_TARGETS = ("state", "continuous")
+
 
 @dataclass
 class B21RecallConfig(RecallLengths):
@@ -252,6 +255,15 @@ class RulesConfig(ComponentConfig):
         tolerance_deg: ... and goes forward while within this of it, else turns.
         ahead_tolerance: with a wall ahead and a wall-ahead target, drive on while the range
             ahead exceeds the target's by more than this, else turn toward the open side.
+        target: how the rules read a target (:func:`~.rules.goal_of`). ``state`` (the paper's
+            rules on "a small set of states"): only its side state counts (``wall-left``,
+            ``wall-right``, ``wall-ahead``, ``no-wall``), each read as its canonical goal, a
+            side wall at ``hold_distance``, parallel, or a wall ahead at ``hold_distance``: the
+            rules' own fine-tuning maintains the state. ``continuous`` (``b21_rules_continuous``):
+            the target's own wall distance and convergence and its range ahead.
+        hold_distance: under ``target=state``, the rim distance a side-wall state is held at
+            (and a ``wall-ahead`` state's range ahead); the default 0.325 is the middle of the
+            default ``good`` band (``near`` 0.15 to ``far`` 0.5); it must lie inside the band.
     """
 
     wall_range: float = 1.2
@@ -263,6 +275,8 @@ class RulesConfig(ComponentConfig):
     max_approach_deg: float = 40.0
     tolerance_deg: float = 5.0
     ahead_tolerance: float = 0.05
+    target: str = "state"
+    hold_distance: float = 0.325
 
     def __post_init__(self) -> None:
         for name in (
@@ -288,3 +302,17 @@ class RulesConfig(ComponentConfig):
             "parallel_deg",
             f"must be below 90, got {self.parallel_deg}",
         )
+        require_choice(self, "target", RULE_TARGETS)
+        require(  # (read under target=state only)
+            self.target != "state" or self.near < self.hold_distance < self.far,
+            "hold_distance",
+            f"must lie between near ({self.near}) and far ({self.far}), got {self.hold_distance}",
+        )
+
+
+@dataclass
+class ContinuousRulesConfig(RulesConfig):
+    """``b21_rules_continuous``: the rules of :class:`RulesConfig` reading a target's own wall
+    distance and convergence and its range ahead (``target=continuous``)."""
+
+    target: str = "continuous"

@@ -16,10 +16,11 @@ order and with the same IEEE operations:
   ``nearest`` control's compiled exact search (:mod:`mirrorsim._nearest_kernel`) and memo;
 * the rules (:mod:`.rules`): ``perceive`` of the current sonar and ``decide``; each target's
   side of it (:func:`~.rules.goal_of`: its state, wall, front range) is read before the episode
-  by the same compiled ``perceive``, every learnt stimulus at once for ``nearest``; the rules'
-  memo of goals is left as the Python loop leaves it. ``math.hypot`` is CPython's own algorithm
-  (not libm's ``hypot``), ported in :func:`py_hypot`; ``sum`` over a list is a left-to-right
-  sum (CPython 3.11);
+  by the same compiled ``perceive`` and the rules' own ``state_goal_numbers`` (its state's
+  canonical goal under ``target=state``), every learnt stimulus at once for ``nearest``; the
+  rules' memo of goals is left as the Python loop leaves it. ``math.hypot`` is CPython's own
+  algorithm (not libm's ``hypot``), ported in :func:`py_hypot`; ``sum`` over a list is a
+  left-to-right sum (CPython 3.11);
 * the world's step: interrupts, obstacle avoidance, the motion table, ``Arena.drive``, pymunk's
   ``cpSpaceStep`` on the same space (chipmunk's C functions called by address, as the pymunk
   properties call them), the analytic sonar, the sonar noise (the world generator's only draw in
@@ -61,7 +62,9 @@ from mirrorsim.compiled import njit
 from mirrorsim.errors import StimulusError
 from mirrorsim.world import Observation
 
+from . import rules as _rules
 from .actions import FORWARD, LEFT, RIGHT
+from .rules import S_AHEAD, S_LEFT, S_NONE, S_RIGHT, state_goal_numbers
 
 #: the files of the compiled functions the loop inlines: a change in any compiles it afresh
 DEPENDS = (_recall_kernel.__file__, *_recall_kernel.DEPENDS)
@@ -76,18 +79,17 @@ F_COMMAND, F_W_ACTION, F_W_LEFT, F_WANDERED, F_LAST_WINNER, F_RUN_LENGTH = range
 F_NEAR_LAST, F_SEARCHED, F_HAND_SIDE, F_WINNER = range(13, 17)
 # opt[]: fixed for the episode
 O_MODE, O_NOISY, O_SONAR_NOISY, O_MEMO_STEPS, O_RECORD, O_INDEXED = range(6)
-O_INTERRUPT_EVERY, O_TURN_STEPS, O_FORWARD_STEPS, O_FIT_OFFSET = range(6, 10)
+O_INTERRUPT_EVERY, O_TURN_STEPS, O_FORWARD_STEPS, O_FIT_OFFSET, O_READS_STATE = range(6, 11)
 # opt[O_MODE]: what turns a perception into a target, or the baseline that drives the robot
 NETWORK, TABLE, NEAREST, HANDCRAFTED, RANDOM = range(5)
 # par[]: the world's and the rules' numbers
 P_DT, P_SPIN, P_RELEASE, P_AVOID, P_SIZE, P_RADIUS, P_MAX_RANGE, P_LIMIT = range(8)
 P_BAND_MIN, P_BAND_MAX, P_MAX_ANGLE, P_AHEAD, P_WALL_RANGE, P_NEAR, P_FAR = range(8, 15)
-P_PAR, P_GAIN, P_LIM, P_TOL, P_AHEAD_TOL, P_NOVEL_SQ, P_SD, P_FORWARD_SPEED = range(15, 23)
+P_PAR, P_GAIN, P_LIM, P_TOL, P_AHEAD_TOL, P_HOLD = range(15, 21)
+P_NOVEL_SQ, P_SD, P_FORWARD_SPEED = range(21, 24)
 # the hand-crafted follower's WallFollowParams
-P_H_TARGET, P_H_FRONT, P_H_LOST, P_H_GAIN, P_H_MAX, P_H_TOL = range(23, 29)
-# a perceptual state's side
-S_LEFT, S_RIGHT, S_AHEAD, S_NONE = range(4)
-SIDES = {"left": S_LEFT, "right": S_RIGHT, "ahead": S_AHEAD, "none": S_NONE}
+P_H_TARGET, P_H_FRONT, P_H_LOST, P_H_GAIN, P_H_MAX, P_H_TOL = range(24, 30)
+# (a perceptual state's side: rules.S_LEFT, S_RIGHT, S_AHEAD, S_NONE)
 #: the trace's keys, in the order ``B21World.trace`` gives them (then ``winner``)
 KEYS = ("x", "y", "heading", "energy", "avoidance", "avoidance_onset", "interrupt",
         "interrupt_onset", "command", "in_sight", "human_x", "human_y")  # fmt: skip
@@ -449,19 +451,23 @@ def _decide(r, idx, geo, opt, par, goals, g):  # pragma: no cover - compiled
     return FORWARD
 
 
-@njit()
+@njit(depends=(_rules.__file__,))
 def _goals_of(targets, idx, geo, opt, par, sides, numbers):  # pragma: no cover - compiled
     """``rules.goal_of`` of every row of ``targets``: its side and whether it has a front range
-    into ``sides``, its wall's distance and convergence and its front range into ``numbers``
-    (NaN where None)."""
+    into ``sides``, its goal's wall distance and convergence and its front range into
+    ``numbers`` (NaN where None): ``rules.state_goal_numbers`` of what ``perceive`` reads, the
+    rules' reading of a target (``opt[O_READS_STATE]``: ``target=state``)."""
+    reads_state = opt[O_READS_STATE] != 0
     for g in range(targets.shape[0]):
         row = targets[g]
         side, _, _, d, c = _perceive(row, idx, geo, opt, par)
         wall = side == S_LEFT or side == S_RIGHT
+        d = d if wall else math.nan
+        c = c if wall else math.nan
+        front = _min_of(row, idx[0]) if side == S_AHEAD else math.nan
+        d, c, front = state_goal_numbers(side, d, c, front, par[P_HOLD], reads_state)
         sides[g, 0], sides[g, 1] = side, side == S_AHEAD
-        numbers[g, 0] = d if wall else math.nan
-        numbers[g, 1] = c if wall else math.nan
-        numbers[g, 2] = _min_of(row, idx[0]) if side == S_AHEAD else math.nan
+        numbers[g, 0], numbers[g, 1], numbers[g, 2] = d, c, front
 
 
 @njit()
@@ -755,9 +761,11 @@ def recall_episode(world, run, learner, steps: int, selfrec, keep=None) -> dict 
     opt = np.array(
         [plan.mode, sd > 0, sonar_noisy, memo_steps, near is not None and not near.memo,
          near is not None and near._index is not None, c.recall.interrupt_every,
-         c.interrupt_turn_steps, c.interrupt_forward_steps, sonar.fit_offset],
+         c.interrupt_turn_steps, c.interrupt_forward_steps, sonar.fit_offset,
+         _reads_state(plan.rules)],
         dtype=np.int64,
     )  # fmt: skip
+    assert len(opt) == O_READS_STATE + 1
     motion = np.array([world._robot_motion[k] for k in (FORWARD, LEFT, RIGHT)], dtype=float)
     goals = (np.zeros((len(plan.matrix), 2), dtype=np.int64), np.zeros((len(plan.matrix), 3)))
     _goals_of(plan.matrix, idx, geo, opt, par, *goals)
@@ -831,16 +839,23 @@ def _geometry(world, rules, follower=None) -> tuple[np.ndarray, tuple, tuple]:
          sonar.max_range, sonar.max_range * 0.999, *world._energy_args[2:], rules.ahead,
          rules.wall_range, rules.near, rules.far, math.radians(rules.parallel_deg),
          math.radians(rules.approach_gain_deg), math.radians(rules.max_approach_deg),
-         math.radians(rules.tolerance_deg), rules.ahead_tolerance, 0.0, 0.0, c.forward_speed,
-         *hand],
+         math.radians(rules.tolerance_deg), rules.ahead_tolerance, rules.hold_distance, 0.0, 0.0,
+         c.forward_speed, *hand],
         dtype=float,
     )  # fmt: skip
-    assert len(par) == P_H_TOL + 1
+    assert len(par) == P_H_TOL + 1 and par[P_HOLD] == rules.hold_distance
     ix = lambda a: np.asarray(a, dtype=np.int64)  # noqa: E731
     idx = (ix(sonar.front), ix(sonar.left), ix(sonar.right), ix(sonar.avoid_front),
            ix(sonar.front_left), ix(sonar.front_right))  # fmt: skip
     geo = (np.array(sonar.cos_list), np.array(sonar.sin_list), np.asarray(sonar.bearings, float))
     return par, idx, geo
+
+
+def _reads_state(rules) -> bool:
+    """``opt[O_READS_STATE]``: whether the rules (None: the defaults) read a target's state."""
+    from .config import RulesConfig
+
+    return (RulesConfig() if rules is None else rules).target == "state"
 
 
 @njit()
@@ -854,8 +869,9 @@ def rule_commands(world, inverse_model, currents: np.ndarray, targets: np.ndarra
     of ``targets`` (world units): what ``inverse_model.command(target, observation)`` answers
     (the tests compare them)."""
     par, idx, geo = _geometry(world, inverse_model.config)
-    opt = np.zeros(O_FIT_OFFSET + 1, dtype=np.int64)
+    opt = np.zeros(O_READS_STATE + 1, dtype=np.int64)
     opt[O_FIT_OFFSET] = world.sonar.fit_offset
+    opt[O_READS_STATE] = _reads_state(inverse_model.config)
     targets = np.ascontiguousarray(targets, dtype=float)
     goals = (np.zeros((len(targets), 2), dtype=np.int64), np.zeros((len(targets), 3)))
     _goals_of(targets, idx, geo, opt, par, *goals)

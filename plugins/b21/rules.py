@@ -2,10 +2,13 @@
 
 The paper (section 5) "hand-craft[ed] a set of rules that operate on a small set of states which
 reliably generalise the robot's state space, and with which the robot can decide how to get from one
-perceptual state to another". Both the current sonar snapshot and the target (the winning node's
-vector, in metres) are mapped to a state; the rules pick FORWARD, LEFT or RIGHT to get from the
-current state to the target's. No winner (``target is None``) -> wandering
-(:class:`~.wander.Wanderer`, the same as the ``random`` baseline). The model never returns None.
+perceptual state to another"; a node cluster "corresponds to being in a particular perceptual
+'state', and the motor skills are responsible for *maintaining* that state (for example,
+fine-tuning to stay next to a wall on the left)" (5.1). Both the current sonar snapshot and the
+target (the winning node's vector, in metres) are mapped to a state; the rules pick FORWARD, LEFT
+or RIGHT to get from the current state to the target's. No winner (``target is None``) ->
+wandering (:class:`~.wander.Wanderer`, the same as the ``random`` baseline). The model never
+returns None.
 
 **States** (rim distances; thresholds are :class:`~.config.RulesConfig` fields, defaults shown).
 ``side``: ``wall-ahead`` if a sonar within 20 deg of ahead reads < ``ahead`` (0.5 m); else the
@@ -15,13 +18,23 @@ convergence ``c``, the heading's angle into the wall) if ``d`` < ``wall_range`` 
 0.5 m) and ``orient``: toward (c > ``parallel_deg``, 10 deg) / parallel / away (c < -10 deg).
 2 sides x 3 x 3 + wall-ahead + no-wall = 20 states; :func:`state_label` gives the side only.
 
+**The target's reading** (``RulesConfig.target``, :func:`goal_of`). ``state`` (``b21_rules``,
+the default): the target counts only through its side state, ``wall-left``, ``wall-right``,
+``wall-ahead`` or ``no-wall``, each read as its canonical goal (:func:`state_goal_numbers`): a
+side wall at ``d_t`` = ``hold_distance`` (0.325 m, the middle of the ``good`` band), parallel
+(``c_t`` = 0); a wall ahead at a range ahead of ``hold_distance``. Any two targets of one side
+state give the same command; "keep a wall on the left" is kept at the rules' own distance, their
+innate fine-tuning. ``continuous`` (``b21_rules_continuous``): the target's own fitted ``d_t``,
+``c_t`` and range ahead. The rules below are the same code for both.
+
 **Rules**: innate and task-blind. Each takes the current state toward the target's state and
 nothing else: the rules know how to reach a wall state (turn to face the wall, turn parallel to
 it, keep parallel at a distance, swing it round to the other side) and how to leave one, but not
 that walls are to be followed. Driven by a constant no-wall target the robot keeps away from the
 walls; by a constant wall-on-the-left target it keeps a wall on its left. ``s``: the current
 wall's side; *toward s* is LEFT for a left wall and RIGHT for a right one, *away from s* the other
-turn; ``d`` / ``c``: the current wall's distance and convergence, ``d_t`` / ``c_t`` the target's.
+turn; ``d`` / ``c``: the current wall's distance and convergence, ``d_t`` / ``c_t`` the target's
+goal (as read above).
 
 | current | target | action |
 |---|---|---|
@@ -36,15 +49,17 @@ turn; ``d`` / ``c``: the current wall's distance and convergence, ``d_t`` / ``c_
 
 (a) Swing the wall round: turn the short way that brings the bearing of the wall's nearest point
 (``s (90 deg - c)``) round to the target's (``t (90 deg - c_t)``; LEFT lowers every bearing);
-exactly opposite: turn away from s.
+exactly opposite: turn away from s. Under ``state`` the target's wall is parallel: its bearing
+is ``t 90 deg``.
 
-(b) Keep the side, steer to the target's distance: ``want = clip(gain * (d - d_t),
+(b) Keep the side, steer to the goal's distance: ``want = clip(gain * (d - d_t),
 +-max_approach)``; turn toward s if ``c < want - tol``, away from s if ``c > want + tol``, else
-FORWARD (at ``d = d_t``: keep parallel). Any ``d_t`` is held, far or near: no distance is
-preferred.
+FORWARD (at ``d = d_t``: keep parallel). Under ``state``, ``d_t`` = ``hold_distance``: the wall
+is kept at 0.325 m, parallel, whatever distance the target's own wall was at (the state's
+maintenance). Under ``continuous`` any ``d_t`` is held, far or near: no distance is preferred.
 
-(c) FORWARD while the range ahead exceeds the target's by more than ``ahead_tolerance``
-(0.05 m), else as for a no-wall target.
+(c) FORWARD while the range ahead exceeds the goal's (``state``: ``hold_distance``) by more than
+``ahead_tolerance`` (0.05 m), else as for a no-wall target.
 
 (d) Turn away from s until heading away at ``max_approach`` (``c <= tol - max_approach``), then
 FORWARD: the robot leaves at 35-45 deg, so it crosses the energy band's +-20 deg only while
@@ -64,6 +79,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from mirrorsim.compiled import njit
+
 from .actions import FORWARD, LEFT, RIGHT, away, toward
 from .config import B21Config, RulesConfig
 from .features import SideWall, front_range, side_wall
@@ -72,6 +89,9 @@ from .wander import Wanderer
 
 DISTANCES = ("near", "good", "far")
 ORIENTATIONS = ("away", "parallel", "toward")
+#: a state's side as a number (:func:`state_goal_numbers`, the compiled loop's ``fused.py``)
+S_LEFT, S_RIGHT, S_AHEAD, S_NONE = range(4)
+SIDES = {"left": S_LEFT, "right": S_RIGHT, "ahead": S_AHEAD, "none": S_NONE}
 
 
 class State(NamedTuple):
@@ -106,12 +126,16 @@ def perceive(sonar: SonarArray, ranges, config: RulesConfig) -> tuple[State, Sid
     if best is None:
         return State("none"), None
     name, wall = best
-    d = wall.distance
+    return State(name, *_grades(wall.distance, wall.convergence, config)), wall
+
+
+def _grades(d: float, c: float, config: RulesConfig) -> tuple[int, int]:
+    """A side wall's ``dist`` and ``orient`` (indices into :data:`DISTANCES`,
+    :data:`ORIENTATIONS`) from its distance and convergence."""
     dist = 0 if d < config.near else (2 if d > config.far else 1)
     par = math.radians(config.parallel_deg)
-    c = wall.convergence
     orient = 2 if c > par else (0 if c < -par else 1)
-    return State(name, dist, orient), wall
+    return dist, orient
 
 
 def classify(sonar: SonarArray, ranges, config: RulesConfig) -> State:
@@ -147,7 +171,8 @@ def decide(
     """The rules table (module docstring): the action that takes ``current`` toward ``target``.
 
     ``current_wall`` / ``target_wall`` are the side walls behind ``current`` / ``target``;
-    ``target_front`` is the target's range ahead (for a ``wall-ahead`` target)."""
+    ``target_front`` is the target's range ahead (for a ``wall-ahead`` target): the target's goal
+    as :func:`goal_of` reads it (``target=state``: its state's canonical goal)."""
     gain = math.radians(config.approach_gain_deg)
     limit = math.radians(config.max_approach_deg)
     tol = math.radians(config.tolerance_deg)
@@ -206,7 +231,8 @@ def state_name(ranges, sonar: SonarArray | None = None, config: RulesConfig | No
 
 
 class RuleInverseModel:
-    """``b21_rules``: target sonar snapshot + current snapshot -> FORWARD / LEFT / RIGHT.
+    """``b21_rules`` (and ``b21_rules_continuous``): target sonar snapshot + current snapshot
+    -> FORWARD / LEFT / RIGHT; the target read as ``config.target`` says (:func:`goal_of`).
 
     Args:
         config: the :class:`RulesConfig` (None: the defaults).
@@ -242,8 +268,9 @@ class RuleInverseModel:
         )
 
     def goal(self, target) -> tuple[State, SideWall | None, float | None]:
-        """What ``target`` shows: its state, its side wall and (``ahead``) its front range,
-        remembered by the target's bytes (the compiled recall loop asks it too: ``fused.py``)."""
+        """What ``target`` shows (:func:`goal_of`): its state, its side wall and (``ahead``) its
+        front range, remembered by the target's bytes (the compiled recall loop asks it too:
+        ``fused.py``)."""
         key = (target.dtype.str, target.tobytes()) if isinstance(target, np.ndarray) else None
         known = self._goals.get(key) if key is not None else None
         if known is None:
@@ -256,8 +283,40 @@ class RuleInverseModel:
 
 
 def goal_of(sonar: SonarArray, target, config: RulesConfig) -> tuple:
-    """A target's (state, side wall, front range or None): what the rules read off it."""
+    """A target's (state, side wall, front range or None): what the rules read off it, under
+    ``config.target`` (:func:`state_goal_numbers`; ``state``: its side state's canonical goal)."""
     target = target.tolist() if hasattr(target, "tolist") else list(target)
-    goal, goal_wall = perceive(sonar, target, config)
+    goal, wall = perceive(sonar, target, config)
     front = front_range(sonar, target) if goal.side == "ahead" else None
-    return goal, goal_wall, front
+    d, c = (math.nan, math.nan) if wall is None else wall
+    d, c, f = state_goal_numbers(
+        SIDES[goal.side],
+        d,
+        c,
+        math.nan if front is None else front,
+        float(config.hold_distance),
+        config.target == "state",
+    )
+    if wall is not None:
+        wall = SideWall(d, c)
+        goal = State(goal.side, *_grades(d, c, config))
+    return goal, wall, (None if front is None else f)
+
+
+@njit()
+def state_goal_numbers(side, d, c, front, hold, reads_state):  # pragma: no cover - compiled
+    """A target's goal numbers, ``(d, c, front)``, as the rules read them: its side wall's
+    distance ``d`` and convergence ``c`` (NaN without one) and its range ahead ``front`` (NaN
+    unless ``wall-ahead``), as they are (``reads_state`` false: ``target=continuous``), or its
+    side state's canonical goal (``target=state``): a side wall (``side`` :data:`S_LEFT` /
+    :data:`S_RIGHT`) at ``hold``, parallel; a wall ahead (:data:`S_AHEAD`) at ``hold``.
+
+    The one source of it: :func:`goal_of` calls it, and so does the compiled recall loop
+    (``fused._goals_of``)."""
+    if not reads_state:
+        return d, c, front
+    if side == S_LEFT or side == S_RIGHT:
+        return hold, 0.0, front
+    if side == S_AHEAD:
+        return d, c, hold
+    return d, c, front

@@ -6,6 +6,7 @@ from _mirrorsim_plugins.b21 import (
     B21Config,
     B21RecallConfig,
     B21World,
+    ContinuousRulesConfig,
     ExploredConfig,
     ExploredInverseModel,
     RuleInverseModel,
@@ -68,6 +69,22 @@ def test_bad_rules_config():
         RulesConfig(far=2.0)
     with pytest.raises(ConfigError, match="^tolerance_deg "):
         RulesConfig(tolerance_deg=0.0)
+    with pytest.raises(ConfigError, match="^target must be one of state, continuous, got 'x'$"):
+        RulesConfig(target="x")
+    for hold in (0.15, 0.5, 0.6):  # inside the good band (near, far) only
+        with pytest.raises(ConfigError, match="^hold_distance must lie between near"):
+            RulesConfig(hold_distance=hold)
+    with pytest.raises(ConfigError, match="^hold_distance "):
+        RulesConfig(far=0.3)  # (the default 0.325 then lies outside the band)
+    assert ContinuousRulesConfig(far=0.3).far == 0.3  # (continuous reads no hold_distance)
+
+
+def test_the_rules_read_states_by_default_and_continuous_by_name():
+    rules = RulesConfig()
+    assert (rules.target, rules.hold_distance) == ("state", 0.325)
+    assert rules.hold_distance == pytest.approx((rules.near + rules.far) / 2)  # the good band's
+    assert ContinuousRulesConfig().target == "continuous"
+    assert isinstance(ContinuousRulesConfig(), RulesConfig)
 
 
 def test_omegaconf_structured_round_trip_and_checks():
@@ -91,6 +108,7 @@ def test_the_plugin_registers_the_world_and_the_inverse_model():
     assert worlds == [(("b21", B21World), {"config": B21Config})]
     assert models == [
         (("b21_rules", RuleInverseModel), {"config": RulesConfig}),
+        (("b21_rules_continuous", RuleInverseModel), {"config": ContinuousRulesConfig}),
         (("b21_explored", ExploredInverseModel), {"config": ExploredConfig}),
     ]
     world = B21World(B21Config())
