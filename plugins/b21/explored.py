@@ -206,6 +206,8 @@ class ExploredConfig(ComponentConfig):
             near=self.near,
             far=self.far,
             parallel_deg=self.parallel_deg,
+            # only the states' thresholds matter here; a holding distance within them
+            hold_distance=(self.near + self.far) / 2,
         )
 
 

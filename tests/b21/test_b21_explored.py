@@ -292,3 +292,9 @@ def test_a_bad_exploration_option_is_one_line_and_exit_2(in_tmp):
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and "inverse_model.steps" in lines[0], proc.stderr
+
+
+def test_its_state_thresholds_need_not_hold_the_rules_distance():
+    # the explored model uses the rules' states only: a far band below the rules' holding
+    # distance (0.325 m) is its own choice
+    assert ExploredConfig(near=0.1, far=0.3).rules_config().far == 0.3
