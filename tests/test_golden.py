@@ -1,19 +1,21 @@
-"""The speed work changes no result: a reduced humanoid run and a reduced B21 run give the same
-metrics, recall traces (the controls' too) and networks, bit for bit, as the code before it
-(``tests/golden_reduced_runs.json``, made by ``python -m tests.golden_runs --write`` on main at
-7191932)."""
+"""A reduced humanoid run and a reduced B21 run give the metrics, recall traces (the controls' too)
+and networks kept in ``tests/golden_reduced_runs.json`` (``python -m tests.golden_runs --write``):
+discrete values exactly, floats to ``golden_runs.RTOL`` (the margin that holds across x86-64
+CPUs, measured in tests/golden_runs.py). Made again for issue 20's defaults (the B21's rules on
+states, the humanoid's boundary conditions as worded)."""
 
 from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 from tests import golden_runs
 
 
 @pytest.mark.parametrize("name", sorted(golden_runs.RUNS))
-def test_reduced_run_is_bit_for_bit_the_golden_one(name, tmp_path):
+def test_reduced_run_is_the_golden_one(name, tmp_path):
     expected = json.loads(golden_runs.GOLDEN.read_text())[name]
     actual = golden_runs.run_all(tmp_path, [name])[name]
     assert golden_runs.differences(expected, actual) == []
@@ -26,3 +28,25 @@ def test_differences_names_what_changed():
         "recall_trace/winner: expected 'ab', got 'ac'",
         "network/w: expected None, got 'x'",
     ]
+
+
+def test_floats_differ_only_past_the_tolerance_and_discrete_values_not_at_all():
+    x = np.linspace(0.0, 1.0, 500).reshape(250, 2)
+    near = x * (1 + 1e-10)  # what another CPU's rounding does
+    far = x.copy()
+    far[137, 1] += 1e-3
+    summary = golden_runs._summary
+    assert golden_runs._close(summary(x), summary(near))
+    assert not golden_runs._close(summary(x), summary(far))  # a change in an unsampled row: the sum
+    assert not golden_runs._close(summary(x), summary(x[:-1]))
+    ints = np.arange(10)
+    bumped = ints.copy()
+    bumped[3] += 1
+    assert not golden_runs._close(summary(ints), summary(bumped))
+    assert (
+        golden_runs.differences(
+            {"metrics": {"score": 0.5, "nodes": 5}}, {"metrics": {"score": 0.5 + 1e-12, "nodes": 5}}
+        )
+        == []
+    )
+    assert golden_runs.differences({"metrics": {"nodes": 5}}, {"metrics": {"nodes": 6}})

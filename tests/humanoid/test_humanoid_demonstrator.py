@@ -72,11 +72,13 @@ def test_substeps_keep_the_episode_length_and_the_skill():
 
 def test_the_kept_via_points_are_what_the_inverse_kinematics_finds():
     # plugins/humanoid/via_points.py keeps them so that no process solves them; after a change to
-    # the model or the script: python -m _mirrorsim_plugins.humanoid.demonstrator
+    # the model or the script: python -m _mirrorsim_plugins.humanoid.demonstrator. The solve is
+    # not bit for bit across CPUs (scipy's least squares on another BLAS: 3.3e-8 rad measured
+    # between two x86-64 machines); 1e-6 rad is 30x that and 1/20000 of the posture noise
     solved, kept = D.solve_via_points(), D.via_points()
     assert solved.keys() == kept.keys()
     for name in solved:
-        np.testing.assert_allclose(kept[name], solved[name], rtol=0, atol=1e-9, err_msg=name)
+        np.testing.assert_allclose(kept[name], solved[name], rtol=0, atol=1e-6, err_msg=name)
 
 
 def test_writing_the_via_points_round_trips_them_exactly(tmp_path):
