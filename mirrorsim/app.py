@@ -151,6 +151,35 @@ def world_hash(world_cfg: DictConfig, world_type: type | None = None) -> str:
     return datasets.config_hash(plain)
 
 
+def run_identity(cfg: DictConfig) -> str:
+    """The hash of a run's whole config (where its plug-ins come from aside): a run folder holds
+    the run of one config, and a re-run of that config reads it back instead of running again."""
+    plain = OmegaConf.to_container(cfg, resolve=True)
+    plain.pop("hydra", None)
+    plain.pop("plugins", None)
+    return datasets.config_hash(plain)
+
+
+def check_run_folder(run_dir: Path, cfg: DictConfig) -> dict | None:
+    """The metrics of the finished run of ``cfg`` that ``run_dir`` holds, or None where it holds
+    no finished run; a :class:`ConfigError` where it holds one of another config (never mixed)."""
+    done = Path(run_dir) / "metrics.json"
+    if not done.is_file():
+        return None
+    try:
+        metrics = json.loads(done.read_text())
+    except (OSError, ValueError):
+        return None  # an unreadable metrics file is no result: run again
+    if not isinstance(metrics, dict) or not metrics.get("complete"):
+        return None
+    if metrics.get("config_hash") != run_identity(cfg):
+        raise ConfigError(
+            f"{run_dir} holds a finished run of another config; choose another folder "
+            "(hydra.run.dir=...) or remove that one"
+        )
+    return metrics
+
+
 def build_run(cfg: DictConfig, reg: plugins.Registry, progress: bool = False) -> Run:
     """The :class:`~mirrorsim.scheduler.Run` that ``cfg`` describes, its components built (the
     caller closes ``run.world``). ``progress`` draws a progress line on a terminal."""
@@ -229,13 +258,10 @@ def _execute(
     cfg, reg, run_dir: Path, datasets_dir, progress: bool, where: interrupt.Whereabouts
 ) -> RunResult:
     done = run_dir / "metrics.json"
-    if done.is_file():
-        try:
-            metrics = json.loads(done.read_text())
-            if metrics.get("complete"):
-                return RunResult(metrics, run_dir, reused=True)
-        except (OSError, ValueError):
-            pass  # an unreadable metrics file is no result: run again
+    identity = run_identity(cfg)
+    metrics = check_run_folder(run_dir, cfg)
+    if metrics is not None:
+        return RunResult(metrics, run_dir, reused=True)
     t0 = time.perf_counter()
     run = build_run(cfg, reg, progress)
     where.run = run
@@ -292,6 +318,7 @@ def _execute(
         _write_outputs(run_dir, run, world, metrics, bool(cfg.figures), bool(cfg.control_traces))
         log.info("outputs: written in %.3f s", time.perf_counter() - t1)
         metrics["duration_s"] = round(time.perf_counter() - t0, 3)
+        metrics["config_hash"] = identity
         metrics["complete"] = True
         pages.run_page(run_dir, metrics)  # lists the figures and videos written by now
         atomic.write_json(done, metrics)  # last: its presence means the run is complete

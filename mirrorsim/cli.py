@@ -216,6 +216,8 @@ def check_locations(
         template = str(hydra["sweep" if multirun else "run"]["dir"])
         what = "the sweep folder's location" if multirun else "the run folder's location"
         locations.check_folder(locations.static_prefix(template), what)
+        if not multirun and "${" not in template:
+            app.check_run_folder(Path(template), cfg)  # before Hydra writes its .hydra/ there
     folder = cfg.get("datasets_dir")
     if folder is None and multirun:
         return  # <sweep folder>/datasets: within the folder just checked

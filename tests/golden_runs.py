@@ -55,7 +55,7 @@ RUNS = {
     ],
 }
 #: metrics that are timings or paths: not results
-VOLATILE = {"dataset", "duration_s"}
+VOLATILE = {"dataset", "duration_s", "config_hash"}
 #: rows kept of a float array; the relative and absolute tolerance of its comparison
 SAMPLE = 64
 RTOL, ATOL = 1e-7, 1e-9

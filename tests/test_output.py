@@ -81,3 +81,33 @@ def test_a_run_from_python_keeps_the_same_log(circle, in_tmp):
         "outputs",
     ]
     assert said[-1].startswith(f"{result.run_dir}: world=circle, seed=0, novelty=0.9, nodes=")
+
+
+def test_a_rerun_into_a_folder_of_another_config_refuses_and_of_the_same_reads_it(
+    in_tmp, plugin_dir
+):
+    folder = in_tmp / "one"
+    first = run_command(
+        *_circle(plugin_dir, "figures=false", f"hydra.run.dir={folder}"), cwd=in_tmp
+    )
+    assert first.returncode == 0, first.stderr
+    before = (folder / "metrics.json").read_text()
+    hydra_before = (folder / ".hydra" / "config.yaml").read_text()
+    other = run_command(
+        "+world=circle",
+        f"plugins.paths=[{plugin_dir}]",
+        "attention.novelty=0.8",
+        "figures=false",
+        f"hydra.run.dir={folder}",
+        cwd=in_tmp,
+    )
+    assert other.returncode == 2
+    assert other.stderr.strip().splitlines() == [
+        f"mirrorsim: error: {folder} holds a finished run of another config; choose another folder "
+        "(hydra.run.dir=...) or remove that one"
+    ]
+    assert (folder / "metrics.json").read_text() == before  # nothing of it touched
+    assert (folder / ".hydra" / "config.yaml").read_text() == hydra_before
+    # the same config again: the finished run read back, not run again (nor from Python)
+    again = mirrorsim.run(_circle(plugin_dir, "figures=false"), run_dir=folder)
+    assert again.reused and (folder / "metrics.json").read_text() == before
