@@ -1,18 +1,24 @@
 """Built-in perception: ``minmax`` scaling of the raw stimulus, plus fresh noise per repetition.
 
 Scaling (the same rule for every world, so one novelty threshold means roughly the same thing in
-both): each dimension is mapped linearly so that the recorded, in-context demonstration spans
-[0, 1] on it, ``x = (s - lo) / max(hi - lo, min_span)``. With ``a = exp(-||x - w||)`` a novelty
-threshold ``a_T`` then asks for a node wherever the stimulus is more than ``-ln(a_T)`` away from
-every node, in units of "one full demonstrated range per dimension". Noise ``noise * N(0, 1)`` is
-added in those units at every call, drawn from the run's generator (so each repetition of a sweep
-sees its own noise on the shared recording).
+both; the paper is silent on it). Each dimension ``i`` is shifted by its minimum over the recorded,
+in-context demonstration and divided by a span, ``x = (s - lo) / span``:
 
-The paper is silent on the scaling. Two other readings are options beside the default (measured in
-docs/results.md): ``scale="quantity"`` gives every dimension of one quantity (the world's
-``stimulus_layout``: the humanoid's joint angles, joint velocities, glass position, ...) the same
-span, the largest of its dimensions', so a dimension that moved only by noise stays small; and
-``span_floor`` keeps each dimension's span at least that fraction of its quantity's largest span.
+* ``scale="quantity"`` (the default): one span per quantity, the largest range of the quantity's
+  dimensions (the world's ``stimulus_layout``: the humanoid's joint angles, joint velocities,
+  glass position, orientation, velocity and angular velocity; the B21's 20 sonar ranges are one
+  quantity). A dimension that moved only by noise (the humanoid's neck, its left arm) then stays
+  as small as it is, instead of weighing as much as the arm that does the task.
+* ``scale="dimension"``: each dimension spans [0, 1] over the recording
+  (``span = max(hi - lo, min_span)``), the former default.
+* ``span_floor`` (with ``dimension``): each span at least that fraction of its quantity's largest.
+
+Measured in docs/results.md ("What the paper leaves open"): with per-dimension spans the humanoid's
+noise-only dimensions made most of the distance between episodes at the drink hold. With
+``a = exp(-||x - w||)`` a novelty threshold ``a_T`` asks for a node wherever the stimulus is more
+than ``-ln(a_T)`` away from every node, in these units. Noise ``noise * N(0, 1)`` is added in these
+units at every call, drawn from the run's generator (so each repetition of a sweep sees its own
+noise on the shared recording).
 """
 
 from __future__ import annotations
@@ -26,7 +32,7 @@ from mirrorsim import hookimpl
 from mirrorsim.config import ComponentConfig, require
 from mirrorsim.errors import StimulusError
 
-#: ``dimension``: each dimension its own range (the default); ``quantity``: one span per quantity.
+#: ``quantity``: one span per quantity (the default); ``dimension``: each dimension its own range.
 SCALES = ("dimension", "quantity")
 
 
@@ -38,9 +44,9 @@ class MinMaxConfig(ComponentConfig):
         noise: standard deviation of the Gaussian noise added to each scaled dimension.
         min_span: smallest range a dimension is scaled by (raw units), so a dimension that barely
             moved in the demonstration does not turn its noise into huge distances.
-        scale: ``dimension`` (each dimension spans [0, 1] over the recording) or ``quantity``
-            (each dimension is divided by the largest span of its quantity, the world's
-            ``stimulus_layout``; a world without one is one quantity).
+        scale: ``quantity`` (each dimension is divided by the largest span of its quantity, the
+            world's ``stimulus_layout``; a world without one is one quantity) or ``dimension``
+            (each dimension spans [0, 1] over the recording).
         span_floor: each dimension's span is at least this fraction of the largest span of its
             quantity (0: no floor), so a dimension that moved only by noise is not stretched to
             [0, 1].
@@ -48,7 +54,7 @@ class MinMaxConfig(ComponentConfig):
 
     noise: float = 0.01
     min_span: float = 1e-3
-    scale: str = "dimension"
+    scale: str = "quantity"
     span_floor: float = 0.0
 
     def __post_init__(self) -> None:
@@ -65,7 +71,8 @@ class MinMaxConfig(ComponentConfig):
 
 
 class MinMaxPerception:
-    """Scales each dimension by the recorded demonstration's range; adds noise."""
+    """Scales the stimulus by the recorded demonstration's ranges (per quantity or per
+    dimension); adds noise."""
 
     def __init__(self, config: MinMaxConfig, dim: int) -> None:
         self.config = config

@@ -26,7 +26,9 @@ def test_gwr_config_defaults_are_the_networks_own():
 def test_minmax_maps_the_recording_onto_the_unit_cube_and_back():
     rng = np.random.default_rng(0)
     data = rng.uniform([-5, 0, 10], [5, 1, 10.0001], size=(500, 3))
-    p = MinMaxPerception(MinMaxConfig(name="minmax", noise=0.0, min_span=1e-3), dim=3)
+    p = MinMaxPerception(
+        MinMaxConfig(name="minmax", noise=0.0, min_span=1e-3, scale="dimension"), dim=3
+    )
     p.fit(data)
     x = p(data, rng)
     assert np.allclose(x[:, :2].min(axis=0), 0) and np.allclose(x[:, :2].max(axis=0), 1)
@@ -104,7 +106,7 @@ def test_minmax_scales_one_span_per_quantity_when_asked():
         [rng.uniform(0, 4, 400), rng.normal(2, 0.01, 400), rng.uniform(-1, 1, 400)]
     )
     layout = {"a": slice(0, 2), "b": [2]}
-    per_dim = _fitted(MinMaxConfig(name="minmax", noise=0.0), data, layout)
+    per_dim = _fitted(MinMaxConfig(name="minmax", noise=0.0, scale="dimension"), data, layout)
     per_quantity = _fitted(MinMaxConfig(name="minmax", noise=0.0, scale="quantity"), data, layout)
     assert np.array_equal(per_dim.lo, per_quantity.lo)  # each dimension keeps its own offset
     assert per_quantity.span[0] == per_quantity.span[1] == per_dim.span[0]
@@ -118,12 +120,16 @@ def test_minmax_scales_one_span_per_quantity_when_asked():
 def test_minmax_span_floor_is_a_fraction_of_its_quantitys_largest_span():
     rng = np.random.default_rng(2)
     data = np.column_stack([rng.uniform(0, 10, 300), rng.normal(0, 0.01, 300)])
-    floored = _fitted(MinMaxConfig(name="minmax", span_floor=0.2), data, {"q": slice(0, 2)})
-    plain = _fitted(MinMaxConfig(name="minmax"), data, {"q": slice(0, 2)})
+    floored = _fitted(
+        MinMaxConfig(name="minmax", scale="dimension", span_floor=0.2), data, {"q": slice(0, 2)}
+    )
+    plain = _fitted(MinMaxConfig(name="minmax", scale="dimension"), data, {"q": slice(0, 2)})
     assert floored.span[0] == plain.span[0]
     assert floored.span[1] == pytest.approx(0.2 * plain.span[0])
     # a dimension outside every named quantity is a quantity of its own: no floor from others
-    alone = _fitted(MinMaxConfig(name="minmax", span_floor=0.2), data, {"q": [0]})
+    alone = _fitted(
+        MinMaxConfig(name="minmax", scale="dimension", span_floor=0.2), data, {"q": [0]}
+    )
     assert alone.span[1] == plain.span[1]
 
 
