@@ -6,8 +6,9 @@ same numbers (a speed-up, a refactoring) can be checked to.
 
 ``golden_reduced_runs.json`` holds, per run, ``metrics.json`` without its timings and paths, and
 per array of ``recall_trace.npz`` and ``network.npz``: a SHA-256 of a discrete array (integers,
-booleans: compared exactly), or a float array's shape and a sample of its rows (at most
-:data:`SAMPLE` rows, evenly spaced, the last included) and its sum, compared to :data:`RTOL`.
+booleans: compared exactly), or a float array's shape, a sample of its values (at most
+:data:`SAMPLE`, evenly spaced over the flattened array, the last included) and its sum, compared
+to :data:`RTOL`.
 
 Why floats get a tolerance: floating point is not bit for bit across x86-64 CPUs (another CPU's
 libm, BLAS kernels and MuJoCo builds round differently in the last bits). Measured between two
@@ -56,8 +57,8 @@ RUNS = {
 }
 #: metrics that are timings or paths: not results
 VOLATILE = {"dataset", "duration_s", "config_hash"}
-#: rows kept of a float array; the relative and absolute tolerance of its comparison
-SAMPLE = 64
+#: values kept of a float array (evenly spaced, flattened); the tolerance of its comparison
+SAMPLE = 128
 RTOL, ATOL = 1e-7, 1e-9
 
 
@@ -84,15 +85,16 @@ def fingerprint(run_dir: Path) -> dict:
 
 
 def _summary(array: np.ndarray):
-    """A discrete array's digest; a float array's shape, sampled rows and sum."""
+    """A discrete array's digest; a float array's shape, sampled values and sum."""
     if array.dtype.kind != "f":
         return _digest(array)
-    rows = np.unique(np.linspace(0, len(array) - 1, min(SAMPLE, len(array))).round().astype(int))
-    sample = array[rows] if len(array) else array
+    flat = array.reshape(-1)
+    picks = np.unique(np.linspace(0, flat.size - 1, min(SAMPLE, flat.size)).round().astype(int))
+    sample = flat[picks] if flat.size else flat
     return {
         "dtype": array.dtype.str,
         "shape": list(array.shape),
-        "rows": np.where(np.isnan(sample), None, sample).tolist(),
+        "values": np.where(np.isnan(sample), None, sample).tolist(),
         "sum": float(np.nansum(array)),
     }
 
@@ -103,8 +105,8 @@ def _close(a, b) -> bool:
     if isinstance(a, dict) and isinstance(b, dict):
         if (a["dtype"], a["shape"]) != (b["dtype"], b["shape"]):
             return False
-        x = np.array(a["rows"], dtype=float) if a["rows"] else np.zeros(0)
-        y = np.array(b["rows"], dtype=float) if b["rows"] else np.zeros(0)
+        x = np.array(a["values"], dtype=float) if a["values"] else np.zeros(0)
+        y = np.array(b["values"], dtype=float) if b["values"] else np.zeros(0)
         return (
             x.shape == y.shape
             and _close(a["sum"], b["sum"])

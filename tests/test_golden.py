@@ -37,7 +37,8 @@ def test_floats_differ_only_past_the_tolerance_and_discrete_values_not_at_all():
     far[137, 1] += 1e-3
     summary = golden_runs._summary
     assert golden_runs._close(summary(x), summary(near))
-    assert not golden_runs._close(summary(x), summary(far))  # a change in an unsampled row: the sum
+    # a change anywhere, sampled or not (the sum)
+    assert not golden_runs._close(summary(x), summary(far))
     assert not golden_runs._close(summary(x), summary(x[:-1]))
     ints = np.arange(10)
     bumped = ints.copy()
