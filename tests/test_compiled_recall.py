@@ -16,7 +16,7 @@ from mirrorsim.errors import StimulusError
 from tests.conftest import count_compiled, learnt_run_of
 
 REDUCED = [
-    "attention.novelty=0.5",
+    "attention.novelty=0.8",
     "world.learn.episodes=2",
     "world.learn.steps=1500",
     "world.recall.episodes=2",

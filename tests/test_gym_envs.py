@@ -32,7 +32,7 @@ B21_RUN = [
 ]
 HUMANOID_RUN = [
     "+world=humanoid",
-    "attention.novelty=0.5",
+    "attention.novelty=0.8",
     "world.learn.episodes=3",
     "world.learn.steps=1500",
     "world.recall.steps=1500",

@@ -153,7 +153,7 @@ def test_a_run_measures_the_mirror_activation_and_changes_nothing_else(two_runs)
     } <= extra
     assert all("mirror" in k for k in extra)
     for key, value in m_off.items():  # the paper's measures, bit for bit
-        if not key.endswith("_s") and key not in ("dataset_recorded",):
+        if not key.endswith("_s") and key not in ("dataset_recorded", "config_hash"):
             assert m_on[key] == value, key
     assert 0 <= m_on["mirror_lag_steps"] <= mact.MAX_LAG
     assert m_on["mirror_index"] <= m_on["mirror_index_lag"] <= 1

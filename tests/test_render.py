@@ -31,7 +31,12 @@ B21 = [
 
 
 def _results(metrics: dict) -> dict:
-    return {k: v for k, v in metrics.items() if not k.endswith("_s") and k != "dataset_recorded"}
+    # config_hash records the config (render= differs): not a result
+    return {
+        k: v
+        for k, v in metrics.items()
+        if not k.endswith("_s") and k not in ("dataset_recorded", "config_hash")
+    }
 
 
 def _png(path):

@@ -36,18 +36,20 @@ def test_a_short_humanoid_run_writes_its_measures_and_figures(in_tmp):
 
 def test_paper_length_learning_with_a_network_of_30_or_more_nodes(in_tmp):
     """Issue 4: a paper-length learning phase gives a network in the paper's best region (>= 30
-    nodes); the paper's model follows the movement (one recall episode, to keep the test short)."""
+    nodes); the paper's model follows the movement (one recall episode, to keep the test short)
+    and, since issue 20, does the task as the paper's 30+ node networks do."""
     import mirrorsim
 
     result = mirrorsim.run(
-        ["+world=humanoid", "figures=false", "world.recall.episodes=1", "attention.novelty=0.5"],
+        ["+world=humanoid", "figures=false", "world.recall.episodes=1", "attention.novelty=0.8"],
         run_dir=in_tmp / "run",
     )
     m = result.metrics
-    assert m["record_steps"] == 60000 and m["novelty"] == 0.5
+    assert m["record_steps"] == 60000 and m["novelty"] == 0.8
     assert m["inverse_model"] == "humanoid_pid"
     assert 30 <= m["nodes"] <= 80
     assert m["wrist_distance"] < 0.06
+    assert m["scaled_score"] > 0.5  # (the full fig5_6: 0.97 at 30+ nodes)
 
 
 def test_humanoid_reach_is_selected_by_name(in_tmp):
