@@ -21,6 +21,11 @@ world:
   velocity_encoding: tanh
   grip: hand
 
+# its thresholds were chosen, and its results measured (docs/results.md), under per-dimension
+# scaling, the default before issue 20
+perception:
+  scale: dimension
+
 hydra:
   sweeper:
     params:
