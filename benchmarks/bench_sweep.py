@@ -45,7 +45,7 @@ os.environ.setdefault("MUJOCO_GL", "disable")
 import mirrorsim  # noqa: E402
 
 FULL = {"fig5_6": ("humanoid", 22 * 50), "fig9": ("b21", 15 * 5)}
-DEFAULT_NOVELTY = {"fig5_6": "0.2,0.3,0.4,0.45,0.5,0.52", "fig9": "0.1,0.2,0.3,0.4,0.46,0.5"}
+DEFAULT_NOVELTY = {"fig5_6": "0.4,0.58,0.68,0.74,0.78,0.815", "fig9": "0.1,0.2,0.3,0.4,0.46,0.5"}
 #: the full sweeps' seeds (what each seed's shared results are made for once)
 FULL_SEEDS = {"fig5_6": 50, "fig9": 5}
 #: A full sweep's worker has one BLAS thread (joblib gives each of its n_jobs = cores workers

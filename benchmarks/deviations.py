@@ -34,7 +34,8 @@ class Deviation:
     novelty_on: str | None = None
 
 
-HUMANOID = "0.2,0.3,0.4,0.45,0.5,0.52"
+#: ~6-58 nodes under the default per-quantity scaling (issue 20; was 0.2-0.52 per dimension)
+HUMANOID = "0.4,0.58,0.68,0.74,0.78,0.815"
 B21 = "0.05,0.1,0.2,0.3,0.4,0.5"
 DEVIATIONS = [
     Deviation(
@@ -52,7 +53,7 @@ DEVIATIONS = [
         "fig5_6",
         HUMANOID,
         on=("world.velocity_encoding=tanh",),
-        novelty_on="0.11,0.15,0.2,0.25,0.28,0.3",
+        novelty_on="0.11,0.15,0.2,0.25,0.28,0.3",  # chosen under per-dimension scaling
     ),
     Deviation(
         "grip",

@@ -37,7 +37,7 @@ import numpy as np  # noqa: E402
 
 import mirrorsim  # noqa: E402
 
-NOVELTY = (0.3, 0.4, 0.5, 0.6)
+NOVELTY = (0.6, 0.7, 0.75, 0.8)  # ~14-48 nodes under per-quantity scaling
 
 
 def _gaps(trace: dict[str, np.ndarray], episode: int) -> tuple[float, float, float]:
