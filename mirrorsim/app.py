@@ -24,7 +24,7 @@ from mirrorsim import atomic, datasets, interrupt, logs, pages, plugins
 from mirrorsim import controls as ctl
 from mirrorsim import render as rendering
 from mirrorsim.config import ComponentConfig, RunConfig
-from mirrorsim.errors import ConfigError, MirrorsimError
+from mirrorsim.errors import ConfigError, MirrorsimError, RunError
 from mirrorsim.progress import RunProgress
 from mirrorsim.scheduler import Lengths, Run, derive_rng
 
@@ -241,6 +241,10 @@ def execute(
             the run was and what is left.
     """
     run_dir = Path(run_dir)
+    # a finished run of this config is read back; one of another config is refused, untouched
+    finished = check_run_folder(run_dir, cfg)
+    if finished is not None:
+        return RunResult(finished, run_dir, reused=True)
     existing = {e.name for e in run_dir.iterdir()} if run_dir.is_dir() else set()
     where = interrupt.Whereabouts()
     try:
@@ -252,6 +256,18 @@ def execute(
             removed = interrupt.discard_unfinished(run_dir, existing)
             message = where.describe(run_dir, removed)
         raise interrupt.RunInterrupted(message) from None
+    except (MirrorsimError, OSError, MemoryError) as exc:
+        # a run that failed leaves no half-written folder (what was there before it stays)
+        with interrupt.held():
+            if where.run is not None and where.run.progress is not None:
+                where.run.progress.close()
+            interrupt.discard_unfinished(run_dir, existing)
+        if isinstance(exc, MirrorsimError):
+            raise
+        what = "ran out of memory" if isinstance(exc, MemoryError) else f"failed: {exc}"
+        run = where.run
+        stage = where.stage or (f"the {run.phase} phase" if run is not None else "setting up")
+        raise RunError(f"the run {what} during {stage}; removed its unfinished folder") from exc
 
 
 def _execute(
@@ -259,9 +275,6 @@ def _execute(
 ) -> RunResult:
     done = run_dir / "metrics.json"
     identity = run_identity(cfg)
-    metrics = check_run_folder(run_dir, cfg)
-    if metrics is not None:
-        return RunResult(metrics, run_dir, reused=True)
     t0 = time.perf_counter()
     run = build_run(cfg, reg, progress)
     where.run = run
@@ -445,6 +458,7 @@ def run(overrides: list[str], run_dir: Path | None = None) -> RunResult:
     from mirrorsim.locations import check_folder
 
     check_folder(run_dir, "the run folder")
+    check_run_folder(run_dir, cfg)  # another config's finished run: refused before writing
     # the same record of the config that a Hydra job leaves in its run folder
     atomic.write_bytes(run_dir / ".hydra" / "config.yaml", OmegaConf.to_yaml(cfg).encode())
     atomic.write_bytes(

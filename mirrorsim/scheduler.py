@@ -30,7 +30,7 @@ from mirrorsim import mirror_activation as mact
 from mirrorsim.agent import Agent, Baseline, Demonstrator, Imitator
 from mirrorsim.components import InverseModel, Perception
 from mirrorsim.datasets import Recording
-from mirrorsim.errors import ConfigError, StimulusError
+from mirrorsim.errors import ConfigError, MirrorsimError, PluginError, StimulusError
 from mirrorsim.mirror import MirrorSystem
 from mirrorsim.world import Observation, Phase, World
 
@@ -69,14 +69,17 @@ class Scheduler:
 
 
 class Observers:
-    """The plug-in observer hooks, resolved once; a hook nobody implements costs nothing."""
+    """The plug-in observer hooks, resolved once; a hook nobody implements costs nothing.
+
+    A hook implementation that raises ends the run with one sentence that names its plug-in
+    (:class:`~mirrorsim.errors.PluginError`), not a traceback through pluggy."""
 
     def __init__(self, hook: Any = None) -> None:
         def caller(name: str) -> Callable[..., Any] | None:
             if hook is None:
                 return None
             h = getattr(hook, name)
-            return h if h.get_hookimpls() else None
+            return _guarded(name, h) if h.get_hookimpls() else None
 
         self.step_end = caller("on_step_end")
         self.episode_end = caller("on_episode_end")
@@ -84,6 +87,32 @@ class Observers:
         self.node_added = caller("on_node_added")
         self.node_updated = caller("on_node_updated")
         self.node_removed = caller("on_node_removed")
+
+
+def _guarded(name: str, hook: Any) -> Callable[..., Any]:
+    """``hook``, whose implementations' exceptions become a :class:`PluginError` naming the
+    plug-in whose function raised (found in the traceback)."""
+
+    def call(**kwargs: Any) -> Any:
+        try:
+            return hook(**kwargs)
+        except MirrorsimError:
+            raise
+        except Exception as exc:
+            raise PluginError(_raised_by(name, hook, exc)) from exc
+
+    return call
+
+
+def _raised_by(name: str, hook: Any, exc: BaseException) -> str:
+    codes = {impl.function.__code__: impl.plugin_name for impl in hook.get_hookimpls()}
+    plugin = None
+    tb = exc.__traceback__
+    while tb is not None:
+        plugin = codes.get(tb.tb_frame.f_code, plugin)
+        tb = tb.tb_next
+    who = f"plug-in {plugin!r}" if plugin else "a plug-in"
+    return f"{who} raised in its {name} hook: {type(exc).__name__}: {exc}"
 
 
 @dataclass

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import re
 
+import pytest
+
 import mirrorsim
 from tests.conftest import run_command
 
@@ -111,3 +113,32 @@ def test_a_rerun_into_a_folder_of_another_config_refuses_and_of_the_same_reads_i
     # the same config again: the finished run read back, not run again (nor from Python)
     again = mirrorsim.run(_circle(plugin_dir, "figures=false"), run_dir=folder)
     assert again.reused and (folder / "metrics.json").read_text() == before
+
+
+def test_a_run_that_fails_leaves_no_half_written_folder(in_tmp):
+    folder = in_tmp / "failed"
+    ran = run_command("+world=b21", "world.learn.steps=1", f"hydra.run.dir={folder}", cwd=in_tmp)
+    assert ran.returncode == 2
+    assert ran.stderr.strip().splitlines() == [
+        "mirrorsim: error: the demonstration gave 1 in-context steps; learning needs at least 2"
+    ]
+    assert not folder.exists()
+
+
+def test_a_full_disk_is_one_sentence_and_no_half_written_folder(tmp_path, circle, monkeypatch):
+    import errno
+
+    from mirrorsim import atomic
+    from mirrorsim.errors import RunError
+
+    def full(*args, **kwargs):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(atomic, "write_json", full)  # the run's last file, metrics.json
+    folder = tmp_path / "run"
+    with pytest.raises(RunError) as caught:
+        mirrorsim.run(["+world=circle", "attention.novelty=0.9", "figures=false"], run_dir=folder)
+    said = str(caught.value)
+    assert "No space left on device" in said and "removed its unfinished folder" in said
+    assert "\n" not in said
+    assert not folder.exists()

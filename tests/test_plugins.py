@@ -123,3 +123,32 @@ def test_mirrorsim_plugins_lists_sources_hooks_and_components(plugin_dir):
     assert "world=circle" in out and "inverse_model=circle_reach" in out
     assert "attention=gwr" in out
     assert "on_node_added" in out
+
+
+RAISER = """
+from mirrorsim import hookimpl
+
+
+@hookimpl
+def on_episode_end(run, phase, episode):
+    if phase == "recall":
+        raise RuntimeError("boom in recall")
+"""
+
+
+def test_a_hook_that_raises_ends_the_run_in_one_line_naming_its_plugin(in_tmp, plugin_dir):
+    (plugin_dir / "raiser.py").write_text(RAISER)
+    folder = in_tmp / "run"
+    ran = run_command(
+        "+world=circle",
+        f"plugins.paths=[{plugin_dir}]",
+        "attention.novelty=0.9",
+        f"hydra.run.dir={folder}",
+        cwd=in_tmp,
+    )
+    assert ran.returncode == 2
+    assert ran.stderr.strip().splitlines() == [
+        "mirrorsim: error: plug-in 'raiser' raised in its on_episode_end hook: "
+        "RuntimeError: boom in recall"
+    ]
+    assert not folder.exists()  # nothing half-written left
