@@ -145,7 +145,13 @@ _SYMBOLS = (
 def numpy_blas() -> Blas | None:
     """numpy's own ``ddot`` and ``dgemv``, confirmed to give numpy's bits; None where they are
     not found, or a random check (matrices of 1 to 300 rows) tells them apart from numpy's
-    ``dot`` (a numpy built on another BLAS)."""
+    ``dot`` (a numpy built on another BLAS), and where numba's JIT is off
+    (``NUMBA_DISABLE_JIT=1``, its debugging switch: the intrinsics that call them cannot run as
+    Python, so the compiled recall loops give way to the Python loop)."""
+    from numba.core import config as numba_config
+
+    if numba_config.DISABLE_JIT:
+        return None
     for path in _library_paths():
         try:
             lib = ctypes.CDLL(path)
