@@ -364,6 +364,11 @@ def summary_line(metrics: dict, world_cls: type | None = None) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``mirrorsim``."""
+    with interrupt.signals():  # SIGTERM and SIGHUP end it as Ctrl-C does
+        return _main(argv)
+
+
+def _main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     flags = {a.split("=", 1)[0] for a in argv}
     overrides = [a for a in argv if not a.startswith("-")]
@@ -384,7 +389,7 @@ def main(argv: list[str] | None = None) -> int:
         return _fail(str(exc))
     except KeyboardInterrupt:  # while the plug-ins load or the config is checked
         interrupt.say("interrupted before the run started: nothing was written")
-        return interrupt.EXIT_STATUS
+        return interrupt.exit_status()
     sys.argv = [sys.argv[0] if sys.argv else "mirrorsim", *argv]
     if "--multirun" in modes:
         interrupt.shield_workers()
@@ -393,7 +398,7 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt as exc:
         interrupt.ignore_further()
         interrupt.say(interrupt.message(exc))
-        return interrupt.EXIT_STATUS
+        return interrupt.exit_status()
     return 0
 
 

@@ -1,4 +1,5 @@
-"""Ctrl-C: one line and exit status 130, never a traceback, and nothing half-written kept.
+"""Ctrl-C, SIGTERM, SIGHUP: one line and exit status 128 + the signal (130, 143, 129), never a
+traceback, and nothing half-written kept.
 
 A terminal's Ctrl-C sends SIGINT to every process of the foreground process group: the command
 and, in a sweep on the joblib launcher, every loky worker. Were the workers to take it, each
@@ -10,11 +11,23 @@ many jobs are done. A job a worker had not finished leaves no ``metrics.json``; 
 runs it again.
 
 A single run interrupted discards its unfinished run folder (:func:`discard_unfinished`) and
-says what is left: the recorded demonstration episodes, which the next run reuses.
+says what is left: the recorded demonstration episodes, which the next run reuses. An interrupted
+sweep removes the folders of the jobs it had not finished (:func:`discard_unfinished_jobs`: a
+killed worker cannot clean up after itself).
+
+SIGTERM and SIGHUP (what ``timeout``, Slurm and a closed terminal send) end the command the same
+way (:func:`signals`): their handler raises :class:`KeyboardInterrupt` where the command is, the
+workers start with them blocked as with SIGINT, and the exit status says which signal it was
+(:func:`exit_status`).
+
+loky kills its workers when joblib aborts, and its manager thread then fails on the tasks that were
+still queued (a ``KeyError`` traceback of its own, printed by the thread):
+:func:`shield_workers` also makes that thread drop them quietly (:func:`_quiet_loky_shutdown`).
 """
 
 from __future__ import annotations
 
+import queue
 import shutil
 import signal
 import sys
@@ -26,6 +39,52 @@ from typing import Any
 
 #: The exit status of a command ended by Ctrl-C, as a shell reports it (128 + SIGINT).
 EXIT_STATUS = 128 + signal.SIGINT
+
+#: The signals that end a command as Ctrl-C does (SIGTERM: ``timeout``, Slurm, ``kill``; SIGHUP:
+#: the terminal closed, Slurm).
+SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+
+_received: int = signal.SIGINT  # the signal that ended the command (:func:`signals` sets it)
+
+
+def exit_status() -> int:
+    """The exit status of the command ended by a signal: 128 + the signal, as a shell reports a
+    command the signal killed (130 for Ctrl-C, 143 for SIGTERM, 129 for SIGHUP)."""
+    return 128 + int(_received)
+
+
+def _interrupted() -> str:
+    """The line's first word: "interrupted", with the signal where it was not Ctrl-C."""
+    if _received == signal.SIGINT:
+        return "interrupted"
+    return f"interrupted by {signal.Signals(_received).name}"
+
+
+def _as_ctrl_c(signum: int, frame: Any) -> None:
+    """SIGTERM's and SIGHUP's handler: the command ends as on Ctrl-C (``KeyboardInterrupt``
+    where it is), and remembers which signal it was."""
+    global _received
+    _received = signum
+    raise KeyboardInterrupt(signal.Signals(signum).name)
+
+
+@contextmanager
+def signals() -> Iterator[None]:
+    """While the block runs (the ``mirrorsim`` command), SIGTERM and SIGHUP end it as Ctrl-C
+    does; the handlers before it are back afterwards."""
+    global _received
+    _received = signal.SIGINT
+    previous = {}
+    for sig in (signal.SIGTERM, signal.SIGHUP):
+        try:
+            previous[sig] = signal.signal(sig, _as_ctrl_c)
+        except ValueError:  # not the main thread: Python handles no signal here
+            pass
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
 
 
 class RunInterrupted(KeyboardInterrupt):
@@ -67,7 +126,7 @@ class Whereabouts:
             if removed
             else f"removed what it wrote into {run_dir}"
         )
-        line = f"interrupted during {stage}: no result; {gone}"
+        line = f"{_interrupted()} during {stage}: no result; {gone}"
         path = self.recording
         if path is None:
             return line
@@ -126,65 +185,122 @@ def sweep_stopped() -> str | None:
 
 
 def message(exc: BaseException) -> str:
-    """The one line that ends an interrupted command."""
+    """The one line that ends an interrupted command (a sweep's unfinished job folders removed
+    first)."""
+    if _sweep is not None:
+        with held():
+            discard_unfinished_jobs(_sweep.folder)
     stopped = sweep_stopped()
+    word = _interrupted()
     if stopped is not None:
-        return f"interrupted: {stopped}; run the same command to finish"
+        return f"{word}: {stopped}; run the same command to finish"
     if isinstance(exc, RunInterrupted):
         return exc.message
     if _finished is not None:
-        return f"interrupted once the run was complete: {_finished} holds it"
-    return "interrupted before the run started"
+        return f"{word} once the run was complete: {_finished} holds it"
+    return f"{word} before the run started"
 
 
 def ignore_further() -> None:
-    """A second Ctrl-C while the command ends (after the first) changes nothing."""
-    try:
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
-    except ValueError:  # not the main thread
-        pass
+    """A second Ctrl-C (or SIGTERM, SIGHUP) while the command ends changes nothing."""
+    for sig in SIGNALS:
+        try:
+            signal.signal(sig, signal.SIG_IGN)
+        except ValueError:  # not the main thread
+            return
 
 
 @contextmanager
 def held() -> Iterator[None]:
-    """A second Ctrl-C while the block runs (the first one's clean-up) changes nothing; the
-    handler before it is back afterwards (a notebook's kernel still takes the next one)."""
-    try:
-        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
-    except ValueError:  # not the main thread: signals go to the main thread anyway
-        previous = None
+    """A second Ctrl-C (or SIGTERM, SIGHUP) while the block runs (the first one's clean-up)
+    changes nothing; the handlers before it are back afterwards (a notebook's kernel still takes
+    the next Ctrl-C)."""
+    previous = {}
+    for sig in SIGNALS:
+        try:
+            previous[sig] = signal.signal(sig, signal.SIG_IGN)
+        except ValueError:  # not the main thread: signals go to the main thread anyway
+            break
     try:
         yield
     finally:
-        if previous is not None:
-            signal.signal(signal.SIGINT, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
 
 
 def shield_workers() -> bool:
-    """Start joblib's (loky's) worker processes with SIGINT blocked, so only the command takes
-    a Ctrl-C; True when loky is there to shield.
+    """Start joblib's (loky's) worker processes with SIGINT, SIGTERM and SIGHUP blocked, so only
+    the command takes them (and stops the workers); True when loky is there to shield.
 
-    loky starts each worker with ``fork_exec``; the signal mask is blocked around that call only
-    (in whichever thread spawns), so the command itself still takes SIGINT.
+    loky starts each worker with ``fork_exec`` (its resource tracker with ``spawnv_passfds``: it
+    ignores SIGINT and SIGTERM itself, not SIGHUP); the signal mask is blocked around those calls
+    only (in whichever thread spawns), so the command itself still takes the signals. loky's
+    manager thread also drops quietly the tasks still queued when joblib aborts
+    (:func:`_quiet_loky_shutdown`).
     """
     try:
         from joblib.externals.loky.backend import fork_exec as module
+        from joblib.externals.loky.backend import resource_tracker
     except ImportError:
         return False
-    if getattr(module.fork_exec, "_mirrorsim_shielded", False):
-        return True
-    spawn = module.fork_exec
+    _quiet_loky_shutdown()
+    for owner, name in ((module, "fork_exec"), (resource_tracker, "spawnv_passfds")):
+        spawn = getattr(owner, name, None)
+        if spawn is None or getattr(spawn, "_mirrorsim_shielded", False):
+            continue
+        setattr(owner, name, _shielded(spawn))
+    return True
 
-    def fork_exec(*args, **kwargs):
-        old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+
+def _shielded(spawn: Callable) -> Callable:
+    """``spawn`` with :data:`SIGNALS` blocked while it starts its process (the child keeps the
+    mask across ``exec``)."""
+
+    def shielded(*args, **kwargs):
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, set(SIGNALS))
         try:
             return spawn(*args, **kwargs)
         finally:
             signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
-    fork_exec._mirrorsim_shielded = True  # type: ignore[attr-defined]
-    module.fork_exec = fork_exec
-    return True
+    shielded._mirrorsim_shielded = True  # type: ignore[attr-defined]
+    shielded.__wrapped__ = spawn  # type: ignore[attr-defined]
+    return shielded
+
+
+def _quiet_loky_shutdown() -> None:
+    """loky's manager thread, when joblib aborts (``shutdown(kill_workers=True)``: a Ctrl-C in
+    the command, a job that raised), drops every pending task but not their ids in its queue of
+    ids: the next ``add_call_item_to_queue`` looks the first id up and dies of ``KeyError``,
+    its traceback printed by the thread (seen with more tasks queued than the workers hold: the
+    ``mirrorsim`` launcher queues every batch). Here those ids are dropped as well, only in that
+    case (the executor shutting down with its workers killed); any other ``KeyError`` is loky's
+    to raise."""
+    try:
+        from joblib.externals.loky import process_executor
+    except ImportError:
+        return
+    manager = getattr(process_executor, "_ExecutorManagerThread", None)
+    add = getattr(manager, "add_call_item_to_queue", None)
+    if add is None or getattr(add, "_mirrorsim_quiet", False):
+        return
+
+    def add_call_item_to_queue(self):
+        try:
+            return add(self)
+        except KeyError:
+            flags = getattr(self, "executor_flags", None)
+            if not (getattr(flags, "kill_workers", False) and not self.pending_work_items):
+                raise
+            while True:  # the cancelled tasks' ids: nothing is left to run of them
+                try:
+                    self.work_ids_queue.get(block=False)
+                except queue.Empty:
+                    return
+
+    add_call_item_to_queue._mirrorsim_quiet = True  # type: ignore[attr-defined]
+    add_call_item_to_queue.__wrapped__ = add  # type: ignore[attr-defined]
+    manager.add_call_item_to_queue = add_call_item_to_queue
 
 
 #: What Hydra writes into a run folder before the run starts (its config record and the log).
@@ -214,6 +330,57 @@ def discard_unfinished(run_dir: Path, existing: Iterable[str] | None) -> bool:
     return True
 
 
+def discard_unfinished_jobs(sweep_dir: Path) -> list[Path]:
+    """Remove the folders of the sweep's jobs that had not finished (no complete
+    ``metrics.json``): a job folder is one holding Hydra's record of the job (``.hydra``) or its
+    log; the sweep's ``datasets`` (the recordings, which the next run reuses) stay. The folders
+    removed.
+
+    Called once the workers are stopped: a job the command ran itself removed its own
+    (:func:`discard_unfinished`), a job on a killed worker could not.
+    """
+    import json
+
+    sweep_dir = Path(sweep_dir)
+    if not sweep_dir.is_dir():
+        return []
+    removed = []
+
+    def complete(folder: Path) -> bool:
+        try:
+            return bool(json.loads((folder / "metrics.json").read_text()).get("complete"))
+        except (OSError, ValueError, AttributeError):
+            return False
+
+    def visit(folder: Path) -> None:
+        try:
+            entries = [e for e in folder.iterdir() if e.is_dir() and not e.is_symlink()]
+        except OSError:
+            return
+        for entry in entries:
+            if folder == sweep_dir and entry.name == "datasets":
+                continue
+            if any((entry / name).exists() for name in HYDRA_FILES):
+                if not complete(entry):
+                    shutil.rmtree(entry, ignore_errors=True)
+                    removed.append(entry)
+                continue
+            before = len(removed)  # a folder above job folders (a hydra.sweep.subdir with a /)
+            visit(entry)
+            if len(removed) > before:
+                try:
+                    entry.rmdir()  # emptied by the removal: it held unfinished jobs only
+                except OSError:
+                    pass
+
+    visit(sweep_dir)
+    return removed
+
+
 def say(line: str) -> None:
-    """Print the interrupted command's line (stderr, like every other problem)."""
-    print(f"mirrorsim: {line}", file=sys.stderr, flush=True)
+    """Print the interrupted command's line (stderr, like every other problem; a terminal that
+    hung up takes nothing)."""
+    try:
+        print(f"mirrorsim: {line}", file=sys.stderr, flush=True)
+    except (OSError, ValueError):
+        pass

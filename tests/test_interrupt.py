@@ -1,14 +1,18 @@
-"""Ctrl-C: one line, exit status 130, no traceback, nothing half-written kept; a re-run finishes.
+"""Ctrl-C, SIGTERM, SIGHUP: one line, exit status 130 / 143 / 129, no traceback, nothing
+half-written kept; a re-run finishes.
 
 The command runs in a process group of its own and gets SIGINT on the whole group, as a
-terminal's Ctrl-C sends it (to the command and, in a sweep, every loky worker).
+terminal's Ctrl-C sends it (to the command and, in a sweep, every loky worker); SIGTERM and SIGHUP
+go to the group (``timeout``, Slurm, a closed terminal) or to the command alone (``kill PID``).
 """
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
+import threading
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -19,6 +23,8 @@ from mirrorsim import interrupt
 from tests.conftest import run_command, script
 
 LINE = "mirrorsim: interrupted: {} of {} jobs done; run the same command to finish"
+#: the line of a sweep ended by another signal than Ctrl-C
+SIGNAL_LINE = "mirrorsim: interrupted by {}: {} of {} jobs done; run the same command to finish"
 
 
 def _start(*args: str, cwd: Path) -> subprocess.Popen:
@@ -28,10 +34,12 @@ def _start(*args: str, cwd: Path) -> subprocess.Popen:
     CI runners) passes that on to its children, which then would never see the Ctrl-C: the
     test's own state is not passed on.
     """
-    blocked = signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
-    handler = signal.getsignal(signal.SIGINT)
-    if handler == signal.SIG_IGN:
-        signal.signal(signal.SIGINT, signal.default_int_handler)
+    blocked = signal.pthread_sigmask(signal.SIG_UNBLOCK, set(interrupt.SIGNALS))
+    handlers = {sig: signal.getsignal(sig) for sig in interrupt.SIGNALS}
+    for sig, handler in handlers.items():
+        if handler == signal.SIG_IGN:
+            default = signal.default_int_handler if sig == signal.SIGINT else signal.SIG_DFL
+            signal.signal(sig, default)
     try:
         return subprocess.Popen(
             [script("mirrorsim"), *args],
@@ -42,20 +50,48 @@ def _start(*args: str, cwd: Path) -> subprocess.Popen:
             start_new_session=True,
         )
     finally:
-        signal.signal(signal.SIGINT, handler)
+        for sig, handler in handlers.items():
+            signal.signal(sig, handler)
         signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
 
 
-def _ctrl_c_once(proc: subprocess.Popen, ready: Callable[[], bool], limit: float = 240):
-    """Wait until ``ready()``, send SIGINT to the command's process group; its output."""
+def _ctrl_c_once(
+    proc: subprocess.Popen,
+    ready: Callable[[], bool],
+    limit: float = 240,
+    sig: int = signal.SIGINT,
+    group: bool = True,
+):
+    """Wait until ``ready()``, send ``sig`` (SIGINT: Ctrl-C) to the command's process group (or,
+    not ``group``, to the command alone); its output."""
     start = time.monotonic()
     while not ready():
         assert proc.poll() is None, proc.communicate()
         assert time.monotonic() - start < limit, "the command never got there"
         time.sleep(0.05)
-    os.killpg(proc.pid, signal.SIGINT)
+    if group:
+        os.killpg(proc.pid, sig)
+    else:
+        os.kill(proc.pid, sig)
     out, err = proc.communicate(timeout=120)
     return out, err
+
+
+def _unfinished_jobs(sweeps: Path) -> list[Path]:
+    """The job folders under ``sweeps`` (``runs/sweeps``) without a complete metrics.json."""
+
+    def complete(folder: Path) -> bool:
+        try:
+            return bool(json.loads((folder / "metrics.json").read_text()).get("complete"))
+        except (OSError, ValueError):
+            return False
+
+    return [
+        d
+        for sweep in sweeps.iterdir()
+        for d in sweep.iterdir()
+        if d.is_dir() and d.name != "datasets" and not complete(d)
+    ]
 
 
 def _group_is_gone(pgid: int) -> bool:
@@ -99,7 +135,8 @@ def test_ctrl_c_during_a_run_is_one_line_and_leaves_no_half_written_folder(in_tm
 
 
 def test_a_worker_of_a_sweep_starts_with_ctrl_c_blocked():
-    """Only the command takes a Ctrl-C: loky's workers start with SIGINT blocked."""
+    """Only the command takes a Ctrl-C (or SIGTERM, SIGHUP): loky's workers start with them
+    blocked."""
     from joblib import Parallel, delayed
     from joblib.externals.loky import get_reusable_executor
 
@@ -109,8 +146,8 @@ def test_a_worker_of_a_sweep_starts_with_ctrl_c_blocked():
     masks = Parallel(n_jobs=2, backend="loky")(
         delayed(signal.pthread_sigmask)(signal.SIG_BLOCK, []) for _ in range(2)
     )
-    assert all(signal.SIGINT in mask for mask in masks)
-    assert signal.SIGINT not in signal.pthread_sigmask(signal.SIG_BLOCK, [])  # not the command
+    assert all(set(interrupt.SIGNALS) <= mask for mask in masks)
+    assert not set(interrupt.SIGNALS) & signal.pthread_sigmask(signal.SIG_BLOCK, [])  # the command
 
 
 def test_the_interrupted_line_counts_the_finished_jobs(tmp_path, monkeypatch):
@@ -173,6 +210,7 @@ def test_ctrl_c_during_a_parallel_sweep_is_one_line_and_the_same_command_finishe
     assert 1 <= finished < 6, "the sweep ended before the Ctrl-C: make its jobs longer"
     said = [line for line in _lines(err) if not line.startswith("mirrorsim: sweep of")]
     assert said == [LINE.format(finished, 6)]
+    assert _unfinished_jobs(in_tmp / "runs" / "sweeps") == []  # the killed workers' jobs too
 
     again = run_command(*args, cwd=in_tmp)
     assert again.returncode == 0, again.stderr
@@ -195,3 +233,169 @@ def test_discarding_with_nothing_known_removes_only_hydras_record(tmp_path):
     (tmp_path / "data.csv").write_text("the user's own")  # e.g. hydra.run.dir=.
     assert not interrupt.discard_unfinished(tmp_path, None)
     assert [p.name for p in tmp_path.iterdir()] == ["data.csv"]
+
+
+# SIGTERM and SIGHUP (issue 22, item 8): as Ctrl-C, with their own exit status
+
+_CIRCLE = ("+world=circle", "attention.novelty=0.9", "controls=[]", "figures=false")
+_SIGNALS = [
+    pytest.param(signal.SIGTERM, True, id="SIGTERM-to-the-group"),
+    pytest.param(signal.SIGHUP, False, id="SIGHUP-to-the-command"),
+]
+
+
+@pytest.mark.parametrize("sig, group", _SIGNALS)
+def test_sigterm_or_sighup_during_a_run_is_one_line_and_the_same_command_runs_it(
+    in_tmp, plugin_dir, sig, group
+):
+    args = [*_CIRCLE, f"plugins.paths=[{plugin_dir}]", "world.recall.steps=80000"]  # ~4 s
+    proc = _start(*args, cwd=in_tmp)
+    runs = in_tmp / "runs" / "circle"
+
+    def recording_done() -> bool:
+        logs = list(runs.glob("*/mirrorsim.log"))
+        return bool(logs) and "record:" in logs[0].read_text()
+
+    out, err = _ctrl_c_once(proc, recording_done, sig=sig, group=group)
+    assert proc.returncode == 128 + sig, err
+    assert "Traceback" not in out + err, err
+    (line,) = _lines(err)
+    name = signal.Signals(sig).name
+    assert line.startswith(f"mirrorsim: interrupted by {name} during the "), line
+    assert "no result; removed the unfinished run folder " in line
+    assert _group_is_gone(proc.pid)
+    assert list(runs.iterdir()) == []  # no half-written run folder
+
+    again = run_command(*args, cwd=in_tmp)
+    assert again.returncode == 0, again.stderr
+    (run,) = runs.iterdir()
+    assert json.loads((run / "metrics.json").read_text())["complete"]
+
+
+def _sweep_args(plugin_dir: Path, seeds: int, *launcher: str) -> list[str]:
+    return [
+        "-m",
+        *_CIRCLE,
+        f"plugins.paths=[{plugin_dir}]",
+        f"seed=range(0,{seeds})",
+        "world.recall.steps=40000",  # ~1-2 s a job
+        *launcher,
+    ]
+
+
+def _interrupt_a_sweep(in_tmp: Path, args: list[str], jobs: int, sig: int, group: bool) -> int:
+    """Run the sweep ``args``, send ``sig`` once its first job is done; check the one line, the
+    exit status, that no worker and no unfinished job folder is left, and that the same command
+    then finishes. How many jobs were done when it stopped."""
+    sweeps = in_tmp / "runs" / "sweeps"
+    done = lambda: list(sweeps.glob("*/*/metrics.json"))  # noqa: E731
+    proc = _start(*args, cwd=in_tmp)
+    out, err = _ctrl_c_once(proc, lambda: len(done()) >= 1, sig=sig, group=group)
+    assert proc.returncode == 128 + sig, err
+    assert "Traceback" not in out + err, err
+    assert _group_is_gone(proc.pid)  # the workers were stopped with it
+    finished = len(done())
+    assert 1 <= finished < jobs, "the sweep ended before the signal: make its jobs longer"
+    said = [line for line in _lines(err) if not line.startswith("mirrorsim: sweep of")]
+    if sig == signal.SIGINT:
+        assert said == [LINE.format(finished, jobs)]
+    else:
+        assert said == [SIGNAL_LINE.format(signal.Signals(sig).name, finished, jobs)]
+    assert _unfinished_jobs(sweeps) == []
+
+    again = run_command(*args, cwd=in_tmp)
+    assert again.returncode == 0, again.stderr
+    assert f"{finished} of {jobs} jobs already done, running {jobs - finished}" in again.stderr
+    assert len(done()) == jobs
+    assert list(sweeps.glob("*/summary.csv"))
+    return finished
+
+
+@pytest.mark.parametrize(
+    "sig, group",
+    [_SIGNALS[0], pytest.param(*_SIGNALS[1].values, id=_SIGNALS[1].id, marks=pytest.mark.slow)],
+)
+def test_sigterm_or_sighup_during_a_sequential_sweep_is_one_line_and_the_same_command_finishes(
+    in_tmp, plugin_dir, sig, group
+):
+    args = _sweep_args(plugin_dir, 3, "hydra/launcher=basic")
+    _interrupt_a_sweep(in_tmp, args, 3, sig, group)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "sig, group",
+    [
+        # issue 22, item 4: loky's KeyError traceback once the workers were killed with batches
+        # still queued (the mirrorsim launcher queues every batch), a killed job's folder left
+        pytest.param(signal.SIGINT, True, id="ctrl-c"),
+        *_SIGNALS,
+    ],
+)
+def test_a_signal_during_a_parallel_batched_sweep_is_one_line_and_the_same_command_finishes(
+    in_tmp, plugin_dir, sig, group
+):
+    args = _sweep_args(
+        plugin_dir, 12, "hydra/launcher=mirrorsim", "hydra.launcher.n_jobs=2"
+    )  # 12 seeds: 9 batches, 6 of them still queued when the first job is done
+    _interrupt_a_sweep(in_tmp, args, 12, sig, group)
+
+
+def test_loky_drops_the_queued_tasks_quietly_when_joblib_aborts(tmp_path):
+    """Issue 22, item 4: joblib's abort (``shutdown(kill_workers=True)``) with tasks still queued
+    made loky's manager thread die of ``KeyError``, its traceback printed (once the workers had
+    taken their first tasks off the call queue: room there for a queued one)."""
+    from joblib.externals.loky import get_reusable_executor
+
+    assert interrupt.shield_workers()
+    died: list[BaseException] = []
+    hook = threading.excepthook
+    threading.excepthook = lambda args: died.append(args.exc_value)
+    task = lambda path: (path.touch(), time.sleep(5))  # noqa: E731 (pickled by value)
+    try:
+        executor = get_reusable_executor(max_workers=2, reuse=False)
+        # 12 tasks: 2 running, 5 in the call queue, 5 left in the queue of ids
+        futures = [executor.submit(task, tmp_path / str(i)) for i in range(12)]
+        deadline = time.monotonic() + 60
+        while len(list(tmp_path.iterdir())) < 2:  # both workers in a task
+            assert time.monotonic() < deadline
+            time.sleep(0.02)
+        executor.shutdown(wait=True, kill_workers=True)
+    finally:
+        threading.excepthook = hook
+    assert died == []
+    assert all(f.done() for f in futures)
+
+
+def test_an_interrupted_sweep_removes_the_folders_of_its_unfinished_jobs(tmp_path):
+    sweep = tmp_path / "sweep"
+    for name, metrics in (("a", {"complete": True}), ("b", None), ("c", {"complete": False})):
+        (sweep / name / ".hydra").mkdir(parents=True)
+        if metrics is not None:
+            (sweep / name / "metrics.json").write_text(json.dumps(metrics))
+    (sweep / "b" / "network.npz").write_bytes(b"half")  # a killed worker's half-written file
+    (sweep / "nested" / "d").mkdir(parents=True)  # a hydra.sweep.subdir with a /
+    (sweep / "nested" / "d" / "mirrorsim.log").write_text("")
+    (sweep / "datasets").mkdir()  # the recordings stay
+    (sweep / "datasets" / "x.npz").write_bytes(b"")
+    (sweep / "multirun.yaml").write_text("")
+    removed = interrupt.discard_unfinished_jobs(sweep)
+    assert sorted(p.relative_to(sweep).as_posix() for p in removed) == ["b", "c", "nested/d"]
+    assert sorted(p.name for p in sweep.iterdir()) == ["a", "datasets", "multirun.yaml"]
+    assert (sweep / "datasets" / "x.npz").is_file()
+
+
+def test_sigterm_and_sighup_end_the_command_as_ctrl_c_does_and_their_handlers_come_back():
+    before = {sig: signal.getsignal(sig) for sig in (signal.SIGTERM, signal.SIGHUP)}
+    for sig in (signal.SIGTERM, signal.SIGHUP):
+        with interrupt.signals():
+            with pytest.raises(KeyboardInterrupt):
+                os.kill(os.getpid(), sig)
+                time.sleep(1)  # the handler runs at the next bytecode
+            assert interrupt.exit_status() == 128 + sig
+            assert interrupt.message(KeyboardInterrupt()).startswith(
+                f"interrupted by {signal.Signals(sig).name} "
+            )
+        assert {s: signal.getsignal(s) for s in before} == before
+    with interrupt.signals():
+        assert interrupt.exit_status() == interrupt.EXIT_STATUS  # Ctrl-C, until another comes
