@@ -63,7 +63,7 @@ def _check_choice(key: str, value: str, reg: plugins.Registry) -> None:
     if value not in names:
         prefix = "+" if group == "world" else ""
         choices = ", ".join(f"{prefix}{group}={n}" for n in names) or "none installed"
-        raise ConfigError(f"unknown {group} {value!r}; available: {choices}")
+        raise ConfigError(reg.unknown(group, value, choices))
 
 
 def _sweep_plan(
@@ -179,6 +179,26 @@ def _with_sweeper_params(overrides: list[str], reg: plugins.Registry) -> list[st
     return [*overrides, *(f"{k}={v}" for k, v in params.items() if k not in given)]
 
 
+def _refuse_a_sweep(overrides: list[str], given: list[str], api: bool) -> None:
+    """A single run given a sweep (``key=a,b``, ``range(...)``; ``-m`` from Python) is refused
+    in one sentence: Hydra's own message spans five lines, and :func:`mirrorsim.run` ran only
+    the first value."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+    from hydra.errors import OverrideParseException
+
+    how = "call mirrorsim.run once per value, or sweep with the command `mirrorsim -m ...`"
+    if api and len(given) < len(overrides):
+        raise ConfigError(f"mirrorsim.run runs one job and takes no -m: {how}")
+    try:
+        parsed = OverridesParser.create().parse_overrides(given)
+    except OverrideParseException:
+        return  # the checks below say what cannot be read
+    for text, ov in zip(given, parsed, strict=True):
+        if ov.is_sweep_override():
+            fix = how if api else "add -m to sweep over them"
+            raise ConfigError(f"{text!r} gives several values to one run: {fix}")
+
+
 def check_overrides(
     overrides: list[str], reg: plugins.Registry, multirun: bool | None = None
 ) -> DictConfig:
@@ -192,6 +212,8 @@ def check_overrides(
         ConfigError: one sentence that says which value is wrong.
     """
     given = [o for o in overrides if o not in ("-m", "--multirun")]
+    if multirun is not True:
+        _refuse_a_sweep(overrides, given, api=multirun is None)
     first_job, others = _sweep_plan(_with_sweeper_params(given, reg), reg)
     first = _compose(first_job)
     for cfg in _variations(first, others):
@@ -235,7 +257,14 @@ def check_locations(
 def check_launcher(hydra: dict) -> None:
     """The chosen launcher's optional extra is installed (``mirrorsim_ray`` imports Ray only
     once it launches: after a sweep's checks, with a traceback)."""
-    target = str((hydra.get("launcher") or {}).get("_target_", ""))
+    launcher = hydra.get("launcher") or {}
+    if not isinstance(launcher, dict):
+        raise ConfigError(
+            f"hydra.launcher={launcher} is no launcher config: choose a launcher with "
+            "hydra/launcher=<name> (mirrorsim, basic, joblib, mirrorsim_ray), or set one of its "
+            "options (hydra.launcher.n_jobs=2)"
+        )
+    target = str(launcher.get("_target_", ""))
     if target.startswith("hydra_plugins.mirrorsim_launcher.mirrorsim_ray_launcher."):
         if importlib.util.find_spec("ray") is None:
             raise ConfigError(

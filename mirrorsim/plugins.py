@@ -116,7 +116,14 @@ class Registry:
             return self.components[kind][name]
         except KeyError:
             choices = ", ".join(self.names(kind)) or "none"
-            raise ConfigError(f"unknown {kind} {name!r}; available: {choices}") from None
+            raise ConfigError(self.unknown(kind, name, choices)) from None
+
+    def unknown(self, kind: str, name: str, choices: str) -> str:
+        """The sentence for an unknown component ``name``: where a plug-in of that name failed to
+        load, that (the likelier cause than a typo), then the ``choices``."""
+        failed = [f for f in self.failures if f.startswith(f"plug-in {name!r} ")]
+        why = f" ({failed[0]})" if failed else ""
+        return f"unknown {kind} {name!r}{why}; available: {choices}"
 
     def store_configs(self) -> None:
         """Put every component's config dataclass into Hydra's ConfigStore as ``<kind>/<name>``."""

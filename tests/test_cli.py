@@ -252,3 +252,41 @@ def test_the_fixed_part_of_an_output_template_is_what_is_checked():
     assert str(static_prefix("runs/x_${now:%H}")) == "runs"
     assert str(static_prefix("out_${now:%H}")) == "."
     assert str(static_prefix("/proc/foo")) == "/proc/foo"
+
+
+@pytest.mark.parametrize("swept", ["attention.novelty=0.8,0.9", "seed=range(0,3)"])
+def test_a_sweep_given_to_one_run_is_refused_in_one_line(in_tmp, plugin_dir, swept):
+    ran = run_command("+world=circle", f"plugins.paths=[{plugin_dir}]", swept, cwd=in_tmp)
+    assert ran.returncode == 2
+    assert ran.stderr.strip().splitlines() == [
+        f"mirrorsim: error: {swept!r} gives several values to one run: add -m to sweep over them"
+    ]
+    assert not (in_tmp / "runs").exists()  # nothing written
+
+
+def test_mirrorsim_run_refuses_a_sweep_and_a_multirun_flag(tmp_path, circle):
+    for overrides, said in (
+        (["+world=circle", "attention.novelty=0.8,0.9"], "gives several values to one run"),
+        (["-m", "+world=circle"], "runs one job and takes no -m"),
+    ):
+        with pytest.raises(ConfigError, match=said):
+            mirrorsim.run(overrides, run_dir=tmp_path / "run")
+    assert not (tmp_path / "run").exists()
+
+
+def test_a_launcher_option_that_is_no_launcher_is_one_line(in_tmp, plugin_dir):
+    ran = run_command(
+        "-m", "+world=circle", f"plugins.paths=[{plugin_dir}]", "hydra.launcher=nope", cwd=in_tmp
+    )
+    assert ran.returncode == 2
+    (line,) = ran.stderr.strip().splitlines()
+    assert line.startswith("mirrorsim: error: hydra.launcher=nope is no launcher config")
+
+
+def test_an_unknown_world_whose_plugin_failed_to_load_says_why(in_tmp, plugin_dir):
+    (plugin_dir / "sandbox.py").write_text("raise RuntimeError('no display here')\n")
+    ran = run_command("+world=sandbox", f"plugins.paths=[{plugin_dir}]", cwd=in_tmp)
+    assert ran.returncode == 2
+    error = ran.stderr.strip().splitlines()[-1]
+    assert error.startswith("mirrorsim: error: unknown world 'sandbox' (plug-in 'sandbox' ")
+    assert "failed to import: RuntimeError: no display here" in error

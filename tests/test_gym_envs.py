@@ -363,6 +363,8 @@ def test_bad_actions_fail_with_one_sentence():
         env.step(partly)
     with pytest.raises(ValueError, match="20 ranges"):
         env.step(np.ones(3))
+    with pytest.raises(ValueError, match="holding inf"):
+        env.step(np.full(20, np.inf))
     with pytest.raises(ConfigError, match="non-negative"):
         env.reset(seed=-2)
     motor = gymnasium.make("mirrorsim/B21-v0", action="motor").unwrapped
@@ -418,3 +420,12 @@ def test_a_solo_sequence_runs_policy_scores_what_its_recall_scored(tmp_path_fact
         assert len(np.unique(saved["winner"])) > 3  # it moves on through nodes
     env.close()
     policy.close()
+
+
+def test_a_closed_env_says_so_in_one_sentence():
+    env = gymnasium.make("mirrorsim/B21-v0", overrides=["world.recall.steps=5"])
+    env.reset(seed=0)
+    env.close()
+    for call in (lambda: env.step(np.full(20, np.nan)), lambda: env.reset(seed=0)):
+        with pytest.raises(RuntimeError, match="the environment is closed"):
+            call()

@@ -27,7 +27,10 @@ from mirrorsim.world import Observation
 
 
 def no_target(action: Any) -> bool:
-    """Whether ``action`` says "no target" (None or all NaN); a partly NaN one is refused."""
+    """Whether ``action`` says "no target" (None or all NaN); a partly NaN one, or one holding
+    inf, is refused. (A finite target outside the action space's box is the inverse model's to
+    read, as a node's vector slightly past the recorded range is; a posture is clipped to the
+    joints' range.)"""
     if action is None:
         return True
     nan = np.isnan(action)
@@ -35,6 +38,8 @@ def no_target(action: Any) -> bool:
         return True
     if nan.any():
         raise ValueError("a target with some NaN entries; all NaN means 'no target'")
+    if np.isinf(action).any():
+        raise ValueError("an action holding inf; give finite values (all NaN means 'no target')")
     return False
 
 

@@ -139,6 +139,8 @@ class MirrorsimEnv(gymnasium.Env):
 
     # -- Gymnasium -----------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        if getattr(self, "world", None) is None:
+            raise RuntimeError("the environment is closed: make a new one with gymnasium.make")
         if seed is not None and (
             isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0
         ):
@@ -164,6 +166,8 @@ class MirrorsimEnv(gymnasium.Env):
         return self.observation(self._observation), info
 
     def step(self, action: Any):
+        if getattr(self, "world", None) is None:
+            raise RuntimeError("the environment is closed: make a new one with gymnasium.make")
         if self._t >= self.steps:
             raise RuntimeError("the episode has ended (or not begun): call reset() first")
         world, run = self.world, self.run
