@@ -21,7 +21,8 @@ generator); its measures land in ``metrics.json`` as ``<measure>_<control>``:
 
 Controls that depend only on the world, the seed and the inverse model (``snapshot``, the
 constants, and the world's baselines) are computed once per seed and shared by a sweep's jobs
-(:class:`SharedResults`).
+(:class:`SharedResults`). A cached file that does not read (truncated, empty, not an ``.npz``,
+keys missing) is said in a warning, removed and computed again, as a corrupt recording is.
 
 A *recaller* is what the imitator asks each recall step: ``recaller(x) -> (winner, goal)`` with
 ``x`` the perceived stimulus (network units) and ``goal`` the target in world units, or None for
@@ -33,9 +34,12 @@ from __future__ import annotations
 import functools
 import hashlib
 import json
+import logging
 import math
 import struct
 import sys
+import zipfile
+import zlib
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any, Protocol
@@ -43,7 +47,9 @@ from typing import Any, Protocol
 import numpy as np
 
 from mirrorsim import atomic
-from mirrorsim.errors import ConfigError
+from mirrorsim.errors import ConfigError, DatasetError
+
+log = logging.getLogger(__name__)
 
 #: Controls built into the engine, in the order they run.
 BUILTIN = ("shuffled", "nearest", "snapshot")
@@ -133,7 +139,7 @@ class NearestRecall:
         self._index: Any = None  # built at the first search (a memo may answer every step)
         self.radius_sq = math.log(novelty) ** 2
         self.to_world = perception.to_world
-        self.memo = dict(memo or {})
+        self.memo = _checked_memo(memo, self.points)
         self.searched = 0  # steps this recall had to search (not remembered)
         #: the largest squared distance this recall accepted and the smallest it rejected: any
         #: threshold ``lo <= radius_sq < hi`` decides every step of it alike (:meth:`within`)
@@ -269,7 +275,10 @@ class SharedResults:
     Every job of a sweep with the same world, perception, inverse model and seed asks for the same
     key, so the first computes it and the rest read it. Without a lock two jobs may compute the
     same result at once; both write the same numbers (atomically), so nothing is lost but time:
-    a sweep's jobs run seed after seed, so that is rare.
+    a sweep's jobs run seed after seed, so that is rare. A file that does not read, or does not
+    hold what its kind holds, is said in a warning, removed and computed again (and rewritten,
+    atomically); one whose traces turn out corrupt when first read (they are read lazily) is
+    removed and raises :class:`~mirrorsim.errors.DatasetError`, so the next run computes it.
 
     Args:
         folder: where the files go (None: compute every time, keep nothing).
@@ -325,9 +334,11 @@ class SharedResults:
         path = self.path(name)
         if path is None or not path.is_file():
             return None
+        identity = _identity(path)
         try:
             return _SavedArrays(path)
-        except (OSError, ValueError):
+        except UNREADABLE as exc:
+            _discard(path, identity, exc)
             return None
 
     def save_arrays(self, name: str, arrays: dict[str, np.ndarray]) -> None:
@@ -350,25 +361,114 @@ def _unbits(text: str) -> float:
     return struct.unpack(">d", bytes.fromhex(text))[0]
 
 
+#: What reading a damaged ``.npz`` raises: truncated (``BadZipFile``), empty (``EOFError``), not an
+#: archive or a member's bytes damaged (``ValueError``, ``zlib.error``, ``BadZipFile`` for a bad
+#: CRC), a member or header key missing (``KeyError``), a header of another shape.
+UNREADABLE = (
+    OSError, EOFError, ValueError, KeyError, IndexError, TypeError, AttributeError,
+    zipfile.BadZipFile, zlib.error, UnicodeDecodeError,
+)  # fmt: skip
+
+
+def _identity(path: Path) -> tuple[int, int] | None:
+    try:
+        st = path.stat()
+    except OSError:
+        return None
+    return st.st_ino, st.st_mtime_ns
+
+
+def _discard(
+    path: Path, identity: tuple[int, int] | None, exc: BaseException, say: bool = True
+) -> None:
+    """Say (``say``) that the cached ``path`` does not read and remove it (unless another job has
+    replaced it since it was read: files are only ever replaced whole)."""
+    if say:
+        log.warning("shared result %s does not read (%s); computing it again", path, _why(exc))
+    if identity is not None and _identity(path) == identity:
+        try:
+            path.unlink()
+        except OSError:  # gone already, or a read-only cache: computed all the same
+            pass
+
+
+def _why(exc: BaseException) -> str:
+    """``exc`` in a few words: its type (``zlib.error``, not ``error``) and first line."""
+    kind = type(exc)
+    name = kind.__name__ if kind.__module__ == "builtins" else f"{kind.__module__}.{kind.__name__}"
+    text = str(exc).strip().splitlines()
+    return f"{name}: {text[0]}" if text else name
+
+
 def _load(path: Path) -> tuple[dict, Traces] | None:
-    """A cached result, or None when the file does not read (it is then computed again).
+    """A cached result, or None when the file does not read (said, removed and then computed
+    again): truncated, empty, not an ``.npz``, its header or an episode's trace missing.
 
     The traces are read when first looked into (:class:`_SavedEpisode`): a sweep's job needs only
     the measures (its controls' traces are not kept), and decompressing them cost ~12 ms a file.
     """
+    identity = _identity(path)
     try:
         with np.load(path) as z:
             header = json.loads(str(z["header"]))
-            keys: list[list[str]] = [[] for _ in range(int(header["episodes"]))]
+            episodes, measures = int(header["episodes"]), header["measures"]
+            if not isinstance(measures, dict) or episodes < 0:
+                raise ValueError("its header is not a result's (measures, episodes)")
+            keys: list[list[str]] = [[] for _ in range(episodes)]
             for name in z.files:
                 if name != "header":
                     key, _, i = name.rpartition("/")
+                    if not key or int(i) < 0:
+                        raise ValueError(f"{name!r} is no episode's trace")
                     keys[int(i)].append(key)
-        saved = _SavedArrays(path, z.files)
+            # every episode's trace holds the same quantities (a recall's trace() keys)
+            if any(not k or sorted(k) != sorted(keys[0]) for k in keys):
+                raise KeyError("an episode's trace is missing or incomplete")
+            files = z.files
+        saved = _SavedArrays(path, files)
         traces: Traces = [_SavedEpisode(saved, i, k) for i, k in enumerate(keys)]
-        return dict(header["measures"]), traces
-    except (OSError, ValueError, KeyError, IndexError):
+        return measures, traces
+    except UNREADABLE as exc:
+        _discard(path, identity, exc)
         return None
+
+
+def _checked_memo(memo: Mapping[str, np.ndarray] | None, points: np.ndarray) -> dict:
+    """``memo`` (:meth:`NearestRecall.memo_out` of an earlier recall, read from its shared file)
+    as a dict, or an empty one when it does not read or does not fit ``points``: every episode's
+    perceptions ``(T, dim)``, rows ``(T,)`` of ``points`` and squared distances ``(T,)`` (the
+    compiled recall loops index ``points`` with those rows unchecked)."""
+    if not memo:
+        return {}
+    path = getattr(memo, "path", None)
+    identity = None if path is None else _identity(path)
+    try:
+        out = {name: np.asarray(memo[name]) for name in memo}
+        for name, xs in out.items():
+            kind, _, ep = name.partition("/")
+            if kind != "x":
+                if kind not in ("i", "d") or f"x/{ep}" not in out:
+                    raise KeyError(f"{name} without x/{ep}")
+                continue
+            rows, dists = out[f"i/{ep}"], out[f"d/{ep}"]
+            n = len(xs)
+            if (
+                xs.ndim != 2
+                or xs.shape[1] != points.shape[1]
+                or rows.shape != (n,)
+                or dists.shape != (n,)
+                or not np.issubdtype(xs.dtype, np.floating)
+                or not np.issubdtype(rows.dtype, np.integer)
+                or not np.issubdtype(dists.dtype, np.floating)
+                or (n and (rows.min() < 0 or rows.max() >= len(points)))
+            ):
+                raise ValueError(f"episode {ep} does not fit the {len(points)} learnt stimuli")
+    except UNREADABLE as exc:
+        if path is None:
+            raise ValueError(f"the nearest control's memo does not fit: {exc}") from None
+        _discard(Path(path), identity, exc)
+        return {}
+    return out
 
 
 class _SavedArrays(Mapping):
@@ -387,8 +487,18 @@ class _SavedArrays(Mapping):
         if array is None:
             if name not in self._names:
                 raise KeyError(name)
-            with np.load(self.path) as z:
-                array = self._arrays[name] = z[name]
+            identity = _identity(self.path)
+            try:
+                with np.load(self.path) as z:
+                    array = self._arrays[name] = z[name]
+            except UNREADABLE as exc:
+                # read lazily, after the run went on with this file's measures: it cannot be
+                # computed again here; removed, it is at the next run
+                _discard(self.path, identity, exc, say=False)
+                raise DatasetError(
+                    f"shared result {self.path} is corrupt ({_why(exc)}); it was removed, "
+                    "so running again computes it anew"
+                ) from None
         return array
 
     def __iter__(self):

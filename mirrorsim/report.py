@@ -7,6 +7,10 @@ Run at the end of every multirun (the Hydra callback :class:`ReportCallback`, co
 
 A sweep folder holds one sub-folder per job; a job is done when its ``metrics.json`` exists (it is
 written last, atomically). The report works on whatever is done and says how many jobs are missing.
+A single run's folder (its own ``metrics.json`` or ``.hydra/`` at the top, no ``multirun.yaml``) is
+refused in one line, never given sweep files; a folder that merely holds runs (``runs/b21``) is
+summarised as a sweep. A ``metrics.json`` that does not read as a run's (not JSON, not an object,
+no world) is named in one line and nothing is written.
 Each figure plots a world's measure (its :attr:`~mirrorsim.world.World.sweep_figures`) against
 network size: every run as a point, and per bin of network sizes (each bin holding at least two
 runs, its edges in the caption) the mean with its 95% interval. The world's pair figure (the
@@ -35,7 +39,7 @@ from hydra.experimental.callback import Callback
 
 from mirrorsim import atomic, interrupt, pages
 from mirrorsim.controls import PER_RUN
-from mirrorsim.errors import MirrorsimError
+from mirrorsim.errors import MirrorsimError, quiet_on_closed_pipe
 from mirrorsim.progress import SweepProgress, sweep_jobs
 from mirrorsim.world import PairRun, SweepFigure
 
@@ -81,18 +85,53 @@ def _protocol(rows: list[dict[str, Any]]) -> str:
     return "".join(f", {p}" for p in parts)
 
 
-def collect(sweep_dir: Path) -> list[dict[str, Any]]:
-    """Every complete run's metrics under ``sweep_dir``, in a stable order."""
+def collect(sweep_dir: Path, strict: bool = False) -> list[dict[str, Any]]:
+    """Every complete run's metrics under ``sweep_dir``, in a stable order.
+
+    A ``metrics.json`` that does not read as a run's (not JSON, not a JSON object, or complete
+    without a world's name) is skipped, as an unfinished job is; with ``strict`` it raises.
+
+    Raises:
+        MirrorsimError: (``strict``) naming the first such file.
+    """
     rows = []
     for path in sorted(Path(sweep_dir).rglob("metrics.json")):
         try:
             metrics = json.loads(path.read_text())
-        except (OSError, ValueError):
-            continue  # not a finished run
+        except (OSError, ValueError) as exc:  # written atomically: a torn file is damage
+            if strict:
+                why = exc.strerror if isinstance(exc, OSError) else "it is not JSON"
+                raise MirrorsimError(f"{path} does not read as a run's metrics: {why}") from None
+            continue
+        if not isinstance(metrics, dict):
+            if strict:
+                raise MirrorsimError(
+                    f"{path} is not a run's metrics: it holds a JSON {_json_kind(metrics)}, "
+                    "not an object"
+                )
+            continue
         if metrics.get("complete"):
+            if not isinstance(metrics.get("world"), str):
+                if strict:
+                    raise MirrorsimError(f"{path} is not a run's metrics: it names no world")
+                continue
             metrics["run_dir"] = str(path.parent.relative_to(sweep_dir))
             rows.append(metrics)
     return rows
+
+
+def _json_kind(value: Any) -> str:
+    kinds = {list: "list", str: "string", bool: "boolean", type(None): "null"}
+    return kinds.get(type(value), "number")
+
+
+def is_run_folder(folder: Path) -> bool:
+    """Whether ``folder`` is one run's own folder (``mirrorsim ... hydra.run.dir=folder``): its
+    ``metrics.json`` or Hydra's ``.hydra/`` at the top, and no ``multirun.yaml`` (a sweep's)."""
+    folder = Path(folder)
+    if (folder / "multirun.yaml").is_file():
+        return False
+    return (folder / "metrics.json").exists() or (folder / ".hydra").is_dir()
 
 
 def expected_jobs(sweep_dir: Path) -> int | None:
@@ -468,13 +507,24 @@ def make_report(sweep_dir: Path, quiet: bool = False, render: bool = True) -> Re
     """Write ``summary.csv``, the sweep figures, the pair figure and the pages (the sweep's and
     every run's ``index.html``) into ``sweep_dir``; return what was found.
 
+    Raises:
+        MirrorsimError: ``sweep_dir`` is missing or is a single run's folder
+            (:func:`is_run_folder`), or a ``metrics.json`` in it does not read as a run's
+            (:func:`collect`, strict); nothing is written then.
+
     With ``render`` the pair's two runs of each world get their pictures and recall video
     (:func:`mirrorsim.render.render_run`, once: a run that has its video is left as it is), as
     the sweep's jobs draw none themselves."""
     sweep_dir = Path(sweep_dir)
     if not sweep_dir.is_dir():
         raise MirrorsimError(f"sweep folder {sweep_dir} does not exist")
-    rows = collect(sweep_dir)
+    if is_run_folder(sweep_dir):
+        raise MirrorsimError(
+            f"{sweep_dir} is a run folder, not a sweep folder: its results are its own "
+            "metrics.json and index.html; give the sweep's folder (runs/sweeps/...) or one "
+            "that holds runs"
+        )
+    rows = collect(sweep_dir, strict=True)
     report = Report(rows, expected_jobs(sweep_dir), [])
     if not rows:
         if not quiet:
@@ -628,12 +678,25 @@ class ReportCallback(Callback):
         interrupt.sweep_ended()
 
 
+@quiet_on_closed_pipe
 def main(argv: Iterable[str] | None = None) -> int:
-    """Entry point of ``mirrorsim-report SWEEP_DIR [SWEEP_DIR ...]``."""
+    """Entry point of ``mirrorsim-report SWEEP_DIR [SWEEP_DIR ...]``.
+
+    Exits 0 when every folder was reported, 2 (one line on stderr) for a folder that is missing,
+    is a single run's folder (refused: a run's results are its own ``metrics.json`` and page;
+    no sweep file is written into it), holds a ``metrics.json`` that does not read, or cannot be
+    written into; 141, quietly, when its output is closed under it (``| head -1``)."""
     parser = argparse.ArgumentParser(
-        prog="mirrorsim-report", description="Summarise sweep folders: summary.csv and figures."
+        prog="mirrorsim-report",
+        description=(
+            "Summarise sweep folders (those of `mirrorsim -m ...`, one sub-folder per job, or any "
+            "folder holding runs): summary.csv, the sweep figures and pages. A single run's "
+            "folder is refused: its results are its own metrics.json and index.html."
+        ),
     )
-    parser.add_argument("sweep_dirs", nargs="+", type=Path, help="sweep folder(s)")
+    parser.add_argument(
+        "sweep_dirs", nargs="+", type=Path, help="sweep folder(s), not a single run's folder"
+    )
     parser.add_argument(
         "--no-render",
         action="store_true",
@@ -646,6 +709,8 @@ def main(argv: Iterable[str] | None = None) -> int:
     except MirrorsimError as exc:
         print(f"mirrorsim-report: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # its output closed (| head -1): quiet_on_closed_pipe ends it
+        raise
     except OSError as exc:  # a sweep folder it may read but not write (its pages, its figures)
         where = getattr(exc, "filename2", None) or exc.filename  # os.replace: the target second
         print(f"mirrorsim-report: error: cannot write {where}: {exc.strerror}", file=sys.stderr)

@@ -23,6 +23,8 @@ scored: the same world seeds, perception noise and inverse-model generator per e
 from __future__ import annotations
 
 import json
+import zipfile
+import zlib
 from pathlib import Path
 from typing import Any
 
@@ -62,12 +64,15 @@ class MirrorPolicy:
 
     Raises:
         MirrorsimError: not a complete run folder, a world without an environment, or a network
-            that does not come out as the run's.
+            that does not come out as the run's; :class:`~mirrorsim.errors.DatasetError` (one)
+            where ``network.npz`` is missing, truncated or corrupt.
     """
 
     def __init__(self, run_dir: str | Path, action: str | None = None) -> None:
         self.run_dir = Path(run_dir)
         self.metrics = _metrics(self.run_dir)
+        network = self.run_dir / "network.npz"
+        saved = _saved_network(network)  # before learning again: a torn file is said at once
         cfg = run_config(self.run_dir)
         world = cfg.world.get("name") if cfg.get("world") is not None else None
         if world not in WORLD_ENVS:
@@ -88,7 +93,7 @@ class MirrorPolicy:
         self.run = run = app.build_run(cfg, reg)
         try:
             run.learn(_recording(run, cfg, self.metrics, self.run_dir))
-            _check_network(run, self.run_dir / "network.npz")
+            _check_network(run, network, saved)
         except BaseException:
             run.world.close()
             raise
@@ -155,6 +160,10 @@ def _metrics(run_dir: Path) -> dict:
         metrics = json.loads(path.read_text())
     except (OSError, ValueError):
         raise MirrorsimError(f"{run_dir} holds no finished run: no readable metrics.json") from None
+    if not isinstance(metrics, dict):
+        raise MirrorsimError(
+            f"{run_dir} holds no finished run: its metrics.json is not a JSON object"
+        )
     if not metrics.get("complete"):
         raise MirrorsimError(f"the run in {run_dir} is not complete")
     return metrics
@@ -182,12 +191,38 @@ def _recording(run, cfg, metrics: dict, run_dir: Path) -> datasets.Recording:
     return run.record()
 
 
-def _check_network(run, path: Path) -> None:
+def _saved_network(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """The weights and node ids the run saved in ``path`` (``network.npz``).
+
+    Raises:
+        DatasetError: the file is missing, empty, truncated, corrupt or not a network's.
+    """
+    if not path.is_file():
+        raise DatasetError(f"{path} is missing: the run's network is not there to check against")
     try:
-        with np.load(path) as saved:
+        with np.load(path, allow_pickle=False) as saved:
             weights, ids = saved["weights"], saved["node_ids"]
-    except (OSError, ValueError, KeyError):
-        raise MirrorsimError(f"{path} is missing or does not read as a network") from None
+    except (OSError, EOFError, ValueError, KeyError, zipfile.BadZipFile, zlib.error) as exc:
+        raise DatasetError(
+            f"{path} does not read as the run's network ({_why(exc)}): it is truncated or corrupt"
+        ) from None
+    return weights, ids
+
+
+def _why(exc: BaseException) -> str:
+    """What is wrong with a ``network.npz`` that ``numpy.load`` refused, in a few words."""
+    text = str(exc).strip().strip("'\"")
+    if isinstance(exc, EOFError):
+        return "the file is empty"
+    if isinstance(exc, zipfile.BadZipFile):
+        return f"not a whole .npz archive: {text}" if text else "not a whole .npz archive"
+    if isinstance(exc, ValueError) and "pickle" in text:  # neither an archive nor an array
+        return "not an .npz archive"
+    return text.splitlines()[0] if text else type(exc).__name__
+
+
+def _check_network(run, path: Path, saved: tuple[np.ndarray, np.ndarray]) -> None:
+    weights, ids = saved
     net = run.network
     if not (np.array_equal(net.weights, weights) and np.array_equal(net.node_ids, ids)):
         raise MirrorsimError(
