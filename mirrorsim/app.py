@@ -24,7 +24,7 @@ from mirrorsim import atomic, datasets, interrupt, logs, pages, plugins
 from mirrorsim import controls as ctl
 from mirrorsim import render as rendering
 from mirrorsim.config import ComponentConfig, RunConfig
-from mirrorsim.errors import ConfigError, MirrorsimError, RunError
+from mirrorsim.errors import ConfigError, MirrorsimError, PluginError, RunError
 from mirrorsim.progress import RunProgress
 from mirrorsim.scheduler import Lengths, Run, derive_rng
 
@@ -192,9 +192,17 @@ def build_run(cfg: DictConfig, reg: plugins.Registry, progress: bool = False) ->
         # a perception that scales per quantity reads the world's layout (optional method)
         if callable(getattr(perception, "use_layout", None)):
             perception.use_layout(dict(world.stimulus_layout))
+        # the network sees what the perception gives: its declared dim, which need not be the
+        # world's (a perception may keep some of the stimulus, or add to it)
+        seen = getattr(perception, "dim", dim)
+        if isinstance(seen, bool) or not isinstance(seen, (int, np.integer)) or seen < 1:
+            raise PluginError(
+                f"perception {cfg.perception.name!r} declares dim={seen!r}: it must be the "
+                "length of the vectors it gives, a positive integer"
+            )
         seed = int(cfg.seed)
         attention_seed = int(derive_rng(seed, "attention").integers(2**31))
-        attention = reg.create("attention", cfg.attention, dim=dim, seed=attention_seed)
+        attention = reg.create("attention", cfg.attention, dim=int(seen), seed=attention_seed)
         schema = reg.create("schema", cfg.schema)
         inverse_model = reg.create("inverse_model", _inverse_model(cfg, world), world=world)
         w = world.config

@@ -17,7 +17,7 @@ from pathlib import Path
 from omegaconf import DictConfig, OmegaConf
 
 from mirrorsim import app, controls, interrupt, logs, plugins
-from mirrorsim.errors import ConfigError, MirrorsimError
+from mirrorsim.errors import ConfigError, MirrorsimError, quiet_on_closed_pipe
 from mirrorsim.progress import on_terminal
 
 log = logging.getLogger(__name__)
@@ -391,6 +391,7 @@ def summary_line(metrics: dict, world_cls: type | None = None) -> str:
     return ", ".join(parts)
 
 
+@quiet_on_closed_pipe
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``mirrorsim``."""
     with interrupt.signals():  # SIGTERM and SIGHUP end it as Ctrl-C does
@@ -431,6 +432,7 @@ def _main(argv: list[str] | None = None) -> int:
     return 0
 
 
+@quiet_on_closed_pipe
 def plugins_main(argv: list[str] | None = None) -> int:
     """Entry point of ``mirrorsim-plugins``: what is loaded, from where, and what it provides."""
     argv = list(sys.argv[1:] if argv is None else argv)

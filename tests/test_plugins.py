@@ -152,3 +152,52 @@ def test_a_hook_that_raises_ends_the_run_in_one_line_naming_its_plugin(in_tmp, p
         "RuntimeError: boom in recall"
     ]
     assert not folder.exists()  # nothing half-written left
+
+
+def _docs_perception() -> str:
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).parents[1] / "docs" / "plugins.md").read_text()
+    section = text.split("## A perception plug-in", 1)[1]
+    return re.search(r"```python\n(.*?)```", section, re.S).group(1)
+
+
+def test_the_docs_perception_plugin_runs_and_the_network_sees_its_dim(in_tmp, plugin_dir):
+    import numpy as np
+
+    (plugin_dir / "my_perception.py").write_text(_docs_perception())
+    folder = in_tmp / "run"
+    ran = run_command(
+        "+world=circle",
+        f"plugins.paths=[{plugin_dir}]",
+        "perception=zscore",
+        "perception.keep=1",  # the circle's 2-D stimulus, one dimension of it seen
+        "attention.novelty=0.3",
+        "figures=false",
+        f"hydra.run.dir={folder}",
+        cwd=in_tmp,
+    )
+    assert ran.returncode == 0, ran.stderr
+    with np.load(folder / "network.npz") as net:
+        assert net["weights"].shape[1] == 1  # the network was built on the perception's dim
+        assert net["schema_targets_world"].shape[1] == 2  # targets back in the world's units
+
+
+def test_a_closed_output_ends_the_plugin_listing_quietly(tmp_path):
+    import os
+    import subprocess
+
+    from tests.conftest import script
+
+    read, write = os.pipe()
+    os.close(read)  # the reader went away (| head -1 done): every write is EPIPE
+    try:
+        proc = subprocess.run(
+            [script("mirrorsim-plugins")],
+            cwd=tmp_path, stdout=write, stderr=subprocess.PIPE, text=True, timeout=120,
+        )  # fmt: skip
+    finally:
+        os.close(write)
+    assert proc.stderr == ""  # no BrokenPipeError traceback, nor "Exception ignored" at exit
+    assert proc.returncode == 141
