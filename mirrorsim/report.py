@@ -277,9 +277,9 @@ def sweep_figure(path: Path, rows: Sequence[dict[str, Any]], spec: SweepFigure, 
         label=f"runs (n={len(values)})",
     )
     seen = [values]  # what the y axis must show: the runs, the means, the levels (not the bands)
-    seen.append(
+    seen.append(  # on top of everything: a control at the same level must not hide it
         _binned_curve(
-            ax, bins, nodes, values, "C0", "o-", "mean per bin of network size, 95% interval"
+            ax, bins, nodes, values, "C0", "o-", "mean per bin of network size, 95% interval", 6
         )
     )
     colour = 1
@@ -299,8 +299,10 @@ def sweep_figure(path: Path, rows: Sequence[dict[str, Any]], spec: SweepFigure, 
             ref = np.array([v for _, v in sorted(per_seed)], dtype=float) * spec.scale
             if len(ref):
                 m, h = mean_interval(ref)
-                ax.axhline(m, color=f"C{colour}", lw=1.5, label=f"{label} (mean over seeds)")
-                ax.axhspan(m - h, m + h, color=f"C{colour}", alpha=0.1, lw=0)
+                ax.axhline(
+                    m, color=f"C{colour}", lw=1.5, label=f"{label} (mean over seeds)", zorder=2
+                )
+                ax.axhspan(m - h, m + h, color=f"C{colour}", alpha=0.08, lw=0, zorder=1)
                 seen.append(np.array([m]))
         colour += 1
     ax.set_xlabel("network size (nodes)")
@@ -314,7 +316,8 @@ def sweep_figure(path: Path, rows: Sequence[dict[str, Any]], spec: SweepFigure, 
         if spec.from_zero:  # from zero, or lower where a control goes below it
             lo = min(0.0, lo)
         pad = 0.06 * (hi - lo) if hi > lo else max(abs(hi), 1.0) * 0.1
-        ax.set_ylim(lo - (0 if spec.from_zero and lo == 0 else pad), hi + pad)
+        # padded below too: a level at zero (a control that earns nothing) stays visible
+        ax.set_ylim(lo - pad, hi + pad)
     ax.set_title(f"{spec.title}\n{note}" if spec.title else note, fontsize=10)
     fig.legend(*ax.get_legend_handles_labels(), fontsize=8, loc="outside right upper")
     ax.grid(alpha=0.3)
@@ -329,9 +332,9 @@ def sweep_figure(path: Path, rows: Sequence[dict[str, Any]], spec: SweepFigure, 
     return atomic.save_figure(path, fig, dpi=130)
 
 
-def _binned_curve(ax, bins, nodes, values, colour, style, label) -> np.ndarray:
-    """Mean and 95% interval of ``values`` per network-size bin (empty bins left out); returns
-    the means."""
+def _binned_curve(ax, bins, nodes, values, colour, style, label, zorder=3) -> np.ndarray:
+    """Mean and 95% interval of ``values`` per network-size bin (empty bins left out), drawn at
+    ``zorder``; returns the means."""
     centres, means, halves = [], [], []
     for lo, hi in bins:
         sel = (nodes >= lo) & (nodes <= hi)
@@ -343,8 +346,10 @@ def _binned_curve(ax, bins, nodes, values, colour, style, label) -> np.ndarray:
         halves.append(h)
     if centres:
         centres, means, halves = map(np.asarray, (centres, means, halves))
-        ax.fill_between(centres, means - halves, means + halves, color=colour, alpha=0.2, lw=0)
-        ax.plot(centres, means, style, color=colour, ms=4, label=label, zorder=3)
+        ax.fill_between(
+            centres, means - halves, means + halves, color=colour, alpha=0.18, lw=0, zorder=1
+        )
+        ax.plot(centres, means, style, color=colour, ms=4, label=label, zorder=zorder)
     return np.asarray(means, dtype=float)
 
 
