@@ -181,6 +181,14 @@ def _crowded_box(proj: np.ndarray, radius: float = 0.12, crowd: int = 8):
     return (lo[0] - pad, hi[0] + pad), (lo[1] - pad, hi[1] + pad)
 
 
+def node_axis(ax, top: int, label: str) -> None:
+    """A y axis of node ids ``0..top`` in integer ticks, with ``-1`` ticked and named ``none``
+    (the steps in which no node matched)."""
+    ticks = [t for t in MaxNLocator(integer=True).tick_values(0, max(top, 1)) if 0 <= t <= top]
+    ax.set_yticks([-1, *ticks], ["none", *(str(int(t)) for t in ticks)])
+    ax.set_ylabel(label)
+
+
 def activation_figure(
     path: Path, winners: Sequence[np.ndarray], title: str = "", zoom: int = 600
 ) -> Path:
@@ -200,10 +208,9 @@ def activation_figure(
     close.scatter(np.arange(len(first)), first, s=4, color="C0")
     for ax in (whole, close):
         ax.axhline(-1, color="C3", lw=0.6, ls=":")
-        ax.set_ylabel("winning node\n(-1: none)")
         top = max(int(np.max(np.concatenate(winners))) if len(winners) else 0, 0)
         ax.set_ylim(-1.8, top + 0.8)
-        ax.yaxis.set_major_locator(MaxNLocator(integer=True))
+        node_axis(ax, top, "winning node")
     episodes = f"{len(winners)} episodes; dashed lines: a new one" if len(winners) > 1 else ""
     whole.set_xlabel(f"recall step ({episodes})" if episodes else "recall step")
     close.set_xlabel(f"recall step, the first {len(first)} of episode 0")

@@ -37,7 +37,8 @@ def mirror_figure(
 
     matplotlib.use("Agg")
     from matplotlib.figure import Figure
-    from matplotlib.ticker import MaxNLocator
+
+    from mirrorsim.figures import node_axis
 
     demo, own = np.asarray(demo_nodes), np.asarray(self_nodes)
     same = (demo == own) & (own >= 0)
@@ -76,8 +77,7 @@ def mirror_figure(
         )
         ax.axhline(-1, color="C3", lw=0.6, ls=":")
         ax.set_ylim(-3, top + 0.8)
-        ax.set_ylabel("node (-1: none)")
-        ax.yaxis.set_major_locator(MaxNLocator(integer=True))
+        node_axis(ax, top, "node")
         ax.grid(alpha=0.25)
     whole.axvspan(start, start + zoom, color="0.5", alpha=0.12, lw=0)
     whole.set_xlabel("recall step, episode 0 (shaded: the close-up below)")
