@@ -127,6 +127,7 @@ B21 = [
 ]
 
 
+@pytest.mark.slow  # ~13 s; the circle world's tests above cover each damage in ~1 s
 def test_a_b21_run_after_its_seeds_cache_was_truncated_gives_the_same_controls(tmp_path):
     """Through the command, as the issue met it: every file under the seed's ``controls/``
     truncated (the baselines ``handcrafted`` and ``random``, the constants ``nowall`` and

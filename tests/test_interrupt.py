@@ -244,7 +244,10 @@ _SIGNALS = [
 ]
 
 
-@pytest.mark.parametrize("sig, group", _SIGNALS)
+@pytest.mark.parametrize(
+    "sig, group",
+    [_SIGNALS[0], pytest.param(*_SIGNALS[1].values, id=_SIGNALS[1].id, marks=pytest.mark.slow)],
+)
 def test_sigterm_or_sighup_during_a_run_is_one_line_and_the_same_command_runs_it(
     in_tmp, plugin_dir, sig, group
 ):
