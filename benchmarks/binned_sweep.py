@@ -16,7 +16,6 @@ a second call, so printing a table again costs nothing).
 from __future__ import annotations
 
 import argparse
-import csv
 import subprocess
 import sys
 import time
@@ -24,7 +23,9 @@ from pathlib import Path
 
 import numpy as np
 
-EXPERIMENT = {"b21": "fig9", "humanoid": "fig5_6"}
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # its siblings, run from a checkout
+from paper_findings import EXPERIMENT, summary_rows  # noqa: E402
+
 THRESHOLDS = {
     "humanoid": "0.2,0.3,0.36,0.4,0.44,0.47,0.5,0.52",
     "b21": "0.05,0.1,0.16,0.23,0.3,0.36,0.43,0.5",
@@ -63,20 +64,6 @@ def sweep(world: str, setting: list[str], first: int, end: int, thresholds: str)
     return folder
 
 
-def rows_of(folder: Path) -> list[dict]:
-    with open(folder / "summary.csv") as f:
-        out = []
-        for row in csv.DictReader(f):
-            parsed = {}
-            for k, v in row.items():
-                try:
-                    parsed[k] = float(v)
-                except (TypeError, ValueError):
-                    parsed[k] = v
-            out.append(parsed)
-    return out
-
-
 def table(world: str, results: dict[str, list[dict]]) -> str:
     measures = MEASURES[world]
     head = ["setting", "nodes", "runs", *measures]
@@ -109,7 +96,7 @@ def main(argv=None) -> int:
     for text in args.settings:
         setting = [] if text.strip() == "-" else text.split()
         folder = sweep(args.world, setting, first, end, thresholds)
-        results[" ".join(setting) or "defaults"] = rows_of(folder)
+        results[" ".join(setting) or "defaults"] = summary_rows(folder / "summary.csv")
     print(f"\n{args.world}, seeds {args.seeds}, thresholds {thresholds}")
     print(table(args.world, results))
     return 0

@@ -37,10 +37,8 @@ def sweep_dir(world: str, full: bool, seeds: int) -> Path:
     return Path("runs") / "sweeps" / sweep_name(sweep_overrides(world, full, seeds))
 
 
-def load(folder: Path, seeds: int, first: int = 0) -> list[dict]:
-    path = Path(folder) / "summary.csv"
-    if not path.is_file():
-        sys.exit(f"paper_findings: {path} is missing: run the sweep first (or pass --run)")
+def summary_rows(path: Path) -> list[dict]:
+    """A sweep's ``summary.csv``, a dict a run, numbers as floats."""
     with open(path) as f:
         rows = list(csv.DictReader(f))
     out = []
@@ -51,9 +49,15 @@ def load(folder: Path, seeds: int, first: int = 0) -> list[dict]:
                 parsed[k] = float(v)
             except (TypeError, ValueError):
                 parsed[k] = v
-        if first <= parsed.get("seed", 0) < first + seeds:
-            out.append(parsed)
+        out.append(parsed)
     return out
+
+
+def load(folder: Path, seeds: int, first: int = 0) -> list[dict]:
+    path = Path(folder) / "summary.csv"
+    if not path.is_file():
+        sys.exit(f"paper_findings: {path} is missing: run the sweep first (or pass --run)")
+    return [r for r in summary_rows(path) if first <= r.get("seed", 0) < first + seeds]
 
 
 def column(rows, key, where=lambda r: True) -> np.ndarray:

@@ -74,17 +74,25 @@ def signals() -> Iterator[None]:
     does; the handlers before it are back afterwards."""
     global _received
     _received = signal.SIGINT
+    with _handling((signal.SIGTERM, signal.SIGHUP), _as_ctrl_c):
+        yield
+
+
+@contextmanager
+def _handling(sigs, handler) -> Iterator[None]:
+    """``handler`` for each of ``sigs`` while the block runs; the handlers before it are back
+    afterwards. Off the main thread Python handles no signal: nothing is changed there."""
     previous = {}
-    for sig in (signal.SIGTERM, signal.SIGHUP):
+    for sig in sigs:
         try:
-            previous[sig] = signal.signal(sig, _as_ctrl_c)
-        except ValueError:  # not the main thread: Python handles no signal here
-            pass
+            previous[sig] = signal.signal(sig, handler)
+        except ValueError:  # not the main thread
+            break
     try:
         yield
     finally:
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
+        for sig, old in previous.items():
+            signal.signal(sig, old)
 
 
 class RunInterrupted(KeyboardInterrupt):
@@ -215,17 +223,8 @@ def held() -> Iterator[None]:
     """A second Ctrl-C (or SIGTERM, SIGHUP) while the block runs (the first one's clean-up)
     changes nothing; the handlers before it are back afterwards (a notebook's kernel still takes
     the next Ctrl-C)."""
-    previous = {}
-    for sig in SIGNALS:
-        try:
-            previous[sig] = signal.signal(sig, signal.SIG_IGN)
-        except ValueError:  # not the main thread: signals go to the main thread anyway
-            break
-    try:
+    with _handling(SIGNALS, signal.SIG_IGN):
         yield
-    finally:
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
 
 
 def shield_workers() -> bool:

@@ -87,6 +87,23 @@ def run_command(*args: str, cwd: Path, timeout: float = 300, command: str = "mir
     )
 
 
+def run_with_closed_stdout(*command: str, cwd: Path, timeout: float = 300):
+    """Run ``command`` with its standard output a pipe whose reader has gone (``| head -1``
+    done): every write to it fails with EPIPE. Its stderr captured as text."""
+    import os
+    import subprocess
+
+    read, write = os.pipe()
+    os.close(read)
+    try:
+        return subprocess.run(
+            list(command), cwd=cwd, stdout=write, stderr=subprocess.PIPE, text=True,
+            timeout=timeout,
+        )  # fmt: skip
+    finally:
+        os.close(write)
+
+
 def count_compiled(monkeypatch, fused) -> list[bool]:
     """Per recall episode, whether the compiled loop of module ``fused`` (a world's
     ``fused.py``) ran it (its ``recall_episode`` answered, not None)."""

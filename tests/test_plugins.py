@@ -185,19 +185,8 @@ def test_the_docs_perception_plugin_runs_and_the_network_sees_its_dim(in_tmp, pl
 
 
 def test_a_closed_output_ends_the_plugin_listing_quietly(tmp_path):
-    import os
-    import subprocess
+    from tests.conftest import run_with_closed_stdout, script
 
-    from tests.conftest import script
-
-    read, write = os.pipe()
-    os.close(read)  # the reader went away (| head -1 done): every write is EPIPE
-    try:
-        proc = subprocess.run(
-            [script("mirrorsim-plugins")],
-            cwd=tmp_path, stdout=write, stderr=subprocess.PIPE, text=True, timeout=120,
-        )  # fmt: skip
-    finally:
-        os.close(write)
+    proc = run_with_closed_stdout(script("mirrorsim-plugins"), cwd=tmp_path, timeout=120)
     assert proc.stderr == ""  # no BrokenPipeError traceback, nor "Exception ignored" at exit
     assert proc.returncode == 141

@@ -5,13 +5,12 @@ from __future__ import annotations
 
 import csv
 import json
-import os
 import shutil
 import subprocess
 
 import pytest
 
-from tests.conftest import run_command, script
+from tests.conftest import run_command, run_with_closed_stdout, script
 
 
 @pytest.fixture(scope="module")
@@ -102,15 +101,9 @@ def test_a_metrics_file_that_is_no_runs_is_one_line_and_nothing_is_written(
 
 def test_a_closed_output_ends_the_report_quietly(one_run, tmp_path):
     sweep = _sweep_of(one_run, tmp_path)
-    read, write = os.pipe()
-    os.close(read)  # the reader went away (| head -1 done): every write is EPIPE
-    try:
-        proc = subprocess.run(
-            [script("mirrorsim-report"), "--no-render", str(sweep)],
-            cwd=tmp_path, stdout=write, stderr=subprocess.PIPE, text=True, timeout=300,
-        )  # fmt: skip
-    finally:
-        os.close(write)
+    proc = run_with_closed_stdout(
+        script("mirrorsim-report"), "--no-render", str(sweep), cwd=tmp_path
+    )
     assert proc.stderr == ""  # no BrokenPipeError traceback, nor "Exception ignored" at exit
     assert proc.returncode == 141
     assert (sweep / "summary.csv").is_file()  # the report was made: only its line was lost
