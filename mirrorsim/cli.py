@@ -16,7 +16,7 @@ from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
-from mirrorsim import app, controls, interrupt, logs, plugins
+from mirrorsim import app, controls, interrupt, logs, plugins, stop_request
 from mirrorsim.errors import ConfigError, MirrorsimError, quiet_on_closed_pipe
 from mirrorsim.progress import on_terminal
 
@@ -425,6 +425,7 @@ def _main(argv: list[str] | None = None) -> int:
         interrupt.shield_workers()
     try:
         _hydra_main()()
+        stop_request.check()  # a signal taken where nothing could be raised (numba compiling)
     except KeyboardInterrupt as exc:
         interrupt.ignore_further()
         interrupt.say(interrupt.message(exc))

@@ -18,7 +18,10 @@ killed worker cannot clean up after itself).
 SIGTERM and SIGHUP (what ``timeout``, Slurm and a closed terminal send) end the command the same
 way (:func:`signals`): their handler raises :class:`KeyboardInterrupt` where the command is, the
 workers start with them blocked as with SIGINT, and the exit status says which signal it was
-(:func:`exit_status`).
+(:func:`exit_status`). The handler also leaves the request in :mod:`mirrorsim.stop_request`,
+which the scheduler checks between steps: the handler raises nothing while numba compiles (cut
+short, LLVM can crash the process on its way out), and a ``KeyboardInterrupt`` raised inside a
+``ctypes`` callback is dropped there (its "Exception ignored" report kept quiet).
 
 loky kills its workers when joblib aborts, and its manager thread then fails on the tasks that were
 still queued (a ``KeyError`` traceback of its own, printed by the thread):
@@ -27,6 +30,7 @@ still queued (a ``KeyError`` traceback of its own, printed by the thread):
 
 from __future__ import annotations
 
+import os
 import queue
 import shutil
 import signal
@@ -36,6 +40,8 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+
+from mirrorsim import stop_request
 
 #: The exit status of a command ended by Ctrl-C, as a shell reports it (128 + SIGINT).
 EXIT_STATUS = 128 + signal.SIGINT
@@ -61,21 +67,56 @@ def _interrupted() -> str:
 
 
 def _as_ctrl_c(signum: int, frame: Any) -> None:
-    """SIGTERM's and SIGHUP's handler: the command ends as on Ctrl-C (``KeyboardInterrupt``
-    where it is), and remembers which signal it was."""
+    """The handler of :data:`SIGNALS`: ``KeyboardInterrupt`` where the command is, as Python's
+    own Ctrl-C handler raises, and the request remembered (:mod:`mirrorsim.stop_request`), with
+    which signal it was.
+
+    Inside numba's compiler (or llvmlite) nothing is raised: cut short there, LLVM's state is
+    left half-built (the process was seen to die of SIGSEGV on its way out), and a raise inside
+    its ``ctypes`` callbacks is dropped anyway. The scheduler takes the request at its next step.
+    """
     global _received
     _received = signum
-    raise KeyboardInterrupt(signal.Signals(signum).name)
+    stop_request.request(signum)
+    if not _compiling(frame):
+        raise KeyboardInterrupt(signal.Signals(signum).name)
+
+
+_COMPILERS = tuple(f"{os.sep}{name}{os.sep}" for name in ("numba", "llvmlite"))
+
+
+def _compiling(frame: Any) -> bool:
+    """True when ``frame`` or a caller of it is numba's or llvmlite's code."""
+    while frame is not None:
+        if any(part in frame.f_code.co_filename for part in _COMPILERS):
+            return True
+        frame = frame.f_back
+    return False
 
 
 @contextmanager
 def signals() -> Iterator[None]:
-    """While the block runs (the ``mirrorsim`` command), SIGTERM and SIGHUP end it as Ctrl-C
-    does; the handlers before it are back afterwards."""
+    """While the block runs (the ``mirrorsim`` command), Ctrl-C, SIGTERM and SIGHUP end it
+    (:func:`_as_ctrl_c`); the handlers before it are back afterwards."""
     global _received
     _received = signal.SIGINT
-    with _handling((signal.SIGTERM, signal.SIGHUP), _as_ctrl_c):
-        yield
+    stop_request.clear()
+    previous_hook = sys.unraisablehook
+
+    def unraisable(info: Any) -> None:
+        # the raise of a signal that landed in a ctypes callback, dropped there: the request
+        # stays (stop_request), and the command's one line says the rest
+        if isinstance(info.exc_value, KeyboardInterrupt) and stop_request.requested is not None:
+            return
+        previous_hook(info)
+
+    sys.unraisablehook = unraisable
+    try:
+        with _handling(SIGNALS, _as_ctrl_c):
+            yield
+    finally:
+        sys.unraisablehook = previous_hook
+        stop_request.clear()
 
 
 @contextmanager

@@ -27,6 +27,7 @@ import numpy as np
 
 from mirrorsim import controls as ctl
 from mirrorsim import mirror_activation as mact
+from mirrorsim import stop_request
 from mirrorsim.agent import Agent, Baseline, Demonstrator, Imitator
 from mirrorsim.components import InverseModel, Perception
 from mirrorsim.datasets import Recording
@@ -274,6 +275,7 @@ class Run:
                 out = world.compiled_recall_episode(self, learner, steps, selfrec, keep=keep)
         if out is None:
             out = self._steps(steps, learner, trace, keep_own, keep_seen, keep, phase, episode)
+        stop_request.check()  # a Ctrl-C that a compiling kernel's callback swallowed
         if self.hooks.episode_end is not None:
             self.hooks.episode_end(run=self, phase=phase, episode=episode)
         if self.progress is not None:
@@ -300,6 +302,8 @@ class Run:
             world.trace,
         )
         for step in range(steps):
+            if stop_request.requested is not None:  # a Ctrl-C that a callback swallowed
+                stop_request.check()
             self.observation = observe()
             if keep_own is not None:  # the own body at the observation's instant
                 keep_own()
@@ -375,6 +379,7 @@ class Run:
             for end in ends:
                 self.episode = int(episodes[start])
                 self.mirror.learn_sequence(stimuli[start:end])
+                stop_request.check()
                 if episode_end is not None:
                     episode_end(run=self, phase="learn", episode=self.episode)
                 start = end

@@ -134,6 +134,50 @@ def test_ctrl_c_during_a_run_is_one_line_and_leaves_no_half_written_folder(in_tm
     assert list((in_tmp / "runs" / "datasets").glob("circle-*.npz"))  # what is left, as said
 
 
+SWALLOWER = """
+import ctypes
+import os
+import signal
+
+from mirrorsim import hookimpl
+
+
+@ctypes.CFUNCTYPE(None)
+def _callback():  # as numba's LLVM object cache calls back into Python while it compiles
+    os.kill(os.getpid(), signal.SIGINT)
+    for _ in range(10000):  # the handler runs here; ctypes prints its exception and drops it
+        pass
+
+
+@hookimpl
+def on_step_end(run, phase, episode, step):
+    if phase == "recall" and step == 5:
+        _callback()
+"""
+
+
+def test_a_ctrl_c_swallowed_by_a_ctypes_callback_still_ends_the_run(in_tmp, plugin_dir):
+    """The CI failure: a Ctrl-C landing while numba compiled (inside a ctypes callback) was
+    dropped there, "Exception ignored" printed, and the run went on for minutes. The request
+    stays, and the scheduler ends the run at its next step, in one line."""
+    (plugin_dir / "swallower.py").write_text(SWALLOWER)
+    proc = _start(
+        "+world=circle",
+        f"plugins.paths=[{plugin_dir}]",
+        "attention.novelty=0.9",
+        "world.recall.steps=3000000",  # minutes, were the Ctrl-C lost
+        cwd=in_tmp,
+    )
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == interrupt.EXIT_STATUS, err
+    assert "Traceback" not in out + err and "Exception ignored" not in err
+    (line,) = _lines(err)
+    assert line.startswith(
+        "mirrorsim: interrupted during the recall phase: no result; removed the unfinished "
+    )
+    assert list((in_tmp / "runs" / "circle").iterdir()) == []
+
+
 def test_a_worker_of_a_sweep_starts_with_ctrl_c_blocked():
     """Only the command takes a Ctrl-C (or SIGTERM, SIGHUP): loky's workers start with them
     blocked."""
