@@ -1,121 +1,30 @@
-"""What the worlds' compiled recall loops (the humanoid's and the B21's ``fused.py``) share, each
-bit for bit its Python counterpart: the GWR's recognition (:func:`recognise`), and the ``nearest``
-control's step as :class:`mirrorsim.controls.NearestRecall` takes it (the remembered answer where
-the perception is the remembered one bit for bit, else the exact search of
-:mod:`mirrorsim._nearest_kernel` from the last step's match) with the arrays a loop gives it.
+"""Re-export shim: what the worlds' compiled recall loops (``plugins/*/fused.py``) import from
+here now lives where its Python counterpart does, written once for both:
+
+* :func:`recognise`: :mod:`mirrorsim.recognition` (the GWR's winner search, with
+  :func:`~mirrorsim.recognition.note_winner`, the mirror system's bookkeeping);
+* :func:`remembered_or_nearest`, :func:`note_step`, :func:`search_arrays`, :func:`memo_arrays`:
+  :mod:`mirrorsim.nearest.step` (the ``nearest`` control's step).
+
+:data:`DEPENDS` names the files of all of them, for a loop's ``njit(depends=...)``.
 """
 
 from __future__ import annotations
 
-import math
+from mirrorsim import recognition
+from mirrorsim.nearest import step as nearest_step
+from mirrorsim.nearest.step import memo_arrays, note_step, remembered_or_nearest, search_arrays
+from mirrorsim.recognition import note_winner, recognise
 
-import numpy as np
+__all__ = [
+    "DEPENDS", "memo_arrays", "note_step", "note_winner", "recognise", "remembered_or_nearest",
+    "search_arrays",
+]  # fmt: skip
 
-from mirrorsim import _nearest_kernel, native
-from mirrorsim._nearest_kernel import nearest
-from mirrorsim.compiled import njit
-
-#: the files of the compiled functions this module inlines; a loop that calls them names these
-#: and this file in its own ``njit(depends=...)``
-DEPENDS = (_nearest_kernel.__file__, native.__file__)
-
-
-@njit(nogil=True, depends=DEPENDS)
-def recognise(blas, weights, half_sq, novel_sq, x, scores):  # pragma: no cover - compiled
-    """``GrowWhenRequired.recognise(x)`` from its :meth:`~mirrorsim.gwr.GrowWhenRequired.
-    recognition_arrays`: the first node minimising ``half_sq_i - w_i . x`` (numpy's
-    ``weights.dot(x)``: its BLAS), or -1 where ``x . x + 2 score`` is past ``novel_sq``;
-    ``scores`` is scratch of at least the nodes' count."""
-    n = weights.shape[0]
-    if n == 0:
-        return -1
-    xx = native.dot(blas, x, x)
-    native.matvec(blas, weights, x, scores)
-    best = 0
-    for i in range(n):
-        scores[i] = half_sq[i] - scores[i]
-        if scores[i] < scores[best]:
-            best = i
-    return -1 if xx + 2.0 * scores[best] > novel_sq else best
-
-
-@njit(nogil=True, depends=DEPENDS)
-def remembered_or_nearest(blas, x, t, memo_steps, indexed, last, near, memo):  # pragma: no cover
-    """``NearestRecall.__call__``'s row and squared distance for perception ``x`` at step ``t``,
-    and whether it searched; row -2 where it must search and the index is not built yet
-    (``indexed`` false). ``last``: the last step's match (-1: none); ``near``:
-    :func:`search_arrays`; ``memo``: :func:`memo_arrays`' first, covering ``memo_steps``."""
-    points, projected, centres, radii, mean, axes, chunk, gap, xc, xp = near
-    memo_x, memo_i, memo_d = memo
-    if t < memo_steps:
-        same = True
-        for j in range(x.shape[0]):
-            if memo_x[t, j] != x[j]:
-                same = False
-                break
-        if same:
-            return memo_i[t], memo_d[t], False
-    if not indexed:
-        return -2, 0.0, False
-    bound = math.inf
-    if last >= 0:  # no nearer point lies beyond the last step's match: a tight start
-        for j in range(x.shape[0]):
-            gap[j] = points[last, j] - x[j]
-        bound = native.dot(blas, gap, gap) * (1 + 1e-9)
-    for j in range(x.shape[0]):  # Index.nearest's projection, (x - mean) @ axes: numpy's dgemv
-        xc[j] = x[j] - mean[j]
-    d, k = axes.shape
-    native.call_dgemv(
-        blas[1], native.ROW_MAJOR, native.TRANS, d, k, 1.0, axes.ctypes.data, k,
-        xc.ctypes.data, 1, 0.0, xp.ctypes.data, 1,
-    )  # fmt: skip
-    i, d2 = nearest(points, projected, centres, radii, chunk, x, xp, bound)
-    return i, d2, True
-
-
-def search_arrays(near, dim: int) -> tuple:
-    """The nearest control's search arrays (its index's, once built; placeholders before),
-    then its scratch: the gap to the last match, the centred and the projected perception."""
-    index = None if near is None else near._index
-    if index is None:
-        empty2, empty1 = np.zeros((1, 1)), np.zeros(1)
-        parts = (empty2, empty2, empty2, empty1, empty1, empty2, 1)
-        projected = np.empty(dim)
-    else:
-        parts = (index.points, index.projected, index.centres, index.radii, index.mean,
-                 index.axes, _nearest_kernel.CHUNK)  # fmt: skip
-        projected = np.empty(index.axes.shape[1])
-    return (*parts, np.empty(dim), np.empty(dim), projected)
-
-
-def memo_arrays(near, steps: int, dim: int) -> tuple[tuple, tuple, int]:
-    """(the remembered search of this episode, the arrays a first search fills, how many steps
-    the memo covers) of the nearest control (placeholders for the others)."""
-    found = (np.empty((1, dim)), np.zeros(1, dtype=np.int64), np.zeros(1))
-    memo = (np.zeros((1, dim)), np.zeros(1, dtype=np.int64), np.zeros(1))
-    if near is None:
-        return memo, found, 0
-    xs, rows, dists = near._seen
-    covered = 0
-    if xs is not None:
-        memo = (np.ascontiguousarray(xs, dtype=float), np.asarray(rows, dtype=np.int64),
-                np.asarray(dists, dtype=float))  # fmt: skip
-        covered = len(xs)
-    if not near.memo:
-        found = (np.empty((steps, dim)), np.empty(steps, dtype=np.int64), np.empty(steps))
-    return memo, found, covered
-
-
-@njit(nogil=True)
-def note_step(decided, found, record, t, x, i, d2, accepted):  # pragma: no cover - compiled
-    """What ``NearestRecall`` keeps of step ``t`` (perception ``x``, nearest row ``i`` at squared
-    distance ``d2``, taken or not): the largest distance taken and the smallest refused
-    (``decided``), and where it records (``record``) its first search, ``found``."""
-    if accepted:
-        decided[0] = max(decided[0], d2)
-    else:
-        decided[1] = min(decided[1], d2)
-    if record:
-        found[0][t, :] = x
-        found[1][t] = i
-        found[2][t] = d2
+#: the files of the compiled functions re-exported here (and of those they inline); a loop that
+#: calls them names these and this file in its own ``njit(depends=...)``
+DEPENDS = tuple(
+    dict.fromkeys(
+        (recognition.__file__, *recognition.DEPENDS, nearest_step.__file__, *nearest_step.DEPENDS)
+    )
+)

@@ -21,8 +21,11 @@ generator); its measures land in ``metrics.json`` as ``<measure>_<control>``:
 
 Controls that depend only on the world, the seed and the inverse model (``snapshot``, the
 constants, and the world's baselines) are computed once per seed and shared by a sweep's jobs
-(:class:`SharedResults`). A cached file that does not read (truncated, empty, not an ``.npz``,
-keys missing) is said in a warning, removed and computed again, as a corrupt recording is.
+(:class:`SharedResults`, keyed by the source of every module the results come from:
+:func:`controls_hash`). A cached file that does not read (truncated, empty, not an ``.npz``,
+keys missing) is said in a warning, removed and computed again, as a corrupt recording is. The
+``nearest`` control lives in :mod:`mirrorsim.nearest` (its recaller, search index, memo and
+sharing); :class:`NearestRecall` is re-exported here.
 
 A *recaller* is what the imitator asks each recall step: ``recaller(x) -> (winner, goal)`` with
 ``x`` the perceived stimulus (network units) and ``goal`` the target in world units, or None for
@@ -35,7 +38,6 @@ import functools
 import hashlib
 import json
 import logging
-import math
 import struct
 import sys
 import zipfile
@@ -48,6 +50,9 @@ import numpy as np
 
 from mirrorsim import atomic
 from mirrorsim.errors import ConfigError, DatasetError
+
+# the nearest control lives in mirrorsim.nearest; its recaller is re-exported here
+from mirrorsim.nearest.recaller import NearestRecall as NearestRecall
 
 log = logging.getLogger(__name__)
 
@@ -118,119 +123,6 @@ class MirrorRecall:
     def __call__(self, x: np.ndarray) -> tuple[int, np.ndarray | None]:
         winner, target = self.mirror.recall(x, self.coupling)
         return winner, None if target is None else self.to_world(target)
-
-
-class NearestRecall:
-    """Every learnt stimulus a node: the nearest one, if it is not novel (``-ln(novelty)``).
-
-    ``winner`` is the stimulus' row in ``points``. The search is exact and compiled
-    (:mod:`mirrorsim._nearest_kernel`), and remembered: ``memo`` holds, per recall episode, the
-    perceptions of an earlier recall with the same learnt stimuli and their nearest rows and
-    squared distances (:meth:`memo_out`). A step whose perception equals the remembered one bit
-    for bit takes the remembered answer; any other is searched. Where the perception does not
-    depend on the imitator's actions (the humanoid watches the demonstrator) every job of a
-    sweep with the same seed then shares one search, whatever its novelty threshold.
-    """
-
-    def __init__(
-        self, points: np.ndarray, novelty: float, perception, memo: dict | None = None
-    ) -> None:
-        self.points = np.ascontiguousarray(points, dtype=float)
-        self._index: Any = None  # built at the first search (a memo may answer every step)
-        self.radius_sq = math.log(novelty) ** 2
-        self.to_world = perception.to_world
-        self.memo = _checked_memo(memo, self.points)
-        self.searched = 0  # steps this recall had to search (not remembered)
-        #: the largest squared distance this recall accepted and the smallest it rejected: any
-        #: threshold ``lo <= radius_sq < hi`` decides every step of it alike (:meth:`within`)
-        self.decided = (-math.inf, math.inf)
-        self._out: dict[int, tuple[list, list, list]] = {}
-        self.reset(0)
-
-    @property
-    def index(self) -> Any:
-        """The search index of the learnt stimuli (:class:`~mirrorsim._nearest_kernel.Index`:
-        ~0.5 s to build for the humanoid's 60000, so only once a step is not remembered)."""
-        if self._index is None:
-            from mirrorsim._nearest_kernel import Index
-
-            self._index = Index(self.points)
-        return self._index
-
-    def reset(self, episode: int) -> None:
-        self.last, self.t, self.episode = -1, 0, episode
-        self._seen = tuple(self.memo.get(f"{k}/{episode}") for k in "xid")
-        self._out[episode] = ([], [], [])
-
-    def __call__(self, x: np.ndarray) -> tuple[int, np.ndarray | None]:
-        t = self.t
-        self.t += 1
-        xs, rows, dists = self._seen
-        if xs is not None and t < len(xs) and np.array_equal(xs[t], x):
-            i, d2 = int(rows[t]), float(dists[t])
-        else:
-            # the nearest of all (the threshold is applied below, so the answer serves every
-            # threshold); no nearer point lies beyond the last step's match, which is usually
-            # close: a tight start (a little past it: rounding)
-            bound = math.inf
-            if self.last >= 0:
-                gap = self.points[self.last] - x
-                bound = float(gap @ gap) * (1 + 1e-9)
-            i, d2 = self.index.nearest(x, bound)
-            self.searched += 1
-        if not self.memo:  # keep what a first recall found, for the next (memo_out)
-            out = self._out[self.episode]
-            out[0].append(np.array(x, dtype=float))
-            out[1].append(i)
-            out[2].append(d2)
-        self.last = int(i)
-        lo, hi = self.decided
-        if not d2 <= self.radius_sq:
-            self.decided = (lo, min(hi, d2))
-            return -1, None
-        self.decided = (max(lo, d2), hi)
-        return self.last, self.to_world(self.points[i])
-
-    def within(self) -> tuple[float, float]:
-        """The thresholds (squared radii ``lo <= r < hi``) that would make this recall, so far,
-        step for step: each step's nearest row and distance depend only on the steps before, so
-        a threshold on the same side of every distance met accepts the same steps and meets the
-        same ones next."""
-        return self.decided
-
-    def kept(
-        self,
-        steps: int,
-        last: int,
-        searched: int,
-        found=None,
-        decided: tuple[float, float] | None = None,
-    ) -> None:
-        """An episode's steps made elsewhere (a compiled recall loop: ``steps`` calls, the last
-        match ``last``, ``searched`` of them searched, where this recall keeps what it found,
-        ``found``: its ``(T, dim)`` perceptions, rows and squared distances, and ``decided``: the
-        recall's :attr:`decided` after them), as the calls would have left this control."""
-        self.t += steps
-        self.last = last
-        self.searched += searched
-        if decided is not None:
-            self.decided = decided
-        if found is not None and not self.memo:
-            out = self._out[self.episode]
-            out[0].extend(found[0])
-            out[1].extend(int(i) for i in found[1])
-            out[2].extend(float(d) for d in found[2])
-
-    def memo_out(self) -> dict[str, np.ndarray]:
-        """What this recall perceived and found, per episode: the next recall's ``memo``
-        (empty for a recall that was given one: a memo is made once)."""
-        arrays = {}
-        for ep, (xs, rows, dists) in self._out.items():
-            if xs:
-                arrays[f"x/{ep}"] = np.stack(xs)
-                arrays[f"i/{ep}"] = np.asarray(rows, dtype=np.int64)
-                arrays[f"d/{ep}"] = np.asarray(dists, dtype=float)
-        return arrays
 
 
 class SnapshotRecall:
@@ -311,22 +203,24 @@ class SharedResults:
             atomic.savez(path, header=np.array(header), **arrays)
         return measures, traces
 
-    def within(self, name: str, value: float) -> str | None:
-        """The name of a result kept under :func:`within_name` ``(name, lo, hi)`` with
+    def name_covering(self, name: str, value: float) -> str | None:
+        """The name of a result kept under :func:`covering_name` ``(name, lo, hi)`` with
         ``lo <= value < hi``, or None."""
         if self.folder is None:
             return None
         suffix = f"-{self.key}.npz"
         pattern = f"{name}-{'?' * 16}-{'?' * 16}{suffix}"
         for path in sorted(self.folder.glob(pattern)):
-            kept = path.name[: -len(suffix)]
+            found = path.name[: -len(suffix)]
             try:
-                lo, hi = (_unbits(h) for h in kept[len(name) + 1 :].split("-"))
+                lo, hi = (_unbits(h) for h in found[len(name) + 1 :].split("-"))
             except ValueError:
                 continue
             if lo <= value < hi:
-                return kept
+                return found
         return None
+
+    within = name_covering  # its former name (deprecated)
 
     def arrays(self, name: str) -> Mapping[str, np.ndarray] | None:
         """The arrays saved as ``name`` (:meth:`save_arrays`), each read when first asked for
@@ -347,10 +241,13 @@ class SharedResults:
             atomic.savez(path, **arrays)
 
 
-def within_name(name: str, lo: float, hi: float) -> str:
+def covering_name(name: str, lo: float, hi: float) -> str:
     """The shared name of a result that holds for every value in ``[lo, hi)``
-    (:meth:`SharedResults.within` finds it): the two floats' bits, exactly."""
+    (:meth:`SharedResults.name_covering` finds it): the two floats' bits, exactly."""
     return f"{name}-{_bits(lo)}-{_bits(hi)}"
+
+
+within_name = covering_name  # its former name (deprecated)
 
 
 def _bits(value: float) -> str:
@@ -433,44 +330,6 @@ def _load(path: Path) -> tuple[dict, Traces] | None:
         return None
 
 
-def _checked_memo(memo: Mapping[str, np.ndarray] | None, points: np.ndarray) -> dict:
-    """``memo`` (:meth:`NearestRecall.memo_out` of an earlier recall, read from its shared file)
-    as a dict, or an empty one when it does not read or does not fit ``points``: every episode's
-    perceptions ``(T, dim)``, rows ``(T,)`` of ``points`` and squared distances ``(T,)`` (the
-    compiled recall loops index ``points`` with those rows unchecked)."""
-    if not memo:
-        return {}
-    path = getattr(memo, "path", None)
-    identity = None if path is None else _identity(path)
-    try:
-        out = {name: np.asarray(memo[name]) for name in memo}
-        for name, xs in out.items():
-            kind, _, ep = name.partition("/")
-            if kind != "x":
-                if kind not in ("i", "d") or f"x/{ep}" not in out:
-                    raise KeyError(f"{name} without x/{ep}")
-                continue
-            rows, dists = out[f"i/{ep}"], out[f"d/{ep}"]
-            n = len(xs)
-            if (
-                xs.ndim != 2
-                or xs.shape[1] != points.shape[1]
-                or rows.shape != (n,)
-                or dists.shape != (n,)
-                or not np.issubdtype(xs.dtype, np.floating)
-                or not np.issubdtype(rows.dtype, np.integer)
-                or not np.issubdtype(dists.dtype, np.floating)
-                or (n and (rows.min() < 0 or rows.max() >= len(points)))
-            ):
-                raise ValueError(f"episode {ep} does not fit the {len(points)} learnt stimuli")
-    except UNREADABLE as exc:
-        if path is None:
-            raise ValueError(f"the nearest control's memo does not fit: {exc}") from None
-        _discard(Path(path), identity, exc)
-        return {}
-    return out
-
-
 class _SavedArrays(Mapping):
     """The arrays of an ``.npz`` file, each read (and kept) when first asked for."""
 
@@ -535,10 +394,12 @@ def controls_hash(parts: dict[str, Any], code: Iterable[type] = ()) -> str:
     return config_hash({**parts, "controls_version": VERSION, "code": code_fingerprint(code)})
 
 
-#: The engine's modules that a recording or a recall's numbers come from (kernels included).
+#: The engine's modules that a recording or a recall's numbers come from (kernels included), by
+#: path in the package; a folder stands for each of its modules (``nearest``: the control's).
 ENGINE_FILES = (
     "scheduler.py", "agent.py", "controls.py", "world.py", "gwr.py", "mirror.py", "native.py",
-    "compiled.py", "_gwr_kernel.py", "_nearest_kernel.py", "_recall_kernel.py",
+    "compiled.py", "recognition.py", "_gwr_kernel.py", "_nearest_kernel.py", "_recall_kernel.py",
+    "nearest",
 )  # fmt: skip
 
 
@@ -554,7 +415,9 @@ def _source_files(classes: Iterable[type]) -> set[Path]:
         package = path.parent
         files.update(package.glob("*.py") if (package / "__init__.py").is_file() else [path])
     engine = Path(__file__).parent
-    files.update(engine / name for name in ENGINE_FILES)
+    for name in ENGINE_FILES:
+        path = engine / name
+        files.update(path.glob("*.py") if path.is_dir() else [path])
     return files
 
 
@@ -573,6 +436,7 @@ def code_fingerprint(classes: Iterable[type]) -> str:
 def _fingerprint(files: tuple[Path, ...]) -> str:
     h = hashlib.sha256()
     for f in files:
-        h.update(f.name.encode())
+        # the name within its folder: two modules of one name (nearest/index.py, ...) differ
+        h.update(f"{f.parent.name}/{f.name}".encode())
         h.update(f.read_bytes())
     return h.hexdigest()[:16]

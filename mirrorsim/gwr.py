@@ -34,9 +34,19 @@ import numpy as np
 
 from mirrorsim.errors import ConfigError, StimulusError
 
-__all__ = ["GrowWhenRequired", "VARIANTS"]
+__all__ = ["GrowWhenRequired", "VARIANTS", "novelty_radius_sq"]
 
 VARIANTS = ("marom", "marsland")
+
+
+def novelty_radius_sq(novelty: float) -> float:
+    """The squared distance past which a stimulus is novel for the activity threshold ``a_T``
+    (``novelty``): ``exp(-d) < a_T`` exactly where ``d^2 > (ln a_T)^2`` (GWR.md, rule 4). Every
+    recognition compares squared distances with this one number (the network's, the ``nearest``
+    control's, the compiled loops')."""
+    return math.log(novelty) ** 2
+
+
 _STATE_VERSION = 1
 # Parameters saved in state_dict (listener is not state; it is set again by whoever loads).
 _PARAMS = (
@@ -269,6 +279,7 @@ class GrowWhenRequired:
         # The compiled loop's copy of the graph (neighbour lists per row), while it is the newer
         # one: see learn_sequence and _sync_graph.
         self._ks: _KernelGraph | None = None
+        self._recall_scores = np.empty(0)  # recognise's scratch (a score per node)
         self._index_of = np.full(self._capacity, -1, dtype=np.intp)  # id -> row, -1 once removed
 
     @property
@@ -293,8 +304,8 @@ class GrowWhenRequired:
         if not 0.0 < value < 1.0:
             raise ConfigError(f"novelty must lie strictly between 0 and 1; got {value!r}.")
         self._novelty = value
-        # exp(-d) < a_T  <=>  d^2 > (ln a_T)^2: the hot path compares squared distances.
-        self._novel_sq = math.log(value) ** 2
+        # the hot path compares squared distances
+        self._novel_sq = novelty_radius_sq(value)
         if getattr(self, "_ks", None) is not None:
             self._kernel_fp[0] = self._novel_sq
 
@@ -419,6 +430,18 @@ class GrowWhenRequired:
         x, xx = self._stimulus(x)
         if self._n == 0:
             return -1
+        blas = _blas()
+        if blas is not None:  # the compiled recall loops' own function (mirrorsim.recognition)
+            from mirrorsim.recognition import recognise
+
+            if len(self._recall_scores) < self._n:
+                self._recall_scores = np.empty(len(self._h))
+            x = np.ascontiguousarray(x)
+            return recognise(
+                blas, self._w_live, self._half_sq_live, self._novel_sq, x, self._recall_scores
+            )
+        # where numpy's BLAS is not confirmed (or numba's JIT is off): the same in numpy, which
+        # recognise reproduces bit for bit
         score = self._scores(x)
         s = int(score.argmin())
         return -1 if xx + 2.0 * score.item(s) > self._novel_sq else s
@@ -426,9 +449,9 @@ class GrowWhenRequired:
     def recognition_arrays(self) -> tuple[np.ndarray, np.ndarray, float]:
         """What :meth:`recognise` computes with, for a compiled recall loop that reproduces it:
         ``(weights, half_sq, novel_sq)``, the live ``(N, dim)`` weights (C-contiguous, read-only),
-        ``0.5 * ||w_i||^2`` per node and ``(ln a_T)^2``. ``recognise(x)`` is the first ``i``
-        minimising ``score_i = half_sq_i - w_i . x`` (numpy's ``weights.dot(x)``), or -1 where
-        ``x . x + 2 score_i > novel_sq``. Valid until the network next changes."""
+        ``0.5 * ||w_i||^2`` per node and :func:`novelty_radius_sq`: the arguments of
+        :func:`mirrorsim.recognition.recognise`, which :meth:`recognise` calls. Valid until the
+        network next changes."""
         return _readonly(self._w_live), _readonly(self._half_sq_live), self._novel_sq
 
     def recognise_many(self, stimuli: np.ndarray) -> np.ndarray:
@@ -830,6 +853,20 @@ class GrowWhenRequired:
 
 
 # -- helpers -------------------------------------------------------------------------------------
+def _blas() -> Any:
+    """numpy's own BLAS for the compiled recognition (:func:`mirrorsim.native.numpy_blas`), or
+    None; looked up at the first recognition (numba is imported then, not with this module)."""
+    global _numpy_blas
+    if _numpy_blas is False:
+        from mirrorsim.native import numpy_blas
+
+        _numpy_blas = numpy_blas()
+    return _numpy_blas
+
+
+_numpy_blas: Any = False  # not looked up yet
+
+
 def _load_kernel() -> Any:
     """The compiled loop's module (numba takes ~0.1 s to import: only once it is needed)."""
     global _kernel

@@ -6,7 +6,9 @@ is updated with that same stimulus, and when the node is deleted so is its schem
 by the node's stable id, so ``set(mirror.schemas) == set(network.node_ids)`` after every step.
 
 In recall the winning node activates its schema, whose target goes to the inverse model; a novel
-input wins no node (-1) and gives no target.
+input wins no node (-1) and gives no target. How long a node has been winning (a schema's target
+may depend on it) is kept by :func:`mirrorsim.recognition.note_winner`, the function the compiled
+recall loops call.
 """
 
 from __future__ import annotations
@@ -44,8 +46,9 @@ class MirrorSystem:
         self.schema_update = schema_update
         self.schemas: dict[int, Any] = {}
         self._on_added, self._on_updated, self._on_removed = on_added, on_updated, on_removed
-        self._last_winner = -1
-        self._run_length = 0
+        #: the recall's winner bookkeeping (:func:`mirrorsim.recognition.note_winner`'s state):
+        #: the last winner and how long it has been winning
+        self._winning = np.array([-1, 0], dtype=np.int64)
         self._nodes: tuple[np.ndarray, np.ndarray] | None = None  # (ids, weights) for recall
         #: Whether node_updated events are needed at all: not when schemas read their node's vector
         #: and nobody observes updates (the network then skips telling; the learning hot path).
@@ -132,7 +135,24 @@ class MirrorSystem:
 
     def reset_recall(self) -> None:
         """Forget which node won last (call at the start of each recall episode)."""
-        self._last_winner, self._run_length = -1, 0
+        self._winning[:] = (-1, 0)
+
+    # the bookkeeping as the compiled recall loops read and set it
+    @property
+    def _last_winner(self) -> int:
+        return int(self._winning[0])
+
+    @_last_winner.setter
+    def _last_winner(self, value: int) -> None:
+        self._winning[0] = value
+
+    @property
+    def _run_length(self) -> int:
+        return int(self._winning[1])
+
+    @_run_length.setter
+    def _run_length(self, value: int) -> None:
+        self._winning[1] = value
 
     def recall(
         self, x: np.ndarray, coupling: np.ndarray | None = None
@@ -143,21 +163,17 @@ class MirrorSystem:
         of node ``coupling[i]`` (with that node's vector). None: the hard-wired one-to-one.
         """
         winner = self.attention.recognise(x)
+        run_length = _note_winner()(self._winning, 0, winner)
         if winner < 0:
-            self._last_winner, self._run_length = -1, 0
             return -1, None
-        if winner == self._last_winner:
-            self._run_length += 1
-        else:
-            self._last_winner, self._run_length = winner, 0
         if self._nodes is None:  # the network is fixed in recall: look its arrays up once
             self._nodes = (self.attention.node_ids, self.attention.weights)
         ids, weights = self._nodes
         k = winner if coupling is None else int(coupling[winner])
         schema = self.schemas[int(ids[k])]
         if self._reads_perception:
-            return winner, self.schema_update.target(schema, self._run_length, weights[k], x)
-        return winner, self.schema_update.target(schema, self._run_length, weights[k])
+            return winner, self.schema_update.target(schema, run_length, weights[k], x)
+        return winner, self.schema_update.target(schema, run_length, weights[k])
 
     def targets(self) -> np.ndarray:
         """Every node's first target, in node order (for saving next to the weights): for a
@@ -173,3 +189,17 @@ class MirrorSystem:
                 for i, w in zip(ids, weights, strict=True)
             ]
         )
+
+
+def _note_winner() -> Callable[..., int]:
+    """:func:`mirrorsim.recognition.note_winner`, the compiled recall loops' own (imported at the
+    first recall: numba is not imported with this module)."""
+    global _noted
+    if _noted is None:
+        from mirrorsim.recognition import note_winner
+
+        _noted = note_winner
+    return _noted
+
+
+_noted: Callable[..., int] | None = None

@@ -16,7 +16,6 @@ Randomness: one seed per run; every component gets its own generator derived fro
 
 from __future__ import annotations
 
-import math
 import time
 import zlib
 from collections.abc import Callable, Sequence
@@ -25,20 +24,28 @@ from typing import Any
 
 import numpy as np
 
-from mirrorsim import controls as ctl
-from mirrorsim import mirror_activation as mact
 from mirrorsim import stop_request
 from mirrorsim.agent import Agent, Baseline, Demonstrator, Imitator
 from mirrorsim.components import InverseModel, Perception
+from mirrorsim.controls import (
+    PER_RUN,
+    ConstantRecall,
+    MirrorRecall,
+    Recaller,
+    SharedResults,
+    SnapshotRecall,
+    derangement,
+)
 from mirrorsim.datasets import Recording
 from mirrorsim.errors import ConfigError, MirrorsimError, PluginError, StimulusError
 from mirrorsim.mirror import MirrorSystem
+from mirrorsim.mirror_activation import RECALLS as SELF_RECOGNISED_RECALLS
+from mirrorsim.mirror_activation import SelfRecognition, run_measures
+from mirrorsim.nearest import sharing as nearest_sharing
 from mirrorsim.world import Observation, Phase, World
 
-#: The shared file that remembers the ``nearest`` control's search (per seed).
-NEAREST_MEMO = "nearest-search"
-#: the shared name of nearest recalls, each with the range of thresholds it serves
-NEAREST_WITHIN = "nearest-within"
+#: former names of :data:`mirrorsim.nearest.sharing.MEMO` and ``WITHIN`` (deprecated)
+NEAREST_MEMO, NEAREST_WITHIN = nearest_sharing.MEMO, nearest_sharing.WITHIN
 
 
 def derive_rng(seed: int, name: str) -> np.random.Generator:
@@ -180,7 +187,7 @@ class Run:
         #: what drives the learner's body in recall: ``mirror`` (the learned mirror system), a
         #: control's name or a baseline's (observer hooks see every one of those recalls)
         self.driver = "mirror"
-        self.shared = ctl.SharedResults(None, "")  # per-seed results; execute() is given its own
+        self.shared = SharedResults(None, "")  # per-seed results; execute() is given its own
         self.timings: dict[str, float] = {}
         #: a :class:`~mirrorsim.frames.FrameKeeper` while rendering (``render=true``), else None
         self.frames: Any = None
@@ -236,23 +243,23 @@ class Run:
         self.self_rng = self.rng(f"recall/self_perception/{episode}")  # the self-view's noise
         self.inverse_model.reset(self.rng(f"recall/inverse_model/{episode}"))
 
-    def _self_recognition(self, phase: Phase, learner: Agent) -> mact.SelfRecognition | None:
+    def _self_recognition(self, phase: Phase, learner: Agent) -> SelfRecognition | None:
         """What recognises the learner's own state this episode: in the recall of the mirror
         system and of the ``shuffled`` control, where the world has a self-view (the other
         controls' recalls, ``nearest``'s included, are shared by a seed's jobs, whose networks
         differ, so they get none)."""
         if phase != "recall" or not self.mirror_activation or not isinstance(learner, Imitator):
             return None
-        if self.driver not in mact.RECALLS:
+        if self.driver not in SELF_RECOGNISED_RECALLS:
             return None
         if self.world.self_stimulus() is None:
             return None
         recall = getattr(self.world.config, "recall", None)
         if getattr(recall, "mode", "watch") == "solo":
             return None  # what it perceives is its own body already: nothing else to recognise
-        from_network = isinstance(learner.recaller, ctl.MirrorRecall)
+        from_network = isinstance(learner.recaller, MirrorRecall)
         keep = self.driver == "mirror"
-        return mact.SelfRecognition(
+        return SelfRecognition(
             self.network, self.perception, self.self_rng, learner, from_network, keep
         )
 
@@ -401,7 +408,7 @@ class Run:
         return len(stimuli)
 
     def recall(
-        self, recaller: ctl.Recaller | None = None, name: str = "mirror"
+        self, recaller: Recaller | None = None, name: str = "mirror"
     ) -> list[dict[str, np.ndarray]]:
         """The imitator imitates through its fixed mirror system (or ``recaller``, control
         ``name`` standing in for it, under the same protocol and seeds); one trace per episode."""
@@ -409,7 +416,7 @@ class Run:
         imitator = self.imitator
         imitator.watching = False
         imitator.innate = None
-        imitator.recaller = recaller or ctl.MirrorRecall(self.mirror, self.perception)
+        imitator.recaller = recaller or MirrorRecall(self.mirror, self.perception)
         self.driver = name
         if name == "mirror":
             self.mirror_views = []
@@ -424,49 +431,20 @@ class Run:
             self.timings["recall_s"] = time.perf_counter() - t0
         return traces
 
-    def control_recaller(self, name: str) -> ctl.Recaller:
+    def control_recaller(self, name: str) -> Recaller:
         """The recaller of control ``name`` (:mod:`mirrorsim.controls`), for this learnt run."""
         if name == "shuffled":
-            perm = ctl.derangement(len(self.network), self.rng("controls/shuffled"))
-            return ctl.MirrorRecall(self.mirror, self.perception, perm)
-        if name == "nearest":
-            novelty = getattr(self.network, "novelty", None)
-            if novelty is None:
-                raise ConfigError("the nearest control needs a network with a novelty threshold")
-            memo = self.shared.arrays(NEAREST_MEMO)
-            return ctl.NearestRecall(self.learnt, float(novelty), self.perception, memo)
+            perm = derangement(len(self.network), self.rng("controls/shuffled"))
+            return MirrorRecall(self.mirror, self.perception, perm)
+        if name == "nearest":  # given the seed's remembered search, where there is one
+            return nearest_sharing.recaller(self.learnt, self.network, self.perception, self.shared)
         if name == "snapshot":
-            return ctl.SnapshotRecall(
+            return SnapshotRecall(
                 self.learnable, lambda ep: self.rng(f"recall/controls/snapshot/{ep}")
             )
         if name in self.world.constant_controls:
-            return ctl.ConstantRecall(self.world.constant_target(name))
+            return ConstantRecall(self.world.constant_target(name))
         raise ConfigError(f"controls: unknown control {name!r}")
-
-    def _nearest(self, shared: ctl.SharedResults, compute: Callable[[], Any]) -> Any:
-        """The ``nearest`` control's measures and traces, shared by the seed's jobs whose
-        thresholds would make the same recall.
-
-        Each step's nearest learnt stimulus (row and distance) depends only on the steps before
-        (the same world, seeds and learnt stimuli for every job of a seed), and the threshold
-        only decides whether it is taken. So a recall that met its largest accepted squared
-        distance ``lo`` and its smallest rejected one ``hi`` is, step for step, the recall of
-        every threshold ``lo <= radius_sq < hi`` (:meth:`~mirrorsim.controls.NearestRecall.
-        within`); it is kept under that range (:data:`NEAREST_WITHIN`) and a job whose threshold
-        falls in it takes it. Every fig5_6 threshold accepts every step of most seeds: one recall
-        per seed instead of one per job; where a threshold rejects some steps, the jobs between
-        the same two distances still share one.
-        """
-        novelty = getattr(self.network, "novelty", None)
-        if novelty is None or shared.folder is None:
-            return compute()
-        radius_sq = math.log(float(novelty)) ** 2  # NearestRecall's threshold, the same way
-        name = shared.within(NEAREST_WITHIN, radius_sq)
-        if name is not None:
-            return shared.get(name, compute)
-        results = compute()
-        lo, hi = self._control.within()
-        return shared.get(ctl.within_name(NEAREST_WITHIN, lo, hi), lambda: results)
 
     def _add_reference(self, metrics: dict, name: str, measures: dict, traces) -> None:
         self.reference_traces[name] = traces
@@ -488,7 +466,7 @@ class Run:
         self,
         recording: Recording,
         controls: Sequence[str] = (),
-        shared: ctl.SharedResults | None = None,
+        shared: SharedResults | None = None,
     ) -> dict[str, Any]:
         """Learn from ``recording``, recall, run the ``controls`` and the baselines, measure;
         return the metrics.
@@ -500,7 +478,7 @@ class Run:
         self.traces = self.recall()
         measure = self.world.measure
         metrics: dict[str, Any] = dict(measure(self.traces))
-        shared = self.shared = shared or ctl.SharedResults(None, "")
+        shared = self.shared = shared or SharedResults(None, "")
         #: every reference behaviour's traces (controls, then baselines), by name
         self.reference_traces: dict[str, list[dict[str, np.ndarray]]] = {}
 
@@ -511,20 +489,17 @@ class Run:
         for name in controls:
 
             def compute(name=name):
-                recaller = self._control = self.control_recaller(name)
-                results = measured(self.recall(recaller, name))
-                # the nearest control's search, kept for the seed's other jobs (made once: where
-                # the perception follows the learner's own actions, as the B21's does, later jobs
-                # miss it after a few steps anyway)
-                memo = recaller.memo_out() if hasattr(recaller, "memo_out") else None
-                if memo:
-                    shared.save_arrays(NEAREST_MEMO, memo)
-                return results
+                return measured(self.recall(self.control_recaller(name), name))
 
-            if name == "nearest":
-                results = self._nearest(shared, compute)
+            if name == "nearest":  # shared by the seed's jobs whose thresholds make its recall
+                results = nearest_sharing.shared_recall(
+                    self.network,
+                    shared,
+                    lambda: self.control_recaller("nearest"),
+                    lambda recaller: measured(self.recall(recaller, "nearest")),
+                )
             else:
-                results = compute() if name in ctl.PER_RUN else shared.get(name, compute)
+                results = compute() if name in PER_RUN else shared.get(name, compute)
             self._add_reference(metrics, name, *results)
         self.timings["controls_s"] = time.perf_counter() - t0
         t0 = time.perf_counter()
@@ -538,7 +513,7 @@ class Run:
         self.timings["baselines_s"] = time.perf_counter() - t0
         self.driver = "mirror"
         if self.traces and "self_winner" in self.traces[0]:
-            metrics.update(mact.run_measures(self.traces, self.reference_traces, self.mirror_views))
+            metrics.update(run_measures(self.traces, self.reference_traces, self.mirror_views))
         net = self.network
         winners = np.concatenate([t["winner"] for t in self.traces])
         metrics.update(

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -114,21 +115,58 @@ class MinMaxPerception:
         s = np.asarray(stimulus, dtype=float)
         if s.shape[-1] != self.dim:
             raise StimulusError(f"stimulus has {s.shape[-1]} dimensions, expected {self.dim}")
-        flat = s.reshape(-1)
-        # a NaN or inf makes the sum of squares non-finite (one BLAS call); only then look closer
-        if not math.isfinite(flat.dot(flat)) and not np.isfinite(flat).all():
+        sd = float(self.config.noise)
+        rows = np.ascontiguousarray(s.reshape(-1, self.dim))
+        # the noise drawn as one array (the learning phase perceives a whole recording at once)
+        noise = rng.standard_normal(rows.shape) if sd > 0 else np.zeros((1, self.dim))
+        x = np.empty_like(rows)
+        if _compiled()(rows, self.lo, self.span, noise, sd, sd > 0, x) >= 0:
             raise StimulusError("stimulus holds NaN or inf")
-        # in place: the learning phase scales a whole recording (2M values) in one call
-        x = np.subtract(s, self.lo)
-        np.divide(x, self.span, out=x)
-        if self.config.noise > 0:
-            noise = rng.standard_normal(x.shape)
-            noise *= self.config.noise
-            x += noise
-        return x
+        return x.reshape(s.shape)
 
     def to_world(self, vector: np.ndarray) -> np.ndarray:
         return np.asarray(vector, dtype=float) * self.span + self.lo
+
+
+def minmax_step(s, lo, span, noise, sd, noisy, x):  # pragma: no cover - compiled
+    """One stimulus ``s`` perceived into ``x``: ``(s - lo) / span``, plus ``noise * sd`` where
+    ``noisy`` (``noise``: this step's standard normal draws); False, with ``x`` untouched, where
+    ``s`` holds a NaN or inf. The arithmetic of :class:`MinMaxPerception`, written once: its
+    ``__call__`` runs it compiled (:func:`_compiled`), and a compiled recall loop calls it."""
+    for j in range(s.shape[0]):
+        if not math.isfinite(s[j]):
+            return False
+    for j in range(s.shape[0]):
+        v = (s[j] - lo[j]) / span[j]
+        if noisy:
+            v = v + noise[j] * sd
+        x[j] = v
+    return True
+
+
+def _minmax_rows(stimuli, lo, span, noise, sd, noisy, out):  # pragma: no cover - compiled
+    """:func:`minmax_step` of each row of ``stimuli`` (``noise``'s row alike) into ``out``; the
+    first row that holds a NaN or inf (nothing of it or after it written), or -1."""
+    for r in range(stimuli.shape[0]):
+        if not _step(stimuli[r], lo, span, noise[r if noisy else 0], sd, noisy, out[r]):
+            return r
+    return -1
+
+
+_step: Any = minmax_step  # compiled with _minmax_rows (_compiled), so numba inlines it
+_rows: Any = None
+
+
+def _compiled() -> Any:
+    """:func:`_minmax_rows` (and the :func:`minmax_step` it calls) compiled by numba at the first
+    perception: loading the plug-in (every command does) stays free of numba."""
+    global _rows, _step
+    if _rows is None:
+        from mirrorsim.compiled import njit
+
+        _step = njit(nogil=True)(minmax_step)
+        _rows = njit(nogil=True)(_minmax_rows)
+    return _rows
 
 
 @hookimpl
