@@ -170,3 +170,40 @@ def test_a_b21_run_after_its_seeds_cache_was_truncated_gives_the_same_controls(t
     # thresholds only is made again by the run that reads it)
     assert all(_reads_whole(p) for p in folder.iterdir() if "nearest-within" not in p.name)
     assert any(_reads_whole(p) for p in folder.glob("nearest-within-*"))
+
+
+def test_the_shared_results_key_changes_with_every_engine_module_the_results_come_from(
+    tmp_path, monkeypatch
+):
+    # a copy of the engine's recall modules (kernels and the nearest control's home included):
+    # an edit of any of them, a kernel's or the nearest index's, is another key (issue 21)
+    import shutil
+    from pathlib import Path
+
+    from mirrorsim import _recall_kernel, controls
+
+    engine = Path(controls.__file__).parent
+    copy = tmp_path / "mirrorsim"
+    copy.mkdir()
+    for name in controls.ENGINE_FILES:
+        source = engine / name
+        if source.is_dir():
+            shutil.copytree(source, copy / name, ignore=shutil.ignore_patterns("__pycache__"))
+        else:
+            shutil.copy(source, copy / name)
+    monkeypatch.setattr(controls, "__file__", str(copy / "controls.py"))
+    covered = {p.relative_to(copy) for p in controls._source_files([])}
+    # the nearest control's every module, and every file the compiled loops' kernels inline
+    assert {Path("nearest") / p.name for p in (engine / "nearest").glob("*.py")} <= covered
+    needed = {Path(f).resolve().relative_to(engine) for f in _recall_kernel.DEPENDS}
+    assert needed <= covered, needed - covered
+    controls._fingerprint.cache_clear()
+    before = controls.controls_hash({"seed": 0})
+    for module in ("nearest/index.py", "nearest/step.py", "recognition.py", "_gwr_kernel.py"):
+        path = copy / module
+        path.write_text(path.read_text() + "\n# edited\n")
+        controls._fingerprint.cache_clear()
+        after = controls.controls_hash({"seed": 0})
+        assert after != before, module
+        before = after
+    controls._fingerprint.cache_clear()
