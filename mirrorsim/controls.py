@@ -302,7 +302,7 @@ def _load(path: Path) -> tuple[dict, Traces] | None:
     again): truncated, empty, not an ``.npz``, its header or an episode's trace missing.
 
     The traces are read when first looked into (:class:`_SavedEpisode`): a sweep's job needs only
-    the measures (its controls' traces are not kept), and decompressing them cost ~12 ms a file.
+    the measures (its controls' traces are not kept), and decompressing them is not free.
     """
     identity = _identity(path)
     try:

@@ -248,8 +248,8 @@ def _ensure_episode(path: Path, expect: Mapping[str, Any], ep: int, record_episo
 
 
 # The recording last read in this process, by file identity: a sweep's worker runs many jobs on
-# one recording, and reading and verifying 16 MB costs ~50 ms a job. Files are only ever replaced
-# whole (written aside, then renamed), so an unchanged identity means unchanged contents.
+# one recording, and reading and verifying it again for every job costs time. Files are only ever
+# replaced whole (written aside, then renamed), so an unchanged identity means unchanged contents.
 _last: tuple[tuple, Recording] | None = None
 
 

@@ -367,7 +367,7 @@ class GrowWhenRequired:
         whatever was removed later).
 
         The same network, node for node and bit for bit in weights and counters, as calling
-        :meth:`learn` on each row (the tests compare them), only ~20x faster: the loop runs compiled
+        :meth:`learn` on each row (the tests compare them), only faster: the loop runs compiled
         (numba) when the listener needs no ``node_updated`` events. The listener is told of every
         node added or removed at the step it happens, with the network as that step left it.
 
@@ -868,7 +868,7 @@ _numpy_blas: Any = False  # not looked up yet
 
 
 def _load_kernel() -> Any:
-    """The compiled loop's module (numba takes ~0.1 s to import: only once it is needed)."""
+    """The compiled loop's module (numba takes a while to import: only once it is needed)."""
     global _kernel
     if _kernel is False:
         try:
