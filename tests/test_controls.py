@@ -12,7 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import mirrorsim
-from mirrorsim import controls as ctl
+from mirrorsim import controls
 from mirrorsim.errors import ConfigError
 from mirrorsim.gwr import GrowWhenRequired
 from mirrorsim.mirror import MirrorSystem
@@ -30,11 +30,11 @@ class Identity:
 
 @given(st.integers(0, 60), st.integers(0, 2**31))
 def test_a_derangement_moves_every_node(n, seed):
-    perm = ctl.derangement(n, np.random.default_rng(seed))
+    perm = controls.derangement(n, np.random.default_rng(seed))
     assert sorted(perm.tolist()) == list(range(n))
     if n >= 2:
         assert not np.any(perm == np.arange(n))
-    again = ctl.derangement(n, np.random.default_rng(seed))
+    again = controls.derangement(n, np.random.default_rng(seed))
     assert np.array_equal(perm, again)  # seeded
 
 
@@ -45,9 +45,9 @@ def test_a_shuffled_coupling_activates_another_nodes_schema():
     from _mirrorsim_plugins.schemas import SingleTarget
 
     mirror = MirrorSystem(net, SingleTarget())
-    perm = ctl.derangement(len(net), np.random.default_rng(1))
-    learned = ctl.MirrorRecall(mirror, Identity())
-    shuffled = ctl.MirrorRecall(mirror, Identity(), perm)
+    perm = controls.derangement(len(net), np.random.default_rng(1))
+    learned = controls.MirrorRecall(mirror, Identity())
+    shuffled = controls.MirrorRecall(mirror, Identity(), perm)
     for k, w in enumerate(net.weights):
         winner, target = learned(w)
         assert winner == k and np.array_equal(target, w)
@@ -69,7 +69,7 @@ def test_nearest_is_the_exact_nearest_learnt_stimulus_unless_novel(n, dim, novel
     # a random walk, like a demonstration (so the search's chunks are tight), plus a few jumps
     points = np.cumsum(rng.normal(0, 0.05, (n, dim)), axis=0)
     points[rng.integers(n, size=3)] += rng.normal(0, 2, (3, dim))
-    recall = ctl.NearestRecall(points, novelty, Identity())
+    recall = controls.NearestRecall(points, novelty, Identity())
     radius = -math.log(novelty)
     queries = np.vstack([points[rng.integers(n, size=20)] + rng.normal(0, 0.3, (20, dim))])
     for x in queries:  # in order: each step starts from the last step's match
@@ -151,7 +151,7 @@ def test_nearest_recognises_as_a_network_of_every_stimulus_would():
     rng = np.random.default_rng(3)
     points = rng.uniform(0, 1, (40, 3))
     net = GrowWhenRequired(dim=3, novelty=0.6, seed=0)
-    recall = ctl.NearestRecall(points, 0.6, Identity())
+    recall = controls.NearestRecall(points, 0.6, Identity())
     for x in rng.uniform(-0.5, 1.5, (200, 3)):
         winner, _ = recall(x)
         # the network's rule: novel when exp(-distance) < novelty
@@ -160,14 +160,14 @@ def test_nearest_recognises_as_a_network_of_every_stimulus_would():
 
 
 def test_resolve_expands_world_and_names_the_choices():
-    assert ctl.resolve(["world", "shuffled"], ("nowall", "wallleft")) == [
+    assert controls.resolve(["world", "shuffled"], ("nowall", "wallleft")) == [
         "shuffled",
         "nowall",
         "wallleft",
     ]
-    assert ctl.resolve([], ("nowall",)) == []
+    assert controls.resolve([], ("nowall",)) == []
     with pytest.raises(ConfigError, match="unknown control 'shufled'.*shuffled, nearest"):
-        ctl.resolve(["shufled"], ())
+        controls.resolve(["shufled"], ())
 
 
 def test_every_control_lands_beside_the_learned_measure(circle, in_tmp):
@@ -253,19 +253,21 @@ def test_the_remembered_nearest_search_answers_as_a_fresh_one(seed, first, secon
             out.append([recaller(x)[0] for x in xs])
         return out
 
-    earlier = ctl.NearestRecall(points, first, Identity())
+    earlier = controls.NearestRecall(points, first, Identity())
     recall(earlier)
     memo = earlier.memo_out()
     # another threshold, the same perceptions: nothing searched, the same answers as afresh
-    again = ctl.NearestRecall(points, second, Identity(), memo)
-    assert recall(again) == recall(ctl.NearestRecall(points, second, Identity()))
+    again = controls.NearestRecall(points, second, Identity(), memo)
+    assert recall(again) == recall(controls.NearestRecall(points, second, Identity()))
     assert again.searched == 0
     assert again._index is None  # nothing searched: no index built either (~0.5 s a job)
     # a perception that differs in the last bit is searched, not taken from memory
     moved = [xs.copy() for xs in episodes]
     moved[1][7, 0] = np.nextafter(moved[1][7, 0], np.inf)
-    changed = ctl.NearestRecall(points, second, Identity(), memo)
-    assert recall(changed, moved) == recall(ctl.NearestRecall(points, second, Identity()), moved)
+    changed = controls.NearestRecall(points, second, Identity(), memo)
+    assert recall(changed, moved) == recall(
+        controls.NearestRecall(points, second, Identity()), moved
+    )
     assert changed.searched == 1
 
 
@@ -297,12 +299,12 @@ def test_shared_results_made_by_other_code_are_not_reused(tmp_path):
     sys.modules["mine_rules"] = module
     spec.loader.exec_module(module)
     try:
-        before = ctl.controls_hash({"seed": 0}, [module.Rules])
-        assert ctl.controls_hash({"seed": 0}, [module.Rules]) == before
-        assert ctl.controls_hash({"seed": 1}, [module.Rules]) != before
+        before = controls.controls_hash({"seed": 0}, [module.Rules])
+        assert controls.controls_hash({"seed": 0}, [module.Rules]) == before
+        assert controls.controls_hash({"seed": 1}, [module.Rules]) != before
         mine.write_text("class Rules:\n    turn = 'left'\n")  # the rules changed
-        ctl._fingerprint.cache_clear()
-        assert ctl.controls_hash({"seed": 0}, [module.Rules]) != before
+        controls._fingerprint.cache_clear()
+        assert controls.controls_hash({"seed": 0}, [module.Rules]) != before
     finally:
         sys.modules.pop("mine_rules", None)
 
@@ -372,7 +374,7 @@ def test_a_nearest_recall_serves_every_threshold_between_the_same_two_distances(
         out = {}
         for path in (folder / "controls").glob("nearest-within-*.npz"):
             lo, hi = path.name.split("-")[2:4]
-            out[path.name] = tuple(ctl._unbits(h) for h in (lo, hi))
+            out[path.name] = tuple(controls._unbits(h) for h in (lo, hi))
         return out
 
     def novelty_of(radius_sq):  # NearestRecall's radius_sq is ln(novelty) ** 2
@@ -412,7 +414,7 @@ def test_cached_results_are_keyed_by_every_file_a_compiled_loop_depends_on():
     from _mirrorsim_plugins.humanoid.world import HumanoidWorld
 
     for world, loop in ((B21World, b21_fused), (HumanoidWorld, humanoid_fused)):
-        covered = {p.resolve() for p in ctl._source_files([world])}
+        covered = {p.resolve() for p in controls._source_files([world])}
         needed = {Path(f).resolve() for f in (loop.__file__, *loop.DEPENDS)}
         assert needed <= covered, needed - covered
 
@@ -434,7 +436,7 @@ def test_a_recordings_key_changes_with_its_worlds_source(tmp_path, monkeypatch):
     before = app.world_hash(cfg, world)
     assert before != app.world_hash(cfg)  # the code is part of the key
     (package / "__init__.py").write_text("class World:\n    step = 2\n")
-    ctl._fingerprint.cache_clear()
+    controls._fingerprint.cache_clear()
     after = app.world_hash(cfg, world)
     assert after != before
     cfg.recall.steps = 4  # the recall's lengths never shape a recording

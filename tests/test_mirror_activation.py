@@ -12,8 +12,7 @@ import pytest  # noqa: E402
 from _mirrorsim_plugins.humanoid import HumanoidConfig, HumanoidWorld  # noqa: E402
 from _mirrorsim_plugins.humanoid import model as M  # noqa: E402
 
-from mirrorsim import app  # noqa: E402
-from mirrorsim import mirror_activation as mact  # noqa: E402
+from mirrorsim import app, mirror_activation  # noqa: E402
 from mirrorsim.gwr import GrowWhenRequired  # noqa: E402
 
 NJ = M.NJ
@@ -77,12 +76,13 @@ def test_the_humanoid_world_keeps_the_contract_with_its_self_view():
 def test_mirror_index_counts_the_same_node_and_never_two_nones():
     own = [np.array([0, 1, 1, -1, 2])]
     demo = [np.array([0, 1, 2, -1, -1])]
-    assert mact.mirror_index(own, demo) == pytest.approx(2 / 5)
+    assert mirror_activation.mirror_index(own, demo) == pytest.approx(2 / 5)
     # with a lag of 1 the own node 1 at step 2 matches the demonstrator's node of step 1
-    assert mact.mirror_index(own, demo, lag=1) == pytest.approx(3 / 5)
-    assert mact.mirror_index(own, demo, lag=4) == pytest.approx(4 / 5)  # step 4: 2 at step 2
+    assert mirror_activation.mirror_index(own, demo, lag=1) == pytest.approx(3 / 5)
+    # step 4: 2 at step 2
+    assert mirror_activation.mirror_index(own, demo, lag=4) == pytest.approx(4 / 5)
     # two episodes: the lag does not reach across them
-    two = mact.mirror_index(
+    two = mirror_activation.mirror_index(
         [np.array([5, 5]), np.array([3, 4])], [np.array([5, 3]), np.array([4, 3])], 1
     )
     assert two == pytest.approx(3 / 4)
@@ -91,8 +91,8 @@ def test_mirror_index_counts_the_same_node_and_never_two_nones():
 def test_chance_index_is_the_overlap_of_the_node_frequencies():
     own = [np.array([0, 0, 0, 0])]
     demo = [np.array([0, 1, 0, -1])]
-    assert mact.chance_index(own, demo) == pytest.approx(0.5)
-    assert mact.chance_index([np.array([-1, -1])], [np.array([-1, -1])]) == 0.0
+    assert mirror_activation.chance_index(own, demo) == pytest.approx(0.5)
+    assert mirror_activation.chance_index([np.array([-1, -1])], [np.array([-1, -1])]) == 0.0
 
 
 def test_tracking_lag_finds_a_known_delay_and_agrees_with_the_direct_sum():
@@ -101,11 +101,11 @@ def test_tracking_lag_finds_a_known_delay_and_agrees_with_the_direct_sum():
     delay = 37
     own = np.vstack([np.repeat(demo[:1], delay, axis=0), demo[:-delay]])
     own += 0.1 * rng.normal(size=own.shape)
-    assert mact.tracking_lag([own], [demo], max_lag=120) == delay
+    assert mirror_activation.tracking_lag([own], [demo], max_lag=120) == delay
     # the FFT sums are the direct sums: the same argmin on noise alone
     a, b = rng.normal(size=(200, 3)), rng.normal(size=(200, 3))
     direct = [((a[40:] - b[40 - k : 200 - k]) ** 2).sum() for k in range(41)]
-    assert mact.tracking_lag([a], [b], max_lag=40) == int(np.argmin(direct))
+    assert mirror_activation.tracking_lag([a], [b], max_lag=40) == int(np.argmin(direct))
 
 
 def test_recognise_many_is_recognise_row_by_row():
@@ -155,13 +155,13 @@ def test_a_run_measures_the_mirror_activation_and_changes_nothing_else(two_runs)
     for key, value in m_off.items():  # the paper's measures, bit for bit
         if not key.endswith("_s") and key not in ("dataset_recorded", "config_hash"):
             assert m_on[key] == value, key
-    assert 0 <= m_on["mirror_lag_steps"] <= mact.MAX_LAG
+    assert 0 <= m_on["mirror_lag_steps"] <= mirror_activation.MAX_LAG
     assert m_on["mirror_index"] <= m_on["mirror_index_lag"] <= 1
     trace = np.load(on.run_dir / "recall_trace.npz")
     own, demo = trace["self_winner"], trace["demo_node"]
     assert own.shape == demo.shape == trace["winner"].shape
     np.testing.assert_array_equal(demo, trace["winner"])  # the learned recall's own winner
-    assert mact.mirror_index(list(own), list(demo)) == m_on["mirror_index"]
+    assert mirror_activation.mirror_index(list(own), list(demo)) == m_on["mirror_index"]
     assert "shuffled/self_winner" in trace
     assert (on.run_dir / "fig3c_mirror.png").is_file()
     assert "self_winner" not in np.load(off.run_dir / "recall_trace.npz")
@@ -187,7 +187,9 @@ def test_the_episode_recognised_at_once_is_the_episode_recognised_step_by_step()
         perceived = None
 
     learner = Learner()
-    rec = mact.SelfRecognition(net, perception, np.random.default_rng(7), learner, False, True)
+    rec = mirror_activation.SelfRecognition(
+        net, perception, np.random.default_rng(7), learner, False, True
+    )
     views = iter(own)
     keep_own, keep_seen = rec.keepers(lambda: next(views))
     seen = rng.uniform(size=(60, 34))

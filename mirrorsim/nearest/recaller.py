@@ -1,9 +1,8 @@
 """The ``nearest`` control's recaller: every learnt stimulus a node, the nearest one taken.
 
-The Python recall's side of the control (:class:`NearestRecall`); a compiled recall loop takes
-its steps with :mod:`mirrorsim.nearest.step` and hands them back
-(:meth:`NearestRecall.record_compiled_steps`), so the control ends as the Python calls would
-have left it.
+:class:`NearestRecall` takes each step with the functions of :mod:`mirrorsim.nearest.step`, the
+ones the worlds' compiled recall loops call (a loop hands its steps back:
+:meth:`NearestRecall.record_compiled_steps`), so both give the same answers by construction.
 """
 
 from __future__ import annotations
@@ -39,12 +38,31 @@ class NearestRecall:
         self.to_world = perception.to_world
         self.memo = checked_memo(memo, self.points)
         self.searched = 0  # steps this recall had to search (not remembered)
-        #: the largest squared distance this recall accepted and the smallest it rejected: any
-        #: threshold ``lo <= radius_sq < hi`` decides every step of it alike
-        #: (:meth:`radius_sq_range`)
-        self.decided = (-math.inf, math.inf)
+        self._decided = np.array([-math.inf, math.inf])
         self._out: dict[int, tuple[list, list, list]] = {}
+        # the compiled step (imported with the first nearest control: numba is not imported with
+        # this module) and numpy's BLAS, which it sums with (None where it is not confirmed)
+        from mirrorsim import native
+        from mirrorsim.nearest import step
+
+        self._step, self._blas = step, native.numpy_blas()
+        dim = self.points.shape[1]
+        # the compiled step's arrays (mirrorsim.nearest.step): the search's, once the index is
+        # built, and a placeholder for what a compiled loop records (this recall keeps lists)
+        self._search = step.search_arrays(self, dim)
+        self._found = (np.empty((1, dim)), np.zeros(1, dtype=np.int64), np.zeros(1))
         self.reset(0)
+
+    @property
+    def decided(self) -> tuple[float, float]:
+        """The largest squared distance this recall accepted and the smallest it rejected: any
+        threshold ``lo <= radius_sq < hi`` decides every step of it alike
+        (:meth:`radius_sq_range`)."""
+        return float(self._decided[0]), float(self._decided[1])
+
+    @decided.setter
+    def decided(self, value: tuple[float, float]) -> None:
+        self._decided[:] = value
 
     @property
     def index(self) -> Any:
@@ -54,41 +72,64 @@ class NearestRecall:
             from mirrorsim.nearest.index import Index
 
             self._index = Index(self.points)
+            self._search = self._step.search_arrays(self, self.points.shape[1])
         return self._index
 
     def reset(self, episode: int) -> None:
         self.last, self.t, self.episode = -1, 0, episode
         self._seen = tuple(self.memo.get(f"{k}/{episode}") for k in "xid")
         self._out[episode] = ([], [], [])
+        self._memo, _, self._memo_steps = self._step.memo_arrays(self, 1, self.points.shape[1])
 
     def __call__(self, x: np.ndarray) -> tuple[int, np.ndarray | None]:
         t = self.t
         self.t += 1
-        xs, rows, dists = self._seen
-        if xs is not None and t < len(xs) and np.array_equal(xs[t], x):
-            i, d2 = int(rows[t]), float(dists[t])
-        else:
-            # the nearest of all (the threshold is applied below, so the answer serves every
-            # threshold); no nearer point lies beyond the last step's match, which is usually
-            # close: a tight start (a little past it: rounding)
-            bound = math.inf
-            if self.last >= 0:
-                gap = self.points[self.last] - x
-                bound = float(gap @ gap) * (1 + 1e-9)
-            i, d2 = self.index.nearest(x, bound)
-            self.searched += 1
+        x = np.ascontiguousarray(x, dtype=float)
+        if self._blas is not None:  # the compiled loops' own step
+            i, d2 = self._remembered_or_nearest(self._blas, x, t)
+        else:  # where numpy's BLAS is not confirmed: the same in numpy
+            i, d2 = self._remembered_or_nearest_numpy(x, t)
         if not self.memo:  # keep what a first recall found, for the next (memo_out)
             out = self._out[self.episode]
-            out[0].append(np.array(x, dtype=float))
+            out[0].append(x.copy())
             out[1].append(i)
             out[2].append(d2)
-        self.last = int(i)
-        lo, hi = self.decided
-        if not d2 <= self.radius_sq:
-            self.decided = (lo, min(hi, d2))
+        self.last = i
+        accepted = d2 <= self.radius_sq
+        self._step.note_step(self._decided, self._found, False, t, x, i, d2, accepted)
+        if not accepted:
             return -1, None
-        self.decided = (max(lo, d2), hi)
-        return self.last, self.to_world(self.points[i])
+        return i, self.to_world(self.points[i])
+
+    def _remembered_or_nearest(self, blas, x: np.ndarray, t: int) -> tuple[int, float]:
+        """The step's row and squared distance by :func:`~mirrorsim.nearest.step.
+        remembered_or_nearest` (the index built where it must search and there is none yet)."""
+        while True:
+            i, d2, searched = self._step.remembered_or_nearest(
+                blas, x, t, self._memo_steps, self._index is not None, self.last, self._search,
+                self._memo,
+            )  # fmt: skip
+            if i != -2:
+                break
+            self.index  # noqa: B018 - built on first use
+        if searched:
+            self.searched += 1
+        return int(i), float(d2)
+
+    def _remembered_or_nearest_numpy(self, x: np.ndarray, t: int) -> tuple[int, float]:
+        xs, rows, dists = self._seen
+        if xs is not None and t < len(xs) and np.array_equal(xs[t], x):
+            return int(rows[t]), float(dists[t])
+        # the nearest of all (the threshold is applied after, so the answer serves every
+        # threshold); no nearer point lies beyond the last step's match, which is usually
+        # close: a tight start (a little past it: rounding)
+        bound = math.inf
+        if self.last >= 0:
+            gap = self.points[self.last] - x
+            bound = float(gap @ gap) * (1 + 1e-9)
+        i, d2 = self.index.nearest(x, bound)
+        self.searched += 1
+        return int(i), float(d2)
 
     def radius_sq_range(self) -> tuple[float, float]:
         """The thresholds (squared radii ``lo <= r < hi``) that would make this recall, so far,
