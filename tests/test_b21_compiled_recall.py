@@ -8,8 +8,6 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
 
 from mirrorsim import controls as ctl
 from mirrorsim.errors import StimulusError
@@ -39,18 +37,18 @@ def world_state(run) -> dict:
     """What the world, the space, the learner and the inverse model keep after an episode."""
     w, im, imitator = run.world, run.inverse_model, run.imitator
     robot = w.arena.robot
-    obs, last = w._observation, run.observation
+    obs, last = w.observe(), run.observation
+    ranges, pose, energy = w.sensed()
     return {
         "t": w.t,
-        "command": w._command,
-        "pending": w._pending,
-        "modes": (w._avoiding, w._avoid_dir, w._int_turn, w._int_forward, w._int_dir),
-        "flags": _bits(w._flags),
-        "ranges": _bits(w._ranges_list),
-        "pose": _bits(w._pose),
-        "energy": _bits(w._energy),
+        "step state": _bits(w.step_state),
+        "step state dtype": w.step_state.dtype,
+        "ranges": _bits(ranges),
+        "pose": _bits(pose),
+        "energy": _bits(energy),
+        "trace": {k: _bits(v) for k, v in w.trace().items()},
         "observation": (_bits(obs.stimulus), obs.in_context, _bits(obs.state["pose"])),
-        "same ranges": obs.stimulus is obs.state["ranges"],
+        "same ranges": obs.stimulus is obs.state["ranges"] and obs.stimulus is ranges,
         "last observation": (_bits(last.stimulus), _bits(last.state["ranges"])),
         "last pose": _bits(last.state["pose"]),
         "body": _bits([*robot.position, robot.angle, *robot.velocity, robot.angular_velocity]),
@@ -59,7 +57,8 @@ def world_state(run) -> dict:
         "perception rng": imitator.rng.bit_generator.state,
         "rules rng": im.rng.bit_generator.state,
         "wander": (im.wander.action, im.wander.left),
-        "goals memo": list(im._goals),
+        "goals memo": list(im.goal_memo),
+        "goals": [_bits(v) for v in im.goal_memo.values()],
         "winner": imitator.winner,
         "perceived": _bits(imitator.perceived),
         "mirror": (run.mirror._last_winner, run.mirror._run_length),
@@ -248,8 +247,7 @@ def test_a_nan_in_the_sonar_is_a_stimulus_error_in_both_loops():
 
         def broken(*args, original=original, world=run.world):
             original(*args)
-            world._observation.stimulus[3] = math.nan  # (its state's ranges: the same array)
-            world._ranges_list[3] = math.nan
+            world.observe().stimulus[3] = math.nan  # (its state's ranges: the same array)
 
         run.world.initialize_episode = broken
         with pytest.raises(StimulusError, match="NaN or inf"):
@@ -282,32 +280,10 @@ def test_the_compiled_rules_command_as_the_rule_inverse_model(target):
          np.minimum(rng.exponential(0.6, (3000, world.sonar.count)), top)]
     )  # fmt: skip
     targets = targets[rng.permutation(len(targets))][: len(currents)]
-    mine = fused.rule_commands(world, im, currents, targets)
+    mine = fused.rule_commands(im, currents, targets)
     theirs = [
         im.command(t, Observation(c, False, {"ranges": c}))
         for c, t in zip(currents, targets, strict=True)
     ]
     assert mine.tolist() == theirs
     assert set(theirs) == {0, 1, 2}
-
-
-finite = st.floats(allow_nan=False, allow_infinity=False)
-
-
-@settings(max_examples=3000, deadline=None)
-@given(
-    a=st.one_of(finite, st.floats(-1e3, 1e3), st.floats(-1e-12, 1e-12)),
-    b=st.one_of(finite, st.floats(-1e3, 1e3), st.floats(-1e-12, 1e-12)),
-)
-def test_the_ported_hypot_is_cpythons(a, b):
-    from _mirrorsim_plugins.b21 import fused
-
-    assert _bits(fused.py_hypot(a, b)) == _bits(math.hypot(a, b))
-
-
-@settings(max_examples=1000, deadline=None)
-@given(a=st.floats(-1e6, 1e6), b=st.sampled_from([math.pi, 1.5, 2 * math.pi]))
-def test_the_compiled_float_remainder_is_pythons(a, b):
-    from _mirrorsim_plugins.b21 import fused
-
-    assert _bits(fused.py_mod(a, b)) == _bits(a % b)

@@ -8,13 +8,20 @@ integrates them, resolving contact with the walls (a body driven into a wall sli
 Collision categories: walls collide with everything; the robot and the human collide with walls
 only (the follower keeps its distance, so the two are not modelled touching). The sonar's filter
 sees walls only, so the human is invisible to it.
+
+A pose's heading and a drive's velocity are written once, compiled (:func:`heading_of`,
+:func:`heading_velocity`): the world's Python step and the compiled recall loop (``fused.py``,
+which steps the space through chipmunk's own C functions: :mod:`.chipmunk`) both call them.
 """
 
 from __future__ import annotations
 
 import math
 
+import numpy as np
 import pymunk
+
+from mirrorsim.compiled import njit
 
 WALL = 0b001
 ROBOT = 0b010
@@ -64,20 +71,47 @@ class Arena:
     @staticmethod
     def drive(body: pymunk.Body, speed: float, turn_rate: float) -> None:
         """Set the body's forward speed (m/s, along its heading) and turn rate (rad/s)."""
-        a = body.angle
-        body.velocity = (speed * math.cos(a), speed * math.sin(a))
+        body.velocity = heading_velocity(speed, body.angle)
         body.angular_velocity = turn_rate
 
     @staticmethod
     def pose(body: pymunk.Body) -> tuple[float, float, float]:
         """``(x, y, heading)``, the heading wrapped to (-pi, pi]."""
         p = body.position
-        a = body.angle
-        return p.x, p.y, math.atan2(math.sin(a), math.cos(a))
+        return p.x, p.y, heading_of(body.angle)
 
     def step(self, dt: float) -> None:
         self.space.step(dt)
 
+    # -- stepped from compiled code (``fused.py``) ---------------------------------------------
+    def native_handles(self) -> np.ndarray | None:
+        """The robot's and the space's chipmunk pointers (:func:`.chipmunk.handles`), for steps
+        taken by calling ``cpSpaceStep`` directly; None where such steps would not be
+        ``Space.step``'s (a threaded space, post-step callbacks, the human's body)."""
+        space = self.space
+        if self.human is not None or space.threaded or space._post_step_callbacks:
+            return None
+        from .chipmunk import handles
+
+        return handles(self.robot, space)
+
+    def after_native_steps(self) -> None:
+        """The space as ``Space.step`` leaves it, after steps taken through
+        :meth:`native_handles` (its one-off check of the bodies added: done)."""
+        self.space._bodies_to_check.clear()
+
     def line_of_sight(self, a: tuple[float, float], b: tuple[float, float]) -> bool:
         """Whether no wall lies between points ``a`` and ``b``."""
         return self.space.segment_query_first(a, b, 0.0, SONAR_FILTER) is None
+
+
+@njit()
+def heading_of(angle):  # pragma: no cover - compiled
+    """A body's angle as a heading, wrapped to (-pi, pi]."""
+    return math.atan2(math.sin(angle), math.cos(angle))
+
+
+@njit()
+def heading_velocity(speed, angle):  # pragma: no cover - compiled
+    """The velocity of ``speed`` along the heading ``angle``."""
+    return speed * math.cos(angle), speed * math.sin(angle)

@@ -31,7 +31,8 @@ from __future__ import annotations
 import math
 
 from .actions import FORWARD, LEFT, RIGHT, away
-from .features import front_range
+from .features import front_range, nearest_in
+from .sonar import BACK
 from .wallfollow import follow_wall
 
 #: a U-turn starts only with this much room ahead and behind (rim distances, metres)
@@ -76,7 +77,7 @@ class HumanWalker:
             self.timer = self._draw(rng)
         if self.mode in ("uturn", "cross_turn"):
             return self._turn(rng)
-        ranges = world.human_ranges().tolist()
+        ranges = world.human_ranges()
         dodge = self._dodge(sonar, ranges)
         if dodge is not None:
             return dodge
@@ -88,7 +89,7 @@ class HumanWalker:
             self.timer -= 1
             if self.timer <= 0:
                 ahead = front_range(sonar, ranges)
-                behind = min(ranges[i] for i in sonar.back)
+                behind = nearest_in(ranges, sonar.sectors[BACK])
                 cross = rng.random() < world.config.human_cross_prob
                 if cross and ahead > UTURN_ROOM_AHEAD:
                     self.mode, self.turning = "cross_turn", self.quarter_steps

@@ -16,6 +16,9 @@ robot turning away rarely does). :func:`evaluate` reports the mean over recall e
 * ``energy``: units minus penalty; ``energy_raw``: units;
 * ``avoidance_triggers``: onsets per episode; ``interrupts``: interrupts per episode;
 * ``energy_steps_fraction``: the fraction of steps outside interrupts that earned a unit.
+
+A step's unit is written once, compiled (:func:`step_energy`): the world's Python step and the
+compiled recall loop (``fused.py``) both call it.
 """
 
 from __future__ import annotations
@@ -24,29 +27,23 @@ import math
 
 import numpy as np
 
+from mirrorsim.compiled import njit
 
-def step_energy(
-    x: float,
-    y: float,
-    heading: float,
-    size: float,
-    radius: float,
-    band_min: float,
-    band_max: float,
-    max_angle: float,
-) -> float:
+
+@njit()
+def step_energy(x, y, heading, size, radius, band_min, band_max, max_angle):  # pragma: no cover
     """1.0 if the pose earns energy (module docstring), else 0.0; ``max_angle`` in radians."""
     h = heading % math.pi  # the heading's line, in [0, pi)
     off_horizontal = min(h, math.pi - h)  # from the bottom and top walls' direction
     off_vertical = abs(h - math.pi / 2)  # from the left and right walls' direction
-    for d, off in (
-        (y - radius, off_horizontal),
-        (size - y - radius, off_horizontal),
-        (x - radius, off_vertical),
-        (size - x - radius, off_vertical),
-    ):
-        if band_min <= d <= band_max and off <= max_angle:
-            return 1.0
+    if band_min <= y - radius <= band_max and off_horizontal <= max_angle:
+        return 1.0
+    if band_min <= size - y - radius <= band_max and off_horizontal <= max_angle:
+        return 1.0
+    if band_min <= x - radius <= band_max and off_vertical <= max_angle:
+        return 1.0
+    if band_min <= size - x - radius <= band_max and off_vertical <= max_angle:
+        return 1.0
     return 0.0
 
 

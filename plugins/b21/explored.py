@@ -71,7 +71,8 @@ def state_index(state: State) -> int:
 
 def state_indices(sonar: SonarArray, rows: np.ndarray, config: RulesConfig) -> np.ndarray:
     """The state index of every snapshot (row) of ``rows`` (metres)."""
-    return np.array([state_index(classify(sonar, r, config)) for r in rows.tolist()], dtype=int)
+    rows = np.ascontiguousarray(rows, dtype=float)
+    return np.array([state_index(classify(sonar, r, config)) for r in rows], dtype=int)
 
 
 def expected_steps(counts: np.ndarray, goal, tol: float = 1e-6, limit: int = 5000):
@@ -287,13 +288,11 @@ class ExploredInverseModel:
             return self.wander(self.rng)
         model = self.model or self.prepare()
         ranges = observation.state.get("ranges", observation.stimulus)
-        ranges = ranges.tolist() if hasattr(ranges, "tolist") else list(ranges)
         current = state_index(classify(self.sonar, ranges, self.states))
         key = (target.dtype.str, target.tobytes()) if isinstance(target, np.ndarray) else None
         goal = self._goals.get(key) if key is not None else None
         if goal is None:
-            reading = target.tolist() if hasattr(target, "tolist") else list(target)
-            goal = state_index(classify(self.sonar, reading, self.states))
+            goal = state_index(classify(self.sonar, target, self.states))
             if key is not None:
                 self._goals[key] = goal
         move = model.move(current, goal)

@@ -81,17 +81,52 @@ import numpy as np
 
 from mirrorsim.compiled import njit
 
+from . import actions as _actions
+from . import features as _features
+from . import sonar as _sonar
 from .actions import FORWARD, LEFT, RIGHT, away, toward
 from .config import B21Config, RulesConfig
-from .features import SideWall, front_range, side_wall
-from .sonar import SonarArray
+from .features import SideWall, as_ranges, nearest_in, side_wall_fit
+from .sonar import FRONT, LEFT_HALF, RIGHT_HALF, SonarArray
 from .wander import Wanderer
+
+#: the files of the compiled functions this module's compiled functions call
+DEPENDS = (_actions.__file__, _features.__file__, _sonar.__file__)
 
 DISTANCES = ("near", "good", "far")
 ORIENTATIONS = ("away", "parallel", "toward")
-#: a state's side as a number (:func:`state_goal_numbers`, the compiled loop's ``fused.py``)
+#: a state's side as a number (the compiled functions, :data:`GOAL`)
 S_LEFT, S_RIGHT, S_AHEAD, S_NONE = range(4)
 SIDES = {"left": S_LEFT, "right": S_RIGHT, "ahead": S_AHEAD, "none": S_NONE}
+SIDE_NAMES = {v: k for k, v in SIDES.items()}
+#: the rules' numbers (:func:`rules_record` of a :class:`~.config.RulesConfig`; angles in radians)
+RULES = np.dtype(
+    [
+        ("ahead", np.float64),
+        ("wall_range", np.float64),
+        ("near", np.float64),
+        ("far", np.float64),
+        ("parallel", np.float64),
+        ("gain", np.float64),
+        ("max_approach", np.float64),
+        ("tolerance", np.float64),
+        ("ahead_tolerance", np.float64),
+        ("hold_distance", np.float64),
+        ("reads_state", np.int64),
+    ]
+)
+#: a target's goal as the rules read it (:func:`goal_numbers`): its side (:data:`S_LEFT` ...),
+#: whether it has a range ahead (``wall-ahead``), its side wall's distance and convergence (NaN
+#: without one) and its range ahead (NaN without one)
+GOAL = np.dtype(
+    [
+        ("side", np.int64),
+        ("has_front", np.int64),
+        ("distance", np.float64),
+        ("convergence", np.float64),
+        ("front", np.float64),
+    ]
+)
 
 
 class State(NamedTuple):
@@ -112,50 +147,37 @@ class State(NamedTuple):
         return f"{self.label}/{DISTANCES[self.dist]}/{ORIENTATIONS[self.orient]}"
 
 
+def rules_record(config: RulesConfig) -> np.ndarray:
+    """The rules' numbers, one record of :data:`RULES` (kept per distinct configuration)."""
+    return _rules_record(
+        (config.ahead, config.wall_range, config.near, config.far,
+         math.radians(config.parallel_deg), math.radians(config.approach_gain_deg),
+         math.radians(config.max_approach_deg), math.radians(config.tolerance_deg),
+         config.ahead_tolerance, float(config.hold_distance), int(config.target == "state"))
+    )  # fmt: skip
+
+
+@functools.lru_cache(maxsize=64)
+def _rules_record(numbers: tuple) -> np.ndarray:
+    record = np.array([numbers], dtype=RULES)
+    record.flags.writeable = False
+    return record
+
+
 def perceive(sonar: SonarArray, ranges, config: RulesConfig) -> tuple[State, SideWall | None]:
     """The perceptual state of a sonar snapshot (a sequence of ``sonar.count`` ranges, metres),
     and the side wall it was read from (None for ``ahead`` / ``none``)."""
-    if front_range(sonar, ranges) < config.ahead:
-        return State("ahead"), None
-    best = None
-    for side, name in ((1, "left"), (-1, "right")):
-        wall = side_wall(sonar, ranges, side)
-        if wall is not None and wall.distance < config.wall_range:
-            if best is None or wall.distance < best[1].distance:
-                best = (name, wall)
-    if best is None:
-        return State("none"), None
-    name, wall = best
-    return State(name, *_grades(wall.distance, wall.convergence, config)), wall
-
-
-def _grades(d: float, c: float, config: RulesConfig) -> tuple[int, int]:
-    """A side wall's ``dist`` and ``orient`` (indices into :data:`DISTANCES`,
-    :data:`ORIENTATIONS`) from its distance and convergence."""
-    dist = 0 if d < config.near else (2 if d > config.far else 1)
-    par = math.radians(config.parallel_deg)
-    orient = 2 if c > par else (0 if c < -par else 1)
-    return dist, orient
+    side, dist, orient, d, c = perceive_numbers(
+        as_ranges(ranges), sonar.sectors, sonar.directions, sonar.ring, rules_record(config)
+    )
+    if side == S_LEFT or side == S_RIGHT:
+        return State(SIDE_NAMES[side], dist, orient), SideWall(d, c)
+    return State(SIDE_NAMES[side]), None
 
 
 def classify(sonar: SonarArray, ranges, config: RulesConfig) -> State:
     """The perceptual state of a sonar snapshot."""
     return perceive(sonar, ranges, config)[0]
-
-
-def _open_side(sonar: SonarArray, ranges) -> int:
-    """+1 when the left half hears more room than the right, else -1."""
-    return 1 if sum(ranges[i] for i in sonar.left) >= sum(ranges[i] for i in sonar.right) else -1
-
-
-def _steer(c: float, want: float, s: int, tol: float) -> int:
-    """Turn toward the wall on ``s`` if the convergence ``c`` is below ``want - tol``, away if
-    above ``want + tol``, else FORWARD."""
-    if c < want - tol:
-        return toward(s)
-    if c > want + tol:
-        return away(s)
-    return FORWARD
 
 
 def decide(
@@ -168,45 +190,19 @@ def decide(
     target_wall: SideWall | None = None,
     target_front: float | None = None,
 ) -> int:
-    """The rules table (module docstring): the action that takes ``current`` toward ``target``.
+    """The rules table (module docstring): the action that takes ``current`` toward ``target``
+    (:func:`decide_numbers`).
 
     ``current_wall`` / ``target_wall`` are the side walls behind ``current`` / ``target``;
     ``target_front`` is the target's range ahead (for a ``wall-ahead`` target): the target's goal
     as :func:`goal_of` reads it (``target=state``: its state's canonical goal)."""
-    gain = math.radians(config.approach_gain_deg)
-    limit = math.radians(config.max_approach_deg)
-    tol = math.radians(config.tolerance_deg)
-    if current.side == "ahead":
-        if target.side == "left":
-            return RIGHT
-        if target.side == "right":
-            return LEFT
-        if target.side == "ahead" and target_front is not None:
-            if front_range(sonar, ranges) > target_front + config.ahead_tolerance:
-                return FORWARD
-        return toward(_open_side(sonar, ranges))
-    if current.side == "none":
-        return FORWARD
-    s = 1 if current.side == "left" else -1
-    d, c = current_wall.distance, current_wall.convergence
-    if target.side == "none":
-        # leave: head away from the wall at max_approach, never turn toward it
-        return away(s) if c > tol - limit else FORWARD
-    if target.side == "ahead":
-        return FORWARD if current.orient == 2 else toward(s)
-    if target.side != current.side:
-        # rotate the wall round to the target's side, the short way: the bearing of the wall's
-        # nearest point goes from current to target (turning left lowers every bearing)
-        t = 1 if target.side == "left" else -1
-        turn = s * (math.pi / 2 - c) - t * (math.pi / 2 - target_wall.convergence)
-        turn = math.atan2(math.sin(turn), math.cos(turn))
-        if abs(abs(turn) - math.pi) < 1e-9:
-            return away(s)
-        return LEFT if turn > 0 else RIGHT
-    # same side: keep the side, steer to the target's distance
-    want = gain * (d - target_wall.distance)
-    want = max(-limit, min(limit, want))
-    return _steer(c, want, s, tol)
+    d, c = (math.nan, math.nan) if current_wall is None else current_wall
+    g_d, g_c = (math.nan, math.nan) if target_wall is None else target_wall
+    return decide_numbers(
+        as_ranges(ranges), SIDES[current.side], current.orient, d, c, SIDES[target.side],
+        target_front is not None, g_d, g_c, math.nan if target_front is None else target_front,
+        sonar.sectors, rules_record(config),
+    )  # fmt: skip
 
 
 @functools.lru_cache(maxsize=8)
@@ -220,14 +216,14 @@ def state_label(ranges, sonar: SonarArray | None = None, config: RulesConfig | N
     (default geometry: the default B21 with ``len(ranges)`` sonars)."""
     ranges = np.asarray(ranges, dtype=float)
     sonar = sonar or _default_sonar(len(ranges))
-    return classify(sonar, ranges.tolist(), config or RulesConfig()).label
+    return classify(sonar, ranges, config or RulesConfig()).label
 
 
 def state_name(ranges, sonar: SonarArray | None = None, config: RulesConfig | None = None) -> str:
     """The full state, e.g. ``wall-left/good/parallel``."""
     ranges = np.asarray(ranges, dtype=float)
     sonar = sonar or _default_sonar(len(ranges))
-    return str(classify(sonar, ranges.tolist(), config or RulesConfig()))
+    return str(classify(sonar, ranges, config or RulesConfig()))
 
 
 class RuleInverseModel:
@@ -245,12 +241,15 @@ class RuleInverseModel:
         elif not isinstance(config, RulesConfig):  # a plain mapping of options
             config = RulesConfig(**{k: v for k, v in dict(config).items()})
         self.config = config
+        #: the rules' numbers (:data:`RULES`)
+        self.rules = rules_record(config)
         self.sonar: SonarArray = world.sonar
         self.wander = Wanderer.from_config(world.config)
         self.rng = np.random.default_rng(0)
-        # what a target shows (its state, its wall, its front range), by the target's bytes: a
-        # node's target is the same vector every step it wins, and reading it is half a step
-        self._goals: dict[tuple[str, bytes], tuple] = {}
+        #: each target's goal (a one-record array of :data:`GOAL`) by the target's (dtype,
+        #: bytes): a node's target is the same vector every step it wins, and reading it is half
+        #: a step. The compiled recall loop (``fused.py``) leaves it as the Python loop does.
+        self.goal_memo: dict[tuple[str, bytes], np.ndarray] = {}
 
     def reset(self, rng: np.random.Generator) -> None:
         self.rng = rng
@@ -259,48 +258,169 @@ class RuleInverseModel:
     def command(self, target, observation) -> int:
         if target is None:
             return self.wander(self.rng)
-        ranges = observation.state.get("ranges", observation.stimulus)
-        ranges = ranges.tolist() if hasattr(ranges, "tolist") else list(ranges)
-        current, current_wall = perceive(self.sonar, ranges, self.config)
-        goal, goal_wall, front = self.goal(target)
-        return decide(
-            current, goal, self.sonar, ranges, self.config, current_wall, goal_wall, front
+        ranges = as_ranges(observation.state.get("ranges", observation.stimulus))
+        s = self.sonar
+        return rule_command(
+            ranges, self.goal_numbers(target), 0, s.sectors, s.directions, s.ring, self.rules
         )
+
+    def goal_numbers(self, target) -> np.ndarray:
+        """What ``target`` shows, as the rules read it (:func:`goal_numbers`): a one-record array
+        of :data:`GOAL`, remembered by the target's bytes in :attr:`goal_memo`."""
+        key = (target.dtype.str, target.tobytes()) if isinstance(target, np.ndarray) else None
+        known = self.goal_memo.get(key) if key is not None else None
+        if known is None:
+            known = _goal_record(self.sonar, target, self.rules)
+            if key is not None:
+                if len(self.goal_memo) >= 4096:  # random targets (a control): keep it small
+                    self.goal_memo.clear()
+                self.goal_memo[key] = known
+        return known
 
     def goal(self, target) -> tuple[State, SideWall | None, float | None]:
         """What ``target`` shows (:func:`goal_of`): its state, its side wall and (``ahead``) its
-        front range, remembered by the target's bytes (the compiled recall loop asks it too:
-        ``fused.py``)."""
-        key = (target.dtype.str, target.tobytes()) if isinstance(target, np.ndarray) else None
-        known = self._goals.get(key) if key is not None else None
-        if known is None:
-            known = goal_of(self.sonar, target, self.config)
-            if key is not None:
-                if len(self._goals) >= 4096:  # random targets (a control): keep it small
-                    self._goals.clear()
-                self._goals[key] = known
-        return known
+        front range (remembered: :meth:`goal_numbers`)."""
+        return _goal_of_record(self.goal_numbers(target)[0], self.rules)
+
+
+def _goal_record(sonar: SonarArray, target, rules: np.ndarray) -> np.ndarray:
+    goal = np.zeros(1, dtype=GOAL)
+    row = as_ranges(target)
+    goal_numbers(row, sonar.sectors, sonar.directions, sonar.ring, rules, goal, 0)
+    return goal
+
+
+def _goal_of_record(goal, rules: np.ndarray) -> tuple[State, SideWall | None, float | None]:
+    side = int(goal["side"])
+    front = float(goal["front"]) if goal["has_front"] else None
+    if side == S_LEFT or side == S_RIGHT:
+        d, c = float(goal["distance"]), float(goal["convergence"])
+        return State(SIDE_NAMES[side], *grades(d, c, rules)), SideWall(d, c), front
+    return State(SIDE_NAMES[side]), None, front
 
 
 def goal_of(sonar: SonarArray, target, config: RulesConfig) -> tuple:
     """A target's (state, side wall, front range or None): what the rules read off it, under
     ``config.target`` (:func:`state_goal_numbers`; ``state``: its side state's canonical goal)."""
-    target = target.tolist() if hasattr(target, "tolist") else list(target)
-    goal, wall = perceive(sonar, target, config)
-    front = front_range(sonar, target) if goal.side == "ahead" else None
-    d, c = (math.nan, math.nan) if wall is None else wall
-    d, c, f = state_goal_numbers(
-        SIDES[goal.side],
-        d,
-        c,
-        math.nan if front is None else front,
-        float(config.hold_distance),
-        config.target == "state",
+    rules = rules_record(config)
+    return _goal_of_record(_goal_record(sonar, target, rules)[0], rules)
+
+
+# -- the compiled functions: the one source of the rules' arithmetic --------------------------
+@njit()
+def grades(d, c, rules):  # pragma: no cover - compiled
+    """A side wall's ``dist`` and ``orient`` (indices into :data:`DISTANCES`,
+    :data:`ORIENTATIONS`) from its distance and convergence."""
+    r = rules[0]
+    dist = 0 if d < r.near else (2 if d > r.far else 1)
+    orient = 2 if c > r.parallel else (0 if c < -r.parallel else 1)
+    return dist, orient
+
+
+@njit(depends=DEPENDS)
+def perceive_numbers(ranges, sectors, directions, ring, rules):  # pragma: no cover - compiled
+    """The perceptual state of a snapshot: ``(side, dist, orient, d, c)``: its side
+    (:data:`S_LEFT` ...), for a side wall its grades (:func:`grades`) and its distance and
+    convergence (else -1, -1, 0, 0)."""
+    if nearest_in(ranges, sectors[FRONT]) < rules[0].ahead:
+        return S_AHEAD, -1, -1, 0.0, 0.0
+    best = -1
+    bd, bc = 0.0, 0.0
+    for which in range(2):  # left, then right: the nearer one (the left on a tie)
+        ok, d, c = side_wall_fit(ranges, 1 if which == 0 else -1, sectors, directions, ring)
+        if ok and d < rules[0].wall_range:
+            if best < 0 or d < bd:
+                best, bd, bc = which, d, c
+    if best < 0:
+        return S_NONE, -1, -1, 0.0, 0.0
+    dist, orient = grades(bd, bc, rules)
+    return (S_LEFT if best == 0 else S_RIGHT), dist, orient, bd, bc
+
+
+@njit()
+def open_side(ranges, sectors):  # pragma: no cover - compiled
+    """+1 when the left half hears more room than the right (the sums, left to right), else
+    -1."""
+    left, right = 0.0, 0.0
+    for i in sectors[LEFT_HALF]:
+        left += ranges[i]
+    for i in sectors[RIGHT_HALF]:
+        right += ranges[i]
+    return 1 if left >= right else -1
+
+
+@njit(depends=DEPENDS)
+def decide_numbers(ranges, side, orient, d, c, g_side, g_has_front, g_d, g_c, g_front, sectors,
+                   rules):  # fmt: skip  # pragma: no cover - compiled
+    """The rules table (module docstring): the action that takes the current state (``side``,
+    ``orient``, its wall's ``d`` and ``c``) toward the goal (``g_side``, whether it has a range
+    ahead, its wall's ``g_d`` and ``g_c``, its range ahead ``g_front``)."""
+    r = rules[0]
+    limit, tol = r.max_approach, r.tolerance
+    if side == S_AHEAD:
+        if g_side == S_LEFT:
+            return RIGHT
+        if g_side == S_RIGHT:
+            return LEFT
+        if g_side == S_AHEAD and g_has_front:
+            if nearest_in(ranges, sectors[FRONT]) > g_front + r.ahead_tolerance:
+                return FORWARD
+        return toward(open_side(ranges, sectors))
+    if side == S_NONE:
+        return FORWARD
+    s = 1 if side == S_LEFT else -1
+    if g_side == S_NONE:
+        # leave: head away from the wall at max_approach, never turn toward it
+        return away(s) if c > tol - limit else FORWARD
+    if g_side == S_AHEAD:
+        return FORWARD if orient == 2 else toward(s)
+    if g_side != side:
+        # rotate the wall round to the target's side, the short way: the bearing of the wall's
+        # nearest point goes from current to target (turning left lowers every bearing)
+        t = 1 if g_side == S_LEFT else -1
+        turn = s * (math.pi / 2 - c) - t * (math.pi / 2 - g_c)
+        turn = math.atan2(math.sin(turn), math.cos(turn))
+        if abs(abs(turn) - math.pi) < 1e-9:
+            return away(s)
+        return LEFT if turn > 0 else RIGHT
+    # same side: keep the side, steer to the target's distance, clipped to +-max_approach
+    want = r.gain * (d - g_d)
+    want = want if want < limit else limit
+    want = want if want > -limit else -limit
+    if c < want - tol:
+        return toward(s)
+    if c > want + tol:
+        return away(s)
+    return FORWARD
+
+
+@njit(depends=DEPENDS)
+def rule_command(ranges, goals, g, sectors, directions, ring, rules):  # pragma: no cover - compiled
+    """:meth:`RuleInverseModel.command` toward goal ``goals[g]`` (:data:`GOAL`): ``perceive`` of
+    the snapshot ``ranges``, then ``decide``."""
+    side, _, orient, d, c = perceive_numbers(ranges, sectors, directions, ring, rules)
+    goal = goals[g]
+    return decide_numbers(ranges, side, orient, d, c, goal.side, goal.has_front,
+                          goal.distance, goal.convergence, goal.front, sectors,
+                          rules)  # fmt: skip
+
+
+@njit(depends=DEPENDS)
+def goal_numbers(target, sectors, directions, ring, rules, goals, g):  # pragma: no cover
+    """What the rules read off ``target`` (a snapshot in metres), into ``goals[g]``
+    (:data:`GOAL`): ``perceive`` of it, its range ahead (``wall-ahead``), read as
+    :func:`state_goal_numbers` says."""
+    side, _, _, d, c = perceive_numbers(target, sectors, directions, ring, rules)
+    wall = side == S_LEFT or side == S_RIGHT
+    d = d if wall else math.nan
+    c = c if wall else math.nan
+    front = nearest_in(target, sectors[FRONT]) if side == S_AHEAD else math.nan
+    d, c, front = state_goal_numbers(
+        side, d, c, front, rules[0].hold_distance, rules[0].reads_state != 0
     )
-    if wall is not None:
-        wall = SideWall(d, c)
-        goal = State(goal.side, *_grades(d, c, config))
-    return goal, wall, (None if front is None else f)
+    goal = goals[g]
+    goal.side, goal.has_front = side, 1 if side == S_AHEAD else 0
+    goal.distance, goal.convergence, goal.front = d, c, front
 
 
 @njit()
@@ -309,10 +429,7 @@ def state_goal_numbers(side, d, c, front, hold, reads_state):  # pragma: no cove
     distance ``d`` and convergence ``c`` (NaN without one) and its range ahead ``front`` (NaN
     unless ``wall-ahead``), as they are (``reads_state`` false: ``target=continuous``), or its
     side state's canonical goal (``target=state``): a side wall (``side`` :data:`S_LEFT` /
-    :data:`S_RIGHT`) at ``hold``, parallel; a wall ahead (:data:`S_AHEAD`) at ``hold``.
-
-    The one source of it: :func:`goal_of` calls it, and so does the compiled recall loop
-    (``fused._goals_of``)."""
+    :data:`S_RIGHT`) at ``hold``, parallel; a wall ahead (:data:`S_AHEAD`) at ``hold``."""
     if not reads_state:
         return d, c, front
     if side == S_LEFT or side == S_RIGHT:

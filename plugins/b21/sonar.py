@@ -9,9 +9,18 @@ by the presence of the demonstrator") and the robot itself.
 
 Two ways to cast the rays give the same ranges in the empty square arena (to ~1e-12 m):
 
-* :meth:`SonarArray.analytic`: each ray against the four walls in closed form, vectorised;
+* :meth:`SonarArray.analytic`: each ray against the four walls in closed form
+  (:func:`analytic_ranges`, compiled);
 * :meth:`SonarArray.raycast`: pymunk ``Space.segment_query_first``, so it also sees any shape a user
   adds to the arena.
+
+The ring's geometry is also kept in the form the compiled step functions take (the rules, the
+wall follower, the world's motion arbitration, the compiled recall loop ``fused.py``): the
+sectors' index arrays (:attr:`SonarArray.sectors`, indexed by :data:`FRONT` ...), the rays'
+directions (:attr:`SonarArray.directions`, rows :data:`COS`, :data:`SIN`, :data:`BEARING`) and
+the ring's numbers (:attr:`SonarArray.ring`, a record of :data:`RING`). :func:`analytic_ranges`
+and :func:`clip_noise` are the one source of the sensing arithmetic: the Python step and the
+compiled loop both call them.
 """
 
 from __future__ import annotations
@@ -21,7 +30,27 @@ import math
 import numpy as np
 import pymunk
 
+from mirrorsim.compiled import njit
+
 from .arena import SONAR_FILTER
+
+#: :attr:`SonarArray.sectors`: within 20 degrees of ahead (the rules' "wall ahead"), the left
+#: and right halves (the side-wall fits), within 36 degrees of ahead (obstacle avoidance), ahead
+#: left and ahead right (the avoidance's turn), behind (within 10 degrees of straight back)
+FRONT, LEFT_HALF, RIGHT_HALF, AVOID_FRONT, FRONT_LEFT, FRONT_RIGHT, BACK = range(7)
+#: :attr:`SonarArray.directions`' rows: each ray's cosine, sine and bearing (radians)
+COS, SIN, BEARING = range(3)
+#: :attr:`SonarArray.ring`'s fields: the body's radius, the range cap, the cap below which an
+#: echo counts as a wall (``0.999 max_range``), the wall fit's neighbour offset, the count
+RING = np.dtype(
+    [
+        ("radius", np.float64),
+        ("max_range", np.float64),
+        ("echo_limit", np.float64),
+        ("fit_offset", np.int64),
+        ("count", np.int64),
+    ]
+)
 
 
 class SonarArray:
@@ -53,6 +82,20 @@ class SonarArray:
         ]
         #: index offset of the neighbours used to fit a wall's line, ~36 degrees either side
         self.fit_offset = max(1, round(self.count / 10))
+        #: the sectors' indices as int64 arrays, in the order :data:`FRONT` ... :data:`BACK`
+        self.sectors = tuple(
+            np.array(s, dtype=np.int64)
+            for s in (self.front, self.left, self.right, self.avoid_front, self.front_left,
+                      self.front_right, self.back)
+        )  # fmt: skip
+        #: rows :data:`COS`, :data:`SIN` (of the bearings, as ``cos_list``, ``sin_list``) and
+        #: :data:`BEARING`
+        self.directions = np.array([self.cos_list, self.sin_list, self.bearings], dtype=float)
+        #: the ring's numbers, one record of :data:`RING`
+        self.ring = np.array(
+            [(self.radius, self.max_range, self.max_range * 0.999, self.fit_offset, self.count)],
+            dtype=RING,
+        )
 
     def within(self, degrees: float) -> list[int]:
         """Indices of the sonars within ``degrees`` of straight ahead."""
@@ -62,14 +105,9 @@ class SonarArray:
     # -- casting -------------------------------------------------------------------------------
     def analytic(self, x: float, y: float, heading: float, size: float) -> np.ndarray:
         """Noise-free ranges of a body at ``(x, y, heading)`` in the empty ``size`` square."""
-        angles = heading + self.bearings
-        c = np.cos(angles)
-        s = np.sin(angles)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            tx = np.where(c > 0, (size - x) / c, np.where(c < 0, -x / c, np.inf))
-            ty = np.where(s > 0, (size - y) / s, np.where(s < 0, -y / s, np.inf))
-        r = np.minimum(tx, ty) - self.radius
-        return np.clip(r, 0.0, self.max_range)
+        out = np.empty(self.count)
+        analytic_ranges(x, y, heading, size, self.directions, self.ring, out)
+        return out
 
     def raycast(self, space: pymunk.Space, x: float, y: float, heading: float) -> np.ndarray:
         """Noise-free ranges by pymunk segment queries against the walls of ``space``."""
@@ -87,4 +125,28 @@ class SonarArray:
         """``ranges`` plus N(0, noise^2) per sonar, clipped to ``[0, max_range]`` (a new array)."""
         if noise <= 0:
             return ranges.copy()
-        return np.clip(ranges + rng.normal(0.0, noise, self.count), 0.0, self.max_range)
+        out = np.empty(self.count)
+        clip_noise(ranges, rng.normal(0.0, noise, self.count), self.max_range, out)
+        return out
+
+
+@njit()
+def analytic_ranges(x, y, heading, size, directions, ring, out):  # pragma: no cover - compiled
+    """The noise-free ranges of a body at ``(x, y, heading)`` in the empty ``size`` square into
+    ``out``: each ray against the four walls, from the rim, clipped to ``[0, max_range]``."""
+    bearings = directions[BEARING]
+    radius, top = ring[0].radius, ring[0].max_range
+    for i in range(out.shape[0]):
+        angle = heading + bearings[i]
+        c, s = math.cos(angle), math.sin(angle)
+        tx = (size - x) / c if c > 0 else (-x / c if c < 0 else math.inf)
+        ty = (size - y) / s if s > 0 else (-y / s if s < 0 else math.inf)
+        v = (tx if tx <= ty else ty) - radius
+        out[i] = min(max(v, 0.0), top)
+
+
+@njit()
+def clip_noise(ranges, noise, max_range, out):  # pragma: no cover - compiled
+    """``ranges + noise`` clipped to ``[0, max_range]``, into ``out`` (which may be ``ranges``)."""
+    for i in range(out.shape[0]):
+        out[i] = min(max(ranges[i] + noise[i], 0.0), max_range)

@@ -12,16 +12,43 @@ angle proportional to the distance error:
 
 The thresholds scale with the body (:meth:`WallFollowParams.for_body`): a walker that turns on a
 wider arc has to start turning at a corner from farther off.
+
+Both are written once, compiled (:func:`follow_wall_command`, :func:`handcrafted_command`): the
+Python controllers here and the compiled recall loop (``fused.py``) call them.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
+from mirrorsim.compiled import njit
+
+from . import actions as _actions
+from . import features as _features
+from . import rules as _rules
+from . import sonar as _sonar
 from .actions import FORWARD, away, toward
-from .features import front_range, side_wall
-from .sonar import SonarArray
+from .features import as_ranges, nearest_in, side_wall_fit
+from .rules import open_side
+from .sonar import FRONT, SonarArray
+
+#: the files of the compiled functions this module's compiled functions call
+DEPENDS = (_actions.__file__, _features.__file__, _rules.__file__, _sonar.__file__)
+#: :attr:`WallFollowParams.record`'s fields: :class:`WallFollowParams`' own
+FOLLOW = np.dtype(
+    [
+        ("target", np.float64),
+        ("front_turn", np.float64),
+        ("lost", np.float64),
+        ("gain", np.float64),
+        ("max_approach", np.float64),
+        ("tolerance", np.float64),
+    ]
+)
 
 
 @dataclass(frozen=True)
@@ -47,21 +74,23 @@ class WallFollowParams:
             front_turn=wall_distance + turn_radius - radius + 0.1,
         )
 
+    @functools.cached_property
+    def record(self) -> np.ndarray:
+        """The parameters as the compiled functions take them: one record of :data:`FOLLOW`."""
+        out = np.array(
+            [(self.target, self.front_turn, self.lost, self.gain, self.max_approach,
+              self.tolerance)],
+            dtype=FOLLOW,
+        )  # fmt: skip
+        out.flags.writeable = False
+        return out
+
 
 def follow_wall(sonar: SonarArray, ranges, side: int, params: WallFollowParams) -> int:
     """The action that follows the wall on ``side`` (+1 left, -1 right)."""
-    if front_range(sonar, ranges) < params.front_turn:
-        return away(side)
-    wall = side_wall(sonar, ranges, side)
-    if wall is None or wall.distance > params.lost:
-        return FORWARD
-    want = params.gain * (wall.distance - params.target)
-    want = max(-params.max_approach, min(params.max_approach, want))
-    if wall.convergence < want - params.tolerance:
-        return toward(side)
-    if wall.convergence > want + params.tolerance:
-        return away(side)
-    return FORWARD
+    return follow_wall_command(
+        as_ranges(ranges), side, sonar.sectors, sonar.directions, sonar.ring, params.record
+    )
 
 
 class HandcraftedFollower:
@@ -69,7 +98,7 @@ class HandcraftedFollower:
 
     It follows the side where it last had a wall; with none yet, the nearer side wall in sight;
     with no wall in sight it drives forward, and at a wall ahead turns toward the more open side,
-    leaving that wall on the other side to follow.
+    leaving that wall on the other side to follow. Its state is :attr:`side`.
     """
 
     def __init__(self, sonar: SonarArray, params: WallFollowParams) -> None:
@@ -78,25 +107,59 @@ class HandcraftedFollower:
         self.reset()
 
     def reset(self) -> None:
+        #: the side it follows (+1 left, -1 right), None before it has seen a wall
         self.side: int | None = None
 
-    def _seen(self, ranges, side: int) -> float:
-        wall = side_wall(self.sonar, ranges, side)
-        if wall is None or wall.distance > self.params.lost:
-            return math.inf
-        return wall.distance
-
     def __call__(self, observation, rng) -> int:
-        ranges = observation.stimulus.tolist()
-        if self.side is None or self._seen(ranges, self.side) == math.inf:
-            left, right = self._seen(ranges, 1), self._seen(ranges, -1)
-            if min(left, right) < math.inf:
-                self.side = 1 if left <= right else -1
-        if self.side is None:
-            if front_range(self.sonar, ranges) < self.params.front_turn:
-                s = self.sonar
-                open_left = sum(ranges[i] for i in s.left) >= sum(ranges[i] for i in s.right)
-                self.side = -1 if open_left else 1  # turn toward the open side
-                return away(self.side)
-            return FORWARD
-        return follow_wall(self.sonar, ranges, self.side, self.params)
+        s = self.sonar
+        command, side = handcrafted_command(
+            as_ranges(observation.stimulus), 0 if self.side is None else self.side,
+            s.sectors, s.directions, s.ring, self.params.record,
+        )  # fmt: skip
+        self.side = None if side == 0 else int(side)
+        return int(command)
+
+
+# -- the compiled functions: the one source of the wall following ------------------------------
+@njit(depends=DEPENDS)
+def follow_wall_command(ranges, side, sectors, directions, ring, params):  # pragma: no cover
+    """:func:`follow_wall`: the action that follows the wall on ``side`` (+1 left, -1 right)."""
+    p = params[0]
+    if nearest_in(ranges, sectors[FRONT]) < p.front_turn:
+        return away(side)
+    found, d, c = side_wall_fit(ranges, side, sectors, directions, ring)
+    if not found or d > p.lost:
+        return FORWARD
+    limit = p.max_approach
+    want = p.gain * (d - p.target)
+    want = want if want < limit else limit  # clipped to +-max_approach
+    want = want if want > -limit else -limit
+    if c < want - p.tolerance:
+        return toward(side)
+    if c > want + p.tolerance:
+        return away(side)
+    return FORWARD
+
+
+@njit(depends=DEPENDS)
+def _seen(ranges, side, sectors, directions, ring, params):  # pragma: no cover - compiled
+    """The wall on ``side``'s distance, or inf (none, or farther than ``lost``)."""
+    found, d, _ = side_wall_fit(ranges, side, sectors, directions, ring)
+    return d if found and not d > params[0].lost else math.inf
+
+
+@njit(depends=DEPENDS)
+def handcrafted_command(ranges, side, sectors, directions, ring, params):  # pragma: no cover
+    """:class:`HandcraftedFollower`'s step: ``(the action, the side it follows now)``, a side
+    0 for None (no wall seen yet)."""
+    if side == 0 or _seen(ranges, side, sectors, directions, ring, params) == math.inf:
+        left = _seen(ranges, 1, sectors, directions, ring, params)
+        right = _seen(ranges, -1, sectors, directions, ring, params)
+        if min(left, right) < math.inf:
+            side = 1 if left <= right else -1
+    if side == 0:
+        if nearest_in(ranges, sectors[FRONT]) < params[0].front_turn:
+            side = -1 if open_side(ranges, sectors) > 0 else 1  # turn toward the open side
+            return away(side), side
+        return FORWARD, side
+    return follow_wall_command(ranges, side, sectors, directions, ring, params), side

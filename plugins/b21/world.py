@@ -19,6 +19,14 @@ Each step (``step()``) the world
 
 ``observe()`` then returns the readings as ``Observation(stimulus=ranges, in_context=human in sight,
 state={"ranges", "pose", "in_sight", "human_bearing", "human_distance"})``.
+
+The step's arithmetic is written once, compiled, in the modules that own it: the arbitration
+(:func:`.motion.arbitrate`, the state between steps a record: :attr:`B21World.step_state`), the
+drive and the heading (:mod:`.arena`), the analytic sonar and its noise (:mod:`.sonar`), the
+energy (:mod:`.energy`). This class calls them step by step; the compiled recall loop
+(``fused.py``) calls the same functions for a whole recall episode at once
+(:meth:`B21World.compiled_recall_episode`), taking the world's state records and handing them
+back (:meth:`B21World.sensed`, :meth:`B21World.set_sensed`).
 """
 
 from __future__ import annotations
@@ -32,17 +40,22 @@ import numpy as np
 from mirrorsim.world import Controller, Observation, Phase, SweepFigure, World
 
 from . import render as drawing
-from .actions import ACTIONS, FORWARD, LEFT, RIGHT
+from .actions import ACTIONS, FORWARD, LEFT, RIGHT, STOP
 from .arena import Arena
 from .config import B21Config
 from .demonstrator import Follower, HumanWalker
 from .energy import evaluate, step_energy
+from .motion import STEP_PARAMS, arbitrate, initial_state
 from .rules import state_label
 from .sonar import SonarArray
 from .wallfollow import HandcraftedFollower, WallFollowParams
 from .wander import RandomWandering, Wanderer
 
 _NAN = float("nan")
+#: the methods the compiled recall loop stands in for: a subclass overriding any keeps the
+#: Python loop
+COMPILED_METHODS = ("step", "_sense", "observe", "before_step", "after_step", "trace",
+                    "act_learner")  # fmt: skip
 
 
 class B21World(World):
@@ -87,13 +100,21 @@ class B21World(World):
         self.human_sonar = SonarArray(c.sonar_count, c.human_radius, c.sonar_max_range)
         turn = math.radians(c.turn_rate_deg)
         human_turn = math.radians(c.human_turn_rate_deg)
-        self._spin = turn
-        self._robot_motion = {
-            FORWARD: (c.forward_speed, 0.0),
-            LEFT: (c.turn_forward_speed, turn),
-            RIGHT: (c.turn_forward_speed, -turn),
-            None: (0.0, 0.0),
-        }
+        #: the robot's (speed, turn rate) by command: rows FORWARD, LEFT, RIGHT, then no
+        #: command (``motion.STOP_ROW``)
+        self.motion = np.array(
+            [(c.forward_speed, 0.0), (c.turn_forward_speed, turn),
+             (c.turn_forward_speed, -turn), (0.0, 0.0)]
+        )  # fmt: skip
+        #: the step's numbers (a record of :data:`.motion.STEP_PARAMS`); the interrupts' period
+        #: is set for each episode's phase
+        self.step_params = np.array(
+            [(c.dt, turn, c.forward_speed, c.avoid_distance, c.avoid_release, 0,
+              c.interrupt_turn_steps, c.interrupt_forward_steps)],
+            dtype=STEP_PARAMS,
+        )  # fmt: skip
+        #: the state between steps (a record of :data:`.motion.STEP_STATE`)
+        self.step_state = initial_state()
         hs = c.human_speed
         self._human_motion = {
             FORWARD: (hs, 0.0),
@@ -108,7 +129,8 @@ class B21World(World):
             c.wall_distance, c.human_radius, c.human_speed, human_turn
         )
         self._half_fov = math.radians(c.camera_fov_deg) / 2
-        self._energy_args = (
+        #: :func:`.energy.step_energy`'s arguments after the pose
+        self.energy_params = (
             c.arena_size,
             c.robot_radius,
             c.energy_band_min,
@@ -124,7 +146,11 @@ class B21World(World):
         self.arena: Arena | None = None
         self.phase: Phase = "record"
         self.rng = np.random.default_rng(0)
-        self.t = 0
+
+    @property
+    def t(self) -> int:
+        """The steps taken this episode."""
+        return int(self.step_state[0]["t"])
 
     # -- lifecycle -----------------------------------------------------------------------------
     def initialize_episode(self, phase: Phase, episode: int, rng: np.random.Generator) -> None:
@@ -132,7 +158,10 @@ class B21World(World):
         size = c.arena_size
         self.phase = phase
         self.rng = rng
-        self.t = 0
+        self.step_state = initial_state()
+        self.step_params[0]["interrupt_every"] = (
+            c.recall.interrupt_every if phase == "recall" else 0
+        )
         self.arena = arena = Arena(
             size, c.robot_radius, None if phase == "recall" else c.human_radius
         )
@@ -141,15 +170,7 @@ class B21World(World):
             arena.place(arena.robot, float(x), float(y), float(rng.uniform(-math.pi, math.pi)))
         else:
             self._place_pair(rng)
-        self._pending: Any = None
         self._pending_human: Any = None
-        self._avoiding = False
-        self._avoid_dir = 1
-        self._int_turn = 0
-        self._int_forward = 0
-        self._int_dir = 1
-        self._command = None
-        self._flags = (0.0, 0.0, 0.0, 0.0)  # avoidance, its onset, interrupt, its onset
         self.follower.reset()
         for baseline in self._baselines.values():
             baseline.reset()
@@ -184,57 +205,14 @@ class B21World(World):
         arena = self.arena
         if arena is None:
             raise RuntimeError("B21World.step() before initialize_episode()")
-        command, self._pending = self._pending, None
-        self._command = command
-        avoid_onset = interrupt_onset = False
-        ranges = self._ranges_list
-        sonar = self.sonar
-        motion = None
-        if self.phase == "recall" and self.t > 0 and self.t % c.recall.interrupt_every == 0:
-            interrupt_onset = True
-            left = min(ranges[i] for i in sonar.left)
-            right = min(ranges[i] for i in sonar.right)
-            self._int_dir = -1 if left <= right else 1  # turn away from the nearer side wall
-            self._int_turn = c.interrupt_turn_steps
-            self._int_forward = c.interrupt_forward_steps
-        interrupting = self._int_turn > 0 or self._int_forward > 0
-        if interrupting:
-            self._avoiding = False
-            if self._int_turn > 0:
-                self._int_turn -= 1
-                motion = (0.0, self._int_dir * self._spin)
-            else:
-                self._int_forward -= 1
-                front = min(ranges[i] for i in sonar.avoid_front)
-                if front > c.avoid_release:
-                    motion = (c.forward_speed, 0.0)
-                else:
-                    motion = (0.0, self._int_dir * self._spin)
-        else:
-            front = min(ranges[i] for i in sonar.avoid_front)
-            if self._avoiding and front > c.avoid_release:
-                self._avoiding = False
-            if not self._avoiding and front < c.avoid_distance:
-                self._avoiding = avoid_onset = True
-                room_left = min(ranges[i] for i in sonar.front_left)
-                room_right = min(ranges[i] for i in sonar.front_right)
-                self._avoid_dir = 1 if room_left >= room_right else -1
-            if self._avoiding:
-                motion = (0.0, self._avoid_dir * self._spin)
-        if motion is None:
-            motion = self._robot_motion[command]
-        arena.drive(arena.robot, *motion)
+        speed, turn = arbitrate(
+            self.step_state, self._ranges, self.sonar.sectors, self.step_params, self.motion
+        )
+        arena.drive(arena.robot, speed, turn)
         if arena.human is not None:
             arena.drive(arena.human, *self._human_motion[self._pending_human])
             self._pending_human = None
         arena.step(c.dt)
-        self.t += 1
-        self._flags = (
-            float(self._avoiding),
-            float(avoid_onset),
-            float(interrupting),
-            float(interrupt_onset),
-        )
         self._sense()
 
     def _sense(self) -> None:
@@ -246,7 +224,7 @@ class B21World(World):
         else:
             clean = self.sonar.raycast(arena.space, x, y, heading)
         ranges = self.sonar.add_noise(clean, c.sonar_noise, self.rng)
-        self._ranges_list = ranges.tolist()
+        self._ranges = ranges
         self._pose = (x, y, heading)
         in_sight, bearing, distance = False, _NAN, _NAN
         self._human = (_NAN, _NAN)
@@ -265,23 +243,54 @@ class B21World(World):
             if in_sight and c.camera_miss_prob > 0 and self.rng.random() < c.camera_miss_prob:
                 in_sight = False
         self._in_sight = in_sight
-        self._energy = step_energy(x, y, heading, *self._energy_args)
-        self._observation = Observation(
+        self._energy = float(step_energy(x, y, heading, *self.energy_params))
+        self._observation = self.observation_of(ranges, self._pose, in_sight, bearing, distance)
+
+    @staticmethod
+    def observation_of(
+        ranges: np.ndarray,
+        pose: tuple[float, float, float],
+        in_sight: bool = False,
+        bearing: float = _NAN,
+        distance: float = _NAN,
+    ) -> Observation:
+        """The observation of a step's readings (the defaults: the human out of sight)."""
+        return Observation(
             stimulus=ranges,
             in_context=in_sight,
             state={
                 "ranges": ranges,
-                "pose": self._pose,
+                "pose": pose,
                 "in_sight": in_sight,
                 "human_bearing": bearing,
                 "human_distance": distance,
             },
         )
 
+    def sensed(self) -> tuple[np.ndarray, tuple[float, float, float], float]:
+        """The last step's sensing: the sonar ranges (the observation's own array), the pose
+        ``(x, y, heading)`` and the energy."""
+        return self._ranges, self._pose, self._energy
+
+    def set_sensed(
+        self, ranges: np.ndarray, pose: tuple[float, float, float], energy: float
+    ) -> None:
+        """Take a recall step's sensing made elsewhere (the compiled recall loop), the human
+        absent: what :meth:`observe` and :meth:`trace` then answer."""
+        self._ranges = ranges
+        self._pose = pose
+        self._energy = energy
+        self._in_sight, self._human = False, (_NAN, _NAN)
+        self._observation = self.observation_of(ranges, pose)
+
     def compiled_recall_episode(self, run, learner, steps, selfrec, keep=None):
         """The recall episode of the paper's components in one compiled loop, bit for bit the
-        Python loop's (``fused.py``); None for anything else."""
-        from . import fused  # numba: loaded by the first recall, not by every command
+        Python loop's (``fused.py``); None for anything else (a subclass overriding one of
+        :data:`COMPILED_METHODS` included)."""
+        for name in COMPILED_METHODS:
+            if getattr(type(self), name) is not getattr(B21World, name):
+                return None
+        from . import fused  # (imported by the first recall)
 
         return fused.recall_episode(self, run, learner, steps, selfrec, keep)
 
@@ -322,7 +331,8 @@ class B21World(World):
 
         Interrupts and obstacle avoidance may override it (module docstring).
         """
-        self._pending = self._check(command)
+        command = self._check(command)
+        self.step_state[0]["pending"] = STOP if command is None else command
 
     def baselines(self) -> dict[str, Controller]:
         """``handcrafted``: the demonstrator's wall-following rules on the robot's sonar;
@@ -342,17 +352,17 @@ class B21World(World):
     # -- evaluation ----------------------------------------------------------------------------
     def trace(self) -> dict[str, float]:
         x, y, heading = self._pose
-        avoidance, avoid_onset, interrupt, interrupt_onset = self._flags
+        s = self.step_state[0]
         return {
             "x": x,
             "y": y,
             "heading": heading,
             "energy": self._energy,
-            "avoidance": avoidance,
-            "avoidance_onset": avoid_onset,
-            "interrupt": interrupt,
-            "interrupt_onset": interrupt_onset,
-            "command": -1.0 if self._command is None else float(self._command),
+            "avoidance": float(s["avoiding"]),
+            "avoidance_onset": float(s["avoid_onset"]),
+            "interrupt": float(s["interrupting"]),
+            "interrupt_onset": float(s["interrupt_onset"]),
+            "command": float(s["command"]),
             "in_sight": float(self._in_sight),
             "human_x": self._human[0],
             "human_y": self._human[1],
@@ -379,7 +389,7 @@ class B21World(World):
         human = None if arena.human is None else arena.pose(arena.human)
         return {
             "pose": self._pose,
-            "ranges": np.array(self._ranges_list),
+            "ranges": self._ranges.copy(),
             "human": human,
             "in_sight": self._in_sight,
         }

@@ -78,7 +78,7 @@ def test_an_interrupt_turns_away_from_the_wall():
     world.initialize_episode("recall", 0, np.random.default_rng(0))
     world.arena.place(world.arena.robot, world.config.robot_radius + 0.3, 2.5, math.pi / 2)
     world._sense()  # the left wall 0.3 m away, heading north
-    world.t = 100
+    world.step_state[0]["t"] = 100
     world.act_learner(FORWARD)
     world.step()
     assert world.trace()["interrupt_onset"] == 1.0

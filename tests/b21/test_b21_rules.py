@@ -211,6 +211,6 @@ def test_a_targets_reading_is_remembered_and_gives_the_same_commands(config):
         target = targets[step % 5]
         ranges = rng.uniform(0.1, 3.0, 20)
         obs = SimpleNamespace(state={"ranges": ranges}, stimulus=ranges)
-        fresh._goals.clear()
+        fresh.goal_memo.clear()
         assert remembering.command(target, obs) == fresh.command(target.copy(), obs)
-    assert len(remembering._goals) == 5
+    assert len(remembering.goal_memo) == 5
