@@ -19,8 +19,9 @@ render: true
 # Beyond the paper, changing no action: in recall the network also recognises the imitator's own
 # state where the world has a self-view (the humanoid): mirror_index in metrics.json, fig3c_mirror.png.
 mirror_activation: true
-# Speed, changing no number: recall episodes of the paper's model in one compiled loop (the
-# humanoid), bit for bit the Python loop's; false keeps the Python loop (plug-in debugging).
+# Speed, changing no number: recall episodes of the paper's model in one compiled loop (both
+# built-in worlds have one), bit for bit the Python loop's; false keeps the Python loop (plug-in
+# debugging).
 compiled_recall: true
 # Where recorded demonstrations are cached, shared by every run with the same world config and
 # record seed. null: runs/datasets for a single run, <sweep folder>/datasets for a sweep's jobs.

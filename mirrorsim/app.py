@@ -1,16 +1,15 @@
-"""Assemble a run from its config, execute it and write its run folder.
+"""Execute a run and write its run folder; :func:`mirrorsim.run`.
 
-Used by the ``mirrorsim`` command (through Hydra's app) and by :func:`mirrorsim.run` (through
-Hydra's compose API), so notebooks and tests get exactly what the command line gets.
+Used by the ``mirrorsim`` command (one Hydra job: :func:`execute`) and by :func:`mirrorsim.run`
+(:func:`run`: the config composed with Hydra's compose API and checked as the command checks
+it), so notebooks and tests get exactly what the command line gets. Building the run from its
+config is :mod:`mirrorsim.assembly`'s; the names it had here stay importable from here.
 """
 
 from __future__ import annotations
 
-import importlib.util
-import json
 import logging
 import os
-import sys
 import time
 from dataclasses import dataclass
 from datetime import datetime
@@ -22,112 +21,32 @@ from omegaconf import DictConfig, OmegaConf
 
 from mirrorsim import atomic, datasets, interrupt, logs, pages, plugins
 from mirrorsim import controls as ctl
+from mirrorsim import overrides as overrides_
 from mirrorsim import render as rendering
-from mirrorsim.config import ComponentConfig, RunConfig
-from mirrorsim.errors import ConfigError, MirrorsimError, PluginError, RunError
-from mirrorsim.progress import RunProgress
-from mirrorsim.scheduler import Lengths, Run, derive_rng
+
+# what mirrorsim.app held before mirrorsim.assembly did (callers of these names keep working)
+from mirrorsim.assembly import (  # noqa: F401
+    DEFAULT_DATASETS,
+    SCHEMA_NAME,
+    WORLD_DEFAULT,
+    build_run,
+    check_run_folder,
+    compose,
+    conf_dir,
+    inverse_model_node,
+    no_world_message,
+    plugin_options,
+    registry,
+    run_identity,
+    shared_key,
+    sweep_name,
+    world_hash,
+)
+from mirrorsim.errors import MirrorsimError, RunError
+from mirrorsim.locations import check_folder
+from mirrorsim.scheduler import Run
 
 log = logging.getLogger(__name__)
-
-
-def sweep_name(task_overrides: list[str] | None = None) -> str:
-    """A sweep folder's name, the same for the same sweep command: ``<experiment or world>-<hash>``.
-
-    Re-running a sweep therefore finds its earlier jobs and skips the complete ones. Launcher
-    choices and plug-in paths do not change the name (they do not change the results). Without an
-    argument it reads the command line: Hydra resolves ``hydra.sweep.dir`` once per job, from the
-    job's own overrides, but caches this resolver's value from the sweep's master config.
-    """
-    items = [o for o in (sys.argv[1:] if task_overrides is None else task_overrides)]
-    kept = sorted(
-        o
-        for o in items
-        if not o.startswith("-")
-        and not o.lstrip("+~").startswith(("hydra/launcher", "hydra.", "plugins."))
-    )
-    named = {o.lstrip("+~").split("=", 1)[0]: o.split("=", 1)[1] for o in kept if "=" in o}
-    label = named.get("experiment") or named.get("world") or "sweep"
-    return f"{label}-{datasets.config_hash(kept)[:8]}"
-
-
-OmegaConf.register_new_resolver(
-    "mirrorsim_sweep", lambda: sweep_name(), use_cache=True, replace=True
-)
-
-#: Name of the ``inverse_model`` option that means "the world's own inverse model".
-WORLD_DEFAULT = "world"
-SCHEMA_NAME = "mirrorsim_schema"
-DEFAULT_DATASETS = Path("runs") / "datasets"
-
-
-def conf_dir() -> Path:
-    """The folder of ``conf/`` as installed: the repository's in an editable install, else the
-    copy inside site-packages (it ships as the private package ``_mirrorsim_conf``)."""
-    spec = importlib.util.find_spec("_mirrorsim_conf")
-    if spec is None or not spec.submodule_search_locations:
-        raise MirrorsimError("mirrorsim's config folder is missing: reinstall mirrorsim")
-    return Path(next(iter(spec.submodule_search_locations)))
-
-
-_registry: plugins.Registry | None = None
-_registry_key: tuple | None = None
-
-
-def registry(
-    paths: tuple[str, ...] = (), strict: bool = False, announce: bool = True
-) -> plugins.Registry:
-    """Load plug-ins (once per distinct ``paths``/``strict``) and store their configs for Hydra.
-
-    ``announce``: log each plug-in that failed as a warning when they are loaded (a sweep job
-    does not: the command has said it once already).
-    """
-    global _registry, _registry_key
-    key = (tuple(paths), strict, tuple(id(p) for p, _ in plugins._extra))
-    if _registry is None or key != _registry_key:
-        from hydra.core.config_store import ConfigStore
-
-        _registry = plugins.load(paths, strict)
-        for line in _registry.failures if announce else ():
-            log.warning(line)
-        _registry_key = key
-        cs = ConfigStore.instance()
-        cs.store(name=SCHEMA_NAME, node=RunConfig)
-        cs.store(
-            group="inverse_model", name=WORLD_DEFAULT, node=ComponentConfig(name=WORLD_DEFAULT)
-        )
-        _registry.store_configs()
-        _register_launcher()
-    return _registry
-
-
-def _register_launcher() -> None:
-    """The ``mirrorsim`` and ``mirrorsim_ray`` launchers (``hydra/launcher=...``) for Hydra,
-    whether or not its plug-in scan finds them (an editable install's ``hydra_plugins`` path
-    hides them from the scan). Neither imports Ray here."""
-    from hydra.core.plugins import Plugins
-
-    from hydra_plugins.mirrorsim_launcher.mirrorsim_launcher import MirrorsimLauncher
-    from hydra_plugins.mirrorsim_launcher.mirrorsim_ray_launcher import MirrorsimRayLauncher
-
-    Plugins.instance().register(MirrorsimLauncher)
-    Plugins.instance().register(MirrorsimRayLauncher)
-
-
-def plugin_options(overrides: list[str]) -> tuple[tuple[str, ...], bool]:
-    """``plugins.paths`` and ``plugins.strict`` from command-line overrides, read before Hydra
-    composes anything (plug-ins must be loaded first: they bring config groups of their own)."""
-    paths: tuple[str, ...] = ()
-    strict = False
-    for item in overrides:
-        key, _, value = item.lstrip("+~").partition("=")
-        if key == "plugins.paths":
-            value = value.strip()
-            inner = value[1:-1] if value.startswith("[") and value.endswith("]") else value
-            paths = tuple(p.strip().strip("'\"") for p in inner.split(",") if p.strip())
-        elif key == "plugins.strict":
-            strict = value.strip().lower() in ("true", "1", "yes")
-    return paths, strict
 
 
 @dataclass
@@ -138,97 +57,6 @@ class RunResult:
     metrics: dict[str, Any]
     run_dir: Path
     reused: bool = False
-
-
-def world_hash(world_cfg: DictConfig, world_type: type | None = None) -> str:
-    """Hash of everything that shapes the recording (not the recall): the world config and the
-    source of the world's plug-in package and of the engine's recording step (``world_type``:
-    the world's class; a recording made by other code is never taken for this code's)."""
-    plain = OmegaConf.to_container(world_cfg, resolve=True)
-    plain.pop("recall", None)
-    if world_type is not None:
-        plain = {**plain, "code": ctl.package_fingerprint([world_type])}
-    return datasets.config_hash(plain)
-
-
-def run_identity(cfg: DictConfig) -> str:
-    """The hash of a run's whole config (where its plug-ins come from aside): a run folder holds
-    the run of one config, and a re-run of that config reads it back instead of running again."""
-    plain = OmegaConf.to_container(cfg, resolve=True)
-    plain.pop("hydra", None)
-    plain.pop("plugins", None)
-    return datasets.config_hash(plain)
-
-
-def check_run_folder(run_dir: Path, cfg: DictConfig) -> dict | None:
-    """The metrics of the finished run of ``cfg`` that ``run_dir`` holds, or None where it holds
-    no finished run; a :class:`ConfigError` where it holds one of another config (never mixed)."""
-    done = Path(run_dir) / "metrics.json"
-    if not done.is_file():
-        return None
-    try:
-        metrics = json.loads(done.read_text())
-    except (OSError, ValueError):
-        return None  # an unreadable metrics file is no result: run again
-    if not isinstance(metrics, dict) or not metrics.get("complete"):
-        return None
-    if metrics.get("config_hash") != run_identity(cfg):
-        raise ConfigError(
-            f"{run_dir} holds a finished run of another config; choose another folder "
-            "(hydra.run.dir=...) or remove that one"
-        )
-    return metrics
-
-
-def build_run(cfg: DictConfig, reg: plugins.Registry, progress: bool = False) -> Run:
-    """The :class:`~mirrorsim.scheduler.Run` that ``cfg`` describes, its components built (the
-    caller closes ``run.world``). ``progress`` draws a progress line on a terminal."""
-    if cfg.get("world") is None:
-        raise ConfigError(no_world_message(reg))
-    world = reg.create("world", cfg.world)
-    try:
-        dim = world.stimulus_dim
-        perception = reg.create("perception", cfg.perception, dim=dim)
-        # a perception that scales per quantity reads the world's layout (optional method)
-        if callable(getattr(perception, "use_layout", None)):
-            perception.use_layout(dict(world.stimulus_layout))
-        # the network sees what the perception gives: its declared dim, which need not be the
-        # world's (a perception may keep some of the stimulus, or add to it)
-        seen = getattr(perception, "dim", dim)
-        if isinstance(seen, bool) or not isinstance(seen, (int, np.integer)) or seen < 1:
-            raise PluginError(
-                f"perception {cfg.perception.name!r} declares dim={seen!r}: it must be the "
-                "length of the vectors it gives, a positive integer"
-            )
-        seed = int(cfg.seed)
-        attention_seed = int(derive_rng(seed, "attention").integers(2**31))
-        attention = reg.create("attention", cfg.attention, dim=int(seen), seed=attention_seed)
-        schema = reg.create("schema", cfg.schema)
-        inverse_model = reg.create("inverse_model", _inverse_model(cfg, world), world=world)
-        w = world.config
-        return Run(
-            world,
-            perception,
-            attention,
-            schema,
-            inverse_model,
-            Lengths(w.learn.episodes, w.learn.steps, w.recall.episodes, w.recall.steps),
-            seed=seed,
-            record_seed=int(w.record_seed),
-            observers=reg.pm.hook,
-            progress=RunProgress(f"{world.name} seed {seed}") if progress else None,
-            mirror_activation=bool(cfg.get("mirror_activation", True)),
-            compiled_recall=bool(cfg.get("compiled_recall", True)),
-        )
-    except BaseException:
-        world.close()
-        raise
-
-
-def _inverse_model(cfg: DictConfig, world) -> Any:
-    """The inverse model's config node, or the world's own inverse model's name for ``world``."""
-    node = cfg.inverse_model
-    return world.default_inverse_model if node.name == WORLD_DEFAULT else node
 
 
 def execute(
@@ -287,7 +115,7 @@ def _execute(
     run = build_run(cfg, reg, progress)
     where.run = run
     world, w, seed = run.world, run.world.config, run.seed
-    inverse_node = _inverse_model(cfg, world)
+    inverse_node = inverse_model_node(cfg, world)
     try:
         controls = ctl.resolve(cfg.controls, world.constant_controls)
         h = world_hash(cfg.world, type(world))
@@ -313,6 +141,7 @@ def _execute(
         shared = ctl.SharedResults(folder / "controls", shared_key(cfg, run))
         if cfg.get("render", True):
             run.frames = rendering.keeper(world)  # None where the world cannot draw here
+        run_end = _hold_run_end(run)
         try:
             metrics = run.execute(recording, controls, shared)
         finally:
@@ -341,6 +170,10 @@ def _execute(
         metrics["duration_s"] = round(time.perf_counter() - t0, 3)
         metrics["config_hash"] = identity
         metrics["complete"] = True
+        if run_end is not None:  # the whole record, as metrics.json will hold it
+            where.stage = "the plug-ins' on_run_end"
+            run_end(run=run, metrics=metrics)
+            where.stage = "writing the run folder"
         pages.run_page(run_dir, metrics)  # lists the figures and videos written by now
         atomic.write_json(done, metrics)  # last: its presence means the run is complete
         where.stage = "its last line"
@@ -349,24 +182,20 @@ def _execute(
         world.close()
 
 
+def _hold_run_end(run: Run) -> Any:
+    """The run's ``on_run_end`` caller (None: no plug-in implements it), taken off the run.
+
+    :meth:`~mirrorsim.scheduler.Run.execute` would call it with the record as far as the
+    scheduler makes it (the measures and the network's counts); :func:`_execute` calls it once
+    the whole record exists (identity, timings, ``duration_s``, ``complete``): what
+    ``metrics.json`` will hold, and a key a hook adds is written with the rest.
+    """
+    hook, run.hooks.run_end = run.hooks.run_end, None
+    return hook
+
+
 def _maybe_float(value: Any) -> float | None:
     return None if value is None else float(value)
-
-
-def shared_key(cfg: DictConfig, run: Run) -> str:
-    """The key of a run's per-seed shared results: everything they depend on but the network
-    (the configs, the seed, and the code of the world, the inverse model and the perception)."""
-    parts = {
-        "world": cfg.world,
-        "perception": cfg.perception,
-        "inverse_model": _inverse_model(cfg, run.world),
-    }
-    plain = {
-        k: OmegaConf.to_container(v, resolve=True) if isinstance(v, DictConfig) else v
-        for k, v in parts.items()
-    }
-    code = [type(run.world), type(run.inverse_model), type(run.perception)]
-    return ctl.controls_hash({**plain, "seed": int(cfg.seed)}, code)
 
 
 def _write_outputs(
@@ -429,26 +258,9 @@ def _write_outputs(
     rendering.write(run_dir, run, metrics)  # after the figures: matplotlib is imported by now
 
 
-def no_world_message(reg: plugins.Registry) -> str:
-    worlds = ", ".join(f"+world={n}" for n in reg.names("world")) or "none are installed"
-    return f"no world chosen: add one of {worlds}"
-
-
 def default_run_dir(world: str) -> Path:
     stamp = datetime.now().strftime("%Y-%m-%d_%H-%M-%S-%f")
     return Path("runs") / world / f"{stamp}-{os.getpid()}"
-
-
-def compose(overrides: list[str], hydra: bool = False) -> DictConfig:
-    """The config ``overrides`` select, composed with Hydra's compose API (``hydra``: with the
-    ``hydra`` node, e.g. to read an experiment's sweep)."""
-    from hydra import compose as hydra_compose
-    from hydra import initialize_config_dir
-
-    with initialize_config_dir(config_dir=str(conf_dir()), version_base=None):
-        return hydra_compose(
-            config_name="config", overrides=list(overrides), return_hydra_config=hydra
-        )
 
 
 def run(overrides: list[str], run_dir: Path | None = None) -> RunResult:
@@ -456,15 +268,11 @@ def run(overrides: list[str], run_dir: Path | None = None) -> RunResult:
 
     Raises :class:`~mirrorsim.errors.MirrorsimError` (one sentence) on bad input.
     """
-    from mirrorsim.cli import check_overrides, name_inverse_model, summary_line
-
     reg = registry(*plugin_options(overrides))
-    overrides = name_inverse_model(list(overrides), reg)
-    cfg = check_overrides(overrides, reg)
+    overrides = overrides_.name_inverse_model(list(overrides), reg)
+    cfg = overrides_.check_overrides(overrides, reg)
     # absolute, as the command line prints it
     run_dir = (Path(run_dir) if run_dir else default_run_dir(cfg.world.name)).absolute()
-    from mirrorsim.locations import check_folder
-
     check_folder(run_dir, "the run folder")
     check_run_folder(run_dir, cfg)  # another config's finished run: refused before writing
     # the same record of the config that a Hydra job leaves in its run folder
@@ -481,3 +289,26 @@ def run(overrides: list[str], run_dir: Path | None = None) -> RunResult:
             world_cls = reg.get("world", result.metrics["world"]).factory
             log.info("%s: %s", result.run_dir, summary_line(result.metrics, world_cls))
     return result
+
+
+def summary_line(metrics: dict, world_cls: type | None = None) -> str:
+    """A run's one line: who it was, its network, and each of the world's headline measures
+    (:attr:`~mirrorsim.world.World.headline_measures`; else its sweep figures' measures) with
+    the controls and baselines beside it."""
+    fmt = lambda v: f"{v:.4g}" if isinstance(v, float) else str(v)  # noqa: E731
+    parts = [f"{k}={fmt(metrics[k])}" for k in ("world", "seed", "novelty", "nodes", "edges")]
+    headline = tuple(getattr(world_cls, "headline_measures", ()) or ()) or tuple(
+        spec.measure for spec in getattr(world_cls, "sweep_figures", {}).values()
+    )
+    references = [*metrics.get("baselines", ()), *metrics.get("controls", ())]
+    for key in headline:
+        if key not in metrics:
+            continue
+        beside = [
+            f"{name} {fmt(metrics[f'{key}_{name}'])}"
+            for name in references
+            if f"{key}_{name}" in metrics
+        ]
+        parts.append(f"{key}={fmt(metrics[key])}" + (f" ({', '.join(beside)})" if beside else ""))
+    parts.append(f"duration_s={fmt(metrics.get('duration_s', 0.0))}")
+    return ", ".join(parts)

@@ -1,13 +1,14 @@
 """A sweep's jobs in batches: one Hydra compose per batch, each next job's config set in place.
 
-Hydra's launchers compose every job's config afresh (defaults list, structured configs: ~0.1-0.2 s
-a job), deep-copy it twice more in ``run_job`` (~0.05 s each) and send each job to a worker on its
+Hydra's launchers compose every job's config afresh (defaults list, structured configs), deep-copy
+it twice more in ``run_job`` and send each job to a worker on its
 own, with Hydra's global state pickled along. A sweep's jobs differ only in the values they sweep,
 so here a worker gets a *batch* of jobs (a seed's together: :func:`by_seed`), composes the first as
 Hydra does, and moves that one config from job to job by setting the values that differ
 (:class:`JobConfig`): the config Hydra would compose for the job, node for node
-(``tests/test_batch.py`` checks it), in a millisecond. A job whose overrides differ in anything but
-plain values (a config group, an addition, a deletion, a hydra key) is composed in full. Each job
+(``tests/test_batch.py`` checks it), without a compose. A job whose overrides differ in anything but
+plain values (:func:`mirrorsim.plain_values.sets_plain_value`, the rule the command's checks use
+too) is composed in full. Each job
 then gets what Hydra's ``run_job`` gives it (:func:`run_one`): its folder, its ``.hydra/`` record
 (``config.yaml``, ``hydra.yaml``, ``overrides.yaml``: the same bytes), its log file, the callbacks,
 the environment; the task gets the config without its ``hydra`` node, read-only (the next job's
@@ -29,7 +30,9 @@ from pathlib import Path
 from typing import Any
 
 import yaml
-from omegaconf import DictConfig, ListConfig, OmegaConf, open_dict, read_write
+from omegaconf import DictConfig, OmegaConf, open_dict, read_write
+
+from mirrorsim import hydra_internals, plain_values
 
 log = logging.getLogger(__name__)
 
@@ -44,22 +47,11 @@ def _parse(overrides: Sequence[str]) -> list[Any]:
 
 
 def _plain_change(old: Any, new: Any, cfg: DictConfig) -> bool:
-    """Whether override ``new`` differs from ``old`` only in a plain value, which
-    ``OmegaConf.update`` sets as Hydra's config loader does."""
-    from hydra.core.override_parser.types import OverrideType
-
+    """Whether override ``new`` differs from ``old`` only in a plain value: the same key, and
+    :func:`mirrorsim.plain_values.sets_plain_value` (the rule the command's checks use too)."""
     if (new.key_or_group, new.type, new.package) != (old.key_or_group, old.type, old.package):
         return False
-    if new.type != OverrideType.CHANGE or new.is_hydra_override() or new.is_sweep_override():
-        return False
-    key = new.key_or_group
-    if "/" in key or key in cfg.hydra.runtime.choices:
-        return False  # a config group: its choice changes what is composed
-    value = new.value()
-    if value is None or not isinstance(value, (str, int, float, bool)):
-        return False  # lists and dicts merge into the node: Hydra's business
-    node = OmegaConf.select(cfg, key, throw_on_missing=False)
-    return not isinstance(node, (DictConfig, ListConfig))
+    return plain_values.sets_plain_value(new, cfg, set(cfg.hydra.runtime.choices))
 
 
 class JobConfig:
@@ -90,8 +82,6 @@ class JobConfig:
     def move_to(self, overrides: Sequence[str]) -> bool:
         """Make this the config of the job ``overrides``; False (and nothing changed) if that
         needs a compose of its own."""
-        from hydra._internal.config_loader_impl import get_overrides_dirname
-
         overrides = list(overrides)
         if overrides == self.overrides:
             return True
@@ -107,11 +97,11 @@ class JobConfig:
         with read_write(self.task):
             for override in changed:
                 for cfg in (self.cfg, self.task):
-                    OmegaConf.update(cfg, override.key_or_group, override.value(), merge=True)
+                    plain_values.set_value(cfg, override)
         app = [o for o in parsed if not o.is_hydra_override()]
         d = self.cfg.hydra.job.config.override_dirname
-        dirname = get_overrides_dirname(
-            overrides=app, kv_sep=d.kv_sep, item_sep=d.item_sep, exclude_keys=d.exclude_keys
+        dirname = hydra_internals.overrides_dirname(
+            app, exclude_keys=d.exclude_keys, item_sep=d.item_sep, kv_sep=d.kv_sep
         )
         self.set_hydra(("overrides", "task"), [o.input_line for o in app])
         self.set_hydra(("job", "override_dirname"), dirname)
@@ -157,10 +147,9 @@ def by_seed(jobs: Sequence[Job]) -> list[Job]:
     another in one batch.
 
     A seed's first job makes what its other jobs share (the per-seed controls: ``nearest``'s
-    search, ``snapshot``, the constants; ~2 CPU s a seed for the humanoid), and Hydra's sweeper
-    orders a ``novelty x seed`` sweep novelty first: cut into consecutive batches, two workers
-    then start on the same seeds at once and both make their shared results (34 of fig5_6's 50
-    seeds twice, ~80 CPU s). Jobs without a ``seed`` override keep their order.
+    search, ``snapshot``, the constants), and Hydra's sweeper orders a ``novelty x seed`` sweep
+    novelty first: cut into consecutive batches, two workers then start on the same seeds at once
+    and both make their shared results. Jobs without a ``seed`` override keep their order.
     """
 
     return sorted(jobs, key=lambda job: (_seed(job), job[0]))
@@ -201,9 +190,8 @@ def _shrinking(jobs: Sequence[Job], count: int) -> list[list[Job]]:
     """Whole seeds a batch, each batch ``1 / count`` of the jobs still left (guided scheduling).
 
     Equal batches of ``1 / count`` each left one worker alone on its last batch while the other
-    had none: fig5_6's last 80 s of 370 ran on one core. Shrinking batches end in batches of one
-    seed (fig5_6: ~13 s), and there are only a few more of them (19 instead of 8 for fig5_6: a
-    compose each)."""
+    had none. Shrinking batches end in batches of one seed, and there are only a few more of
+    them (a compose each)."""
     out: list[list[Job]] = []
     current: list[Job] = []
     left = len(jobs)

@@ -140,8 +140,9 @@ class RunConfig:
             where the world has a self-view (:mod:`mirrorsim.mirror_activation`: the humanoid);
             it changes no action, only adds ``mirror_index`` and its kin to ``metrics.json``.
         compiled_recall: step a recall episode in one compiled loop where the world has one for
-            the run's components (the humanoid, for the paper's model: ``plugins/humanoid/
-            fused.py``), the Python loop's numbers bit for bit; ``false`` keeps the Python loop.
+            the run's components (both built-in worlds do, for the paper's model:
+            ``plugins/humanoid/fused.py``, ``plugins/b21/fused.py``), the Python loop's numbers
+            bit for bit; ``false`` keeps the Python loop.
     """
 
     world: Any = None

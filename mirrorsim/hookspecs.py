@@ -90,12 +90,15 @@ def on_episode_end(run: Any, phase: str, episode: int) -> None:
 
 @hookspec
 def on_run_end(run: Any, metrics: dict) -> None:
-    """Once, after recall and evaluation, with the run's metrics (before they are written).
+    """Once per run of the ``mirrorsim`` command (or :func:`mirrorsim.run`), after recall,
+    evaluation and the run's figures, with its whole record just before ``metrics.json`` is
+    written.
 
-    ``metrics`` then holds the world's measures (each control's and baseline's as
-    ``<measure>_<name>``) and the network's counts (``nodes``, ``edges``, ``*_steps``); the run's
-    identity (``world``, ``seed``, ``novelty``, ...) and timings are added after this hook (read
-    them from ``run``). A key added here is written with the rest (docs/plugins.md).
+    ``metrics`` is what ``metrics.json`` will hold: the world's measures (each control's and
+    baseline's as ``<measure>_<name>``), the network's counts (``nodes``, ``edges``,
+    ``*_steps``), the run's identity (``world``, ``seed``, ``novelty``, ``attention``, ...), its
+    timings (``*_s``, ``duration_s``), ``config_hash`` and ``complete``. A key added here is
+    written with the rest (docs/plugins.md).
     """
 
 

@@ -41,7 +41,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from mirrorsim import stop_request
+from mirrorsim import finished, stop_request
+from mirrorsim.datasets import episode_path
 
 #: The exit status of a command ended by Ctrl-C, as a shell reports it (128 + SIGINT).
 EXIT_STATUS = 128 + signal.SIGINT
@@ -50,20 +51,45 @@ EXIT_STATUS = 128 + signal.SIGINT
 #: the terminal closed, Slurm).
 SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
-_received: int = signal.SIGINT  # the signal that ended the command (:func:`signals` sets it)
+
+@dataclass
+class _Sweep:
+    folder: Path
+    total: int | None
+    on_stop: Callable[[], None] | None
+
+
+@dataclass
+class CommandState:
+    """What the line that ends this process's command needs to know, as the command goes: the
+    signal that ended it, the sweep running (:func:`sweep_started`), the folder of its finished
+    run (:func:`run_finished`). One per command: :func:`signals` starts it afresh. (The stop
+    request a signal leaves for the scheduler is :mod:`mirrorsim.stop_request`'s.)"""
+
+    received: int = signal.SIGINT
+    sweep: _Sweep | None = None
+    finished: Path | None = None
+
+    def reset(self) -> None:
+        self.received, self.sweep, self.finished = signal.SIGINT, None, None
+
+
+#: The running command's state (module-level: the Hydra callback that starts a sweep and the
+#: command that prints the line share it, and Hydra gives them nothing else in common).
+command = CommandState()
 
 
 def exit_status() -> int:
     """The exit status of the command ended by a signal: 128 + the signal, as a shell reports a
     command the signal killed (130 for Ctrl-C, 143 for SIGTERM, 129 for SIGHUP)."""
-    return 128 + int(_received)
+    return 128 + int(command.received)
 
 
 def _interrupted() -> str:
     """The line's first word: "interrupted", with the signal where it was not Ctrl-C."""
-    if _received == signal.SIGINT:
+    if command.received == signal.SIGINT:
         return "interrupted"
-    return f"interrupted by {signal.Signals(_received).name}"
+    return f"interrupted by {signal.Signals(command.received).name}"
 
 
 def _as_ctrl_c(signum: int, frame: Any) -> None:
@@ -75,8 +101,7 @@ def _as_ctrl_c(signum: int, frame: Any) -> None:
     left half-built (the process was seen to die of SIGSEGV on its way out), and a raise inside
     its ``ctypes`` callbacks is dropped anyway. The scheduler takes the request at its next step.
     """
-    global _received
-    _received = signum
+    command.received = signum
     stop_request.request(signum)
     if not _compiling(frame):
         raise KeyboardInterrupt(signal.Signals(signum).name)
@@ -97,9 +122,9 @@ def _compiling(frame: Any) -> bool:
 @contextmanager
 def signals() -> Iterator[None]:
     """While the block runs (the ``mirrorsim`` command), Ctrl-C, SIGTERM and SIGHUP end it
-    (:func:`_as_ctrl_c`); the handlers before it are back afterwards."""
-    global _received
-    _received = signal.SIGINT
+    (:func:`_as_ctrl_c`); the handlers before it are back afterwards. The command's state
+    (:data:`command`) starts afresh."""
+    command.reset()
     stop_request.clear()
     previous_hook = sys.unraisablehook
 
@@ -145,13 +170,6 @@ class RunInterrupted(KeyboardInterrupt):
 
 
 @dataclass
-class _Sweep:
-    folder: Path
-    total: int | None
-    on_stop: Callable[[], None] | None
-
-
-@dataclass
 class Whereabouts:
     """How far a run got (:func:`mirrorsim.app.execute` keeps it up to date): what the line of
     an interrupted run tells."""
@@ -181,8 +199,6 @@ class Whereabouts:
             return line
         if path.is_file():
             return f"{line}; the recorded demonstration stays in {path.parent}"
-        from mirrorsim.datasets import episode_path
-
         kept = sum(episode_path(path, ep).is_file() for ep in range(self.episodes))
         if kept:
             return (
@@ -192,61 +208,53 @@ class Whereabouts:
         return line
 
 
-_sweep: _Sweep | None = None
-_finished: Path | None = None  # the run folder of the command's run, once it is complete
-
-
 def sweep_started(
     folder: Path, total: int | None, on_stop: Callable[[], None] | None = None
 ) -> None:
     """Remember the running sweep (its folder, its number of jobs) for :func:`message`;
     ``on_stop`` (e.g. closing its progress bar) is called before the line is printed."""
-    global _sweep
-    _sweep = _Sweep(Path(folder), total, on_stop)
+    command.sweep = _Sweep(Path(folder), total, on_stop)
 
 
 def sweep_ended() -> None:
-    global _sweep
-    _sweep = None
+    command.sweep = None
 
 
 def run_finished(run_dir: Path) -> None:
     """Remember that the command's run is complete (a Ctrl-C now loses nothing of it)."""
-    global _finished
-    _finished = Path(run_dir)
+    command.finished = Path(run_dir)
 
 
 def sweep_stopped() -> str | None:
     """The running sweep stopped early: its progress bar closed, and ``"N of M jobs done"``
     (None when no sweep runs)."""
-    if _sweep is None:
+    sweep = command.sweep
+    if sweep is None:
         return None
-    if _sweep.on_stop is not None:
+    if sweep.on_stop is not None:
         try:
-            _sweep.on_stop()
+            sweep.on_stop()
         except Exception:  # a progress bar that cannot close must not hide the line
             pass
-    from mirrorsim.report import collect
-
-    done = len(collect(_sweep.folder)) if _sweep.folder.is_dir() else 0
-    total = "?" if _sweep.total is None else _sweep.total
+    done = finished.count(sweep.folder)
+    total = "?" if sweep.total is None else sweep.total
     return f"{done} of {total} jobs done"
 
 
 def message(exc: BaseException) -> str:
     """The one line that ends an interrupted command (a sweep's unfinished job folders removed
     first)."""
-    if _sweep is not None:
+    if command.sweep is not None:
         with held():
-            discard_unfinished_jobs(_sweep.folder)
+            discard_unfinished_jobs(command.sweep.folder)
     stopped = sweep_stopped()
     word = _interrupted()
     if stopped is not None:
         return f"{word}: {stopped}; run the same command to finish"
     if isinstance(exc, RunInterrupted):
         return exc.message
-    if _finished is not None:
-        return f"{word} once the run was complete: {_finished} holds it"
+    if command.finished is not None:
+        return f"{word} once the run was complete: {command.finished} holds it"
     return f"{word} before the run started"
 
 
@@ -379,18 +387,10 @@ def discard_unfinished_jobs(sweep_dir: Path) -> list[Path]:
     Called once the workers are stopped: a job the command ran itself removed its own
     (:func:`discard_unfinished`), a job on a killed worker could not.
     """
-    import json
-
     sweep_dir = Path(sweep_dir)
     if not sweep_dir.is_dir():
         return []
     removed = []
-
-    def complete(folder: Path) -> bool:
-        try:
-            return bool(json.loads((folder / "metrics.json").read_text()).get("complete"))
-        except (OSError, ValueError, AttributeError):
-            return False
 
     def visit(folder: Path) -> None:
         try:
@@ -401,7 +401,7 @@ def discard_unfinished_jobs(sweep_dir: Path) -> list[Path]:
             if folder == sweep_dir and entry.name == "datasets":
                 continue
             if any((entry / name).exists() for name in HYDRA_FILES):
-                if not complete(entry):
+                if finished.read_complete(entry) is None:
                     shutil.rmtree(entry, ignore_errors=True)
                     removed.append(entry)
                 continue
@@ -417,7 +417,7 @@ def discard_unfinished_jobs(sweep_dir: Path) -> list[Path]:
     return removed
 
 
-def say(line: str) -> None:
+def print_line(line: str) -> None:
     """Print the interrupted command's line (stderr, like every other problem; a terminal that
     hung up takes nothing)."""
     try:

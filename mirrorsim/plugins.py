@@ -8,8 +8,9 @@ Plug-ins come from three places, all loaded the same way:
 3. objects registered from code with :func:`register` (tests, notebooks).
 
 A plug-in that fails to import, declares a hook with a wrong signature or a misspelt hook name is
-skipped and named in one line of :attr:`Registry.failures` (which :func:`mirrorsim.app.registry`
-logs as a warning, once); with ``strict=True`` that is fatal (a :class:`PluginError`).
+skipped and named in one line of :attr:`Registry.failures` (which
+:func:`mirrorsim.assembly.registry` logs as a warning, once); with ``strict=True`` that is fatal
+(a :class:`PluginError`).
 """
 
 from __future__ import annotations
@@ -283,17 +284,24 @@ def _load_folder(folder: Path, pm, info, failures) -> None:
         _add(pm, module, stem, source, info, failures)
 
 
-_extra: list[tuple[Any, str]] = []
+#: The plug-ins added from code (:func:`register`), with their names: the process's own list,
+#: which every registry loaded afterwards includes.
+_from_code: list[tuple[Any, str]] = []
 
 
 def register(plugin: Any, name: str | None = None) -> None:
     """Add a plug-in object from code (it joins every registry built afterwards)."""
-    _extra.append((plugin, name or getattr(plugin, "__name__", repr(plugin))))
+    _from_code.append((plugin, name or getattr(plugin, "__name__", repr(plugin))))
 
 
 def unregister(plugin: Any) -> None:
     """Remove a plug-in added with :func:`register`."""
-    _extra[:] = [(p, n) for p, n in _extra if p is not plugin]
+    _from_code[:] = [(p, n) for p, n in _from_code if p is not plugin]
+
+
+def registered() -> tuple[tuple[Any, str], ...]:
+    """The plug-ins added from code (:func:`register`) and their names, in order."""
+    return tuple(_from_code)
 
 
 def plugin_paths(paths: Iterable[str] = ()) -> list[Path]:
@@ -321,10 +329,10 @@ def load(paths: Iterable[str] = (), strict: bool = False) -> Registry:
     _load_entry_points(pm, info, failures)
     for folder in plugin_paths(paths):
         _load_folder(folder, pm, info, failures)
-    for plugin, name in _extra:
+    for plugin, name in _from_code:
         _add(pm, plugin, name, "register()", info, failures)
     if failures and strict:
         raise PluginError(failures[0])
-    # each failure is said once by whoever loads for the user (mirrorsim.app.registry), not
+    # each failure is said once by whoever loads for the user (mirrorsim.assembly.registry), not
     # here: a sweep loads the plug-ins again in every worker
     return Registry(pm, info, failures)

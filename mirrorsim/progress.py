@@ -15,6 +15,8 @@ from typing import Any
 
 from tqdm import tqdm
 
+from mirrorsim import hydra_internals
+
 
 def on_terminal() -> bool:
     return sys.stderr.isatty()
@@ -96,13 +98,12 @@ class SweepProgress:
 def sweep_jobs(config: Any) -> int | None:
     """The number of jobs a multirun config will launch (None if its sweeper is unusual)."""
     try:
-        from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
         from hydra.core.override_parser.overrides_parser import OverridesParser
 
         params = [f"{k}={v}" for k, v in (config.hydra.sweeper.get("params") or {}).items()]
         overrides = OverridesParser.create().parse_overrides(
             [*params, *config.hydra.overrides.task]
         )
-        return len(BasicSweeper.split_arguments(overrides, None)[0])
+        return hydra_internals.basic_sweep_jobs(overrides)
     except Exception:  # the count is a nicety, never a reason to fail a sweep
         return None

@@ -1,12 +1,12 @@
 """A sweep's batches as Ray tasks: the ``mirrorsim_ray`` launcher's work.
 
-Hydra's own Ray launcher (``hydra/launcher=ray``, hydra-ray-launcher) composes every job's config
-in the launching process, one after the other (~0.15 s a job), and sends each job as a task of
-its own with Hydra's state pickled along: the launching process then caps the whole cluster at
-about seven jobs a second, whatever the number of machines (``benchmarks/ray_scale.py`` measures
-it). Here, as with the ``mirrorsim`` launcher (:mod:`mirrorsim.batch`), the jobs go out in
-batches of consecutive jobs, each batch one task that composes its config once where it runs; the
-launching process only cuts the batches and waits.
+Hydra's own Ray launcher (``hydra/launcher=ray``, hydra-ray-launcher) composes every job's config in
+the launching process, one after the other, and sends each job as a task of its own with Hydra's
+state pickled along: the launching process then caps the rate of the whole cluster, whatever the
+number of machines (``benchmarks/ray_scale.py`` measures it). Here, as with the ``mirrorsim``
+launcher (:mod:`mirrorsim.batch`), the jobs go out in batches of consecutive jobs, each batch one
+task that composes its config once where it runs; the launching process only cuts the batches and
+waits.
 
 A batch whose worker dies (a machine lost, a process killed) is run again by Ray (the task's
 ``max_retries``, Ray's default 3): its jobs that had finished are skipped (a complete

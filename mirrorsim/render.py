@@ -24,9 +24,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from omegaconf import OmegaConf
 
+from mirrorsim import assembly, datasets, pages
 from mirrorsim.errors import MirrorsimError
 from mirrorsim.frames import EnoughFrames, FrameKeeper, Rendering
+from mirrorsim.scheduler import Observers
 
 log = logging.getLogger(__name__)
 
@@ -47,8 +50,6 @@ def keeper(world: Any) -> FrameKeeper | None:
 @contextlib.contextmanager
 def _aside(run: Any):
     """Step ``run`` again without telling anyone: no observer hooks, no progress, no timings."""
-    from mirrorsim.scheduler import Observers
-
     saved = run.hooks, run.progress, dict(run.timings), run.frames
     run.hooks, run.progress = Observers(None), None
     try:
@@ -138,10 +139,6 @@ def render_run(run_dir: Path | str) -> list[Path]:
         MirrorsimError: the folder holds no complete run, its config cannot be read, or the
             recall no longer matches the saved one (the code changed since).
     """
-    from omegaconf import OmegaConf
-
-    from mirrorsim import app, datasets
-
     run_dir = Path(run_dir)
     try:
         metrics = json.loads((run_dir / "metrics.json").read_text())
@@ -151,8 +148,8 @@ def render_run(run_dir: Path | str) -> list[Path]:
     if not metrics.get("complete"):
         raise MirrorsimError(f"{run_dir} holds no finished run to render (metrics incomplete)")
     paths = cfg.get("plugins", {}).get("paths", []) or []
-    reg = app.registry(tuple(paths), bool(cfg.get("plugins", {}).get("strict", False)))
-    run = app.build_run(cfg, reg)
+    reg = assembly.registry(tuple(paths), bool(cfg.get("plugins", {}).get("strict", False)))
+    run = assembly.build_run(cfg, reg)
     try:
         frames = keeper(run.world)
         if frames is None:
@@ -160,7 +157,7 @@ def render_run(run_dir: Path | str) -> list[Path]:
         w = run.world.config
         expect = {
             "world": run.world.name,
-            "config_hash": app.world_hash(cfg.world, type(run.world)),
+            "config_hash": assembly.world_hash(cfg.world, type(run.world)),
             "record_seed": int(w.record_seed),
         }
         with tempfile.TemporaryDirectory() as spare:
@@ -182,8 +179,6 @@ def render_run(run_dir: Path | str) -> list[Path]:
     finally:
         run.world.close()
     if paths:
-        from mirrorsim import pages
-
         pages.run_page(run_dir)  # the run's page shows the pictures it has now
     return paths
 

@@ -23,7 +23,6 @@ from __future__ import annotations
 import argparse
 import csv
 import io
-import json
 import logging
 import math
 import sys
@@ -38,9 +37,14 @@ import numpy as np
 from hydra.experimental.callback import Callback
 
 from mirrorsim import atomic, interrupt, pages
+from mirrorsim.assembly import registry
 from mirrorsim.controls import PER_RUN
 from mirrorsim.errors import MirrorsimError, quiet_on_closed_pipe
+from mirrorsim.finished import collect
+from mirrorsim.plugins import to_config_object
 from mirrorsim.progress import SweepProgress, sweep_jobs
+from mirrorsim.render import log as render_log
+from mirrorsim.render import render_run
 from mirrorsim.world import PairRun, SweepFigure
 
 FIRST_COLUMNS = ("world", "novelty", "seed", "nodes", "edges")
@@ -83,46 +87,6 @@ def _protocol(rows: list[dict[str, Any]]) -> str:
     if schemas != {"single_target"}:
         parts.append(f"{'/'.join(sorted(schemas))} schema")
     return "".join(f", {p}" for p in parts)
-
-
-def collect(sweep_dir: Path, strict: bool = False) -> list[dict[str, Any]]:
-    """Every complete run's metrics under ``sweep_dir``, in a stable order.
-
-    A ``metrics.json`` that does not read as a run's (not JSON, not a JSON object, or complete
-    without a world's name) is skipped, as an unfinished job is; with ``strict`` it raises.
-
-    Raises:
-        MirrorsimError: (``strict``) naming the first such file.
-    """
-    rows = []
-    for path in sorted(Path(sweep_dir).rglob("metrics.json")):
-        try:
-            metrics = json.loads(path.read_text())
-        except (OSError, ValueError) as exc:  # written atomically: a torn file is damage
-            if strict:
-                why = exc.strerror if isinstance(exc, OSError) else "it is not JSON"
-                raise MirrorsimError(f"{path} does not read as a run's metrics: {why}") from None
-            continue
-        if not isinstance(metrics, dict):
-            if strict:
-                raise MirrorsimError(
-                    f"{path} is not a run's metrics: it holds a JSON {_json_kind(metrics)}, "
-                    "not an object"
-                )
-            continue
-        if metrics.get("complete"):
-            if not isinstance(metrics.get("world"), str):
-                if strict:
-                    raise MirrorsimError(f"{path} is not a run's metrics: it names no world")
-                continue
-            metrics["run_dir"] = str(path.parent.relative_to(sweep_dir))
-            rows.append(metrics)
-    return rows
-
-
-def _json_kind(value: Any) -> str:
-    kinds = {list: "list", str: "string", bool: "boolean", type(None): "null"}
-    return kinds.get(type(value), "number")
 
 
 def is_run_folder(folder: Path) -> bool:
@@ -389,8 +353,6 @@ def figure_references(
 
 def _world_class(world: str) -> Any:
     try:
-        from mirrorsim.app import registry
-
         # the command has said which plug-ins failed already
         return registry(announce=False).get("world", world).factory
     except MirrorsimError:
@@ -462,9 +424,6 @@ def run_world_config(run_dir: Path, world: str) -> Any:
     from omegaconf import OmegaConf
     from omegaconf.errors import OmegaConfBaseException
     from yaml import YAMLError
-
-    from mirrorsim.app import registry
-    from mirrorsim.plugins import to_config_object
 
     reg = registry(announce=False).get("world", world)  # said by the command already
     try:
@@ -581,8 +540,6 @@ def make_report(sweep_dir: Path, quiet: bool = False, render: bool = True) -> Re
 def _said_once(who: str, quiet: bool):
     """The drawing's warnings while the block runs, each distinct one said once on stderr as
     ``<who>: warning: ...`` (two picked runs of a world without OpenGL: one line, not two)."""
-    from mirrorsim.render import log as render_log
-
     said: list[str] = []
 
     class Once(logging.Handler):
@@ -610,8 +567,6 @@ def _render_picked(run_dir: Path, quiet: bool) -> list[Path]:
     again is said in one line and left as it is (the report goes on)."""
     if (run_dir / "recall.mp4").is_file():
         return []
-    from mirrorsim.render import render_run
-
     try:
         return render_run(run_dir)
     except MirrorsimError as exc:
@@ -624,7 +579,7 @@ def _stop_idle_workers() -> None:
     """Stop the joblib launcher's workers now that every job is done.
 
     joblib keeps its worker processes for reuse until the interpreter exits, and then waits for
-    each to tear down mujoco, numba and the rest (~0.7 s after the report). They are idle here.
+    each to tear down mujoco, numba and the rest, after the report. They are idle here.
     """
     loky = sys.modules.get("joblib.externals.loky.reusable_executor")
     executor = getattr(loky, "_executor", None)

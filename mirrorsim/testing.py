@@ -135,7 +135,7 @@ def _build_world(cls: type, config: Any) -> World:
             f"{cls.__name__}"
         )
     if config is None:
-        from mirrorsim.app import registry
+        from mirrorsim.assembly import registry  # imports Hydra: only for a class's defaults
         from mirrorsim.errors import MirrorsimError
 
         try:

@@ -197,3 +197,42 @@ def test_batches_hold_every_job_once_in_order_and_whole_seeds_when_there_are_eno
         without_last = len(p) - sum(1 for j in p if batch._seed(j) == batch._seed(p[-1]))
         assert without_last < share
         left -= len(p)
+
+
+#: (the first job's override, the next job's): whether the next job's config is the first's with
+#: a value set (True) or composed afresh (False)
+MOVES = [
+    ("attention.novelty=0.2", "attention.novelty=0.5", True),
+    ("seed=0", "seed=7", True),
+    ("figures=true", "figures=false", True),
+    ("render=true", "render=false", True),
+    ("datasets_dir=a", "datasets_dir=b", True),
+    ("world.recall.steps=40", "world.recall.steps=50", True),
+    ("attention.novelty=0.2", "attention.novelty=null", False),  # null: merged, Hydra's
+    ("controls=[shuffled]", "controls=[nearest]", False),  # a list
+    ("schema=single_target", "schema=sequence", False),  # a config group
+    ("attention=gwr", "attention=gwr_marsland", False),
+    ("hydra.job.chdir=false", "hydra.job.chdir=true", False),  # Hydra's own node
+    ("++seed=0", "++seed=3", False),  # not a plain change
+]
+
+
+@pytest.mark.parametrize(("old", "new", "plain"), MOVES)
+def test_the_command_and_the_launcher_take_one_rule_for_a_plain_value(hydra, old, new, plain):
+    """The command's checks (one config per swept value) and the launcher's batches (one config
+    moved from job to job) decide alike which job needs a compose of its own."""
+    from hydra.core.global_hydra import GlobalHydra
+
+    from mirrorsim import overrides
+
+    context, master = hydra
+    first = ["+experiment=fig9", "world.recall.steps=40", old]
+    if old.split("=")[0] == "world.recall.steps":
+        first = first[:1] + [old]
+    job = [*first[:-1], new]
+    launcher = batch.JobConfig(context, master, first).move_to(job)
+    GlobalHydra.instance().clear()  # the command composes with Hydra's compose API
+    cfg = overrides.compose(first)
+    groups = set(overrides.compose(first, hydra=True).hydra.runtime.choices)
+    command = overrides.sets_in_place(cfg, new, groups)
+    assert launcher == command == plain

@@ -195,7 +195,8 @@ def test_a_worker_of_a_sweep_starts_with_ctrl_c_blocked():
 
 
 def test_the_interrupted_line_counts_the_finished_jobs(tmp_path, monkeypatch):
-    monkeypatch.setattr(interrupt, "_finished", None)  # no run of this process has finished
+    # no run of this process has finished
+    monkeypatch.setattr(interrupt.command, "finished", None)
     (tmp_path / "a").mkdir()
     (tmp_path / "a" / "metrics.json").write_text('{"complete": true, "world": "w"}')
     (tmp_path / "b").mkdir()  # a job that had not finished: no metrics.json

@@ -190,3 +190,34 @@ def test_a_closed_output_ends_the_plugin_listing_quietly(tmp_path):
     proc = run_with_closed_stdout(script("mirrorsim-plugins"), cwd=tmp_path, timeout=120)
     assert proc.stderr == ""  # no BrokenPipeError traceback, nor "Exception ignored" at exit
     assert proc.returncode == 141
+
+
+def test_on_run_end_gets_the_whole_record_that_metrics_json_holds(in_tmp, circle):
+    """The hook sees the run's identity, timings and completion, not only the measures, and a
+    key it adds is written with the rest."""
+    import json
+
+    import mirrorsim
+
+    seen = {}
+
+    class Observer:
+        @hookimpl
+        def on_run_end(self, run, metrics):
+            seen.update(metrics)
+            metrics["added_by_a_hook"] = 1
+
+    observer = Observer()
+    plugins.register(observer, name="observer")
+    try:
+        result = mirrorsim.run(
+            ["+world=circle", "attention.novelty=0.9", "figures=false"], run_dir=in_tmp / "run"
+        )
+    finally:
+        plugins.unregister(observer)
+    # added after the scheduler's measures: these the hook did not see before
+    for key in ("world", "seed", "novelty", "duration_s", "config_hash", "complete"):
+        assert key in seen, key
+    written = json.loads((result.run_dir / "metrics.json").read_text())
+    assert written.pop("added_by_a_hook") == 1
+    assert written == seen

@@ -29,7 +29,7 @@ from typing import Any
 import gymnasium
 import numpy as np
 
-from mirrorsim import app
+from mirrorsim import assembly
 from mirrorsim.agent import Agent
 from mirrorsim.envs.config import compose
 from mirrorsim.errors import ConfigError
@@ -86,7 +86,7 @@ class MirrorsimEnv(gymnasium.Env):
         self.action = action
         self.render_mode = render_mode
         self.cfg, reg = compose(self.world_name, overrides, run_dir, seed)
-        self.run = app.build_run(self.cfg, reg)
+        self.run = assembly.build_run(self.cfg, reg)
         self.world = self.run.world
         self.inverse_model = self.run.inverse_model
         self.steps = int(self.run.lengths.recall_steps)

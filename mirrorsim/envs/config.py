@@ -12,7 +12,8 @@ from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
-from mirrorsim import app, plugins
+from mirrorsim import assembly, plugins
+from mirrorsim import overrides as checks
 from mirrorsim.errors import ConfigError, MirrorsimError
 
 
@@ -50,14 +51,12 @@ def compose(
     Raises:
         ConfigError: a bad value, or a config of another world.
     """
-    from mirrorsim import cli
-
     if isinstance(overrides, str):
         raise ConfigError(f"overrides must be a list of strings, got the string {overrides!r}")
     overrides = [str(o) for o in overrides]
     if run_dir is not None:
         cfg = run_config(run_dir)
-        reg = app.registry(tuple(cfg.plugins.paths), bool(cfg.plugins.strict))
+        reg = assembly.registry(tuple(cfg.plugins.paths), bool(cfg.plugins.strict))
         if overrides:
             try:
                 extra = OmegaConf.from_dotlist([o.lstrip("+") for o in overrides])
@@ -67,8 +66,8 @@ def compose(
     else:
         if not any(o.lstrip("+").startswith("world=") for o in overrides):
             overrides = [f"+world={world}", *overrides]
-        reg = app.registry(*app.plugin_options(overrides))
-        cfg = cli._compose(cli.name_inverse_model(overrides, reg))
+        reg = assembly.registry(*assembly.plugin_options(overrides))
+        cfg = checks.compose(checks.name_inverse_model(overrides, reg))
     if cfg.get("world") is None or cfg.world.get("name") != world:
         got = None if cfg.get("world") is None else cfg.world.get("name")
         raise ConfigError(f"this environment is the {world} world's; the config is for {got}")
@@ -76,5 +75,5 @@ def compose(
         if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
             raise ConfigError(f"seed must be a non-negative integer, got {seed!r}")
         cfg.seed = seed
-    cli.check_config(cfg, reg)
+    checks.check_config(cfg, reg)
     return cfg, reg

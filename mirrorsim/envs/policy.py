@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from mirrorsim import app, datasets
+from mirrorsim import assembly, datasets
 from mirrorsim import controls as ctl
 from mirrorsim.envs.config import run_config
 from mirrorsim.errors import ConfigError, DatasetError, MirrorsimError
@@ -88,9 +88,9 @@ class MirrorPolicy:
                 f"action must be one of {', '.join(self.env_class.actions)}; got {action!r}"
             )
         self.action = action
-        reg = app.registry(tuple(cfg.plugins.paths), bool(cfg.plugins.strict))
+        reg = assembly.registry(tuple(cfg.plugins.paths), bool(cfg.plugins.strict))
         self.cfg = cfg
-        self.run = run = app.build_run(cfg, reg)
+        self.run = run = assembly.build_run(cfg, reg)
         try:
             run.learn(_recording(run, cfg, self.metrics, self.run_dir))
             _check_network(run, network, saved)
@@ -177,7 +177,10 @@ def _recording(run, cfg, metrics: dict, run_dir: Path) -> datasets.Recording:
     from elsewhere, a sweep job's recording is still found in its sweep folder's ``datasets/``.
     """
     w = run.world.config
-    expect = {"world": run.world.name, "config_hash": app.world_hash(cfg.world, type(run.world))}
+    expect = {
+        "world": run.world.name,
+        "config_hash": assembly.world_hash(cfg.world, type(run.world)),
+    }
     expect["record_seed"] = int(w.record_seed)
     named = metrics.get("dataset")
     if named:

@@ -3,8 +3,8 @@
 ``import mirrorsim`` calls :func:`register_on_import`: if Gymnasium is imported already (as in
 ``gymnasium.make("mirrorsim:mirrorsim/B21-v0")``, which imports ``mirrorsim`` itself) the ids are
 registered at once; otherwise a one-shot import hook registers them the moment Gymnasium is
-imported. Importing mirrorsim thus costs nothing when nobody uses Gymnasium (Gymnasium and numpy
-take ~0.15 s to import). The ids point at entry-point strings, so neither MuJoCo nor pymunk is
+imported. Importing mirrorsim thus does not import Gymnasium (and numpy with it) when nobody uses
+it. The ids point at entry-point strings, so neither MuJoCo nor pymunk is
 imported before an environment is made.
 """
 
@@ -34,7 +34,7 @@ def register() -> None:
 class _RegisterAfterImport:
     """Finds ``gymnasium`` through the other finders and registers the ids once it has run.
 
-    A meta path finder by its ``find_spec`` alone (``importlib.abc`` costs ~8 ms to import).
+    A meta path finder by its ``find_spec`` alone (no ``importlib.abc``: one import fewer).
     """
 
     def find_spec(self, name, path=None, target=None):
