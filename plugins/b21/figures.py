@@ -1,10 +1,11 @@
 """The B21 world's own figure: the recall trajectory seen from above, in the arena.
 
-One panel per recall episode (up to four): the path coloured by time, the steps that earned energy
-in green, the interrupts' onsets as blue diamonds, the obstacle-avoidance triggers as red crosses,
-and the start (circle) and end (square) of the path. For a sweep, :func:`trajectory_pair` draws a
-good and a poor run's first recall episode side by side, each titled with its network size and
-energy.
+One panel per recall episode (up to four): the path coloured by time (a colour bar says the
+step), the steps that earned energy in green, the interrupts' onsets as blue diamonds, the
+obstacle-avoidance triggers as red crosses, and the start (circle) and end (square) of the path.
+Episodes are numbered from 1, as the recall video's caption numbers them. For a sweep,
+:func:`trajectory_pair` draws a good and a poor run's first recall episode side by side, each
+titled with its network size and energy.
 """
 
 from __future__ import annotations
@@ -35,7 +36,7 @@ def trajectory_figure(
         _draw_arena(ax, size)
         if k < len(traces):
             _draw_episode(ax, traces[k], config.robot_radius)
-        ax.set_title(f"recall episode {k}", fontsize=9)
+        ax.set_title(f"recall episode {k + 1} of {len(traces)}", fontsize=9)
     energy = metrics.get("energy")
     title = "B21 recall trajectory"
     if energy is not None:
@@ -56,7 +57,7 @@ def pair_title(letter: str, role: str, metrics: Mapping[str, float]) -> str:
     return (
         f"({letter}) the sweep's {role} run: {metrics.get('nodes', '?')} nodes, "
         f"energy {energy:.0f}\n(avoidance triggers {triggers:.0f}; novelty "
-        f"{metrics.get('novelty')}, seed {metrics.get('seed')}; recall episode 0)"
+        f"{metrics.get('novelty')}, seed {metrics.get('seed')}; recall episode 1)"
     )
 
 
@@ -99,6 +100,7 @@ def _draw_arena(ax, size: float) -> None:
 
 
 def _draw_episode(ax, trace: Mapping[str, np.ndarray], radius: float) -> None:
+    """The episode's path coloured by time (its colour bar beside the panel) and its events."""
     x = np.asarray(trace["x"], dtype=float)
     y = np.asarray(trace["y"], dtype=float)
     if len(x) == 0:
@@ -108,6 +110,9 @@ def _draw_episode(ax, trace: Mapping[str, np.ndarray], radius: float) -> None:
     lines = LineCollection(segments, cmap="viridis", lw=0.8, alpha=0.8)
     lines.set_array(np.arange(len(segments)))
     ax.add_collection(lines)
+    bar = ax.figure.colorbar(lines, ax=ax, fraction=0.04, pad=0.02)
+    bar.set_label("recall step (the path's colour)", fontsize=8)
+    bar.ax.tick_params(labelsize=7)
     energy = np.asarray(trace.get("energy", np.zeros_like(x))) > 0
     ax.scatter(x[energy], y[energy], s=1.5, color="tab:green", label="energy", zorder=2)
     for key, marker, colour, label in (

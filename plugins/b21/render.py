@@ -165,8 +165,9 @@ def arena_figure(path: Path, frames: list[Frame], config) -> Path:
         )
     )
     for i, (seg, angle) in enumerate(zip(segments, angles, strict=True)):
-        # the number just short of the wall it hears (beyond the tip of a ray that hears none)
-        inward = -0.14 if echo[i] else 0.14
+        # the number short of the wall it hears, on the ray and off the wall's line (beyond
+        # the tip of a ray that hears none), on a white ground so crossing rays don't hide it
+        inward = -min(0.25, 0.4 * ranges[i]) if echo[i] else 0.14
         tip = seg[1] + inward * np.array([math.cos(angle), math.sin(angle)])
         ax.annotate(
             f"{ranges[i]:.2f}",
@@ -177,6 +178,7 @@ def arena_figure(path: Path, frames: list[Frame], config) -> Path:
             color="darkred",
             zorder=6,
             annotation_clip=True,
+            bbox={"boxstyle": "round,pad=0.12", "fc": "white", "ec": "none", "alpha": 0.85},
         )
     _body(ax, state["pose"], radius, ROBOT, "B21 robot (its heading: black line)")
     if state["human"] is not None:

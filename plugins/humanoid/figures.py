@@ -63,7 +63,7 @@ def pair_title(letter: str, role: str, metrics: Mapping[str, float]) -> str:
         f"({letter}) the sweep's {role} run: {metrics.get('nodes', '?')} nodes, "
         f"scaled score {metrics.get('scaled_score', float('nan')):.2f}, "
         f"wrist distance {100 * metrics.get('wrist_distance', float('nan')):.1f} cm\n"
-        f"(novelty {metrics.get('novelty')}, seed {metrics.get('seed')}; recall episode 0)"
+        f"(novelty {metrics.get('novelty')}, seed {metrics.get('seed')}; recall episode 1)"
     )
 
 
