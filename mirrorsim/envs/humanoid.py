@@ -26,17 +26,21 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from _mirrorsim_plugins.humanoid import model, score
-from _mirrorsim_plugins.humanoid.kinematics import Kinematics
-from _mirrorsim_plugins.humanoid.pid import PostureCommand
 from gymnasium import spaces
 
 from mirrorsim.envs.b21 import no_target
 from mirrorsim.envs.base import MirrorsimEnv
-from mirrorsim.errors import MirrorsimError
+from mirrorsim.errors import MirrorsimError, PluginError
 from mirrorsim.world import Observation
 
-NJ = model.NJ
+#: The imitator's joints: the observation's 11 angles and 11 velocities, the posture's 11
+#: targets (Humanoid-v0's layout, above; the world's ``joint_range`` is checked against it).
+NJ = 11
+
+#: What the environment takes from the humanoid world, by the world's public members (engine
+#: code imports no plug-in): the imitator's joint ranges, its command for a posture and a grasp
+#: wish, the points of an episode's goal flags, and the table top's height (the camera's aim).
+WORLD_MEMBERS = ("joint_range", "posture_command", "goal_points", "table_height")
 
 
 class HumanoidEnv(MirrorsimEnv):
@@ -48,10 +52,18 @@ class HumanoidEnv(MirrorsimEnv):
 
     def __init__(self, *args, **kwargs) -> None:
         super().__init__(*args, **kwargs)
-        dim = self.world.stimulus_dim
+        world = self.world
+        self._world_members = _world_members(world)
+        dim = world.stimulus_dim
         self.observation_space = spaces.Box(-np.inf, np.inf, (dim + 2 * NJ,), dtype=np.float64)
-        kin = Kinematics(self.world.model)
-        self.joint_lo, self.joint_hi = kin.lo.copy(), kin.hi.copy()
+        lo, hi = self._world_members["joint_range"]
+        self.joint_lo = np.array(lo, dtype=np.float64)
+        self.joint_hi = np.array(hi, dtype=np.float64)
+        if self.joint_lo.shape != (NJ,) or self.joint_hi.shape != (NJ,):
+            raise PluginError(
+                f"the humanoid world's joint_range holds {self.joint_lo.shape} ranges; "
+                f"Humanoid-v0 is for {NJ} joints"
+            )
         if self.action == "posture":
             low = np.append(self.joint_lo, 0.0)
             high = np.append(self.joint_hi, 1.0)
@@ -78,13 +90,13 @@ class HumanoidEnv(MirrorsimEnv):
         if no_target(vector):
             return None
         posture = np.minimum(np.maximum(vector[:NJ], self.joint_lo), self.joint_hi)
-        return PostureCommand(posture, bool(vector[NJ] >= 0.5))
+        return self._world_members["posture_command"](posture, bool(vector[NJ] >= 0.5))
 
     def begin(self) -> None:
         self._points = 0.0
 
     def reward(self, trace: dict[str, Any]) -> float:
-        points = score.episode_score(trace["imit_goals"], self.bonus)
+        points = float(self._world_members["goal_points"](trace["imit_goals"]))
         gained, self._points = points - self._points, points
         gap = np.asarray(trace["imit_wrist"]) - np.asarray(trace["demo_wrist"])
         distance = float(np.sqrt(gap @ gap))
@@ -106,7 +118,8 @@ class HumanoidEnv(MirrorsimEnv):
         return Observation(stimulus=obs[:dim], state=state)
 
     @staticmethod
-    def encode_command(command: PostureCommand | None) -> np.ndarray:
+    def encode_command(command: Any) -> np.ndarray:
+        """The posture action of the world's command (its ``posture`` and ``grasp``)."""
         if command is None:
             return np.full(NJ + 1, np.nan)
         return np.append(np.asarray(command.posture, dtype=np.float64), float(command.grasp))
@@ -127,7 +140,7 @@ class HumanoidEnv(MirrorsimEnv):
                     "Python"
                 ) from None
             camera = mujoco.MjvCamera()
-            camera.lookat[:] = (0.2, 0.0, model.BASE_HEIGHT + 0.1)
+            camera.lookat[:] = (0.2, 0.0, float(self._world_members["table_height"]) + 0.1)
             camera.distance, camera.azimuth, camera.elevation = 2.4, 200.0, -20.0
             self._camera = camera
         self._renderer.update_scene(self.world.data, camera=self._camera)
@@ -138,3 +151,37 @@ class HumanoidEnv(MirrorsimEnv):
             self._renderer.close()
             self._renderer = None
         super().close()
+
+
+def _world_members(world: Any) -> dict[str, Any]:
+    """:data:`WORLD_MEMBERS` of ``world``: its own where it declares them, else (until the
+    humanoid plug-in declares them) :func:`_from_the_plugin`'s."""
+    found = {name: getattr(world, name, None) for name in WORLD_MEMBERS}
+    if any(value is None for value in found.values()):
+        fallback = _from_the_plugin(world)
+        found = {k: fallback[k] if v is None else v for k, v in found.items()}
+    return found
+
+
+def _from_the_plugin(world: Any) -> dict[str, Any]:
+    """The members as the humanoid plug-in's modules give them today: a stop-gap, and the one
+    place where engine code imports a plug-in (``tests/test_imports.py`` names it). It goes when
+    ``HumanoidWorld`` declares :data:`WORLD_MEMBERS` itself:
+
+    * ``joint_range``: ``(lo, hi)``, the imitator's joint ranges (rad, ``model.JOINTS`` order);
+    * ``posture_command(posture, grasp)``: the command ``act_learner`` takes;
+    * ``goal_points(goals)``: an episode's points for its goal flags so far, with its bonus;
+    * ``table_height``: the table top's height, m (``model.BASE_HEIGHT``).
+    """
+    from _mirrorsim_plugins.humanoid import model, score
+    from _mirrorsim_plugins.humanoid.kinematics import Kinematics
+    from _mirrorsim_plugins.humanoid.pid import PostureCommand
+
+    kin = Kinematics(world.model)
+    bonus = float(world.config.bonus)
+    return {
+        "joint_range": (kin.lo.copy(), kin.hi.copy()),
+        "posture_command": PostureCommand,
+        "goal_points": lambda goals: score.episode_score(goals, bonus),
+        "table_height": model.BASE_HEIGHT,
+    }
