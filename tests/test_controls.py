@@ -110,7 +110,7 @@ def _every_chunk_sorted(points, projected, centres, radii, size, x, xp, bound_sq
 @settings(max_examples=30, deadline=None)
 @given(st.integers(1, 400), st.integers(0, 2**31), st.booleans())
 def test_the_search_finds_what_sorting_every_chunk_finds(n, seed, from_last):
-    from mirrorsim._nearest_kernel import CHUNK, Index
+    from mirrorsim.nearest.index import CHUNK, Index
 
     rng = np.random.default_rng(seed)
     points = np.cumsum(rng.normal(0, 0.05, (n, 5)), axis=0)  # a walk, as a demonstration is
@@ -130,7 +130,7 @@ def test_the_search_finds_what_sorting_every_chunk_finds(n, seed, from_last):
 @settings(max_examples=30, deadline=None)
 @given(st.integers(2, 400), st.integers(0, 2**31))
 def test_the_search_gives_the_lowest_of_exact_duplicates(n, seed):
-    from mirrorsim._nearest_kernel import Index
+    from mirrorsim.nearest.index import Index
 
     rng = np.random.default_rng(seed)
     points = np.cumsum(rng.normal(0, 0.05, (n, 5)), axis=0)
@@ -442,3 +442,19 @@ def test_a_recordings_key_changes_with_its_worlds_source(tmp_path, monkeypatch):
     cfg.recall.steps = 4  # the recall's lengths never shape a recording
     assert app.world_hash(cfg, world) == after
     sys.modules.pop("someones_world", None)
+
+
+def test_the_nearest_controls_old_import_paths_are_its_home():
+    # the compiled recall loops and older code import these from where they were (issue 21)
+    from mirrorsim import _nearest_kernel, _recall_kernel, recognition, scheduler
+    from mirrorsim.nearest import index, recaller, sharing, step
+
+    assert controls.NearestRecall is recaller.NearestRecall
+    assert (_nearest_kernel.Index, _nearest_kernel.nearest) == (index.Index, index.nearest)
+    assert _nearest_kernel.CHUNK == index.CHUNK and _nearest_kernel.AXES == index.AXES
+    for name in ("memo_arrays", "note_step", "remembered_or_nearest", "search_arrays"):
+        assert getattr(_recall_kernel, name) is getattr(step, name)
+    assert _recall_kernel.recognise is recognition.recognise
+    assert (scheduler.NEAREST_MEMO, scheduler.NEAREST_WITHIN) == (sharing.MEMO, sharing.WITHIN)
+    assert controls.within_name is controls.covering_name
+    assert recaller.NearestRecall.kept is recaller.NearestRecall.record_compiled_steps
