@@ -455,7 +455,8 @@ class GrowWhenRequired:
         return _readonly(self._w_live), _readonly(self._half_sq_live), self._novel_sq
 
     def recognise_many(self, stimuli: np.ndarray) -> np.ndarray:
-        """:meth:`recognise` of every row of a ``(T, dim)`` array, in one matrix product.
+        """:meth:`recognise` of every row of a ``(T, dim)`` array, in one compiled call (in one
+        matrix product where numpy's BLAS is not confirmed).
 
         Raises:
             StimulusError: (a ``ValueError``) if ``stimuli`` is not a finite ``(T, dim)`` array.
@@ -463,6 +464,14 @@ class GrowWhenRequired:
         X = self._stimuli(stimuli)
         if self._n == 0 or len(X) == 0:
             return np.full(len(X), -1, dtype=np.int64)
+        blas = _blas()
+        if blas is not None:  # recognise's own function, row by row (mirrorsim.recognition)
+            from mirrorsim.recognition import recognise_rows
+
+            out = np.empty(len(X), dtype=np.int64)
+            scores = np.empty(self._n)
+            recognise_rows(blas, self._w_live, self._half_sq_live, self._novel_sq, X, scores, out)
+            return out
         scores = self._half_sq_live - X @ self._w_live.T
         best = scores.argmin(axis=1)
         xx = np.einsum("ij,ij->i", X, X)

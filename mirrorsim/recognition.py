@@ -43,6 +43,13 @@ def recognise(blas, weights, half_sq, novel_sq, x, scores):  # pragma: no cover 
     return -1 if xx + 2.0 * scores[best] > novel_sq else best
 
 
+@njit(nogil=True, depends=DEPENDS)
+def recognise_rows(blas, weights, half_sq, novel_sq, stimuli, scores, out):  # pragma: no cover
+    """:func:`recognise` of every row of ``stimuli`` (``(T, dim)``, C-contiguous) into ``out``."""
+    for r in range(stimuli.shape[0]):
+        out[r] = recognise(blas, weights, half_sq, novel_sq, stimuli[r], scores)
+
+
 @njit(nogil=True)
 def note_winner(state, at, winner):  # pragma: no cover - compiled
     """The mirror system's bookkeeping of a recall step won by ``winner`` (-1: none), in
