@@ -287,3 +287,37 @@ def test_the_compiled_rules_command_as_the_rule_inverse_model(target):
     ]
     assert mine.tolist() == theirs
     assert set(theirs) == {0, 1, 2}
+
+
+def test_a_world_that_overrides_its_step_keeps_the_python_loop(compiled_calls):
+    from _mirrorsim_plugins.b21 import B21World
+
+    class Slower(B21World):
+        def step(self) -> None:
+            super().step()
+
+    run = learnt_run("world.recall.episodes=1", "world.recall.steps=200")
+    world = Slower(run.world.config)
+    world.initialize_episode("recall", 0, np.random.default_rng(0))
+    assert world.compiled_recall_episode(run, run.imitator, 200, None) is None
+
+
+def test_the_python_step_and_the_loop_share_the_step_functions():
+    # one source: the loop calls the very functions the world's Python step and the rules call
+    from _mirrorsim_plugins.b21 import arena, energy, fused, motion, rules, sonar, wallfollow
+
+    homes = {
+        "arbitrate": motion,
+        "analytic_ranges": sonar,
+        "clip_noise": sonar,
+        "step_energy": energy,
+        "heading_of": arena,
+        "heading_velocity": arena,
+        "rule_command": rules,
+        "goal_numbers": rules,
+        "handcrafted_command": wallfollow,
+    }
+    for name, home in homes.items():
+        assert getattr(fused, name) is getattr(home, name), name
+    for gone in ("py_hypot", "py_mod", "_same_arithmetic", "_side_wall", "_perceive", "_decide"):
+        assert not hasattr(fused, gone), gone

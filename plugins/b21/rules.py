@@ -69,6 +69,11 @@ turning.
 ``tolerance_deg`` (5). The target's convergence ``c_t`` is used only to swing a wall round (a):
 steering for it on the same side made the blurred vectors of small networks (that read as walls
 heading away at 0.6-1 m) push the robot off the wall (README, "what the controls showed").
+
+The rules' arithmetic is written once, compiled (:func:`perceive_numbers`,
+:func:`decide_numbers`, :func:`rule_command`, :func:`goal_numbers`, on the numbers of
+:func:`rules_record`): :class:`RuleInverseModel`, :func:`perceive`, :func:`decide`,
+:func:`goal_of` and the compiled recall loop (``fused.py``) all call it.
 """
 
 from __future__ import annotations
