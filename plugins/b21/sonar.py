@@ -61,7 +61,8 @@ class SonarArray:
         self.radius = float(radius)
         self.max_range = float(max_range)
         self.bearings = 2 * np.pi * np.arange(self.count) / self.count
-        #: bearings wrapped to (-pi, pi], as Python floats for the scalar rule code
+        #: bearings wrapped to (-pi, pi] (the sectors are chosen by them), and their cosines and
+        #: sines (:attr:`directions` holds them as arrays)
         self.bearing_list = [math.atan2(math.sin(b), math.cos(b)) for b in self.bearings]
         self.cos_list = [math.cos(b) for b in self.bearings]
         self.sin_list = [math.sin(b) for b in self.bearings]
