@@ -35,13 +35,9 @@ KNOWN_CYCLES: set[frozenset[str]] = {
     frozenset({"mirrorsim.controls", "mirrorsim.nearest.recaller", "mirrorsim.nearest.memo"}),
 }
 
-#: Engine modules that still import a plug-in, until the plug-in declares what they need:
-#: mirrorsim/envs/humanoid.py's stop-gap (_from_the_plugin) until HumanoidWorld has the members
-#: that module's WORLD_MEMBERS names (plugins/humanoid is not this test's author's to change).
-KNOWN_ENGINE_IMPORTS_OF_PLUGINS: set[tuple[str, str]] = {
-    ("mirrorsim.envs.humanoid", f"_mirrorsim_plugins.humanoid.{name}")
-    for name in ("model", "score", "kinematics", "pid")
-}
+#: Engine modules that still import a plug-in (none: the humanoid's Gymnasium env takes what it
+#: needs from HumanoidWorld's declared members, mirrorsim.envs.humanoid.WORLD_MEMBERS).
+KNOWN_ENGINE_IMPORTS_OF_PLUGINS: set[tuple[str, str]] = set()
 
 
 def _module_files() -> dict[str, Path]:

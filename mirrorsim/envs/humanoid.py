@@ -154,34 +154,11 @@ class HumanoidEnv(MirrorsimEnv):
 
 
 def _world_members(world: Any) -> dict[str, Any]:
-    """:data:`WORLD_MEMBERS` of ``world``: its own where it declares them, else (until the
-    humanoid plug-in declares them) :func:`_from_the_plugin`'s."""
-    found = {name: getattr(world, name, None) for name in WORLD_MEMBERS}
-    if any(value is None for value in found.values()):
-        fallback = _from_the_plugin(world)
-        found = {k: fallback[k] if v is None else v for k, v in found.items()}
-    return found
-
-
-def _from_the_plugin(world: Any) -> dict[str, Any]:
-    """The members as the humanoid plug-in's modules give them today: a stop-gap, and the one
-    place where engine code imports a plug-in (``tests/test_imports.py`` names it). It goes when
-    ``HumanoidWorld`` declares :data:`WORLD_MEMBERS` itself:
-
-    * ``joint_range``: ``(lo, hi)``, the imitator's joint ranges (rad, ``model.JOINTS`` order);
-    * ``posture_command(posture, grasp)``: the command ``act_learner`` takes;
-    * ``goal_points(goals)``: an episode's points for its goal flags so far, with its bonus;
-    * ``table_height``: the table top's height, m (``model.BASE_HEIGHT``).
-    """
-    from _mirrorsim_plugins.humanoid import model, score
-    from _mirrorsim_plugins.humanoid.kinematics import Kinematics
-    from _mirrorsim_plugins.humanoid.pid import PostureCommand
-
-    kin = Kinematics(world.model)
-    bonus = float(world.config.bonus)
-    return {
-        "joint_range": (kin.lo.copy(), kin.hi.copy()),
-        "posture_command": PostureCommand,
-        "goal_points": lambda goals: score.episode_score(goals, bonus),
-        "table_height": model.BASE_HEIGHT,
-    }
+    """:data:`WORLD_MEMBERS` of ``world``, which must declare each of them."""
+    missing = [name for name in WORLD_MEMBERS if getattr(world, name, None) is None]
+    if missing:
+        raise PluginError(
+            f"the world {type(world).__name__} lacks {', '.join(missing)}, which Humanoid-v0 "
+            "takes of the humanoid world"
+        )
+    return {name: getattr(world, name) for name in WORLD_MEMBERS}

@@ -342,6 +342,30 @@ class HumanoidWorld(World):
         panels = [(r.role, r.metrics, r.traces[0]) for r in runs]
         return wrist_pair(path, panels, np.array(model.GLASS_SPOT), config.radius, window=window)
 
+    # -- what the Gymnasium environment (mirrorsim.envs.humanoid) takes of the world ------------
+    #: the command ``act_learner`` takes: a posture's joint targets and a grasp wish
+    posture_command = PostureCommand
+    #: the table top's height, m (where the env's camera aims)
+    table_height = model.BASE_HEIGHT
+
+    @property
+    def joint_range(self) -> tuple[np.ndarray, np.ndarray]:
+        """The imitator's joint ranges ``(lo, hi)``, rad, in ``model.JOINTS`` order."""
+        kin = self._kinematics_of_model()
+        return kin.lo.copy(), kin.hi.copy()
+
+    def goal_points(self, goals: np.ndarray) -> float:
+        """An episode's points for its goal flags so far (picked up, drunk, put down), with the
+        world's bonus for all three, as the scaled score counts them."""
+        return score.episode_score(goals, float(self.config.bonus))
+
+    def _kinematics_of_model(self):
+        from .kinematics import Kinematics
+
+        if self._kinematics is None:
+            self._kinematics = Kinematics(self.model)
+        return self._kinematics
+
     def node_labels(self, vectors: np.ndarray) -> list[str]:
         """The task phase each node vector (world units, the stimulus layout) stands for.
 
@@ -354,11 +378,7 @@ class HumanoidWorld(World):
           wrist's motion (the posture's joint velocities): ``approach`` towards the glass,
           ``move away`` from it, ``rest`` when still (slower than 1 cm/s).
         """
-        from .kinematics import Kinematics
-
-        if self._kinematics is None:
-            self._kinematics = Kinematics(self.model)
-        kin = self._kinematics
+        kin = self._kinematics_of_model()
         vectors = perception.decode_velocities(np.atleast_2d(vectors), self.velocity_scale)
         radius = self.config.radius
         labels = []
