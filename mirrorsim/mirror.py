@@ -46,9 +46,10 @@ class MirrorSystem:
         self.schema_update = schema_update
         self.schemas: dict[int, Any] = {}
         self._on_added, self._on_updated, self._on_removed = on_added, on_updated, on_removed
-        #: the recall's winner bookkeeping (:func:`mirrorsim.recognition.note_winner`'s state):
-        #: the last winner and how long it has been winning
-        self._winning = np.array([-1, 0], dtype=np.int64)
+        # the recall's winner bookkeeping (mirrorsim.recognition.note_winner): the last winner
+        # and how long it has been winning (the compiled recall loops read and set them)
+        self._last_winner = -1
+        self._run_length = 0
         self._nodes: tuple[np.ndarray, np.ndarray] | None = None  # (ids, weights) for recall
         #: Whether node_updated events are needed at all: not when schemas read their node's vector
         #: and nobody observes updates (the network then skips telling; the learning hot path).
@@ -135,24 +136,7 @@ class MirrorSystem:
 
     def reset_recall(self) -> None:
         """Forget which node won last (call at the start of each recall episode)."""
-        self._winning[:] = (-1, 0)
-
-    # the bookkeeping as the compiled recall loops read and set it
-    @property
-    def _last_winner(self) -> int:
-        return int(self._winning[0])
-
-    @_last_winner.setter
-    def _last_winner(self, value: int) -> None:
-        self._winning[0] = value
-
-    @property
-    def _run_length(self) -> int:
-        return int(self._winning[1])
-
-    @_run_length.setter
-    def _run_length(self, value: int) -> None:
-        self._winning[1] = value
+        self._last_winner, self._run_length = -1, 0
 
     def recall(
         self, x: np.ndarray, coupling: np.ndarray | None = None
@@ -163,7 +147,9 @@ class MirrorSystem:
         of node ``coupling[i]`` (with that node's vector). None: the hard-wired one-to-one.
         """
         winner = self.attention.recognise(x)
-        run_length = _note_winner()(self._winning, 0, winner)
+        self._last_winner, self._run_length = _note_winner()(
+            self._last_winner, self._run_length, winner
+        )
         if winner < 0:
             return -1, None
         if self._nodes is None:  # the network is fixed in recall: look its arrays up once
@@ -172,8 +158,8 @@ class MirrorSystem:
         k = winner if coupling is None else int(coupling[winner])
         schema = self.schemas[int(ids[k])]
         if self._reads_perception:
-            return winner, self.schema_update.target(schema, run_length, weights[k], x)
-        return winner, self.schema_update.target(schema, run_length, weights[k])
+            return winner, self.schema_update.target(schema, self._run_length, weights[k], x)
+        return winner, self.schema_update.target(schema, self._run_length, weights[k])
 
     def targets(self) -> np.ndarray:
         """Every node's first target, in node order (for saving next to the weights): for a
@@ -191,7 +177,7 @@ class MirrorSystem:
         )
 
 
-def _note_winner() -> Callable[..., int]:
+def _note_winner() -> Callable[..., tuple[int, int]]:
     """:func:`mirrorsim.recognition.note_winner`, the compiled recall loops' own (imported at the
     first recall: numba is not imported with this module)."""
     global _noted
@@ -202,4 +188,4 @@ def _note_winner() -> Callable[..., int]:
     return _noted
 
 
-_noted: Callable[..., int] | None = None
+_noted: Callable[..., tuple[int, int]] | None = None

@@ -17,10 +17,6 @@ from mirrorsim.compiled import njit
 #: and this file in its own ``njit(depends=...)``
 DEPENDS = (native.__file__,)
 
-#: :func:`note_winner`'s two slots, from its ``at``: the last winner (-1: none) and how many
-#: steps running it has won since it began winning (0 on the first)
-LAST_WINNER, RUN_LENGTH = 0, 1
-
 
 @njit(nogil=True, depends=DEPENDS)
 def recognise(blas, weights, half_sq, novel_sq, x, scores):  # pragma: no cover - compiled
@@ -51,17 +47,14 @@ def recognise_rows(blas, weights, half_sq, novel_sq, stimuli, scores, out):  # p
 
 
 @njit(nogil=True)
-def note_winner(state, at, winner):  # pragma: no cover - compiled
-    """The mirror system's bookkeeping of a recall step won by ``winner`` (-1: none), in
-    ``state[at + LAST_WINNER]`` and ``state[at + RUN_LENGTH]`` (int64): a schema's target may
-    depend on how long its node has been winning (:attr:`~mirrorsim.components.SchemaUpdate.
-    target`'s ``step``). Returns the run length."""
+def note_winner(last_winner, run_length, winner):  # pragma: no cover - compiled
+    """The mirror system's bookkeeping of a recall step won by ``winner`` (-1: none), from the
+    last step's winner (-1: none) and how many steps running it had won since it began
+    (``run_length``, 0 on its first): this step's two, ``(last_winner, run_length)``. A schema's
+    target may depend on the run length (:meth:`~mirrorsim.components.SchemaUpdate.target`'s
+    ``step``)."""
     if winner < 0:
-        state[at + LAST_WINNER] = -1
-        state[at + RUN_LENGTH] = 0
-    elif winner == state[at + LAST_WINNER]:
-        state[at + RUN_LENGTH] += 1
-    else:
-        state[at + LAST_WINNER] = winner
-        state[at + RUN_LENGTH] = 0
-    return state[at + RUN_LENGTH]
+        return -1, 0
+    if winner == last_winner:
+        return winner, run_length + 1
+    return winner, 0

@@ -19,6 +19,9 @@ noise-only dimensions made most of the distance between episodes at the drink ho
 than ``-ln(a_T)`` away from every node, in these units. Noise ``noise * N(0, 1)`` is added in these
 units at every call, drawn from the run's generator (so each repetition of a sweep sees its own
 noise on the shared recording).
+
+The arithmetic of a step's perception is one compilable function, :func:`minmax_step`, which
+:class:`MinMaxPerception` runs compiled and a world's compiled recall loop can call.
 """
 
 from __future__ import annotations

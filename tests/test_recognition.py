@@ -58,15 +58,12 @@ def test_recognition_of_a_strided_or_integer_stimulus_and_of_an_empty_network():
 
 
 def test_winner_bookkeeping_counts_a_run_and_resets_on_no_winner():
-    state = np.array([-1, 0], dtype=np.int64)
-    runs = [recognition.note_winner(state, 0, w) for w in (3, 3, 3, 5, 5, -1, 5)]
+    last, run, runs = -1, 0, []
+    for winner in (3, 3, 3, 5, 5, -1, 5):
+        last, run = recognition.note_winner(last, run, winner)
+        runs.append(run)
     assert runs == [0, 1, 2, 0, 1, 0, 0]
-    assert state.tolist() == [5, 0]
-    flags = np.zeros(6, dtype=np.int64)  # a loop's flags, the two slots at 3
-    flags[3] = -1
-    recognition.note_winner(flags, 3, 2)
-    recognition.note_winner(flags, 3, 2)
-    assert flags.tolist() == [0, 0, 0, 2, 1, 0]
+    assert last == 5
 
 
 def test_minmax_perception_is_the_former_numpy_arithmetic_bit_for_bit():
