@@ -37,11 +37,8 @@ from __future__ import annotations
 import functools
 import hashlib
 import json
-import logging
 import struct
 import sys
-import zipfile
-import zlib
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any, Protocol
@@ -49,12 +46,14 @@ from typing import Any, Protocol
 import numpy as np
 
 from mirrorsim import atomic
+from mirrorsim.damaged_files import UNREADABLE as UNREADABLE
+from mirrorsim.damaged_files import discard as _discard
+from mirrorsim.damaged_files import identity as _identity
+from mirrorsim.damaged_files import why as _why
 from mirrorsim.errors import ConfigError, DatasetError
 
 # the nearest control lives in mirrorsim.nearest; its recaller is re-exported here
 from mirrorsim.nearest.recaller import NearestRecall as NearestRecall
-
-log = logging.getLogger(__name__)
 
 #: Controls built into the engine, in the order they run.
 BUILTIN = ("shuffled", "nearest", "snapshot")
@@ -256,45 +255,6 @@ def _bits(value: float) -> str:
 
 def _unbits(text: str) -> float:
     return struct.unpack(">d", bytes.fromhex(text))[0]
-
-
-#: What reading a damaged ``.npz`` raises: truncated (``BadZipFile``), empty (``EOFError``), not an
-#: archive or a member's bytes damaged (``ValueError``, ``zlib.error``, ``BadZipFile`` for a bad
-#: CRC), a member or header key missing (``KeyError``), a header of another shape.
-UNREADABLE = (
-    OSError, EOFError, ValueError, KeyError, IndexError, TypeError, AttributeError,
-    zipfile.BadZipFile, zlib.error, UnicodeDecodeError,
-)  # fmt: skip
-
-
-def _identity(path: Path) -> tuple[int, int] | None:
-    try:
-        st = path.stat()
-    except OSError:
-        return None
-    return st.st_ino, st.st_mtime_ns
-
-
-def _discard(
-    path: Path, identity: tuple[int, int] | None, exc: BaseException, say: bool = True
-) -> None:
-    """Say (``say``) that the cached ``path`` does not read and remove it (unless another job has
-    replaced it since it was read: files are only ever replaced whole)."""
-    if say:
-        log.warning("shared result %s does not read (%s); computing it again", path, _why(exc))
-    if identity is not None and _identity(path) == identity:
-        try:
-            path.unlink()
-        except OSError:  # gone already, or a read-only cache: computed all the same
-            pass
-
-
-def _why(exc: BaseException) -> str:
-    """``exc`` in a few words: its type (``zlib.error``, not ``error``) and first line."""
-    kind = type(exc)
-    name = kind.__name__ if kind.__module__ == "builtins" else f"{kind.__module__}.{kind.__name__}"
-    text = str(exc).strip().splitlines()
-    return f"{name}: {text[0]}" if text else name
 
 
 def _load(path: Path) -> tuple[dict, Traces] | None:

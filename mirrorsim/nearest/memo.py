@@ -14,6 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
+from mirrorsim.damaged_files import UNREADABLE, discard, identity
+
 
 def checked_memo(memo: Mapping[str, np.ndarray] | None, points: np.ndarray) -> dict:
     """``memo`` (:meth:`NearestRecall.memo_out` of an earlier recall, read from its shared file)
@@ -21,13 +23,10 @@ def checked_memo(memo: Mapping[str, np.ndarray] | None, points: np.ndarray) -> d
     perceptions ``(T, dim)``, rows ``(T,)`` of ``points`` and squared distances ``(T,)`` (the
     compiled recall loops index ``points`` with those rows unchecked). A shared file that does
     not fit is removed (said in a warning); a memo given in memory raises ``ValueError``."""
-    # the shared results' own rules for a damaged file (imported here: controls imports this)
-    from mirrorsim.controls import UNREADABLE, _discard, _identity
-
     if not memo:
         return {}
     path = getattr(memo, "path", None)
-    identity = None if path is None else _identity(path)
+    known = None if path is None else identity(path)
     try:
         out = {name: np.asarray(memo[name]) for name in memo}
         for name, xs in out.items():
@@ -52,6 +51,6 @@ def checked_memo(memo: Mapping[str, np.ndarray] | None, points: np.ndarray) -> d
     except UNREADABLE as exc:
         if path is None:
             raise ValueError(f"the nearest control's memo does not fit: {exc}") from None
-        _discard(Path(path), identity, exc)
+        discard(Path(path), known, exc)
         return {}
     return out
