@@ -141,7 +141,6 @@ def _execute(
         shared = ctl.SharedResults(folder / "controls", shared_key(cfg, run))
         if cfg.get("render", True):
             run.frames = rendering.keeper(world)  # None where the world cannot draw here
-        run_end = _hold_run_end(run)
         try:
             metrics = run.execute(recording, controls, shared)
         finally:
@@ -170,28 +169,15 @@ def _execute(
         metrics["duration_s"] = round(time.perf_counter() - t0, 3)
         metrics["config_hash"] = identity
         metrics["complete"] = True
-        if run_end is not None:  # the whole record, as metrics.json will hold it
-            where.stage = "the plug-ins' on_run_end"
-            run_end(run=run, metrics=metrics)
-            where.stage = "writing the run folder"
+        where.stage = "the plug-ins' on_run_end"
+        run.end(metrics)  # the whole record, as metrics.json will hold it
+        where.stage = "writing the run folder"
         pages.run_page(run_dir, metrics)  # lists the figures and videos written by now
         atomic.write_json(done, metrics)  # last: its presence means the run is complete
         where.stage = "its last line"
         return RunResult(metrics, run_dir)
     finally:
         world.close()
-
-
-def _hold_run_end(run: Run) -> Any:
-    """The run's ``on_run_end`` caller (None: no plug-in implements it), taken off the run.
-
-    :meth:`~mirrorsim.scheduler.Run.execute` would call it with the record as far as the
-    scheduler makes it (the measures and the network's counts); :func:`_execute` calls it once
-    the whole record exists (identity, timings, ``duration_s``, ``complete``): what
-    ``metrics.json`` will hold, and a key a hook adds is written with the rest.
-    """
-    hook, run.hooks.run_end = run.hooks.run_end, None
-    return hook
 
 
 def _maybe_float(value: Any) -> float | None:

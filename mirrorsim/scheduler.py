@@ -525,6 +525,11 @@ class Run:
             recall_steps=int(len(winners)),
             recall_no_node_fraction=float(np.mean(winners < 0)),
         )
+        return metrics
+
+    def end(self, metrics: dict) -> None:
+        """Call the plug-ins' ``on_run_end`` with the run's whole record (``metrics``, what
+        ``metrics.json`` will hold: :meth:`execute`'s measures and counts, and the identity and
+        timings its caller adds); a key a hook adds is kept in ``metrics``."""
         if self.hooks.run_end is not None:
             self.hooks.run_end(run=self, metrics=metrics)
-        return metrics

@@ -15,8 +15,6 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
-import pytest
-
 ROOT = Path(__file__).resolve().parents[1]
 
 #: Folder -> the package it installs as (pyproject.toml's [tool.setuptools.package-dir]).
@@ -27,17 +25,6 @@ PACKAGES = {
 }
 ENGINE = "mirrorsim"
 BUILTIN_PLUGINS = "_mirrorsim_plugins"
-
-#: Cycles among modules owned by other work (issue 21): named here, each as its sorted members,
-#: until that work breaks them. A cycle not listed, or one that changed, fails.
-KNOWN_CYCLES: set[frozenset[str]] = {
-    # the nearest control's new package and the controls (work in progress by their owner)
-    frozenset({"mirrorsim.controls", "mirrorsim.nearest.recaller", "mirrorsim.nearest.memo"}),
-}
-
-#: Engine modules that still import a plug-in (none: the humanoid's Gymnasium env takes what it
-#: needs from HumanoidWorld's declared members, mirrorsim.envs.humanoid.WORLD_MEMBERS).
-KNOWN_ENGINE_IMPORTS_OF_PLUGINS: set[tuple[str, str]] = set()
 
 
 def _module_files() -> dict[str, Path]:
@@ -203,17 +190,8 @@ def test_cycles_are_found_and_named():
 
 def test_no_import_cycle():
     graph = import_graph()
-    found = _described(graph)
-    new = [text for members, text in found if members not in KNOWN_CYCLES]
-    assert not new, "import cycles:\n" + "\n".join(new)
-
-
-def test_known_cycles_are_still_there():
-    """A known cycle that is gone is taken off :data:`KNOWN_CYCLES` (it must not come back)."""
-    found = {members for members, _ in _described(import_graph())}
-    gone = [" ".join(sorted(c)) for c in KNOWN_CYCLES if c not in found]
-    if gone:
-        pytest.fail("no longer a cycle, remove from KNOWN_CYCLES: " + "; ".join(gone))
+    found = [text for _, text in _described(graph)]
+    assert not found, "import cycles:\n" + "\n".join(found)
 
 
 def _engine_imports_of_plugins() -> set[tuple[str, str]]:
@@ -229,11 +207,5 @@ def _engine_imports_of_plugins() -> set[tuple[str, str]]:
 def test_the_engine_imports_no_plugin():
     """Engine modules never import a plug-in (a plug-in may import the engine): what the engine
     needs of a world comes through the registry and the world's declared interface."""
-    bad = sorted(_engine_imports_of_plugins() - KNOWN_ENGINE_IMPORTS_OF_PLUGINS)
+    bad = sorted(_engine_imports_of_plugins())
     assert not bad, "\n".join(f"{module} imports {target}" for module, target in bad)
-
-
-def test_known_engine_imports_of_plugins_are_still_there():
-    gone = sorted(KNOWN_ENGINE_IMPORTS_OF_PLUGINS - _engine_imports_of_plugins())
-    if gone:
-        pytest.fail(f"no longer imported, remove from KNOWN_ENGINE_IMPORTS_OF_PLUGINS: {gone}")
