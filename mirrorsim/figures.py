@@ -213,6 +213,6 @@ def activation_figure(
         node_axis(ax, top, "winning node")
     episodes = f"{len(winners)} episodes; dashed lines: a new one" if len(winners) > 1 else ""
     whole.set_xlabel(f"recall step ({episodes})" if episodes else "recall step")
-    close.set_xlabel(f"recall step, the first {len(first)} of episode 0")
+    close.set_xlabel(f"recall step, the first {len(first)} of episode 1")
     whole.set_title(title or "node activation in recall")
     return atomic.save_figure(path, fig, dpi=120)

@@ -80,7 +80,7 @@ def mirror_figure(
         node_axis(ax, top, "node")
         ax.grid(alpha=0.25)
     whole.axvspan(start, start + zoom, color="0.5", alpha=0.12, lw=0)
-    whole.set_xlabel("recall step, episode 0 (shaded: the close-up below)")
+    whole.set_xlabel("recall step, episode 1 (shaded: the close-up below)")
     close.set_xlabel(f"recall step: the {zoom} steps with the most distinct demonstrator nodes")
     summary = (
         f"mirror index {index:.2f} (the same step); {index_lag:.2f} within the measured "
