@@ -429,3 +429,18 @@ def test_a_closed_env_says_so_in_one_sentence():
     for call in (lambda: env.step(np.full(20, np.nan)), lambda: env.reset(seed=0)):
         with pytest.raises(RuntimeError, match="the environment is closed"):
             call()
+
+
+@pytest.mark.parametrize("env_id", ["mirrorsim/B21-v0"])
+def test_the_spec_says_the_episode_length_an_override_gives(env_id):
+    """``spec.max_episode_steps`` is the episode's length (``world.recall.steps``), overrides
+    included, and no TimeLimit is stacked on the environment's own truncation."""
+    env = gymnasium.make(env_id, overrides=["world.recall.steps=7"])
+    try:
+        assert env.spec.max_episode_steps == 7
+        assert "TimeLimit" not in {w.name for w in env.spec.additional_wrappers}
+        env.reset(seed=0)
+        ends = [env.step(env.action_space.sample())[3] for _ in range(7)]
+        assert ends == [False] * 6 + [True]
+    finally:
+        env.close()

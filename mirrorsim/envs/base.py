@@ -22,12 +22,14 @@ either task ends it earlier; ``terminated`` is always False). The plug-in observ
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import gymnasium
 import numpy as np
+from gymnasium.envs.registration import EnvSpec
 
 from mirrorsim import assembly
 from mirrorsim.agent import Agent
@@ -69,6 +71,22 @@ class MirrorsimEnv(gymnasium.Env):
     actions: tuple[str, ...] = ()
     #: trace entries left out of ``info["trace"]`` (those that mean nothing in recall)
     trace_omit: tuple[str, ...] = ()
+
+    @property
+    def spec(self) -> EnvSpec | None:
+        """The registered spec, its ``max_episode_steps`` the episode's length
+        (``world.recall.steps``, which an override may change: so it is not registered, and no
+        ``TimeLimit`` wraps the environment; it truncates its episodes itself)."""
+        return self._spec
+
+    @spec.setter
+    def spec(self, value: EnvSpec | None) -> None:
+        steps = getattr(self, "steps", None)
+        if value is not None and value.max_episode_steps is None and steps is not None:
+            value = dataclasses.replace(value, max_episode_steps=int(steps))
+        self._spec = value
+
+    _spec: EnvSpec | None = None
 
     def __init__(
         self,
