@@ -26,9 +26,8 @@ def register() -> None:
 
     for env_id, entry_point in ENVS.items():
         if env_id not in registry:
-            # no max_episode_steps: the episode's length is the config's (world.recall.steps),
-            # which the env's spec reports (MirrorsimEnv.spec)
-            # and the environment truncates it itself
+            # no max_episode_steps (no TimeLimit): the episode's length is the config's
+            # (world.recall.steps), the environment truncates it itself and its spec says it
             gym_register(id=env_id, entry_point=entry_point, nondeterministic=False)
 
 
