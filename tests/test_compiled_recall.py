@@ -29,21 +29,34 @@ def learnt_run(*overrides: str):
 
 
 def world_state(run) -> dict:
-    """What the world and the learner keep after an episode (the next one starts from it)."""
+    """What the world and the learner keep after an episode (the next one starts from it): the
+    MuJoCo state, and every public record the compiled loop changes in place, field by field
+    (the world's step state, the PID's, the hands' and the views')."""
     w = run.world
     hands = [(h.picked, h.drink_count, h.put_down, h.attached) for h in w.hands]
-    return {
+    out = {
         "qpos": w.data.qpos.copy(),
         "qvel": w.data.qvel.copy(),
-        "pid": w._pid._state.copy(),
+        "ctrl": w.data.ctrl.copy(),
+        "eq_active": w.data.eq_active.copy(),
+        "gravcomp": w.model.body_gravcomp.copy(),
         "hands": hands,
-        "t": w._t,
-        "desired": list(w._desired),
-        "holding": w._holding,
+        "t": w.t,
+    }
+    for name in ("step_state", "step_params", "hand_records", "view_records"):
+        record = getattr(w, name)
+        for field in record.dtype.names:
+            out[f"{name}.{field}"] = record[field].copy()
+    for name in ("state", "gains"):
+        record = getattr(w.pid, name)
+        for field in record.dtype.names:
+            out[f"pid.{name}.{field}"] = record[field].copy()
+    return out | {
         "winner": run.imitator.winner,
         "perceived": run.imitator.perceived.copy(),
         "observed": run.observation.stimulus.copy(),
         "rng": run.imitator.rng.bit_generator.state,
+        "mirror": (run.mirror._last_winner, run.mirror._run_length),
     }
 
 

@@ -46,9 +46,13 @@ enough to the table to put down the glass", a radius of ~4 cm) are read one of t
 (as above: a glass grasped and let go where it stood was not picked up), B drunk (a drink counted
 on at least ``drink_steps`` steps in all), C put down (released on the table after a pick-up).
 
-The decision of one step, :func:`boundary_conditions`, is one function that both recall loops
-call compiled (numba): :meth:`Hand.update` here, and the compiled recall loop (``fused.py``), so
-their traces stay bit for bit the same.
+A hand's numbers and its goal counts are one public record (:data:`HAND`, :attr:`Hand.record`;
+the world keeps both hands' in one array, ``HumanoidWorld.hand_records``). The step's arithmetic
+is written once, in functions both recall loops call compiled: :meth:`Hand.update` and the
+compiled recall loop (``fused.py``) call :func:`hand_step` (the decision,
+:func:`boundary_conditions`, and a release, :func:`let_go`), :meth:`Hand.goals` and the world's
+trace call :func:`goal_flags`. Taking hold of the glass (:meth:`Hand.attach`: the weld's pose,
+the grip's snap) stays in Python: the compiled loop hands it back.
 """
 
 from __future__ import annotations
@@ -57,6 +61,8 @@ import functools
 
 import mujoco
 import numpy as np
+
+from .jit import compile_in_place
 
 GRIPS = ("hand", "where")
 CONDITIONS = ("worded", "sphere")
@@ -100,8 +106,7 @@ def boundary_conditions(held, desired, wrist, glass, mouth, spot, table, r2, wor
     """One hand's boundary conditions for one step (the module docstring's): what the caller does
     to the weld, :data:`NOTHING`, :data:`ATTACH` or :data:`RELEASE`; the goals updated in place.
 
-    The one source of this arithmetic: :meth:`Hand.update` and the compiled recall loop
-    (``fused.py``) both call it compiled (:func:`_compiled`, numba). Squared distances are summed
+    The one source of this arithmetic (:func:`hand_step` calls it). Squared distances are summed
     x, y, z in that order, no fused multiply-adds.
 
     Args:
@@ -144,18 +149,64 @@ def boundary_conditions(held, desired, wrist, glass, mouth, spot, table, r2, wor
     return NOTHING
 
 
-_kernel = None
+#: one hand's record: its weld, glass body, wrist site and mouth site ids; where its glass rests
+#: (world frame, m); the table top's extent ``(x_lo, x_hi, y_lo, y_hi)``; the boundary
+#: conditions' radius squared (m^2); the ``worded`` conditions (1) or ``sphere`` (0); the steps
+#: at the mouth that count as a drink; and its goal counts (:func:`boundary_conditions`' goals)
+HAND = np.dtype(
+    [
+        ("eq", np.int64),
+        ("glass", np.int64),
+        ("wrist", np.int64),
+        ("mouth", np.int64),
+        ("spot", np.float64, (3,)),
+        ("table", np.float64, (4,)),
+        ("r2", np.float64),
+        ("worded", np.int64),
+        ("drink_steps", np.int64),
+        ("counts", np.int64, (3,)),
+    ]
+)
 
 
-def _compiled():
-    """:func:`boundary_conditions` compiled by numba, at the first :class:`Hand` made (loading
-    the plug-in stays free of numba)."""
-    global _kernel
-    if _kernel is None:
-        from mirrorsim.compiled import njit
+def let_go(hands, h, eq_active, body_gravcomp):  # pragma: no cover - compiled
+    """Hand ``h`` of the records ``hands`` lets go of its glass: the weld off, the glass's
+    weight back."""
+    eq_active[hands[h]["eq"]] = 0
+    body_gravcomp[hands[h]["glass"]] = 0.0
 
-        _kernel = njit(nogil=True)(boundary_conditions)
-    return _kernel
+
+def hand_step(hands, h, desired, eq_active, body_gravcomp, xpos, site_xpos):  # pragma: no cover
+    """The boundary conditions of hand ``h`` of the records ``hands`` (:data:`HAND`) for one
+    step, ``desired`` whether attachment is desired (the MuJoCo arrays' positions current): its
+    goal counts updated, the glass let go of where it must be; True where the hand must take
+    hold of it (:meth:`Hand.attach`, in Python)."""
+    r = hands[h]
+    what = boundary_conditions(eq_active[r["eq"]] != 0, desired, site_xpos[r["wrist"]],
+                               xpos[r["glass"]], site_xpos[r["mouth"]], r["spot"], r["table"],
+                               r["r2"], r["worded"] != 0, r["counts"])  # fmt: skip
+    if what == RELEASE:
+        let_go(hands, h, eq_active, body_gravcomp)
+    return what == ATTACH
+
+
+def goal_flags(hands, h, out):  # pragma: no cover - compiled
+    """The goals hand ``h`` of the records ``hands`` reached so far into ``out``: A picked up,
+    B drunk (a drink counted on at least ``drink_steps`` steps), C put down."""
+    counts = hands[h]["counts"]
+    out[0] = counts[0] != 0
+    out[1] = counts[1] >= hands[h]["drink_steps"]
+    out[2] = counts[2] != 0
+
+
+#: this module's compiled functions, callees first (:func:`.jit.compile_in_place`)
+COMPILED = ("boundary_conditions", "let_go", "hand_step", "goal_flags")
+
+
+def compiled() -> None:
+    """Compile :data:`COMPILED` in place (once; at the first :class:`Hand` made: loading the
+    plug-in stays free of numba)."""
+    compile_in_place(globals(), COMPILED)
 
 
 class Hand:
@@ -170,6 +221,8 @@ class Hand:
             ``"hand"`` (snap it into the fixed grip :func:`grip_pose`).
         conditions: ``"worded"`` (the paper's words) or ``"sphere"`` (spheres round the mouth
             and the table spot); see the module docstring.
+        record: where the hand keeps its record (a length-1 array of :data:`HAND`, e.g. a view
+            of the world's both hands' records), or None for its own.
     """
 
     def __init__(
@@ -181,38 +234,48 @@ class Hand:
         drink_steps: int,
         grip: str = "where",
         conditions: str = "worded",
+        record: np.ndarray | None = None,
     ) -> None:
         if grip not in GRIPS:
             raise ValueError(f"grip must be one of {GRIPS}, got {grip!r}")
         if conditions not in CONDITIONS:
             raise ValueError(f"conditions must be one of {CONDITIONS}, got {conditions!r}")
         name2id = mujoco.mj_name2id
+        compiled()
         self._m, self._d = model, data
         self.grip = grip
         self._grip = grip_pose() if grip == "hand" else None
+        #: this hand's record (:data:`HAND`, length 1), changed in place by :func:`hand_step`
+        self.record = np.zeros(1, dtype=HAND) if record is None else record
+        r = self.record
         self.eq = name2id(model, mujoco.mjtObj.mjOBJ_EQUALITY, f"{agent}_grasp")
         self.glass = name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"{agent}_glass")
         self.forearm = name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"{agent}/r_forearm")
         self.wrist_site = name2id(model, mujoco.mjtObj.mjOBJ_SITE, f"{agent}/r_wrist")
         self.mouth_site = name2id(model, mujoco.mjtObj.mjOBJ_SITE, f"{agent}/mouth")
+        r["eq"], r["glass"] = self.eq, self.glass
+        r["wrist"], r["mouth"] = self.wrist_site, self.mouth_site
         self._wrist = data.site_xpos[self.wrist_site]
         self._mouth = data.site_xpos[self.mouth_site]
-        self.spot = model.site_pos[name2id(model, mujoco.mjtObj.mjOBJ_SITE, f"{agent}_spot")].copy()
+        # what hand_step reads and writes (views made once)
+        self._arrays = (data.eq_active, model.body_gravcomp, data.xpos, data.site_xpos)
+        #: where the glass rests on the table (its centre), world frame, m (a view of the record)
+        self.spot = r["spot"][0]
+        self.spot[:] = model.site_pos[name2id(model, mujoco.mjtObj.mjOBJ_SITE, f"{agent}_spot")]
         table = name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "table")  # a box, not rotated
         (x, y, _), (dx, dy, _) = model.geom_pos[table], model.geom_size[table]
-        #: the table top's extent, (x_lo, x_hi, y_lo, y_hi), world frame, m
-        self.table = np.array([x - dx, x + dx, y - dy, y + dy])
+        #: the table top's extent, (x_lo, x_hi, y_lo, y_hi), world frame, m (a view)
+        self.table = r["table"][0]
+        self.table[:] = (x - dx, x + dx, y - dy, y + dy)
         self.conditions = conditions
-        self._worded = conditions == "worded"
-        self._step = _compiled()
-        #: [A picked up (0/1), drink steps counted, C put down (0/1)]
-        self.counts = np.zeros(3, dtype=np.int64)
-        self._glass_pos = data.xpos[self.glass]
+        r["worded"] = conditions == "worded"
+        #: [A picked up (0/1), drink steps counted, C put down (0/1)] (a view of the record)
+        self.counts = r["counts"][0]
         jnt = model.body_jntadr[self.glass]
         self._qadr, self._vadr = model.jnt_qposadr[jnt], model.jnt_dofadr[jnt]
-        self._r2 = radius * radius
-        self.radius_sq = self._r2  #: the boundary conditions' radius, squared
-        self._drink_steps = drink_steps
+        r["r2"] = radius * radius
+        self.radius_sq = float(r["r2"][0])  #: the boundary conditions' radius, squared
+        r["drink_steps"] = drink_steps
         self.reset()
 
     def reset(self) -> None:
@@ -241,7 +304,7 @@ class Hand:
 
     @property
     def drunk(self) -> bool:
-        return self.drink_count >= self._drink_steps
+        return self.drink_count >= int(self.record["drink_steps"][0])
 
     def attach(self) -> None:
         """Weld the glass to the forearm (``grip``: where it is, or in the fixed grip pose, put
@@ -282,28 +345,15 @@ class Hand:
 
     def release(self) -> None:
         """Switch the weld off and give the glass its weight back."""
-        self._d.eq_active[self.eq] = 0
-        self._m.body_gravcomp[self.glass] = 0.0
+        let_go(self.record, 0, *self._arrays[:2])
 
     def update(self, desired: bool) -> None:
         """Apply the boundary conditions for one step (positions must be current)."""
-        what = self._step(
-            bool(self._d.eq_active[self.eq]),
-            bool(desired),
-            self._wrist,
-            self._glass_pos,
-            self._mouth,
-            self.spot,
-            self.table,
-            self._r2,
-            self._worded,
-            self.counts,
-        )
-        if what == ATTACH:
+        if hand_step(self.record, 0, bool(desired), *self._arrays):
             self.attach()
-        elif what == RELEASE:
-            self.release()
 
     def goals(self) -> np.ndarray:
         """The goals reached so far: [A picked up, B drunk, C put down] as booleans."""
-        return np.array([self.picked, self.drunk, self.put_down])
+        out = np.empty(3, dtype=np.bool_)
+        goal_flags(self.record, 0, out)
+        return out

@@ -25,6 +25,14 @@ lift to the mouth, up to 5 rad/s) takes the whole range and the slow phases at t
 into a few per cent of it. (A linear change of units, rad/s or deg/step, changes nothing after
 min-max scaling.) :func:`decode_velocities` inverts the encoding (up to its saturation).
 
+The view's layout is a public record (:data:`VIEW`: where the body's joints and its glass sit in
+the MuJoCo arrays, and its torso origin; :attr:`View.record`, the world keeps both views' in
+``HumanoidWorld.view_records``); the entries read straight off the data are one function,
+:func:`view_entries`, which :class:`View` and the compiled recall loop (``fused.py``) both call
+compiled. The other two, the glass's rotation vector (MuJoCo's ``mju_quat2Vel``) and its
+world-frame angular velocity (numpy's BLAS ``dgemv``, as ``np.matmul`` makes it), each caller
+gets from the same C function: :class:`View` through the bindings, the compiled loop by address.
+
 The vector is noise-free; the perception plug-in adds scaled noise at replay. The imitator's
 own state (``Observation.state``) uses the same conventions for itself: ``qpos`` and ``qvel`` (its
 11 joint angles and velocities, with the world's proprioception noise), ``wrist`` and ``glass``
@@ -37,6 +45,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from .jit import compile_in_place
 from .model import JOINTS, NJ
 
 DIM = 34
@@ -103,6 +112,42 @@ def names() -> list[str]:
     return out
 
 
+#: one view's layout: where the body's 11 joints start in ``qpos`` and ``qvel``, its glass's free
+#: joint's qpos and dof addresses, the glass's body id, and the body's torso origin (world, m)
+VIEW = np.dtype(
+    [
+        ("joints", np.int64),
+        ("qpos_adr", np.int64),
+        ("dof_adr", np.int64),
+        ("glass", np.int64),
+        ("base", np.float64, (3,)),
+    ]
+)
+
+
+def view_entries(x, views, b, qpos, qvel):  # pragma: no cover - compiled
+    """The entries of view ``b`` of the records ``views`` (:data:`VIEW`) read off the data into
+    the stimulus ``x``: the joints' angles and velocities, the glass's position in the torso
+    frame and its linear velocity (the orientation and the angular velocity: the caller's)."""
+    v = views[b]
+    joints, q, dof, base = v["joints"], v["qpos_adr"], v["dof_adr"], v["base"]
+    for j in range(NJ):
+        x[j] = qpos[joints + j]
+        x[NJ + j] = qvel[joints + j]
+    for j in range(3):
+        x[GLASS_POSITION.start + j] = qpos[q + j] - base[j]
+        x[GLASS_VELOCITY.start + j] = qvel[dof + j]
+
+
+#: this module's compiled functions (:func:`.jit.compile_in_place`)
+COMPILED = ("view_entries",)
+
+
+def compiled() -> None:
+    """Compile :data:`COMPILED` in place (once; at the first :class:`View` made)."""
+    compile_in_place(globals(), COMPILED)
+
+
 class View:
     """Builds the stimulus from the live MuJoCo data of the demonstrator (``agent`` 0's joints),
     or, with ``joints=NJ`` and the imitator's glass, the imitator's view of itself (the same
@@ -129,18 +174,19 @@ class View:
         dof_adr: int,
         velocity_scale: np.ndarray | None = None,
         joints: int = 0,
+        record: np.ndarray | None = None,
     ):
-        #: (where the body's joints start, the glass's qpos and dof addresses, its body id)
-        self.layout = (joints, qpos_adr, dof_adr, glass_body)
-        self._q = data.qpos[joints : joints + NJ]
-        self._v = data.qvel[joints : joints + NJ]
-        self._gpos = data.qpos[qpos_adr : qpos_adr + 3]
+        compiled()
+        #: this view's layout (:data:`VIEW`, length 1; given: e.g. a view of the world's records)
+        self.record = np.zeros(1, dtype=VIEW) if record is None else record
+        r = self.record
+        r["joints"], r["qpos_adr"], r["dof_adr"], r["glass"] = joints, qpos_adr, dof_adr, glass_body
+        r["base"] = base
+        self.base = r["base"][0]  #: the body's torso origin in the world (a view of the record)
+        self._qpos, self._qvel = data.qpos, data.qvel
         self._gquat = data.qpos[qpos_adr + 3 : qpos_adr + 7]
-        self._gvel = data.qvel[dof_adr : dof_adr + 3]
         self._gang = data.qvel[dof_adr + 3 : dof_adr + 6]
         self._gmat = data.xmat[glass_body].reshape(3, 3)
-        self._base = np.asarray(base, dtype=float)
-        self.base = self._base  #: the body's torso origin in the world
         if velocity_scale is None:
             self._inv_scale = None
         else:  # per slice of velocities: two slice operations are cheaper than fancy indexing
@@ -151,11 +197,8 @@ class View:
 
     def __call__(self) -> np.ndarray:
         x = np.empty(DIM)
-        x[JOINT_ANGLES] = self._q
-        x[JOINT_VELOCITIES] = self._v
-        np.subtract(self._gpos, self._base, out=x[GLASS_POSITION])
+        view_entries(x, self.record, 0, self._qpos, self._qvel)
         mujoco.mju_quat2Vel(x[GLASS_ORIENTATION], self._gquat, 1.0)
-        x[GLASS_VELOCITY] = self._gvel
         # A free joint's angular velocity is in the body frame; turn it into the world frame.
         np.matmul(self._gmat, self._gang, out=x[GLASS_ANGULAR_VELOCITY])
         if self._inv_scale is not None:

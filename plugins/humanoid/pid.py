@@ -14,9 +14,12 @@ the largest gravity torque the joint has to hold (``i_limit_*``), so it cannot w
 large move and overshoot.
 
 The controller reads and writes fixed slices of ``data.qpos``, ``data.qvel`` and ``data.ctrl``
-(views made once), in place, with no allocation per step, in one compiled call (numba, ~0.5 us
-against ~3 us for the same arithmetic as nine numpy operations): each joint's operations in the
-order above, no fused multiply-adds, so the torques are those of the numpy form bit for bit.
+(views made once), in place, with no allocation per step. Its state is one public record,
+:attr:`PID.state` (:func:`state_dtype`: the targets and the integral torques), its gains another
+(:attr:`PID.gains`, :func:`gains_dtype`); the update is one function, :func:`pid_step`, which
+:class:`PID` and the compiled recall loop (``fused.py``) both call compiled: each joint's
+operations in the order above, no fused multiply-adds, so the torques are those of the numpy
+form bit for bit.
 """
 
 from __future__ import annotations
@@ -27,6 +30,7 @@ import numpy as np
 
 from mirrorsim.config import require
 
+from .jit import compile_in_place
 from .model import JOINTS, NJ
 
 
@@ -75,31 +79,43 @@ class PIDGains:
         )
 
 
-def _pid_step(state, gains, q, v, u):  # pragma: no cover - compiled
-    """One update: ``state`` rows (target, integral), ``gains`` rows (kp, ki*dt, kd, +-limit);
-    run compiled (:func:`_compiled`)."""
+def state_dtype(n: int) -> np.dtype:
+    """The PID's state over ``n`` joints: the postural targets (rad) and the integral torques
+    (N m)."""
+    return np.dtype([("target", np.float64, (n,)), ("integral", np.float64, (n,))])
+
+
+def gains_dtype(n: int) -> np.dtype:
+    """The PID's gains over ``n`` joints: kp, ki * dt, kd, and the integral's bounds +-limit."""
+    names = ("kp", "ki_dt", "kd", "limit", "neg_limit")
+    return np.dtype([(name, np.float64, (n,)) for name in names])
+
+
+def pid_step(state, gains, q, v, u):  # pragma: no cover - compiled
+    """One update of the joints' torques ``u`` from their angles ``q`` and velocities ``v``:
+    ``state`` a record of :func:`state_dtype` (its integral updated), ``gains`` one of
+    :func:`gains_dtype` (the module docstring's arithmetic)."""
+    target, integral = state[0]["target"], state[0]["integral"]
+    g = gains[0]
+    kp, ki_dt, kd, limit, neg_limit = g["kp"], g["ki_dt"], g["kd"], g["limit"], g["neg_limit"]
     for j in range(q.shape[0]):
-        e = state[0, j] - q[j]
-        i = state[1, j] + gains[1, j] * e
+        e = target[j] - q[j]
+        i = integral[j] + ki_dt[j] * e
         # np.minimum / np.maximum's choice (the limit on a tie, as numpy takes the second)
-        i = i if i < gains[3, j] else gains[3, j]
-        i = i if i > gains[4, j] else gains[4, j]
-        state[1, j] = i
-        u[j] = gains[0, j] * e + i - gains[2, j] * v[j]
+        i = i if i < limit[j] else limit[j]
+        i = i if i > neg_limit[j] else neg_limit[j]
+        integral[j] = i
+        u[j] = kp[j] * e + i - kd[j] * v[j]
 
 
-_kernel = None
+#: this module's compiled functions (:func:`.jit.compile_in_place`)
+COMPILED = ("pid_step",)
 
 
-def _compiled():
-    """:func:`_pid_step` compiled by numba, imported and compiled (or read from numba's cache)
-    at the first PID made: loading the plug-in (every command does) stays free of numba."""
-    global _kernel
-    if _kernel is None:
-        from mirrorsim.compiled import njit
-
-        _kernel = njit(nogil=True)(_pid_step)
-    return _kernel
+def compiled() -> None:
+    """Compile :data:`COMPILED` in place (once; at the first PID made: loading the plug-in
+    stays free of numba)."""
+    compile_in_place(globals(), COMPILED)
 
 
 class PID:
@@ -117,24 +133,29 @@ class PID:
         n = len(qpos)
         reps = n // NJ
         kp, ki, kd, ilim = (np.tile(g, reps) for g in gains.arrays())
-        self._gains = np.stack([kp, ki * dt, kd, ilim, -ilim])
-        self._q, self._v, self._u = qpos, qvel, ctrl
-        self._step = _compiled()
-        self._state = np.zeros((2, n))
+        #: the gains (a record of :func:`gains_dtype`)
+        self.gains = np.zeros(1, dtype=gains_dtype(n))
+        for name, value in zip(self.gains.dtype.names, (kp, ki * dt, kd, ilim, -ilim), strict=True):
+            self.gains[name][0] = value
+        #: the joints' angles, velocities and torques (views of the MuJoCo data)
+        self.angles, self.velocities, self.torques = qpos, qvel, ctrl
+        compiled()
+        #: the state (a record of :func:`state_dtype`), changed in place by :func:`pid_step`
+        self.state = np.zeros(1, dtype=state_dtype(n))
         #: the postural targets, rad (a view: write into it)
-        self.target = self._state[0]
+        self.target = self.state["target"][0]
         self.target[:] = qpos
         #: the integral torque T, N m (a view)
-        self.integral = self._state[1]
+        self.integral = self.state["integral"][0]
 
     def reset(self, target: np.ndarray | None = None) -> None:
         """Zero the integral torque; set the target (default: the current posture)."""
-        self.target[:] = self._q if target is None else target
+        self.target[:] = self.angles if target is None else target
         self.integral[:] = 0.0
 
     def __call__(self) -> None:
         """Compute the torques for the current state and write them into ``ctrl``."""
-        self._step(self._state, self._gains, self._q, self._v, self._u)
+        pid_step(self.state, self.gains, self.angles, self.velocities, self.torques)
 
 
 @dataclass

@@ -13,6 +13,13 @@ the imitator acts through ``act_learner`` (``has_demonstrator_in_recall``). With
 joints and glass in the frame and encoding it sees the demonstrator in (``self_stimulus``). The
 demonstrator still performs the episode's script, unseen, as the yardstick of the measures (the
 wrist distance, the demonstrator's score): the two bodies touch nothing of each other's.
+
+The world's state is public records it owns (:mod:`.step`: ``step_state``, ``step_params``; the
+PID's ``pid.state``, the hands' ``hand_records``, the views' ``view_records``), and the step's
+arithmetic is written once, compiled, in the modules that own it (the PID, the boundary
+conditions, the view's entries, the command, the hold and the trace): this class calls them step
+by step, the compiled recall loop (``fused.py``) for a whole recall episode at once, on the same
+records.
 """
 
 from __future__ import annotations
@@ -30,10 +37,10 @@ os.environ.setdefault("MUJOCO_GL", "disable")
 
 from mirrorsim.world import Controller, Observation, Phase, SweepFigure, World  # noqa: E402
 
-from . import demonstrator, model, perception, score  # noqa: E402
+from . import demonstrator, model, perception, score, step  # noqa: E402
 from . import render as drawing  # noqa: E402
 from .config import HumanoidConfig, as_config  # noqa: E402
-from .interaction import Hand  # noqa: E402
+from .interaction import HAND, Hand  # noqa: E402
 from .pid import PID, PostureCommand  # noqa: E402
 
 NJ = model.NJ
@@ -50,11 +57,11 @@ class _ImitatorState(Mapping):
     __slots__ = ("_world", "_t", "_noise", "_state")
 
     def __init__(self, world: HumanoidWorld, noise: np.ndarray | None) -> None:
-        self._world, self._t, self._noise, self._state = world, world._t, noise, None
+        self._world, self._t, self._noise, self._state = world, world.t, noise, None
 
     def _get(self) -> dict[str, Any]:
         if self._state is None:
-            if self._world._t != self._t:
+            if self._world.t != self._t:
                 raise RuntimeError("an observation's state is read in the step it was made")
             self._state = self._world._imitator_state(self._noise)
         return self._state
@@ -135,16 +142,17 @@ class HumanoidWorld(World):
         d = self.data = self.physics.data.ptr
         model.check_layout(m)
         self._qpos, self._qvel = d.qpos, d.qvel
-        self._pid = PID(config.pid, config.timestep, d.qpos[: 2 * NJ], d.qvel[: 2 * NJ], d.ctrl)
+        step.compiled()
+        #: the joints' PID (its state: ``pid.state``)
+        self.pid = PID(config.pid, config.timestep, d.qpos[: 2 * NJ], d.qvel[: 2 * NJ], d.ctrl)
+        #: both hands' records (:data:`.interaction.HAND`: demonstrator, imitator), the hands'
+        self.hand_records = np.zeros(2, dtype=HAND)
         self.hands = tuple(
-            Hand(m, d, agent, config.radius, config.drink_steps, config.grip, config.conditions)
-            for agent in model.AGENTS
-        )
+            Hand(m, d, agent, config.radius, config.drink_steps, config.grip, config.conditions,
+                 record=self.hand_records[i : i + 1])
+            for i, agent in enumerate(model.AGENTS)
+        )  # fmt: skip
         self._base = {agent: model.base_position(agent) for agent in model.AGENTS}
-        site = lambda name: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, name)  # noqa: E731
-        self._wrist = [d.site_xpos[site(f"{a}/r_wrist")] for a in model.AGENTS]
-        self._mouth = [d.site_xpos[site(f"{a}/mouth")] for a in model.AGENTS]
-        self._glass = [d.xpos[h.glass] for h in self.hands]
         self.velocity_scale = (
             perception.velocity_scales(
                 config.joint_velocity_scale,
@@ -154,11 +162,16 @@ class HumanoidWorld(World):
             if config.velocity_encoding == "tanh"
             else None
         )
-        self._view = perception.View(
-            d, self.hands[0].glass, self._base["demo"], 2 * NJ, 2 * NJ, self.velocity_scale
-        )
-        # the imitator's view of its own body and glass: the same frame and encoding
-        self._self_view = perception.View(
+        #: both views' records (:data:`.perception.VIEW`): the imitator's view of the
+        #: demonstrator, its view of itself (its torso frame: the imitator's trace's too)
+        self.view_records = np.zeros(2, dtype=perception.VIEW)
+        #: what the imitator sees of the demonstrator
+        self.view = perception.View(
+            d, self.hands[0].glass, self._base["demo"], 2 * NJ, 2 * NJ, self.velocity_scale,
+            record=self.view_records[0:1],
+        )  # fmt: skip
+        #: the imitator's view of its own body and glass: the same frame and encoding
+        self.self_view = perception.View(
             d,
             self.hands[1].glass,
             self._base["imit"],
@@ -166,15 +179,24 @@ class HumanoidWorld(World):
             2 * NJ + 6,
             self.velocity_scale,
             joints=NJ,
+            record=self.view_records[1:2],
         )
+        #: the state between steps (a record of :data:`.step.STEP_STATE`; the same array for
+        #: the world's life, reset in place by each episode)
+        self.step_state = step.initial_state()
+        self._t_field, self._desired = self.step_state["t"], self.step_state["desired"][0]  # views
+        #: the step's settings (a record of :data:`.step.STEP_PARAMS`; ``perceive_self`` is set
+        #: for each episode)
+        self.step_params = np.zeros(1, dtype=step.STEP_PARAMS)
+        self.step_params["substeps"] = config.substeps
+        self.step_params["hold_current"] = config.hold_posture == "current"
+        self._mujoco = (d.xpos, d.site_xpos, d.eq_active)  # what the trace reads (views)
         self._kinematics = None  # for node_labels, built when first needed
         self._proprio_sd = np.repeat([config.proprio_noise, config.proprio_vel_noise], NJ)
         self._noisy = bool(self._proprio_sd.any())
         self._imit_joints = (d.qpos[NJ : 2 * NJ], d.qvel[NJ : 2 * NJ])
-        self._base_imit = self._base["imit"]
-        self._spot_imit = self.hands[1].spot - self._base_imit
+        self._spot_imit = self.hands[1].spot - self._base["imit"]
         self._solo = config.recall.mode == "solo"
-        self._perceive_self = False  # this episode: the imitator perceives itself (solo recall)
         self._steps = {
             "record": config.learn.steps,
             "learn": config.learn.steps,
@@ -182,7 +204,7 @@ class HumanoidWorld(World):
         }
         # a valid start state (and the plan, the generator, the flags) before any episode
         self.initialize_episode("record", 0, np.random.default_rng(config.record_seed))
-        self._rest = self._view().copy()  # what the imitator sees of the demonstrator at rest
+        self._rest = self.view().copy()  # what the imitator sees of the demonstrator at rest
 
     # -- lifecycle -----------------------------------------------------------------------------
     def initialize_episode(self, phase: Phase, episode: int, rng: np.random.Generator) -> None:
@@ -193,32 +215,41 @@ class HumanoidWorld(World):
         for hand in self.hands:
             hand.reset()
         mujoco.mj_forward(m, d)
-        self._pid.reset(np.tile(model.START_POSTURE, 2))
+        self.pid.reset(np.tile(model.START_POSTURE, 2))
         cfg = self.config
         steps = self._steps.get(phase, cfg.recall.steps)
         self.plan = demonstrator.plan(steps, rng, cfg.posture_noise, cfg.timing_noise)
         self._rng = rng
-        self._perceive_self = self._solo and phase == "recall"
+        self.step_params["perceive_self"] = self._solo and phase == "recall"
         # the proprioception noise of every observe() this episode, drawn at once: the same
         # numbers as one draw a step (a generator's normals do not depend on how they are
         # batched), and nothing else draws from ``rng`` after the plan
         self._noise_rows = max(steps, 1)
         self._noise = np.empty((0, 2 * NJ))
         self._draw = 0
-        self._t = 0
-        self._desired = [False, False]
-        self._holding = False
+        self.step_state[:] = step.initial_state()
+
+    @property
+    def t(self) -> int:
+        """The steps taken this episode."""
+        return int(self._t_field[0])
+
+    @property
+    def _pid(self) -> PID:
+        """The PID under its former name (``benchmarks/bench_humanoid.py`` reads it)."""
+        return self.pid
 
     def step(self) -> None:
-        m, d, pid = self.model, self.data, self._pid
-        for _ in range(self.config.substeps):
+        m, d, pid = self.model, self.data, self.pid
+        for _ in range(self.step_params["substeps"][0]):
             pid()
             mujoco.mj_step2(m, d)
             mujoco.mj_step1(m, d)
         demo, imit = self.hands
-        demo.update(self._desired[0])
-        imit.update(self._desired[1])
-        self._t += 1
+        desired = self._desired
+        demo.update(bool(desired[0]))
+        imit.update(bool(desired[1]))
+        self._t_field[0] += 1
 
     # -- agents --------------------------------------------------------------------------------
     def observe(self) -> Observation:
@@ -229,8 +260,25 @@ class HumanoidWorld(World):
                 self._draw = 0
             noise = self._noise[self._draw]
             self._draw += 1
-        view = self._self_view if self._perceive_self else self._view
+        view = self.self_view if self.step_params["perceive_self"][0] else self.view
         return Observation(view(), True, _ImitatorState(self, noise))
+
+    def skip_observations(self, steps: int) -> np.ndarray | None:
+        """Draw the proprioception noise of ``steps`` ``observe()`` calls, as they would, without
+        observing (the compiled recall loop observes itself); the last call's noise row, or None
+        (no noise, or no call)."""
+        if not self._noisy or steps < 1:
+            return None
+        left = len(self._noise) - self._draw
+        if steps <= left:
+            self._draw += steps
+        else:  # the batches observe() would draw, each a whole episode's worth
+            need = steps - left
+            batches = -(-need // self._noise_rows)
+            for _ in range(batches):
+                self._noise = self._rng.standard_normal((self._noise_rows, 2 * NJ))
+            self._draw = need - (batches - 1) * self._noise_rows
+        return self._noise[self._draw - 1]
 
     def observation_of(self, stimulus: np.ndarray, noise: np.ndarray | None, t: int) -> Observation:
         """The observation of step ``t`` of this episode (``stimulus`` as seen, ``noise`` on the
@@ -244,16 +292,16 @@ class HumanoidWorld(World):
         proprio = np.concatenate(self._imit_joints)
         if noise is not None:
             proprio += self._proprio_sd * noise
-        base = self._base_imit
+        row = self._trace_row()
         return {
             "qpos": proprio[:NJ],
             "qvel": proprio[NJ:],
-            "wrist": self._wrist[1] - base,
-            "glass": self._glass[1] - base,
-            "mouth": self._mouth[1] - base,
+            "wrist": row["wrist"][1],
+            "glass": row["glass"][1],
+            "mouth": row["mouth"][1],
             "spot": self._spot_imit.copy(),
-            "attached": self.hands[1].attached,
-            "step": self._t,
+            "attached": bool(row["attached"][1]),
+            "step": self.t,
         }
 
     def compiled_recall_episode(self, run, learner, steps, selfrec, keep=None):
@@ -266,31 +314,26 @@ class HumanoidWorld(World):
         """The imitator's own joints and glass as the 34-D stimulus it sees of the demonstrator:
         the same entries, frame (its own torso's) and velocity encoding, noise-free (the
         perception adds its noise, as to the demonstrator's view)."""
-        return self._self_view()
+        return self.self_view()
 
     def demonstrator(self, phase: Phase) -> Controller | None:
         return self._demonstrate
 
     def _demonstrate(self, observation: Observation, rng: np.random.Generator) -> PostureCommand:
         """The scripted demonstrator: this step's target and attachment wish from the plan."""
-        t = min(self._t, len(self.plan.desired) - 1)
+        t = step.script_row(self.t, len(self.plan.desired))
         return PostureCommand(self.plan.targets[t], bool(self.plan.desired[t]))
 
     def act_demonstrator(self, command: PostureCommand | None) -> None:
         if command is not None:
-            self._pid.target[:NJ] = command.posture
-            self._desired[0] = command.grasp
+            step.act(self.step_state, self.pid.state, 0, _posture(command), bool(command.grasp))
 
     def act_learner(self, command: PostureCommand | None) -> None:
         """Set the imitator's PID target and attachment wish; ``None`` holds its posture."""
         if command is None:
-            if not self._holding and self.config.hold_posture == "current":
-                self._pid.target[NJ:] = self._qpos[NJ : 2 * NJ]
-            self._holding = True
+            step.hold(self.step_state, self.step_params, self.pid.state, self._qpos)
             return
-        self._pid.target[NJ:] = command.posture
-        self._desired[1] = command.grasp
-        self._holding = False
+        step.act(self.step_state, self.pid.state, 1, _posture(command), bool(command.grasp))
 
     def constant_target(self, name: str) -> np.ndarray:
         if name == "rest":
@@ -298,22 +341,31 @@ class HumanoidWorld(World):
         return super().constant_target(name)
 
     # -- evaluation ----------------------------------------------------------------------------
+    def _trace_row(self):
+        """This step's trace record (:data:`.step.TRACE`, :func:`.step.trace_row`)."""
+        rows = np.empty(1, dtype=step.TRACE)
+        step.trace_row(rows, 0, self.step_state, self.hand_records, self.view_records,
+                       *self._mujoco)  # fmt: skip
+        return rows[0]
+
     def trace(self) -> dict[str, float | np.ndarray]:
-        bd, bi = self._base["demo"], self._base["imit"]
-        demo, imit = self.hands
+        r = self._trace_row()
+        wrist, glass, mouth, goals = r["wrist"], r["glass"], r["mouth"], r["goals"].astype(bool)
+        demo_attached, imit_attached = map(bool, r["attached"])
+        demo_desired, imit_desired = map(bool, r["desired"])
         return {
-            "demo_wrist": self._wrist[0] - bd,
-            "imit_wrist": self._wrist[1] - bi,
-            "demo_glass": self._glass[0] - bd,
-            "imit_glass": self._glass[1] - bi,
-            "demo_mouth": self._mouth[0] - bd,
-            "imit_mouth": self._mouth[1] - bi,
-            "demo_attached": demo.attached,
-            "imit_attached": imit.attached,
-            "demo_desired": self._desired[0],
-            "imit_desired": self._desired[1],
-            "demo_goals": demo.goals(),
-            "imit_goals": imit.goals(),
+            "demo_wrist": wrist[0],
+            "imit_wrist": wrist[1],
+            "demo_glass": glass[0],
+            "imit_glass": glass[1],
+            "demo_mouth": mouth[0],
+            "imit_mouth": mouth[1],
+            "demo_attached": demo_attached,
+            "imit_attached": imit_attached,
+            "demo_desired": demo_desired,
+            "imit_desired": imit_desired,
+            "demo_goals": goals[0],
+            "imit_goals": goals[1],
         }
 
     def measure(self, traces: list[dict[str, np.ndarray]]) -> dict[str, float]:
@@ -407,10 +459,11 @@ class HumanoidWorld(World):
     # -- rendering (``render.py``) ---------------------------------------------------------------
     def render_state(self) -> dict[str, Any]:
         segments = self.plan.segment
-        segment = segments[min(max(self._t - 1, 0), len(segments) - 1)]  # the step just done
+        segment = segments[min(max(self.t - 1, 0), len(segments) - 1)]  # the step just done
         # both bodies and both glasses; the demonstrator's script segment (its task phase); whether
         # the imitator perceives only itself (solo recall: the demonstrator performs unseen)
-        return {"qpos": self._qpos.copy(), "segment": int(segment), "solo": self._perceive_self}
+        solo = bool(self.step_params["perceive_self"][0])
+        return {"qpos": self._qpos.copy(), "segment": int(segment), "solo": solo}
 
     def render_unavailable(self) -> str | None:
         return drawing.gl_problem()
@@ -424,3 +477,11 @@ class HumanoidWorld(World):
 
     def close(self) -> None:
         self.physics.free()
+
+
+def _posture(command: PostureCommand) -> np.ndarray:
+    """A command's 11 joint targets as the step functions take them (float, contiguous)."""
+    p = command.posture
+    if type(p) is np.ndarray and p.shape == (NJ,) and p.dtype == np.float64:
+        return p
+    return np.ascontiguousarray(np.broadcast_to(np.asarray(p, dtype=float), (NJ,)))

@@ -24,10 +24,10 @@ def test_pid_tracks_a_step_target(world):
     world.initialize_episode("record", 0, np.random.default_rng(0))
     for _ in range(250):
         world.step()
-    target = world._pid.target.copy()
+    target = world.pid.target.copy()
     target[:NJ] += STEP
     target[NJ:] += STEP * 0.5
-    world._pid.target[:] = target
+    world.pid.target[:] = target
     err = []
     for _ in range(500):  # 1 s
         world.step()

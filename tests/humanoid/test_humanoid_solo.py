@@ -34,7 +34,7 @@ def test_solo_recall_perceives_the_imitators_own_state_and_record_the_demonstrat
             assert not np.allclose(obs.stimulus, own, atol=1e-3)
         else:  # what it perceives is its own body, moving, not the demonstrator's
             assert np.array_equal(obs.stimulus, own)
-            assert not np.allclose(obs.stimulus, world._view(), atol=1e-3)
+            assert not np.allclose(obs.stimulus, world.view(), atol=1e-3)
     world.close()
 
 
