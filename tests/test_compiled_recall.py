@@ -217,6 +217,20 @@ def test_other_components_keep_the_python_loop(overrides, compiled_calls):
     assert not any(compiled_calls)
 
 
+@pytest.mark.parametrize("method", ["step", "trace", "act_learner"])
+def test_a_world_subclass_overriding_its_step_keeps_the_python_loop(method, compiled_calls):
+    run = learnt_run()
+    base = type(run.world)
+    original = getattr(base, method)
+
+    def wrapped(self, *args):
+        return original(self, *args)
+
+    run.world.__class__ = type("Subclassed", (base,), {method: wrapped})
+    assert len(run.recall()) == 2  # stepped in Python
+    assert compiled_calls == []  # (the world answered None before asking fused)
+
+
 def test_an_observer_step_hook_keeps_the_python_loop(compiled_calls):
     run = learnt_run()
     seen = []

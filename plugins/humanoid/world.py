@@ -44,6 +44,12 @@ from .interaction import HAND, Hand  # noqa: E402
 from .pid import PID, PostureCommand  # noqa: E402
 
 NJ = model.NJ
+#: the methods the compiled recall loop stands in for: a subclass overriding any keeps the
+#: Python loop
+COMPILED_METHODS = (
+    "step", "observe", "before_step", "after_step", "trace", "act_learner", "act_demonstrator",
+    "demonstrator", "_demonstrate", "self_stimulus",
+)  # fmt: skip
 
 
 class _ImitatorState(Mapping):
@@ -305,7 +311,12 @@ class HumanoidWorld(World):
         }
 
     def compiled_recall_episode(self, run, learner, steps, selfrec, keep=None):
-        """The paper's model's recall episode in one compiled loop, bit for bit (``fused.py``)."""
+        """The paper's model's recall episode in one compiled loop, bit for bit (``fused.py``);
+        None where this world's step is not this class's (a subclass overriding one of
+        :data:`COMPILED_METHODS`)."""
+        for name in COMPILED_METHODS:
+            if getattr(type(self), name) is not getattr(HumanoidWorld, name):
+                return None
         from . import fused  # numba: loaded by the first recall, not by every command
 
         return fused.recall_episode(self, run, learner, steps, selfrec, keep)
