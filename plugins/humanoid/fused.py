@@ -276,7 +276,7 @@ def recall_episode(
     d, m, pid = world.data, world.model, world.pid
     dim = world.stimulus_dim
     # the episode's random draws, made at once where the Python loop makes one a step
-    noise_row = world.skip_observations(steps)
+    noise_row = world.draw_observation_noise(steps)
     perception_ = learner.perception
     sd = float(perception_.config.noise)
     noise = learner.rng.standard_normal((steps, dim)) if sd > 0 else np.zeros((1, 1))

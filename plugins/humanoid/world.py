@@ -259,26 +259,20 @@ class HumanoidWorld(World):
 
     # -- agents --------------------------------------------------------------------------------
     def observe(self) -> Observation:
-        noise = None
-        if self._noisy:
-            if self._draw == len(self._noise):  # another episode's worth, the same stream
-                self._noise = self._rng.standard_normal((self._noise_rows, 2 * NJ))
-                self._draw = 0
-            noise = self._noise[self._draw]
-            self._draw += 1
+        noise = self.draw_observation_noise(1)
         view = self.self_view if self.step_params["perceive_self"][0] else self.view
         return Observation(view(), True, _ImitatorState(self, noise))
 
-    def skip_observations(self, steps: int) -> np.ndarray | None:
-        """Draw the proprioception noise of ``steps`` ``observe()`` calls, as they would, without
-        observing (the compiled recall loop observes itself); the last call's noise row, or None
-        (no noise, or no call)."""
+    def draw_observation_noise(self, steps: int) -> np.ndarray | None:
+        """The proprioception noise of ``steps`` observations (``observe()`` draws its own, the
+        compiled recall loop an episode's at once): the last one's row, or None (no noise, or
+        no observation). Drawn from the episode's batches, each a whole episode's worth."""
         if not self._noisy or steps < 1:
             return None
         left = len(self._noise) - self._draw
         if steps <= left:
             self._draw += steps
-        else:  # the batches observe() would draw, each a whole episode's worth
+        else:  # another batch (or more), the same stream
             need = steps - left
             batches = -(-need // self._noise_rows)
             for _ in range(batches):

@@ -103,7 +103,7 @@ def test_the_trace_is_its_record_as_the_python_step_gave_it(world):
 
 
 @pytest.mark.parametrize("steps", [1, 7, 25, 60])
-def test_skipping_observations_draws_the_noise_observing_would(steps):
+def test_an_episodes_noise_drawn_at_once_is_the_noise_of_as_many_observations(steps):
     from mirrorsim.config import RecallLengths
 
     config = HumanoidConfig(recall=RecallLengths(episodes=1, steps=20))  # a batch of 20 draws
@@ -114,7 +114,7 @@ def test_skipping_observations_draws_the_noise_observing_would(steps):
         return w
 
     observed, skipped = fresh(), fresh()
-    noise = skipped.skip_observations(steps)
+    noise = skipped.draw_observation_noise(steps)
     for _ in range(steps):
         last = observed.observe()
     expected = last.state["qpos"] - observed.data.qpos[NJ : 2 * NJ]
