@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
-from mirrorsim import atomic, datasets, interrupt, logs, pages, plugins
+from mirrorsim import atomic, datasets, interrupt, logs, pages, plugins, run_lock
 from mirrorsim import controls as ctl
 from mirrorsim import overrides as overrides_
 from mirrorsim import render as rendering
@@ -81,7 +81,18 @@ def execute(
     finished = check_run_folder(run_dir, cfg)
     if finished is not None:
         return RunResult(finished, run_dir, reused=True)
-    existing = {e.name for e in run_dir.iterdir()} if run_dir.is_dir() else set()
+    created = not run_dir.is_dir()
+    with run_lock.held(run_dir):  # one process at a time: the same sweep started twice
+        finished = check_run_folder(run_dir, cfg)  # by the process we waited for
+        if finished is not None:
+            return RunResult(finished, run_dir, reused=True)
+        # what a failed or interrupted run leaves: what was there before it (not the lock)
+        existing = set() if created else {e.name for e in run_dir.iterdir()} - {run_lock.NAME}
+        return _execute_unlocked(cfg, reg, run_dir, datasets_dir, progress, existing)
+
+
+def _execute_unlocked(cfg, reg, run_dir: Path, datasets_dir, progress: bool, existing):
+    """:func:`execute` once the run folder is this process's."""
     where = interrupt.Whereabouts()
     try:
         return _execute(cfg, reg, run_dir, datasets_dir, progress, where)

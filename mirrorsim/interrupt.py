@@ -41,7 +41,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from mirrorsim import finished, stop_request
+from mirrorsim import finished, run_lock, stop_request
 from mirrorsim.datasets import episode_path
 
 #: The exit status of a command ended by Ctrl-C, as a shell reports it (128 + SIGINT).
@@ -401,7 +401,8 @@ def discard_unfinished_jobs(sweep_dir: Path) -> list[Path]:
             if folder == sweep_dir and entry.name == "datasets":
                 continue
             if any((entry / name).exists() for name in HYDRA_FILES):
-                if finished.read_complete(entry) is None:
+                # a job another mirrorsim is running now (the same sweep, started twice) is theirs
+                if finished.read_complete(entry) is None and not run_lock.busy(entry):
                     shutil.rmtree(entry, ignore_errors=True)
                     removed.append(entry)
                 continue

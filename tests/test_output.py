@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import re
+import subprocess
 
 import pytest
 
 import mirrorsim
-from tests.conftest import run_command
+from tests.conftest import run_command, script
 
 BROKEN = "raise RuntimeError('boom at import')\n"
 TIMED = re.compile(r"^\[\d{4}-\d\d-\d\d \d\d:\d\d:\d\d,\d{3}\]\[(INFO|WARNING|ERROR)\] ")
@@ -142,3 +143,45 @@ def test_a_full_disk_is_one_sentence_and_no_half_written_folder(tmp_path, circle
     assert "No space left on device" in said and "removed its unfinished folder" in said
     assert "\n" not in said
     assert not folder.exists()
+
+
+COUNTER = """
+from pathlib import Path
+
+from mirrorsim import hookimpl
+
+
+@hookimpl
+def on_run_end(run, metrics):
+    with open(Path({path!r}), "a") as out:
+        out.write(f"{{metrics['novelty']}}\\n")
+"""
+
+
+def test_the_same_sweep_started_twice_at_once_runs_each_job_once(in_tmp, plugin_dir):
+    """Two identical sweeps into one folder: each job is run by one of them, the other waits
+    for it and reads it back (a job folder is one process's at a time); both end complete."""
+    ran = in_tmp / "ran.txt"
+    (plugin_dir / "counter.py").write_text(COUNTER.format(path=str(ran)))
+    args = [
+        script("mirrorsim"),
+        "-m",
+        "+world=circle",
+        f"plugins.paths=[{plugin_dir}]",
+        "attention.novelty=0.5,0.7,0.9",
+        "hydra/launcher=basic",
+        "hydra.sweep.dir=runs/sweeps/twice",
+    ]
+    procs = [
+        subprocess.Popen(
+            args, cwd=in_tmp, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+        )
+        for _ in range(2)
+    ]
+    for proc in procs:
+        out, err = proc.communicate(timeout=300)
+        assert proc.returncode == 0, err
+    assert sorted(ran.read_text().split()) == ["0.5", "0.7", "0.9"]  # each job run once
+    jobs = sorted((in_tmp / "runs" / "sweeps" / "twice").glob("*/metrics.json"))
+    assert len(jobs) == 3
+    assert not list((in_tmp / "runs" / "sweeps" / "twice").rglob(".mirrorsim.lock"))
