@@ -2,6 +2,11 @@
 
 Each component kind is supplied by plug-ins (see :mod:`mirrorsim.hookspecs`) and configured by its
 own Hydra group. These protocols say what the scheduler and the mirror system call.
+
+Any component may also declare a compiled kernel, by an optional ``kernel`` method (not part of
+the protocols: a component without one is still one): the record a world's compiled recall loop
+computes with (:mod:`mirrorsim.kernels`). A recall whose components all declare one may run
+compiled; any other runs in the Python step loop, as the run's log says once.
 """
 
 from __future__ import annotations
@@ -20,6 +25,10 @@ class Perception(Protocol):
     ``fit`` is called once with the recorded, in-context stimuli, before learning. ``__call__`` must
     be deterministic for a given generator state; noise is drawn from ``rng`` only. ``to_world``
     maps a vector back into the world's raw units, so a node vector can serve as a motor target.
+
+    Optional: ``kernel() -> PerceptionKernel | None`` (:class:`mirrorsim.kernels.
+    PerceptionKernel`): the scaling and noise a compiled recall loop applies for it, exactly
+    what ``__call__`` computes (the ``minmax`` perception's).
     """
 
     dim: int
@@ -41,6 +50,9 @@ class Attention(Protocol):
     Optional: ``learn_sequence(stimuli) -> winners`` learns the rows of a ``(T, dim)`` array in
     order, as ``learn`` on each would (the learning phase uses it when present: one call instead
     of T; the GWR runs it compiled).
+
+    Optional: ``kernel() -> NetworkKernel | None`` (:class:`mirrorsim.kernels.NetworkKernel`):
+    the arrays its ``recognise`` is :func:`mirrorsim.recognition.recognise` of (the GWR's).
     """
 
     weights: np.ndarray
@@ -81,7 +93,10 @@ class SchemaUpdate(Protocol):
     told after every learning step the schema of the node whose chunk ``x`` fell in (the node
     created for it or the winner); ``begin_sequence()``, told where a demonstration episode
     begins; and ``reads_perception = True``, for a ``target(schema, step, weight, x)`` that reads
-    the perceived stimulus ``x``.
+    the perceived stimulus ``x``; ``kernel(schemas, weights) -> (N, dim) array | None``: every
+    node's target (``schemas`` and ``weights`` in node order), where each is fixed in recall
+    (read of neither the step nor the perception: ``single_target``'s, the node vectors), for a
+    compiled recall loop.
     """
 
     def create(self, weight: np.ndarray, x: np.ndarray) -> Any: ...
@@ -99,6 +114,9 @@ class InverseModel(Protocol):
     or ``None`` when no node won (the world's 'no command' behaviour: hold posture, wander).
     It may also have ``prepare(folder)``, called once by the run before recall with the folder the
     recording is cached in (``docs/plugins.md``); it is optional, so not part of the protocol.
+    Optional too: ``kernel()``, the record a world's compiled recall loop takes for it (each
+    world its own: the B21's ``rules.RulesKernel``), and ``resume(kernel, ...)``, which takes the
+    state the loop leaves in it back.
     """
 
     def reset(self, rng: np.random.Generator) -> None: ...

@@ -66,7 +66,15 @@ VERSION = 1
 
 
 class Recaller(Protocol):
-    """What chooses the imitator's target each recall step."""
+    """What chooses the imitator's target each recall step.
+
+    Optional, for a world's compiled recall loop (:mod:`mirrorsim.kernels`): ``kernel(steps)
+    -> RecallKernel | None``, this episode's recall (asked once the episode has begun, after
+    ``reset``), and ``resume(kernel, steps)``, told when the loop has run ``steps`` steps with
+    it: the kernel's state, as the loop left it, becomes the recaller's own, as its own steps
+    would have left it. A recaller without both runs in the Python step loop. The built-in
+    recallers below (and :class:`NearestRecall`) declare theirs.
+    """
 
     def reset(self, episode: int) -> None: ...
 
@@ -123,6 +131,19 @@ class MirrorRecall:
         winner, target = self.mirror.recall(x, self.coupling)
         return winner, None if target is None else self.to_world(target)
 
+    def kernel(self, steps: int):
+        """The mirror system's recall kernel (:meth:`~mirrorsim.mirror.MirrorSystem.
+        recall_kernel`), or None."""
+        return self.mirror.recall_kernel(self.coupling, self.to_world)
+
+    def undeclared(self) -> str | None:
+        """The mirror system's component that declares no kernel, in words, or None."""
+        return self.mirror.undeclared()
+
+    def resume(self, kernel, steps: int) -> None:
+        state = kernel.state[0]
+        self.mirror.resume_recall(state["last_winner"], state["run_length"])
+
 
 class SnapshotRecall:
     """No network: each step a random recorded in-context stimulus (world units) is the target.
@@ -142,6 +163,20 @@ class SnapshotRecall:
     def __call__(self, x: np.ndarray) -> tuple[int, np.ndarray | None]:
         return -1, self.stimuli[self.rng.integers(len(self.stimuli))]
 
+    def kernel(self, steps: int):
+        """A table of the episode's ``steps`` targets, drawn now, one draw a step as the calls
+        draw them (the same stream)."""
+        from mirrorsim.kernels import TABLE, RecallKernel
+
+        draw, n = self.rng.integers, len(self.stimuli)
+        picks = np.array([draw(n) for _ in range(steps)], dtype=np.int64)
+        unique, rows = np.unique(picks, return_inverse=True)
+        targets = np.ascontiguousarray(self.stimuli[unique], dtype=float)
+        return RecallKernel(TABLE, targets, rows=rows.astype(np.int64).reshape(-1))
+
+    def resume(self, kernel, steps: int) -> None:
+        pass  # (its draws were made by kernel())
+
 
 class ConstantRecall:
     """One fixed target (world units) every step."""
@@ -154,6 +189,16 @@ class ConstantRecall:
 
     def __call__(self, x: np.ndarray) -> tuple[int, np.ndarray | None]:
         return -1, self.target
+
+    def kernel(self, steps: int):
+        """A table of one target, every step's."""
+        from mirrorsim.kernels import TABLE, RecallKernel
+
+        rows = np.zeros(max(steps, 1), dtype=np.int64)
+        return RecallKernel(TABLE, self.target.reshape(1, -1), rows=rows)
+
+    def resume(self, kernel, steps: int) -> None:
+        pass
 
 
 Traces = list[dict[str, np.ndarray]]
@@ -359,13 +404,15 @@ def controls_hash(parts: dict[str, Any], code: Iterable[type] = ()) -> str:
 ENGINE_FILES = (
     "scheduler.py", "agent.py", "controls.py", "world.py", "gwr.py", "mirror.py", "native.py",
     "compiled.py", "recognition.py", "_gwr_kernel.py", "_nearest_kernel.py", "_recall_kernel.py",
-    "nearest",
+    "kernels.py", "nearest",
 )  # fmt: skip
 
 
 def _source_files(classes: Iterable[type]) -> set[Path]:
     """The source files behind ``classes``: a plug-in package's every module (a world's rules
-    and kernels may live beside its class), else the class's own file."""
+    and kernels may live beside its class), else the class's own file; for a package within a
+    package (a built-in plug-in, ``_mirrorsim_plugins.b21``), the outer one's own modules too:
+    its loops may call theirs (the ``minmax`` perception's step)."""
     files: set[Path] = set()
     for cls in classes:
         module = sys.modules.get(getattr(cls, "__module__", ""))
@@ -373,7 +420,12 @@ def _source_files(classes: Iterable[type]) -> set[Path]:
         if not path.is_file():
             continue
         package = path.parent
-        files.update(package.glob("*.py") if (package / "__init__.py").is_file() else [path])
+        if not (package / "__init__.py").is_file():
+            files.add(path)
+            continue
+        files.update(package.glob("*.py"))
+        if (package.parent / "__init__.py").is_file():
+            files.update(package.parent.glob("*.py"))
     engine = Path(__file__).parent
     for name in ENGINE_FILES:
         path = engine / name

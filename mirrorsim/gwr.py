@@ -454,6 +454,16 @@ class GrowWhenRequired:
         network next changes."""
         return _readonly(self._w_live), _readonly(self._half_sq_live), self._novel_sq
 
+    def kernel(self):
+        """What a compiled recall loop recognises with (:class:`mirrorsim.kernels.
+        NetworkKernel`: :meth:`recognition_arrays`); None for a subclass whose ``recognise`` is
+        its own."""
+        if type(self).recognise is not GrowWhenRequired.recognise:
+            return None
+        from mirrorsim.kernels import NetworkKernel
+
+        return NetworkKernel(*self.recognition_arrays())
+
     def recognise_many(self, stimuli: np.ndarray) -> np.ndarray:
         """:meth:`recognise` of every row of a ``(T, dim)`` array, in one compiled call (in one
         matrix product where numpy's BLAS is not confirmed).

@@ -157,3 +157,9 @@ def run_phases(run: Any, metrics: dict, controls: list[str]) -> None:
     log.info("controls: %s in %.3f s", ", ".join(controls) or "none", t.get("controls_s", 0.0))
     names = ", ".join(run.world.baselines()) or "none"
     log.info("baselines: %s in %.3f s", names, t.get("baselines_s", 0.0))
+
+
+def python_recall(why: str) -> None:
+    """The line that says what keeps a run's recall in the Python step loop (a component that
+    declares no compiled kernel: :mod:`mirrorsim.kernels`); the run says each once."""
+    log.info("recall runs in the Python loop: %s", why)

@@ -161,6 +161,58 @@ class MirrorSystem:
             return winner, self.schema_update.target(schema, self._run_length, weights[k], x)
         return winner, self.schema_update.target(schema, self._run_length, weights[k])
 
+    # -- a compiled recall loop's (mirrorsim.kernels) ------------------------------------------
+    def recall_state(self) -> tuple[int, int]:
+        """The recall's winner bookkeeping: the last winner (-1: none) and how long it has been
+        winning (:func:`mirrorsim.recognition.note_winner`'s two)."""
+        return self._last_winner, self._run_length
+
+    def resume_recall(self, last_winner: int, run_length: int) -> None:
+        """Take the winner bookkeeping that recall steps made elsewhere left (a compiled loop)."""
+        self._last_winner, self._run_length = int(last_winner), int(run_length)
+
+    def undeclared(self) -> str | None:
+        """The component of this mirror system that declares no compiled kernel, in words (the
+        attention network or the schema update), or None."""
+        from mirrorsim.kernels import NetworkKernel, declared
+
+        if not isinstance(declared(self.attention), NetworkKernel):
+            return f"the attention network {type(self.attention).__name__!r}"
+        ids, weights = self.attention.node_ids, self.attention.weights
+        schemas = [self.schemas[int(i)] for i in ids]
+        if self._reads_perception or declared(self.schema_update, schemas, weights) is None:
+            return f"the schema update {type(self.schema_update).__name__!r}"
+        return None
+
+    def recall_kernel(self, coupling: np.ndarray | None, to_world: Callable) -> Any:
+        """This mirror system's recall for a compiled loop (:class:`mirrorsim.kernels.
+        RecallKernel`, :data:`~mirrorsim.kernels.NETWORK`): the network's kernel, every node's
+        target in world units (``to_world`` of the schema update's ``kernel``, row by row, as
+        :meth:`recall` and its recaller make them), ``coupling`` (None: one to one) and the
+        winner bookkeeping as its state; None where the network or the schema update declares
+        no kernel (:meth:`undeclared`)."""
+        from mirrorsim.kernels import NETWORK, NetworkKernel, RecallKernel, declared
+
+        network = self.attention
+        net = declared(network)
+        if not isinstance(net, NetworkKernel) or self._reads_perception:
+            return None
+        ids = network.node_ids
+        weights = network.weights
+        n, dim = len(ids), weights.shape[1]
+        targets = declared(self.schema_update, [self.schemas[int(i)] for i in ids], weights)
+        if targets is None:
+            return None
+        rows = [np.asarray(to_world(targets[k]), dtype=float) for k in range(n)]
+        matrix = np.array(rows, dtype=float).reshape(n, dim)
+        links = np.arange(max(n, 1), dtype=np.int64)
+        if coupling is not None:
+            links[:n] = np.asarray(coupling, dtype=np.int64)
+        kernel = RecallKernel(NETWORK, matrix, net.novel_sq, net.weights[:n], net.half_sq[:n],
+                              links)  # fmt: skip
+        kernel.state[0]["last_winner"], kernel.state[0]["run_length"] = self.recall_state()
+        return kernel
+
     def targets(self) -> np.ndarray:
         """Every node's first target, in node order (for saving next to the weights): for a
         schema that reads the perception, ``target(schema, 0, weight)`` with no perception (the

@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from mirrorsim import stop_request
+from mirrorsim import logs, stop_request
 from mirrorsim.agent import Agent, Baseline, Demonstrator, Imitator
 from mirrorsim.components import InverseModel, Perception
 from mirrorsim.controls import (
@@ -189,6 +189,11 @@ class Run:
         self.driver = "mirror"
         self.shared = SharedResults(None, "")  # per-seed results; execute() is given its own
         self.timings: dict[str, float] = {}
+        #: recall episodes the world's compiled loop ran (:meth:`~mirrorsim.world.World.
+        #: compiled_recall_episode` answered), and what kept the Python loop, each said once in
+        #: the log (:meth:`recall_in_python`)
+        self.compiled_episodes = 0
+        self.python_recall: list[str] = []
         #: a :class:`~mirrorsim.frames.FrameKeeper` while rendering (``render=true``), else None
         self.frames: Any = None
         bind = self._bind_node_hook
@@ -202,6 +207,14 @@ class Run:
         self.imitator = Imitator(
             "imitator", self, self.rng("imitator"), perception, self.mirror, inverse_model
         )
+
+    def recall_in_python(self, why: str) -> None:
+        """Say (once a run for each ``why``, in its log) what keeps a recall in the Python step
+        loop: a world's compiled loop calls it where a component declares no kernel
+        (:mod:`mirrorsim.kernels`), e.g. "the perception 'X' declares no compiled kernel"."""
+        if why not in self.python_recall:
+            self.python_recall.append(why)
+            logs.python_recall(why)
 
     def _bind_node_hook(self, hook):
         if hook is None:
@@ -280,6 +293,8 @@ class Run:
                 out = world.compiled_recall_episode(self, learner, steps, selfrec)
             else:  # (a world written before frames were handed to it gets none)
                 out = world.compiled_recall_episode(self, learner, steps, selfrec, keep=keep)
+            if out is not None:
+                self.compiled_episodes += 1
         if out is None:
             out = self._steps(steps, learner, trace, keep_own, keep_seen, keep, phase, episode)
         stop_request.check()  # a Ctrl-C that a compiling kernel's callback swallowed

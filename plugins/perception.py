@@ -130,6 +130,16 @@ class MinMaxPerception:
     def to_world(self, vector: np.ndarray) -> np.ndarray:
         return np.asarray(vector, dtype=float) * self.span + self.lo
 
+    def kernel(self):
+        """What a compiled recall loop computes for this perception
+        (:class:`mirrorsim.kernels.PerceptionKernel`: :func:`minmax_step`'s numbers); None for a
+        subclass whose ``__call__`` is its own."""
+        if type(self).__call__ is not MinMaxPerception.__call__:
+            return None
+        from mirrorsim.kernels import PerceptionKernel
+
+        return PerceptionKernel(self.lo, self.span, float(self.config.noise))
+
 
 def minmax_step(s, lo, span, noise, sd, noisy, x):  # pragma: no cover - compiled
     """One stimulus ``s`` perceived into ``x``: ``(s - lo) / span``, plus ``noise * sd`` where
@@ -158,6 +168,12 @@ def _minmax_rows(stimuli, lo, span, noise, sd, noisy, out):  # pragma: no cover 
 
 _step: Any = minmax_step  # compiled with _minmax_rows (_compiled), so numba inlines it
 _rows: Any = None
+
+
+def compiled_step() -> Any:
+    """:func:`minmax_step` compiled (numba's dispatcher), for a compiled recall loop to call."""
+    _compiled()
+    return _step
 
 
 def _compiled() -> Any:

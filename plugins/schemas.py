@@ -31,6 +31,13 @@ class SingleTarget:
     def target(self, schema: None, step: int, weight: np.ndarray) -> np.ndarray:
         return weight
 
+    def kernel(self, schemas, weights: np.ndarray) -> np.ndarray | None:
+        """Every node's target for a compiled recall loop: fixed in recall, its node's vector
+        (``weights``, in node order); None for a subclass whose ``target`` is its own."""
+        if type(self).target is not SingleTarget.target:
+            return None
+        return np.asarray(weights, dtype=float)
+
 
 @dataclass
 class SequenceConfig(ComponentConfig):

@@ -131,6 +131,44 @@ class NearestRecall:
         self.searched += 1
         return int(i), float(d2)
 
+    def kernel(self, steps: int):
+        """This episode's recall for a compiled loop (:class:`mirrorsim.kernels.RecallKernel`,
+        :data:`~mirrorsim.kernels.NEAREST`): every learnt stimulus a target (``to_world`` of all
+        at once: the same elementwise operations, row by row), the search's and the memo's
+        arrays (:mod:`mirrorsim.nearest.step`) and this recall's state; :meth:`resume` takes
+        it back."""
+        from mirrorsim.kernels import NEAREST, RecallKernel
+
+        dim = self.points.shape[1]
+        memo, found, memo_steps = self._step.memo_arrays(self, steps, dim)
+        kernel = RecallKernel(
+            NEAREST,
+            self.to_world(self.points),
+            self.radius_sq,
+            nearest=self,
+            search=self._step.search_arrays(self, dim),
+            memo=memo,
+            found=found,
+            memo_steps=memo_steps,
+            record_found=not self.memo,
+            decided=np.array(self.decided),
+        )
+        kernel.state[0]["nearest_last"] = self.last
+        kernel.state[0]["indexed"] = self._index is not None
+        return kernel
+
+    def resume(self, kernel, steps: int) -> None:
+        """The ``steps`` steps a compiled loop made with :meth:`kernel`'s record, as this
+        recall's own (:meth:`record_compiled_steps`)."""
+        state = kernel.state[0]
+        self.record_compiled_steps(
+            steps,
+            int(state["nearest_last"]),
+            int(state["searched"]),
+            kernel.found if kernel.record_found else None,
+            (float(kernel.decided[0]), float(kernel.decided[1])),
+        )
+
     def radius_sq_range(self) -> tuple[float, float]:
         """The thresholds (squared radii ``lo <= r < hi``) that would make this recall, so far,
         step for step: each step's nearest row and distance depend only on the steps before, so

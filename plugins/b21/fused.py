@@ -2,17 +2,25 @@
 
 The scheduler's step loop (:meth:`mirrorsim.scheduler.Run._episode`) calls, per recall step, the
 perception, the recaller, the inverse model and :meth:`~.world.B21World.step`, each from
-Python. For the paper's components (``minmax`` perception; the learned mirror system of a GWR
-network with ``single`` schemas, or the ``shuffled``, ``nearest``, ``snapshot`` and constant
-controls; the ``b21_rules`` inverse model; the analytic sonar), and for the world's two
-baselines (``handcrafted``; ``random``: the wanderer), this module runs the episode's steps in
-one compiled call, in the same order and calling the same compiled functions as the Python
-step does:
+Python. This module runs the episode's steps in one compiled call, in the same order and calling
+the same compiled functions as the Python step does, for an imitator whose components declare
+the kernels it takes (:mod:`mirrorsim.kernels`, whatever their classes): the perception a
+:class:`~mirrorsim.kernels.PerceptionKernel` (the ``minmax`` plug-in's), the recaller a
+:class:`~mirrorsim.kernels.RecallKernel` (the learned mirror system of a network and schema
+update that declare theirs, the GWR and ``single``; the ``shuffled``, ``nearest``,
+``snapshot`` and constant controls), the inverse model a :class:`~.rules.RulesKernel` (the
+``b21_rules``); and for the world's two baselines (``handcrafted``; ``random``: the wanderer),
+with the analytic sonar. A component that declares none keeps the Python loop, and the run's
+log says which (:meth:`~mirrorsim.scheduler.Run.recall_in_python`). Each kernel's state is
+handed back when the episode is over (the recaller's ``resume(kernel, steps)``, the rules'
+``resume(kernel, asked, target)``):
 
-* the perception and the recaller (the engine's side, :mod:`mirrorsim._recall_kernel`): the
-  episode's perception noise drawn at once (``standard_normal((T, dim))`` is the stream of T
-  one-step draws), the scaling, the finite check, the GWR's recognition, the mirror system's
-  winner bookkeeping, the ``nearest`` control's search and memo;
+* the perception (``minmax_step`` of ``plugins/perception.py``, compiled where the plug-in
+  compiles it): the episode's perception noise drawn at once (``standard_normal((T, dim))`` is
+  the stream of T one-step draws), the finite check, the scaling;
+* the recaller (the engine's side, :mod:`mirrorsim._recall_kernel`): the GWR's recognition, the
+  mirror system's winner bookkeeping (:func:`mirrorsim.recognition.note_winner`), the
+  ``nearest`` control's search and memo;
 * the rules (:func:`.rules.rule_command`; each target's goal read before the episode by
   :func:`.rules.goal_numbers`, the rules' memo of goals left as the Python loop leaves it), or
   the hand-crafted follower (:func:`.wallfollow.handcrafted_command`);
@@ -26,7 +34,7 @@ What it cannot do it hands back to Python and resumes: the wanderer's draws (``r
 not batch-equivalent: :class:`~.wander.Wanderer` itself runs, in Python, whenever it must draw)
 and the ``nearest`` search's index (built when a remembered search first fails to answer). A
 call runs at most :data:`SLICE` steps, so a Ctrl-C is taken within ~0.1 s. Anything else
-(another perception, schema, inverse model or sonar model, observer step hooks, frames kept for
+(a component that declares no kernel, another sonar model, observer step hooks, frames kept for
 a video, a baseline other than those two, a world subclass that overrides the step, a platform
 whose C calling convention for chipmunk's ``cpVect`` is not checked here) keeps the Python
 loop: :func:`recall_episode` answers None.
@@ -38,17 +46,13 @@ import math
 from typing import Any
 
 import numpy as np
+from _mirrorsim_plugins import perception as _perception
 
 from mirrorsim import _recall_kernel, native
-from mirrorsim._recall_kernel import (
-    memo_arrays,
-    note_step,
-    recognise,
-    remembered_or_nearest,
-    search_arrays,
-)
+from mirrorsim._recall_kernel import note_step, note_winner, recognise, remembered_or_nearest
 from mirrorsim.compiled import njit
 from mirrorsim.errors import StimulusError
+from mirrorsim.kernels import NEAREST, NETWORK, TABLE, RecallKernel, imitator_kernels
 
 from . import arena as _arena
 from . import chipmunk as _chipmunk
@@ -72,12 +76,17 @@ from .chipmunk import (
 from .config import RulesConfig
 from .energy import step_energy
 from .motion import arbitrate
-from .rules import GOAL, goal_numbers, rule_command, rules_record
+from .rules import GOAL, RulesKernel, goal_numbers, rule_command, rules_record
 from .sonar import analytic_ranges, clip_noise
 from .wallfollow import handcrafted_command
 
+#: the ``minmax`` perception's step (:func:`_mirrorsim_plugins.perception.minmax_step`), compiled
+#: where the perception runs it: the very function a declared :class:`~mirrorsim.kernels.
+#: PerceptionKernel` stands for
+minmax_step = _perception.compiled_step()
 #: the files of the compiled functions the loop calls: a change in any compiles it afresh
 DEPENDS = (
+    _perception.__file__,
     _recall_kernel.__file__,
     *_recall_kernel.DEPENDS,
     _arena.__file__,
@@ -95,21 +104,20 @@ DEPENDS = (
 DONE, NONFINITE, NEED_WANDER, NEED_INDEX = range(4)
 #: Steps a call of the loop runs at most (~0.1 s): a signal (Ctrl-C) is handled between calls.
 SLICE = 5000
-#: the loop's own state, read and written (the world's is its ``step_state``): the episode's
-#: step; the wanderer's move and the steps it holds it, and whether Python's wanderer drew this
-#: step's move; the mirror system's last winner and run length; the nearest control's last
-#: match and searches; the hand-crafted follower's side (0 for None); the step's winner
+#: the loop's own state, read and written (the world's is its ``step_state``, the recaller's
+#: its kernel's ``state``, :data:`mirrorsim.kernels.RECALL_STATE`): the episode's step; the
+#: wanderer's move and the steps it holds it, and whether Python's wanderer drew this step's
+#: move; the hand-crafted follower's side (0 for None); the step's winner
 LOOP = np.dtype(
     [
         (name, np.int64)
-        for name in ("step", "wander_action", "wander_left", "wandered", "last_winner",
-                     "run_length", "nearest_last", "searched", "hand_side", "winner")
+        for name in ("step", "wander_action", "wander_left", "wandered", "hand_side", "winner")
     ]
 )  # fmt: skip
 #: the loop's settings, fixed for the episode: what drives the robot (:data:`NETWORK` ...),
 #: whether the perception and the sonar are noisy, the nearest control's memo steps, whether
-#: it records what it found, whether its index is built, the novelty threshold (squared) and
-#: the perception noise's deviation
+#: it records what it found, the novelty threshold (squared) and the perception noise's
+#: deviation
 SETTINGS = np.dtype(
     [
         ("mode", np.int64),
@@ -117,14 +125,14 @@ SETTINGS = np.dtype(
         ("sonar_noisy", np.int64),
         ("memo_steps", np.int64),
         ("record_found", np.int64),
-        ("indexed", np.int64),
         ("novel_sq", np.float64),
         ("perception_sd", np.float64),
         ("arena_size", np.float64),
     ]
 )
-# SETTINGS' mode: what turns a perception into a target, or the baseline that drives the robot
-NETWORK, TABLE, NEAREST, HANDCRAFTED, RANDOM = range(5)
+# SETTINGS' mode: what turns a perception into a target (the engine's recall kernel modes,
+# :data:`mirrorsim.kernels.NETWORK` ...), or the baseline that drives the robot
+HANDCRAFTED, RANDOM = NEAREST + 1, NEAREST + 2
 #: the trace's keys, in the order ``B21World.trace`` gives them (then ``winner``)
 KEYS = ("x", "y", "heading", "energy", "avoidance", "avoidance_onset", "interrupt",
         "interrupt_onset", "command", "in_sight", "human_x", "human_y")  # fmt: skip
@@ -148,28 +156,22 @@ def _sense(fns, ptrs, settings, sonar, energy, r, pose, noise_row):  # pragma: n
 
 # -- the imitator --------------------------------------------------------------------------------
 @njit(depends=DEPENDS)
-def _imitate(blas, loop, settings, sonar, rules, r, percept, net, goals, x, near, memo, found,
+def _imitate(blas, loop, settings, sonar, rules, r, percept, recall, goals, x, near, memo, found,
              decided, scores):  # fmt: skip
     """The imitator's step ``loop.step``: the perception of the sonar ``r`` into ``x``, the
-    recaller (its winner into ``loop.winner``), the rules or the wanderer: the command; -1
-    where the wanderer must draw, -2 where the search needs its index, -3 for a NaN or inf in
-    the sonar (then nothing of the step is changed)."""
+    recaller (its winner into ``loop.winner``, its state the recall kernel's), the rules or the
+    wanderer: the command; -1 where the wanderer must draw, -2 where the search needs its
+    index, -3 for a NaN or inf in the sonar (then nothing of the step is changed)."""
     lp, st = loop[0], settings[0]
     sectors, directions, ring = sonar
     lo, span, noise, _ = percept
-    weights, half_sq, coupling, rows = net
-    dim = r.shape[0]
+    weights, half_sq, coupling, rows, state = recall
+    rs = state[0]
     t = lp.step
-    # the imitator: perception (the minmax plug-in's check, scaling and noise)
-    if not math.isfinite(native.dot(blas, r, r)):
-        for j in range(dim):
-            if not math.isfinite(r[j]):
-                return -3
-    for j in range(dim):
-        v = (r[j] - lo[j]) / span[j]
-        if st.perception_noisy:
-            v = v + noise[t, j] * st.perception_sd
-        x[j] = v
+    # the imitator: perception (the minmax plug-in's own step)
+    noisy = st.perception_noisy != 0
+    if not minmax_step(r, lo, span, noise[t if noisy else 0], st.perception_sd, noisy, x):
+        return -3
     # the recaller: its winner and the target's row (nothing kept until the command is made)
     searched, i, d2 = False, -1, 0.0
     if st.mode == TABLE:  # a control's target of this step
@@ -177,7 +179,7 @@ def _imitate(blas, loop, settings, sonar, rules, r, percept, net, goals, x, near
         k = rows[t]
     elif st.mode == NEAREST:
         i, d2, searched = remembered_or_nearest(
-            blas, x, t, st.memo_steps, st.indexed, lp.nearest_last, near, memo
+            blas, x, t, st.memo_steps, rs.indexed, rs.nearest_last, near, memo
         )
         if i == -2:
             return -2
@@ -200,16 +202,11 @@ def _imitate(blas, loop, settings, sonar, rules, r, percept, net, goals, x, near
     # the recaller's bookkeeping
     if st.mode == NEAREST:
         if searched:
-            lp.searched += 1
+            rs.searched += 1
         note_step(decided, found, st.record_found, t, x, i, d2, winner >= 0)
-        lp.nearest_last = i
+        rs.nearest_last = i
     elif st.mode == NETWORK:  # MirrorSystem.recall's
-        if winner < 0:
-            lp.last_winner, lp.run_length = -1, 0
-        elif winner == lp.last_winner:
-            lp.run_length += 1
-        else:
-            lp.last_winner, lp.run_length = winner, 0
+        rs.last_winner, rs.run_length = note_winner(rs.last_winner, rs.run_length, winner)
     lp.winner = winner
     return command
 
@@ -217,13 +214,14 @@ def _imitate(blas, loop, settings, sonar, rules, r, percept, net, goals, x, near
 # -- the episode ---------------------------------------------------------------------------------
 @njit(depends=DEPENDS)
 def _steps(fns, ptrs, blas, stop, loop, settings, world, sonar, rules, follow, r, prev, percept,
-           net, goals, trace, x, near, memo, found, decided):  # fmt: skip
+           recall, goals, trace, x, near, memo, found, decided):  # fmt: skip
     """Run the recall steps from ``loop.step`` to ``stop``; return (why, the step) where it
     stopped. ``world``: its step state, step numbers, motion table and energy numbers;
-    ``sonar``: its sectors, directions and ring; ``prev``: the observation's ranges and pose
-    before the last step (the run's last observation), the pose, scratch; ``decided``: the
-    nearest control's largest squared distance accepted and smallest rejected so far
-    (``NearestRecall.decided``)."""
+    ``sonar``: its sectors, directions and ring; ``recall``: the recall kernel's network,
+    coupling, table rows and state (:class:`mirrorsim.kernels.RecallKernel`); ``prev``: the
+    observation's ranges and pose before the last step (the run's last observation), the pose,
+    scratch; ``decided``: the nearest control's largest squared distance accepted and smallest
+    rejected so far (``NearestRecall.decided``)."""
     lp, st = loop[0], settings[0]
     step_state, step_params, motion, energy = world
     sectors, directions, ring = sonar
@@ -248,7 +246,7 @@ def _steps(fns, ptrs, blas, stop, loop, settings, world, sonar, rules, follow, r
                 lp.wander_left -= 1
             command = lp.wander_action
         else:
-            command = _imitate(blas, loop, settings, sonar, rules, r, percept, net, goals, x,
+            command = _imitate(blas, loop, settings, sonar, rules, r, percept, recall, goals, x,
                                near, memo, found, decided, scores)  # fmt: skip
             if command < 0:  # (nothing of the step is changed yet: it starts again)
                 return (NEED_WANDER, NEED_INDEX, NONFINITE)[-1 - command], t
@@ -283,8 +281,9 @@ def _steps(fns, ptrs, blas, stop, loop, settings, world, sonar, rules, follow, r
 
 def recall_episode(world, run, learner, steps: int, selfrec, keep=None) -> dict | None:
     """The trace of a recall episode of ``steps`` steps, just begun (``Run.begin_episode``), run
-    compiled; None where its components are not the ones this loop reproduces (the caller then
-    steps it in Python).
+    compiled; None where its components do not all declare a kernel this loop takes
+    (:mod:`mirrorsim.kernels`; the run's log then says which, once) or the episode is not one
+    it reproduces (the caller then steps it in Python).
 
     Args:
         world: the :class:`~.world.B21World` (its step methods its own: the world checks).
@@ -294,45 +293,39 @@ def recall_episode(world, run, learner, steps: int, selfrec, keep=None) -> dict 
         selfrec: the episode's self-recognition (the B21 has no self-view: None), or None.
         keep: the episode's frame keeper, or None (frames keep the Python loop).
     """
-    plan = _plan(world, learner, steps, selfrec, keep)
+    plan = _plan(world, run, learner, steps, selfrec, keep)
     if plan is None:
         return None
-    ptrs = world.arena.native_handles()
-    if ptrs is None:
-        return None
+    ptrs = plan.ptrs
     c, sonar = world.config, world.sonar
     dim = sonar.count
+    pk, rk = plan.perception, plan.recall
     # the episode's random draws, made at once where the Python loop makes one a step
-    sd = plan.sd
+    sd = pk.sd
     noise = learner.rng.standard_normal((steps, dim)) if sd > 0 else np.zeros((1, 1))
     sonar_noisy = c.sonar_noise > 0
     w_noise = world.rng.normal(0.0, c.sonar_noise, (steps, dim)) if sonar_noisy else None
     if w_noise is None:
         w_noise = np.zeros((steps, 1))
-    near = plan.nearest
-    mirror = run.mirror
     wander = plan.wanderer
     loop = np.zeros(1, dtype=LOOP)
     lp = loop[0]
     lp["wander_action"], lp["wander_left"] = wander.action, wander.left
-    lp["last_winner"], lp["run_length"] = mirror._last_winner, mirror._run_length
-    lp["nearest_last"] = -1 if near is None else near.last
     lp["hand_side"], lp["winner"] = plan.side(), -1
-    memo, found, memo_steps = memo_arrays(near, steps, dim)
     settings = np.array(
-        [(plan.mode, sd > 0, sonar_noisy, memo_steps, near is not None and not near.memo,
-          near is not None and near._index is not None, plan.novel_sq, sd, c.arena_size)],
+        [(plan.mode, sd > 0, sonar_noisy, rk.memo_steps, rk.record_found, rk.novel_sq, sd,
+          c.arena_size)],
         dtype=SETTINGS,
     )  # fmt: skip
-    rules = plan.rules_record()
+    rules = plan.rules.rules
     follow = plan.follow_record(world)
     geometry = (sonar.sectors, sonar.directions, sonar.ring)
-    goals = np.zeros(len(plan.matrix), dtype=GOAL)
-    _goals_of(plan.matrix, geometry, rules, goals)
+    goals = np.zeros(len(rk.targets), dtype=GOAL)
+    _goals_of(rk.targets, geometry, rules, goals)
     ranges, pose0, _ = world.sensed()
     r = np.array(ranges, dtype=float)
     pose = np.array(pose0, dtype=float)
-    prev = (np.empty(dim), np.empty(3), pose, np.empty(max(len(plan.net[0]), 1)))
+    prev = (np.empty(dim), np.empty(3), pose, np.empty(max(len(rk.weights), 1)))
     values = np.empty((steps, len(KEYS)))
     winners = np.empty(steps, dtype=np.int64)
     x = np.empty(dim)
@@ -351,17 +344,17 @@ def recall_episode(world, run, learner, steps: int, selfrec, keep=None) -> dict 
         follow,
         r,
         prev,
-        (*plan.scaling, noise, w_noise),
-        plan.net,
+        (pk.lo, pk.span, noise, w_noise),
+        (rk.weights, rk.half_sq, rk.coupling, rk.rows, rk.state),
         goals,
         (values, winners),
         x,
-        search_arrays(near, dim),
-        memo,
-        found,
-        np.array(near.decided if near is not None else (-math.inf, math.inf)),
+        rk.search,
+        rk.memo,
+        rk.found,
+        rk.decided,
     ]
-    search_arg = 13  # _search's arrays, replaced once the index is built
+    search_arg = 13  # the nearest search's arrays, replaced once the index is built
     while True:
         # at most SLICE steps a call: Python takes a Ctrl-C only between calls
         stop = min(steps, int(lp["step"]) + SLICE)
@@ -378,13 +371,10 @@ def recall_episode(world, run, learner, steps: int, selfrec, keep=None) -> dict 
             lp["wander_left"], lp["wandered"] = wander.left, 1
             continue
         if why == NEED_INDEX:  # a perception the remembered search does not answer
-            near.index  # noqa: B018 - built on first use, as the Python loop builds it
-            settings[0]["indexed"] = 1
-            args[search_arg] = search_arrays(near, dim)
+            args[search_arg] = rk.index()  # built on first use, as the Python loop builds it
             continue
         raise AssertionError(why)  # pragma: no cover
-    _leave(world, run, learner, steps, plan, lp, (r, pose, prev, x), (values, winners), found,
-           args[-1])  # fmt: skip
+    _leave(world, run, learner, steps, plan, lp, (r, pose, prev, x), (values, winners))
     out: dict[str, Any] = {key: values[:, j] for j, key in enumerate(KEYS)}
     out["winner"] = winners
     return {key: np.ascontiguousarray(value) for key, value in out.items()}
@@ -420,30 +410,21 @@ def rule_commands(inverse_model, currents: np.ndarray, targets: np.ndarray) -> n
     return out
 
 
-def _leave(world, run, learner, steps, plan, lp, state, trace, found, decided) -> None:
-    """The world, the space, the learner, the mirror system, the control and the inverse model
-    as the Python loop leaves them (the world's step state is its own record, changed in
-    place)."""
+def _leave(world, run, learner, steps, plan, lp, state, trace) -> None:
+    """The world, the space, the learner and the components as the Python loop leaves them: each
+    component's kernel handed back (the recaller's ``resume(kernel, steps)``, the inverse
+    model's ``resume(kernel, asked, target)``; the world's step state is its own record,
+    changed in place)."""
     r, pose, prev, x = state
     values, winners = trace
-    near, im = plan.nearest, plan.inverse_model
     wander = plan.wanderer
     wander.action, wander.left = int(lp["wander_action"]), int(lp["wander_left"])
     if plan.follower is not None:
         plan.follower.side = None if lp["hand_side"] == 0 else int(lp["hand_side"])
-    if plan.mode == NETWORK:
-        run.mirror._last_winner = int(lp["last_winner"])
-        run.mirror._run_length = int(lp["run_length"])
-    if near is not None:
-        near.kept(
-            steps,
-            int(lp["nearest_last"]),
-            int(lp["searched"]),
-            found if not near.memo else None,
-            (float(decided[0]), float(decided[1])),
-        )
-    if im is not None:
-        plan.remember_goals(im, winners)
+    if plan.mode in (NETWORK, TABLE, NEAREST):  # an imitator's components
+        learner.recaller.resume(plan.recall, steps)
+        learner.inverse_model.resume(plan.rules, plan.recall.rows_asked(winners),
+                                     plan.recall.target)  # fmt: skip
     world.arena.after_native_steps()
     world.set_sensed(r.copy(), tuple(float(v) for v in pose), float(values[steps - 1, 3]))
     run.observation = world.observation_of(prev[0].copy(), tuple(float(v) for v in prev[1]))
@@ -452,26 +433,18 @@ def _leave(world, run, learner, steps, plan, lp, state, trace, found, decided) -
         learner.perceived = x.copy()
 
 
-class _Plan:
-    """What turns a perception into a command in the compiled loop, for one recall: the mode,
-    the network (or the table of a control's targets, by row), and the targets: ``matrix``,
-    one a row in world units (each one's goal is read off it by the compiled ``perceive``),
-    and ``target(k)``, the very array the Python loop hands the rules (for their memo)."""
+class RecallPlan:
+    """What drives the robot in the compiled loop, for one recall episode: the mode (the recall
+    kernel's, or a baseline's: :data:`HANDCRAFTED`, :data:`RANDOM`) and the kernels the
+    components declared (:mod:`mirrorsim.kernels`): the perception's, the recaller's (its
+    targets, one a row in world units, each one's goal read off it by :func:`_goals_of`), the
+    rules' (:class:`~.rules.RulesKernel`), or the baseline's follower and wanderer."""
 
-    def __init__(self, mode, matrix, target, net, novel_sq, nearest=None) -> None:
-        self.mode, self.matrix, self.target, self.net = mode, matrix, target, net
-        self.novel_sq, self.nearest = novel_sq, nearest
+    def __init__(self, mode, perception, recall, rules, wanderer, wander_rng, follower=None):
+        self.mode, self.perception, self.recall, self.rules = mode, perception, recall, rules
+        self.wanderer, self.wander_rng, self.follower = wanderer, wander_rng, follower
         self.blas, self.fns = native.numpy_blas(), _chipmunk.functions()
-        # the imitator's (set by _plan) or the baseline's
-        self.inverse_model = self.follower = None
-        dim = matrix.shape[1]
-        self.sd, self.scaling = 0.0, (np.zeros(dim), np.ones(dim))
-        self.wanderer, self.wander_rng = None, None
-
-    def rules_record(self) -> np.ndarray:
-        """The imitator's rules' numbers (a baseline's: the defaults', unused)."""
-        im = self.inverse_model
-        return rules_record(RulesConfig()) if im is None else im.rules
+        self.ptrs: Any = None  # the robot's and the space's chipmunk pointers
 
     def follow_record(self, world) -> np.ndarray:
         """The hand-crafted follower's numbers (the world's, unused, for anything else)."""
@@ -483,37 +456,12 @@ class _Plan:
         side = None if self.follower is None else self.follower.side
         return 0 if side is None else int(side)
 
-    def remember_goals(self, im, winners: np.ndarray) -> None:
-        """The rules' memo of goals (``im.goal_memo``) as the episode's commands leave it:
-        each target asked for, in the order the steps first asked (every step's, in order,
-        where the memo might fill up and be cleared on the way)."""
-        if self.mode == TABLE:
-            ks = self.net[3][: len(winners)]
-        else:
-            ks = winners[winners >= 0]
-            if self.mode == NETWORK:
-                ks = self.net[2][ks]
-        if len(ks) == 0:
-            return
-        unique, first = np.unique(ks, return_index=True)
-        order = unique[np.argsort(first, kind="stable")]
-        asked = order if len(im.goal_memo) + len(order) < 4096 else ks
-        targets: dict[int, np.ndarray] = {}
-        for k in asked.tolist():
-            if k not in targets:
-                targets[k] = self.target(k)
-            im.goal_numbers(targets[k])  # (each known already, or read as the Python loop reads)
 
-
-def _plan(world, learner, steps: int, selfrec, keep) -> _Plan | None:
-    """The recall's plan for the compiled loop, or None where its components (or this platform)
-    are not the ones the loop reproduces."""
-    from _mirrorsim_plugins.perception import MinMaxPerception
-
+def _plan(world, run, learner, steps: int, selfrec, keep) -> RecallPlan | None:
+    """The recall's plan for the compiled loop, or None where its components do not declare
+    what the loop takes (said in the run's log, once) or the episode (or this platform) is not
+    one the loop reproduces."""
     from mirrorsim.agent import Baseline, Imitator
-
-    from .rules import RuleInverseModel
-    from .wander import Wanderer
 
     if selfrec is not None or keep is not None:
         return None
@@ -522,96 +470,49 @@ def _plan(world, learner, steps: int, selfrec, keep) -> _Plan | None:
         return None
     if steps < 1 or native.numpy_blas() is None or _chipmunk.functions() is None:
         return None
+    ptrs = arena.native_handles()
+    if ptrs is None:
+        return None
     dim = world.sonar.count
     if type(learner) is Baseline:
-        return _baseline(world, learner, dim)
-    if type(learner) is not Imitator:
+        plan = _baseline(world, learner, dim)
+        if plan is not None:
+            plan.ptrs = ptrs
+        return plan
+    if not isinstance(learner, Imitator) or type(learner).step is not Imitator.step:
         return None
-    perception, im = learner.perception, learner.inverse_model
-    if type(perception) is not MinMaxPerception or type(im) is not RuleInverseModel:
+
+    def accept(pk, ik) -> str | None:
+        if pk.dim != dim:
+            return f"the perception's kernel is {pk.dim}-dimensional, the sonar {dim}"
+        if ik.sonar is not world.sonar:
+            return "the inverse model's kernel reads another sonar than the world's"
         return None
-    if type(im.wander) is not Wanderer or im.sonar is not world.sonar:
+
+    kernels = imitator_kernels(learner, steps, RulesKernel, accept)
+    if isinstance(kernels, str):
+        run.recall_in_python(kernels)
         return None
-    if perception.dim != dim:
-        return None
-    plan = _recall_plan(learner, steps, dim)
-    if plan is not None:
-        plan.inverse_model = im
-        plan.sd, plan.scaling = float(perception.config.noise), (perception.lo, perception.span)
-        plan.wanderer, plan.wander_rng = im.wander, im.rng
+    pk, ik, rk = kernels
+    plan = RecallPlan(rk.mode, pk, rk, ik, ik.wanderer, ik.rng)
+    plan.ptrs = ptrs
     return plan
 
 
-def _baseline(world, agent, dim: int) -> _Plan | None:
+def _baseline(world, agent, dim: int) -> RecallPlan | None:
     """The plan of a baseline driving the robot (``handcrafted``, ``random``), or None."""
+    from mirrorsim.kernels import PerceptionKernel
+
     from .wallfollow import HandcraftedFollower
     from .wander import RandomWandering, Wanderer
 
     controller = agent.controller
-    net = (np.zeros((1, dim)), np.zeros(1), np.zeros(1, dtype=np.int64), np.zeros(1, np.int64))
+    none = PerceptionKernel(np.zeros(dim), np.ones(dim), 0.0)  # (unused: no perception)
+    no_recall = RecallKernel(TABLE, np.zeros((0, dim)))
+    rules = RulesKernel(rules_record(RulesConfig()), world.sonar, Wanderer(0.5, 1, 1), agent.rng)
     if type(controller) is HandcraftedFollower and controller.sonar is world.sonar:
-        plan = _Plan(HANDCRAFTED, np.zeros((0, dim)), None, net, 0.0)
-        plan.follower = controller
-        plan.wanderer = Wanderer(0.5, 1, 1)  # (unused: it never wanders)
-        return plan
+        # (its wanderer unused: it never wanders)
+        return RecallPlan(HANDCRAFTED, none, no_recall, rules, rules.wanderer, None, controller)
     if type(controller) is RandomWandering and type(controller.wanderer) is Wanderer:
-        plan = _Plan(RANDOM, np.zeros((0, dim)), None, net, 0.0)
-        plan.wanderer, plan.wander_rng = controller.wanderer, agent.rng
-        return plan
+        return RecallPlan(RANDOM, none, no_recall, rules, controller.wanderer, agent.rng)
     return None
-
-
-def _recall_plan(learner, steps: int, dim: int) -> _Plan | None:
-    """The plan of the imitator's recall (its recaller's), or None."""
-    from _mirrorsim_plugins.schemas import SingleTarget
-
-    from mirrorsim import controls as ctl
-    from mirrorsim.gwr import GrowWhenRequired
-
-    recaller = learner.recaller
-    kind = type(recaller)
-    no_net = (np.zeros((1, dim)), np.zeros(1), np.zeros(1, dtype=np.int64))
-    if kind is ctl.ConstantRecall:
-        rows = np.zeros(steps, dtype=np.int64)
-        target = recaller.target
-        matrix = np.array([target], dtype=float)
-        return _Plan(TABLE, matrix, lambda k: target, (*no_net, rows), 0.0)
-    if kind is ctl.SnapshotRecall:
-        # each step's draw, one call a step as the Python loop makes them (the same stream)
-        draw, n = recaller.rng.integers, len(recaller.stimuli)
-        picks = np.array([draw(n) for _ in range(steps)], dtype=np.int64)
-        unique, rows = np.unique(picks, return_inverse=True)
-        stimuli = recaller.stimuli
-        matrix = np.ascontiguousarray(stimuli[unique], dtype=float)
-        rows = rows.astype(np.int64).reshape(-1)
-        return _Plan(TABLE, matrix, lambda k: stimuli[unique[k]], (*no_net, rows), 0.0)
-    if kind is ctl.NearestRecall:
-        points, to_world = recaller.points, recaller.to_world
-        # to_world of every learnt stimulus at once: the same elementwise operations, row by row
-        matrix = np.ascontiguousarray(to_world(points), dtype=float)
-        net = (*no_net, np.zeros(1, dtype=np.int64))
-        target = lambda k: to_world(points[k])  # noqa: E731
-        return _Plan(NEAREST, matrix, target, net, recaller.radius_sq, nearest=recaller)
-    if kind is not ctl.MirrorRecall:
-        return None
-    mirror = recaller.mirror
-    network = mirror.attention
-    if type(network) is not GrowWhenRequired or type(mirror.schema_update) is not SingleTarget:
-        return None
-    if mirror._reads_perception:
-        return None
-    weights, half_sq, novel_sq = network.recognition_arrays()
-    ids, schema_update = network.node_ids, mirror.schema_update
-    n = len(ids)
-    targets = []
-    for k in range(n):  # each node's target, as MirrorSystem.recall and MirrorRecall make it
-        target = schema_update.target(mirror.schemas[int(ids[k])], 0, network.weights[k])
-        targets.append(recaller.to_world(target))
-    coupling = np.arange(max(n, 1), dtype=np.int64)
-    if recaller.coupling is not None:
-        coupling[:n] = np.asarray(recaller.coupling, dtype=np.int64)
-    if n == 0:
-        weights, half_sq = no_net[0][:0], no_net[1][:0]
-    net = (np.ascontiguousarray(weights), np.ascontiguousarray(half_sq), coupling, no_net[2])
-    matrix = np.array(targets, dtype=float).reshape(n, dim)
-    return _Plan(NETWORK, matrix, targets.__getitem__, net, novel_sq)

@@ -231,6 +231,20 @@ def state_name(ranges, sonar: SonarArray | None = None, config: RulesConfig | No
     return str(classify(sonar, ranges, config or RulesConfig()))
 
 
+class RulesKernel(NamedTuple):
+    """What the compiled recall loop (``fused.py``) takes of an inverse model that declares it
+    (``kernel()``): the rules' numbers (:data:`RULES`), the sonar it reads (the world's own), and
+    the wanderer it turns to where no target is given, with its generator. The wanderer is the
+    component's own, its ``action`` and ``left`` read and left by the loop as its calls would
+    (``rng.integers``, not batch-equivalent, drawn by the wanderer itself, in Python); the memo
+    of goals is given back by ``resume(kernel, asked, target)``."""
+
+    rules: np.ndarray
+    sonar: SonarArray
+    wanderer: Wanderer
+    rng: np.random.Generator
+
+
 class RuleInverseModel:
     """``b21_rules`` (and ``b21_rules_continuous``): target sonar snapshot + current snapshot
     -> FORWARD / LEFT / RIGHT; the target read as ``config.target`` says (:func:`goal_of`).
@@ -268,6 +282,29 @@ class RuleInverseModel:
         return rule_command(
             ranges, self.goal_numbers(target), 0, s.sectors, s.directions, s.ring, self.rules
         )
+
+    def kernel(self) -> RulesKernel | None:
+        """What the compiled recall loop computes with (:class:`RulesKernel`); None for a
+        subclass whose ``command`` is its own, or a wanderer that is not a :class:`Wanderer`."""
+        if type(self).command is not RuleInverseModel.command or type(self.wander) is not Wanderer:
+            return None
+        return RulesKernel(self.rules, self.sonar, self.wander, self.rng)
+
+    def resume(self, kernel: RulesKernel, asked: np.ndarray, target) -> None:
+        """The memo of goals (:attr:`goal_memo`) as a compiled loop's steps leave it: ``asked``
+        the target rows its steps asked for, in step order, ``target(k)`` row ``k``'s target.
+        Each is read in the order the steps first asked (every step's, in order, where the memo
+        might fill up and be cleared on the way), as the calls read them."""
+        if len(asked) == 0:
+            return
+        unique, first = np.unique(asked, return_index=True)
+        order = unique[np.argsort(first, kind="stable")]
+        ks = order if len(self.goal_memo) + len(order) < 4096 else asked
+        targets: dict[int, np.ndarray] = {}
+        for k in ks.tolist():
+            if k not in targets:
+                targets[k] = target(k)
+            self.goal_numbers(targets[k])  # (each known already, or read as the calls read it)
 
     def goal_numbers(self, target) -> np.ndarray:
         """What ``target`` shows, as the rules read it (:func:`goal_numbers`): a one-record array
