@@ -146,9 +146,11 @@ def minmax_step(s, lo, span, noise, sd, noisy, x):  # pragma: no cover - compile
     ``noisy`` (``noise``: this step's standard normal draws); False, with ``x`` untouched, where
     ``s`` holds a NaN or inf. The arithmetic of :class:`MinMaxPerception`, written once: its
     ``__call__`` runs it compiled (:func:`_compiled`), and a compiled recall loop calls it."""
+    bad = 0.0
     for j in range(s.shape[0]):
-        if not math.isfinite(s[j]):
-            return False
+        bad += s[j] - s[j]  # 0 for a finite entry, NaN for a NaN or inf (one branch, below)
+    if bad != 0.0:
+        return False
     for j in range(s.shape[0]):
         v = (s[j] - lo[j]) / span[j]
         if noisy:
