@@ -47,7 +47,7 @@ import functools
 import glob
 import math
 import os
-from typing import Any
+from typing import Any, NamedTuple
 
 import mujoco
 import numpy as np
@@ -124,7 +124,96 @@ SETTINGS = np.dtype(
 #: a recall's command for a learnt stimulus (a node's target, a control's stimulus): the 11 PID
 #: targets, the grasp wish, and whether it is made yet (the nearest control's: made when first
 #: found)
-COMMAND = np.dtype([("posture", np.float64, (NJ,)), ("grasp", np.bool_), ("known", np.bool_)])
+COMMAND = np.dtype(
+    [("posture", np.float64, (NJ,)), ("grasp", np.bool_), ("known", np.bool_)], align=True
+)
+
+
+class Natives(NamedTuple):
+    """What the loop calls by address: MuJoCo's functions (:data:`MJ_STEP1` ...), numpy's BLAS
+    (:func:`mirrorsim.native.numpy_blas`), the model's and the data's addresses."""
+
+    fns: tuple
+    blas: tuple
+    ptrs: tuple
+
+
+class WorldRecords(NamedTuple):
+    """The world's records the loop changes in place (and reads), and the demonstrator's
+    script: :data:`.step.STEP_STATE`, :data:`.step.STEP_PARAMS`, the PID's state and gains
+    (:mod:`.pid`) and the joints' angles, velocities and torques it reads and writes, the hands'
+    (:data:`.interaction.HAND`) and the views' (:data:`.perception.VIEW`); the script's targets
+    and attachment wishes, a row a step."""
+
+    step_state: np.ndarray
+    step_params: np.ndarray
+    pid_state: np.ndarray
+    pid_gains: np.ndarray
+    angles: np.ndarray
+    velocities: np.ndarray
+    torques: np.ndarray
+    hands: np.ndarray
+    views: np.ndarray
+    targets: np.ndarray
+    wishes: np.ndarray
+
+
+class MuJoCoArrays(NamedTuple):
+    """The MuJoCo data's (and model's) arrays the loop reads and writes."""
+
+    qpos: np.ndarray
+    qvel: np.ndarray
+    xpos: np.ndarray
+    xmat: np.ndarray
+    site_xpos: np.ndarray
+    eq_active: np.ndarray
+    body_gravcomp: np.ndarray
+
+
+class RecallArrays(NamedTuple):
+    """The recall's: the perception's scaling (``lo``, ``span``) and its episode's noise; the
+    network's weights, half squared norms and coupling (placeholders without one); the commands
+    (:data:`COMMAND`) and a control's row of each step (:class:`RecallPlan`)."""
+
+    lo: np.ndarray
+    span: np.ndarray
+    noise: np.ndarray
+    weights: np.ndarray
+    half_sq: np.ndarray
+    coupling: np.ndarray
+    commands: np.ndarray
+    rows: np.ndarray
+
+
+class TraceArrays(NamedTuple):
+    """What the loop records: the trace (:data:`.step.TRACE`, a record a step) and the winners;
+    for the mirror activation the own body's view and the perception, a row a step (one row
+    where not kept)."""
+
+    records: np.ndarray
+    winners: np.ndarray
+    own: np.ndarray
+    seen: np.ndarray
+
+
+class Scratch(NamedTuple):
+    """The step's raw view (the run's last observation, after the last step), its perception,
+    and the winner search's scores."""
+
+    stimulus: np.ndarray
+    x: np.ndarray
+    scores: np.ndarray
+
+
+class Search(NamedTuple):
+    """The ``nearest`` control's (:mod:`mirrorsim.nearest.step`): its search arrays, its memo,
+    what its first search finds, and ``decided``: the largest squared distance it accepted and
+    the smallest it rejected so far (``NearestRecall.decided``)."""
+
+    near: tuple
+    memo: tuple
+    found: tuple
+    decided: np.ndarray
 
 
 @functools.cache
@@ -162,22 +251,19 @@ def _view(fns, blas, x, views, b, qpos, qvel, xmat):  # pragma: no cover - compi
 @njit(nogil=True, depends=DEPENDS)
 def _steps(natives, stop, loop, settings, world, data, recall, trace, scratch, search):
     """Run the recall steps from ``loop.step`` (entering it at ``loop.stage``) to ``stop``;
-    return why it stopped (:data:`DONE` ...). ``natives``: MuJoCo's functions, numpy's BLAS and
-    the model's and data's addresses; ``world``: the world's records (step state and settings,
-    the PID's, the hands', the views') and the demonstrator's script; ``data``: the MuJoCo
-    arrays; ``recall``: the perception's scaling and noise, the network and the commands;
-    ``search``: the nearest control's (``decided``: the largest squared distance it accepted
-    and the smallest it rejected so far, ``NearestRecall.decided``)."""
-    fns, blas, ptrs = natives
-    step_state, step_params, pid, hands, views, script = world
-    pid_state, gains, angles, velocities, torques = pid
-    targets, wishes = script
-    qpos, qvel, xpos, xmat, site_xpos, eq_active, gravcomp = data
-    lo, span, noise, weights, half_sq, coupling, commands, rows = recall
-    records, winners, own, seen = trace
-    s, x, scores = scratch
-    near, memo, found, decided = search
+    return why it stopped (:data:`DONE` ...). ``loop``: a record of :data:`LOOP`; ``settings``:
+    of :data:`SETTINGS`; the others: :class:`Natives`, :class:`WorldRecords`,
+    :class:`MuJoCoArrays`, :class:`RecallArrays`, :class:`TraceArrays`, :class:`Scratch`,
+    :class:`Search`."""
+    fns, blas, ptrs = natives.fns, natives.blas, natives.ptrs
+    step_state, step_params, pid_state = world.step_state, world.step_params, world.pid_state
+    hands, views, targets, wishes = world.hands, world.views, world.targets, world.wishes
+    qpos, qvel, xpos, xmat = data.qpos, data.qvel, data.xpos, data.xmat
+    site_xpos, eq_active, gravcomp = data.site_xpos, data.eq_active, data.body_gravcomp
+    lo, span, noise, rows = recall.lo, recall.span, recall.noise, recall.rows
+    s, x, scores = scratch.stimulus, scratch.x, scratch.scores
     lp, st, ws, wp = loop[0], settings[0], step_state[0], step_params[0]
+    commands = recall.commands
     postures, grasps, known = commands["posture"], commands["grasp"], commands["known"]
     desired = ws["desired"]
     while lp["step"] < stop:
@@ -186,7 +272,7 @@ def _steps(natives, stop, loop, settings, world, data, recall, trace, scratch, s
             # observe: what the imitator sees (the demonstrator, or in solo itself), own body
             _view(fns, blas, s, views, 1 if wp["perceive_self"] else 0, qpos, qvel, xmat)
             if st["keep_own"]:
-                _view(fns, blas, own[t], views, 1, qpos, qvel, xmat)
+                _view(fns, blas, trace.own[t], views, 1, qpos, qvel, xmat)
             # the demonstrator's script
             p = step.script_row(ws["t"], targets.shape[0])
             step.act(step_state, pid_state, 0, targets[p], wishes[p])
@@ -205,8 +291,9 @@ def _steps(natives, stop, loop, settings, world, data, recall, trace, scratch, s
                 k = rows[t]
             elif st["mode"] == NEAREST:  # the nearest learnt stimulus, if not novel
                 i, d2, searched = remembered_or_nearest(
-                    blas, x, t, st["memo_steps"], st["indexed"], lp["nearest_last"], near, memo
-                )
+                    blas, x, t, st["memo_steps"], st["indexed"], lp["nearest_last"], search.near,
+                    search.memo,
+                )  # fmt: skip
                 if i == -2:
                     return NEED_INDEX  # (nothing of the step is changed yet: it starts again)
                 winner = i if d2 <= st["novel_sq"] else -1
@@ -216,17 +303,18 @@ def _steps(natives, stop, loop, settings, world, data, recall, trace, scratch, s
                     return NEED_COMMAND
                 if searched:
                     lp["searched"] += 1
-                note_step(decided, found, st["record_found"], t, x, i, d2, winner >= 0)
+                note_step(search.decided, search.found, st["record_found"], t, x, i, d2,
+                          winner >= 0)  # fmt: skip
                 lp["nearest_last"] = i
             else:  # GrowWhenRequired.recognise, then MirrorSystem.recall's bookkeeping
-                winner = recognise(blas, weights, half_sq, st["novel_sq"], x, scores)
+                winner = recognise(blas, recall.weights, recall.half_sq, st["novel_sq"], x, scores)
                 lp["last_winner"], lp["run_length"] = note_winner(
                     lp["last_winner"], lp["run_length"], winner
                 )
-                k = coupling[winner] if winner >= 0 else -1
-            winners[t] = winner
+                k = recall.coupling[winner] if winner >= 0 else -1
+            trace.winners[t] = winner
             if st["keep_seen"]:
-                seen[t, :] = x
+                trace.seen[t, :] = x
             # act_learner: no command holds the posture (and the wish)
             if k < 0:
                 step.hold(step_state, step_params, pid_state, qpos)
@@ -234,7 +322,8 @@ def _steps(natives, stop, loop, settings, world, data, recall, trace, scratch, s
                 step.act(step_state, pid_state, 1, postures[k], grasps[k])
             # HumanoidWorld.step: the physics, then the boundary conditions
             for _ in range(wp["substeps"]):
-                pid_module.pid_step(pid_state, gains, angles, velocities, torques)
+                pid_module.pid_step(pid_state, world.pid_gains, world.angles, world.velocities,
+                                    world.torques)  # fmt: skip
                 native.call_pp(fns[MJ_STEP2], ptrs[0], ptrs[1])
                 native.call_pp(fns[MJ_STEP1], ptrs[0], ptrs[1])
             lp["stage"] = AFTER_DEMO_HAND
@@ -247,7 +336,7 @@ def _steps(natives, stop, loop, settings, world, data, recall, trace, scratch, s
                                      site_xpos):  # fmt: skip
                 return ATTACH_IMIT
         ws["t"] += 1
-        step.trace_row(records, t, step_state, hands, views, xpos, site_xpos, eq_active)
+        step.trace_row(trace.records, t, step_state, hands, views, xpos, site_xpos, eq_active)
         lp["step"] = t + 1
         lp["stage"] = AT_START
         if st["keep_every"] > 0 and t % st["keep_every"] == 0:
@@ -299,26 +388,25 @@ def recall_episode(
           plan.novel_sq, sd)],
         dtype=SETTINGS,
     )  # fmt: skip
-    x, seen_last = np.empty(dim), np.empty(dim)  # the last step's perception and raw view
-    natives = (plan.fns, plan.blas, (m._address, d._address))
-    world_records = (
-        world.step_state,
-        world.step_params,
-        (pid.state, pid.gains, pid.angles, pid.velocities, pid.torques),
-        world.hand_records,
-        world.view_records,
-        (world.plan.targets, world.plan.desired),
-    )
-    data = (d.qpos, d.qvel, d.xpos, d.xmat, d.site_xpos, d.eq_active, m.body_gravcomp)
-    recall = (perception_.lo, perception_.span, noise, *plan.net, plan.commands, plan.rows)
-    scratch = (seen_last, x, np.empty(max(len(plan.net[0]), 1)))
+    natives = Natives(plan.fns, plan.blas, (m._address, d._address))
+    world_records = WorldRecords(
+        world.step_state, world.step_params, pid.state, pid.gains, pid.angles, pid.velocities,
+        pid.torques, world.hand_records, world.view_records, world.plan.targets,
+        world.plan.desired,
+    )  # fmt: skip
+    data = MuJoCoArrays(d.qpos, d.qvel, d.xpos, d.xmat, d.site_xpos, d.eq_active, m.body_gravcomp)
+    recall = RecallArrays(perception_.lo, perception_.span, noise, *plan.net, plan.commands,
+                          plan.rows)  # fmt: skip
+    trace = TraceArrays(records, winners, own, seen)
+    # the last step's raw view (the run's last observation) and perception
+    scratch = Scratch(np.empty(dim), np.empty(dim), np.empty(max(len(plan.net[0]), 1)))
     decided = np.array(near.decided if near is not None else (-math.inf, math.inf))
-    search = (search_arrays(near, dim), memo, found, decided)
+    search = Search(search_arrays(near, dim), memo, found, decided)
     while True:
         # at most SLICE steps a call: Python takes a Ctrl-C only between calls
         stop = min(steps, int(lp["step"]) + SLICE)
-        why = _steps(natives, stop, loop, settings, world_records, data, recall,
-                     (records, winners, own, seen), scratch, search)  # fmt: skip
+        why = _steps(natives, stop, loop, settings, world_records, data, recall, trace, scratch,
+                     search)  # fmt: skip
         if why == DONE:
             if stop < steps:
                 continue
@@ -338,7 +426,7 @@ def recall_episode(
         if why == NEED_INDEX:  # a perception the remembered search does not answer
             near.index  # noqa: B018 - built on first use, as the Python loop builds it
             settings[0]["indexed"] = 1
-            search = (search_arrays(near, dim), memo, found, decided)
+            search = search._replace(near=search_arrays(near, dim))
             continue
         world.hands[0 if why == ATTACH_DEMO else 1].attach()  # (it resumes after that hand)
     # the mirror system, the control and the learner as the Python loop leaves them (the
@@ -355,9 +443,9 @@ def recall_episode(
             (float(decided[0]), float(decided[1])),
         )
     learner.winner = int(winners[-1]) if steps else -1
-    learner.perceived = x.copy()  # the last step's perception
+    learner.perceived = scratch.x.copy()  # the last step's perception
     if steps:  # the last observation, as the Python loop leaves it (its state read too late)
-        run.observation = world.observation_of(seen_last.copy(), noise_row, world.t - 1)
+        run.observation = world.observation_of(scratch.stimulus.copy(), noise_row, world.t - 1)
     if keep_own:
         selfrec.keep_all(own, seen if keep_seen else None)
     out: dict[str, Any] = {}
