@@ -445,11 +445,14 @@ class RecallPlan:
         self.wanderer, self.wander_rng, self.follower = wanderer, wander_rng, follower
         self.blas, self.fns = native.numpy_blas(), _chipmunk.functions()
         self.ptrs: Any = None  # the robot's and the space's chipmunk pointers
+        self.follow: np.ndarray | None = None  # the hand-crafted follower's numbers
 
     def follow_record(self, world) -> np.ndarray:
-        """The hand-crafted follower's numbers (the world's, unused, for anything else)."""
-        follower = self.follower or world.baselines()["handcrafted"]
-        return follower.params.record
+        """The hand-crafted follower's numbers (its kernel's; the world's, unused, for anything
+        else)."""
+        if self.follow is None:
+            self.follow = world.baselines()["handcrafted"].kernel().record
+        return self.follow
 
     def side(self) -> int:
         """The hand-crafted follower's side (0 for None)."""
@@ -475,7 +478,7 @@ def _plan(world, run, learner, steps: int, selfrec, keep) -> RecallPlan | None:
         return None
     dim = world.sonar.count
     if type(learner) is Baseline:
-        plan = _baseline(world, learner, dim)
+        plan = _baseline(world, run, learner, dim)
         if plan is not None:
             plan.ptrs = ptrs
         return plan
@@ -499,20 +502,26 @@ def _plan(world, run, learner, steps: int, selfrec, keep) -> RecallPlan | None:
     return plan
 
 
-def _baseline(world, agent, dim: int) -> RecallPlan | None:
-    """The plan of a baseline driving the robot (``handcrafted``, ``random``), or None."""
-    from mirrorsim.kernels import PerceptionKernel
+def _baseline(world, run, agent, dim: int) -> RecallPlan | None:
+    """The plan of a baseline driving the robot, or None: its controller declares its kernel
+    (``handcrafted``'s :class:`~.wallfollow.FollowerKernel`, ``random``'s wanderer)."""
+    from mirrorsim.kernels import PerceptionKernel, declared
 
-    from .wallfollow import HandcraftedFollower
-    from .wander import RandomWandering, Wanderer
+    from .wallfollow import FollowerKernel
+    from .wander import Wanderer
 
     controller = agent.controller
+    kernel = declared(controller)
     none = PerceptionKernel(np.zeros(dim), np.ones(dim), 0.0)  # (unused: no perception)
     no_recall = RecallKernel(TABLE, np.zeros((0, dim)))
     rules = RulesKernel(rules_record(RulesConfig()), world.sonar, Wanderer(0.5, 1, 1), agent.rng)
-    if type(controller) is HandcraftedFollower and controller.sonar is world.sonar:
+    if isinstance(kernel, FollowerKernel) and kernel.sonar is world.sonar:
         # (its wanderer unused: it never wanders)
-        return RecallPlan(HANDCRAFTED, none, no_recall, rules, rules.wanderer, None, controller)
-    if type(controller) is RandomWandering and type(controller.wanderer) is Wanderer:
-        return RecallPlan(RANDOM, none, no_recall, rules, controller.wanderer, agent.rng)
+        plan = RecallPlan(HANDCRAFTED, none, no_recall, rules, rules.wanderer, None, controller)
+        plan.follow = kernel.record
+        return plan
+    if isinstance(kernel, Wanderer):
+        return RecallPlan(RANDOM, none, no_recall, rules, kernel, agent.rng)
+    name = type(controller).__name__
+    run.recall_in_python(f"the baseline {name!r} declares no compiled kernel for this world")
     return None

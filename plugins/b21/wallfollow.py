@@ -22,6 +22,7 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -118,6 +119,22 @@ class HandcraftedFollower:
         )  # fmt: skip
         self.side = None if side == 0 else int(side)
         return int(command)
+
+    def kernel(self) -> FollowerKernel | None:
+        """What the compiled recall loop (``fused.py``) computes with: its numbers and sonar;
+        its state is :attr:`side`, read and left by the loop as the calls would. None for a
+        subclass whose ``__call__`` is its own."""
+        if type(self).__call__ is not HandcraftedFollower.__call__:
+            return None
+        return FollowerKernel(self.params.record, self.sonar)
+
+
+class FollowerKernel(NamedTuple):
+    """The hand-crafted follower's kernel: its numbers (``WallFollowParams.record``) and the
+    sonar it reads."""
+
+    record: np.ndarray
+    sonar: SonarArray
 
 
 # -- the compiled functions: the one source of the wall following ------------------------------

@@ -51,3 +51,11 @@ class RandomWandering:
 
     def __call__(self, observation, rng: np.random.Generator) -> int:
         return self.wanderer(rng)
+
+    def kernel(self) -> Wanderer | None:
+        """What the compiled recall loop (``fused.py``) takes: its :class:`Wanderer`, whose
+        ``action`` and ``left`` it reads and leaves as the calls would (drawing by it, in
+        Python); None for a subclass whose ``__call__`` is its own, or another wanderer."""
+        if type(self).__call__ is not RandomWandering.__call__:
+            return None
+        return self.wanderer if type(self.wanderer) is Wanderer else None

@@ -186,3 +186,28 @@ def test_an_inverse_model_or_a_schema_that_declares_no_kernel(compiled_calls, ca
         "recall runs in the Python loop: the schema update 'TheirTargets' declares no compiled "
         "kernel",
     ]
+
+
+def test_a_baseline_that_declares_no_kernel_keeps_the_python_loop(compiled_calls, caplog):
+    from _mirrorsim_plugins.b21.wander import RandomWandering
+
+    class TheirWandering(RandomWandering):
+        def __call__(self, observation, rng):
+            return super().__call__(observation, rng)
+
+    caplog.set_level(logging.INFO, logger="mirrorsim")
+    run = learnt_run()
+    controller = run.world.baselines()["random"]
+    theirs = TheirWandering(controller.wanderer)
+    python = learnt_run()
+    python.compiled_recall = False
+    expected = python.recall_baseline("random", python.world.baselines()["random"])
+    assert compiled_calls == []
+    traces = run.recall_baseline("random", theirs)
+    assert compiled_calls == [False, False]
+    assert _said(caplog) == [
+        "recall runs in the Python loop: the baseline 'TheirWandering' declares no compiled "
+        "kernel for this world"
+    ]
+    for a, b in zip(expected, traces, strict=True):
+        assert all(_same(a[k], b[k]) for k in a)
