@@ -1,6 +1,7 @@
-"""The pages of a run and of a sweep: what they reference exists, what they show is escaped, and
-in a real headless Chromium every image and the video load, the table sorts and every link
-resolves."""
+"""The pages of a run and of a sweep: what they reference exists, what they show is escaped, each
+measure has its unit and definition, the sweep's table has a compact view, the video's controls
+leave its caption uncovered, and in a real headless Chromium every image and the video load, the
+tables sort and every link resolves."""
 
 from __future__ import annotations
 
@@ -37,6 +38,77 @@ def tags(page: Path) -> list[tuple[str, dict[str, str]]]:
     parser = _Tags()
     parser.feed(page.read_text())
     return parser.tags
+
+
+class _Tables(HTMLParser):
+    """Every table of a page: its class, whether it lies inside a ``<details>``, its header's
+    cells (``heads``: attributes, ``head``: texts) and its body's rows (``rows``: the cells'
+    texts, ``titles``: each cell's ``<abbr>`` tooltip, empty where it has none)."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.tables: list[dict] = []
+        self._details = self._thead = 0
+        self._cell: list[str] | None = None
+        self._row: list[str] = []
+        self._titles: list[str] = []
+
+    def handle_starttag(self, tag, attrs):
+        a = {k: v or "" for k, v in attrs}
+        if tag == "details":
+            self._details += 1
+        elif tag == "thead":
+            self._thead = 1
+        elif tag == "table":
+            self.tables.append(
+                {"class": a.get("class", "").split(), "folded": self._details > 0, "heads": [],
+                 "head": [], "head_titles": [], "rows": [], "titles": []}
+            )  # fmt: skip
+        elif tag == "tr":
+            self._row, self._titles = [], []
+        elif tag in ("td", "th"):
+            self._cell = []
+            self._titles.append("")
+            if tag == "th":
+                self.tables[-1]["heads"].append(a)
+        elif tag == "abbr" and self._cell is not None:
+            self._titles[-1] = a.get("title", "")
+
+    def handle_endtag(self, tag):
+        if tag == "details":
+            self._details -= 1
+        elif tag == "thead":
+            self._thead = 0
+        elif tag in ("td", "th") and self._cell is not None:
+            self._row.append("".join(self._cell).strip())
+            self._cell = None
+        elif tag == "tr":
+            table = self.tables[-1]
+            if self._thead:
+                table["head"], table["head_titles"] = self._row, self._titles
+            else:
+                table["rows"].append(self._row)
+                table["titles"].append(self._titles)
+
+    def handle_data(self, data):
+        if self._cell is not None:
+            self._cell.append(data)
+
+
+def tables(page: Path) -> list[dict]:
+    parser = _Tables()
+    parser.feed(page.read_text())
+    return parser.tables
+
+
+def table(page: Path, cls: str) -> dict:
+    (found,) = [t for t in tables(page) if cls in t["class"]]
+    return found
+
+
+def rows_by_key(found: dict) -> dict[str, dict[str, str]]:
+    """A table's body rows by their first cell, each a mapping header text -> cell text."""
+    return {r[0]: dict(zip(found["head"], r, strict=True)) for r in found["rows"]}
 
 
 def references(page: Path) -> list[str]:
@@ -152,7 +224,7 @@ def test_pages_escape_whatever_they_show(tmp_path):
     assert {t for t, _ in found} <= {
         "html", "head", "meta", "title", "style", "body", "h1", "h2", "p", "a", "table", "thead",
         "tbody", "tr", "th", "td", "figure", "img", "figcaption", "pre", "details", "summary",
-        "ul", "li",
+        "ul", "li", "abbr",
     }  # fmt: skip
     text = page.read_text()
     assert "&lt;script&gt;alert(1)&lt;/script&gt;" in text
@@ -176,6 +248,151 @@ def test_sort_values_are_exact_numbers_or_text():
     assert pages.sort_value(float("inf")) == "Infinity"
     assert pages.sort_value(True) == "true"
     assert pages.shown(0.123456) == "0.1235" and pages.shown(["a", 1]) == "a, 1"
+
+
+# -- units and definitions, the compact table, the video's band --------------------------------
+
+B21_METRICS = {
+    "world": "b21",
+    "seed": 0,
+    "novelty": 0.3,
+    "nodes": 10,
+    "edges": 14,
+    "energy": 75.0,
+    "energy_handcrafted": 1016.0,
+    "energy_shuffled": 143.0,
+    "avoidance_triggers": 1.0,
+    "avoidance_triggers_handcrafted": 0.0,
+    "avoidance_triggers_shuffled": 1.0,
+    "recall_no_node_fraction": 0.07,
+    "duration_s": 18.2,
+    "zz_hook_value": 3,  # a key a plug-in's hook added: shown, without a definition
+    "baselines": ["handcrafted"],
+    "controls": ["shuffled"],
+}
+
+
+def test_the_run_page_gives_each_measure_its_unit_and_definition(tmp_path):
+    page = pages.run_page(tmp_path, B21_METRICS)
+    measures = table(page, "measures")
+    assert measures["head"] == ["measure", "unit", "learned", "handcrafted", "shuffled",
+                                "what it is"]  # fmt: skip
+    by_key = rows_by_key(measures)
+    assert list(by_key) == ["energy", "avoidance_triggers"]  # the world's headline first
+    energy = by_key["energy"]
+    assert energy["unit"] == "units" and energy["learned"] == "75"
+    assert "energy band" in energy["what it is"] and "avoidance_penalty" in energy["what it is"]
+    tip = measures["titles"][0][0]  # the measure's name: its definition as a tooltip
+    assert "energy band" in tip and "[units]" in tip
+    assert by_key["avoidance_triggers"]["unit"] == "per episode"
+    # what drives each column's recall, its header's tooltip
+    drivers = dict(zip(measures["head"], measures["head_titles"], strict=True))
+    assert "hand-crafted wall follower" in drivers["handcrafted"]
+    assert "coupling permuted" in drivers["shuffled"]
+    # the rest of the run: its counts, timings and identity, each with unit and definition
+    values = rows_by_key(table(page, "values"))
+    assert values["duration_s"]["unit"] == "s"
+    assert (
+        values["nodes"]["unit"] == "nodes" and "attention network" in values["nodes"]["what it is"]
+    )
+    assert "no node recognised" in values["recall_no_node_fraction"]["what it is"]
+    assert values["recall_no_node_fraction"]["unit"] == "0-1"
+    assert values["zz_hook_value"] == {"key": "zz_hook_value", "unit": "", "value": "3",
+                                       "what it is": ""}  # fmt: skip
+
+
+def test_describe_knows_the_worlds_measures_and_falls_back():
+    unit, definition = pages.describe("wrist_distance", "humanoid")
+    assert unit == "m" and "right wrist" in definition
+    unit, definition = pages.describe("scaled_score", "humanoid")
+    assert "goal points over the demonstrator's" in definition
+    # a control's measure: the measure's unit, said to be the same with that control driving
+    unit, definition = pages.describe("energy_wallleft", "b21")
+    assert unit == "units" and "wallleft driving" in definition and "energy band" in definition
+    unit, definition = pages.describe("mirror_index_lag_shuffled", "humanoid")
+    assert unit == "0-1" and definition.startswith("mirror_index_lag with shuffled driving")
+    # a world's measures are its own: another world's energy is not the B21's
+    assert pages.describe("energy", "circle") == ("", "")
+    assert pages.describe("no_such_key", "b21") == ("", "")
+    assert pages.describe("hook_s") == ("s", "wall-clock time")
+    # every entry of the table has a definition; each world's headline measures are in it
+    for world, entries in pages.MEASURES.items():
+        assert all(definition for _, definition in entries.values()), world
+    for world in ("b21", "humanoid"):
+        heads = pages.headline_measures(world)
+        assert heads and all(pages.describe(m, world)[1] for m in heads), world
+
+
+def test_the_world_s_own_declaration_defines_a_measure_the_table_lacks(site):
+    sweep, _ = site
+    run = sweep / f"+world=circle,seed={SEEDS[0]}"
+    distance = rows_by_key(table(run / pages.PAGE, "measures"))["distance"]
+    assert distance["what it is"] == "distance to the demonstrator"  # its sweep figure's label
+
+
+def test_the_sweep_page_has_a_compact_table_and_every_column_under_it(site):
+    sweep, _ = site
+    page = sweep / pages.PAGE
+    compact, full = table(page, "compact"), table(page, "full")
+    keys = [h["data-key"] for h in compact["heads"]]
+    assert keys == ["run", "novelty", "seed", "nodes", "distance", "distance_shuffled",
+                    "distance_nearest", "distance_snapshot", "distance_centre"]  # fmt: skip
+    full_keys = [h["data-key"] for h in full["heads"]]
+    assert len(full_keys) > len(keys) and set(keys) <= set(full_keys)
+    assert "duration_s" in full_keys and "duration_s" not in keys
+    assert not compact["folded"] and full["folded"]  # all columns: under a <details>
+    assert len(compact["rows"]) == len(full["rows"]) == len(SEEDS)
+    # the headers' tooltips and units; the compact columns' definitions to read
+    titles = dict(zip(keys, compact["head_titles"], strict=True))
+    assert titles["distance"] == "distance to the demonstrator"
+    assert "nodes after learning" in titles["nodes"]
+    text = page.read_text()
+    assert '<span class="unit">nodes</span>' in text
+    assert "<dt>distance</dt><dd>distance to the demonstrator</dd>" in text
+    assert "<dt>&hellip;_shuffled</dt>" in text
+    assert "All columns (" in text and 'href="summary.csv"' in text
+
+
+def test_compact_columns_are_the_identity_and_the_headline_measures_with_their_controls(tmp_path):
+    rows = [{**B21_METRICS, "run_dir": "a"}, {**B21_METRICS, "seed": 1, "run_dir": "b"}]
+    columns = sorted(k for k, v in B21_METRICS.items() if not isinstance(v, list))
+    assert pages.compact_columns(rows, columns) == [
+        "novelty", "seed", "nodes", "energy", "energy_handcrafted", "energy_shuffled",
+    ]  # fmt: skip
+    two = [*rows, {"world": "humanoid", "scaled_score": 1.0, "wrist_distance": 0.03}]
+    assert pages.compact_columns(two, [*columns, "scaled_score", "wrist_distance"]) == [
+        "world", "novelty", "seed", "nodes", "energy", "energy_handcrafted", "energy_shuffled",
+        "scaled_score", "wrist_distance",
+    ]  # fmt: skip
+    # no headline measure known: no compact view, the page has the one table
+    unknown = [{"world": "nowhere", "x": 1, "run_dir": "a"}]
+    assert pages.compact_columns(unknown, ["world", "x"]) == []
+    page = pages.sweep_page(tmp_path, unknown, ["world", "x"], [])
+    assert [t["class"] for t in tables(page)] == [["sortable", "full"]]
+
+
+def test_the_video_s_controls_sit_below_its_picture(site, tmp_path):
+    sweep, video = site
+    if video is None:
+        pytest.skip("no mp4 writer installed (imageio-ffmpeg): no video")
+    assert pages.video_size(video) == (64, 48)
+    page = video.parent / pages.PAGE
+    found = tags(page)
+    (i,) = [k for k, (t, _) in enumerate(found) if t == "video"]
+    tag, player = found[i - 1]  # the video's frame: the picture's size and the band below it
+    assert tag == "div" and player["class"] == "player"
+    assert player["style"] == f"--w: 64; --h: 48; --band: {pages.CONTROLS_BAND_PX}px"
+    assert "controls" in found[i][1]
+    # the rule that makes the video the band taller than its picture, the picture at its top
+    css = pages._STYLE
+    assert "height: calc(100cqw * var(--h) / var(--w) + var(--band))" in css
+    assert "object-position: center top" in css and "object-fit: contain" in css
+    assert pages.CONTROLS_BAND_PX >= 64  # Chromium's row of buttons and its timeline
+    # a file that does not read as an mp4: the browser's plain player
+    (tmp_path / "recall.mp4").write_bytes(b"\0\0\0\x10junkjunk")
+    assert pages.video_size(tmp_path / "recall.mp4") is None
+    plain = tags(pages.run_page(tmp_path, {}))
+    assert not [a for t, a in plain if t == "div"] and [t for t, _ in plain if t == "video"]
 
 
 # -- in a real browser -------------------------------------------------------------------------
@@ -232,24 +449,23 @@ def _open(browser, page: Path) -> None:
     )
 
 
-def _column(browser, name: str) -> list[str]:
+def _column(browser, name: str, kind: str = "compact") -> list[str]:
+    """The ``data-v`` of column ``name`` (its header's ``data-key``) of table ``kind``, top down."""
     return browser.execute_script(
-        "var name = arguments[0];"
-        "var heads = Array.from(document.querySelectorAll('table.sortable thead th'));"
-        "var col = heads.findIndex(function (h) { return h.textContent === name; });"
-        "return Array.from(document.querySelectorAll('table.sortable tbody tr')).map("
+        "var name = arguments[0], table = document.querySelector('table.sortable.' + arguments[1]);"
+        "var heads = Array.from(table.tHead.rows[0].cells);"
+        "var col = heads.findIndex(function (h) { return h.dataset.key === name; });"
+        "return Array.from(table.tBodies[0].rows).map("
         "function (r) { return r.cells[col].getAttribute('data-v'); });",
         name,
+        kind,
     )
 
 
-def _click_header(browser, name: str) -> None:
+def _click_header(browser, name: str, kind: str = "compact") -> None:
     from selenium.webdriver.common.by import By
 
-    (head,) = [
-        h for h in browser.find_elements(By.CSS_SELECTOR, "table.sortable th") if h.text == name
-    ]
-    head.click()
+    browser.find_element(By.CSS_SELECTOR, f'table.sortable.{kind} th[data-key="{name}"]').click()
 
 
 def test_in_chromium_the_images_load_the_links_resolve_and_nothing_is_fetched(site, browser):
@@ -294,6 +510,15 @@ def test_in_chromium_the_summary_sorts_by_any_column(site, browser):
     _click_header(browser, "run")
     names = _column(browser, "run")
     assert names == sorted(names)  # text columns sort as text
+    # every column, under "all columns": opened, its table sorts the same
+    from selenium.webdriver.common.by import By
+
+    browser.find_element(By.CSS_SELECTOR, "details.all > summary").click()
+    _click_header(browser, "seed", "full")
+    assert _column(browser, "seed", "full") == ["2", "9", "10"]
+    _click_header(browser, "duration_s", "full")  # far right: the table scrolls to it
+    values = [float(v) for v in _column(browser, "duration_s", "full")]
+    assert values == sorted(values)
 
 
 def test_in_chromium_the_recall_video_plays(site, browser):
@@ -313,3 +538,27 @@ def test_in_chromium_the_recall_video_plays(site, browser):
     ready, error, width = state
     assert error is None, f"the video failed to load (MediaError code {error})"
     assert ready >= 2 and width == 64  # a frame decoded: H.264 plays in place
+
+
+def test_in_chromium_the_video_s_controls_leave_its_picture_uncovered(site, browser):
+    """The player is the band taller than the picture drawn in it, the picture at its top: the
+    controls, drawn along the player's bottom, lie in the band."""
+    sweep, video = site
+    if video is None:
+        pytest.skip("no mp4 writer installed (imageio-ffmpeg): no video")
+    _open(browser, video.parent / pages.PAGE)
+    box = browser.execute_async_script(
+        "var done = arguments[arguments.length - 1];"
+        "var v = document.querySelector('video');"
+        "function report() { var r = v.getBoundingClientRect(), s = getComputedStyle(v);"
+        " done([r.width, r.height, v.videoWidth, v.videoHeight, s.objectFit,"
+        " s.objectPosition]); }"
+        "v.preload = 'auto';"
+        "if (v.readyState >= 1) { report(); } else {"
+        " v.addEventListener('loadedmetadata', report); v.load(); }"
+    )
+    width, height, video_w, video_h, fit, position = box
+    assert (video_w, video_h) == (64, 48) and width == pytest.approx(64, abs=0.5)
+    picture = width * video_h / video_w  # drawn at the player's full width, at its top
+    assert height - picture == pytest.approx(pages.CONTROLS_BAND_PX, abs=1)
+    assert fit == "contain" and position == "50% 0%"
