@@ -477,7 +477,8 @@ def _plan(world, run, learner, steps: int, selfrec, keep) -> RecallPlan | None:
     if ptrs is None:
         return None
     dim = world.sonar.count
-    if type(learner) is Baseline:
+    # (the agents' own step is what the loop stands for: a subclass of its own keeps Python)
+    if isinstance(learner, Baseline) and type(learner).step is Baseline.step:
         plan = _baseline(world, run, learner, dim)
         if plan is not None:
             plan.ptrs = ptrs
