@@ -56,7 +56,7 @@ def world_state(run) -> dict:
         "perceived": run.imitator.perceived.copy(),
         "observed": run.observation.stimulus.copy(),
         "rng": run.imitator.rng.bit_generator.state,
-        "mirror": (run.mirror._last_winner, run.mirror._run_length),
+        "mirror": run.mirror.recall_state(),
     }
 
 
@@ -203,18 +203,23 @@ def test_the_nearest_control_with_its_remembered_search_as_in_python(compiled_ca
 
 
 @pytest.mark.parametrize(
-    "overrides",
+    ("overrides", "why"),
     [
-        ("world.velocity_encoding=tanh",),
-        ("schema=sequence",),
-        ("inverse_model=humanoid_reach",),
-        ("compiled_recall=false",),
+        (("world.velocity_encoding=tanh",), None),  # a world setting: nothing to say
+        (("schema=sequence",), "the schema update 'SequenceTargets' declares no compiled kernel"),
+        (
+            ("inverse_model=humanoid_reach",),
+            "the inverse model 'ReachInverseModel' declares no compiled kernel for this world",
+        ),
+        (("compiled_recall=false",), None),
     ],
 )
-def test_other_components_keep_the_python_loop(overrides, compiled_calls):
+def test_other_components_keep_the_python_loop(overrides, why, compiled_calls):
+    # what keeps it is what a component declares (mirrorsim.kernels), said once in the log
     run = learnt_run(*overrides)
     run.recall()
     assert not any(compiled_calls)
+    assert run.python_recall == ([] if why is None else [why])
 
 
 @pytest.mark.parametrize("method", ["step", "trace", "act_learner"])

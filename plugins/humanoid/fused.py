@@ -1,18 +1,28 @@
 """A recall episode of the paper's model in one compiled loop, bit for bit the Python loop's.
 
 The scheduler's step loop (:meth:`mirrorsim.scheduler.Run._episode`) calls, per step, a dozen
-Python methods of the world and the components. For the components of the paper's model
-(``minmax`` perception, a GWR network with ``single`` schemas, ``humanoid_pid``; the
-``shuffled``, ``nearest``, ``snapshot`` and constant controls too), this module runs the same
-step in compiled code, in the same order, calling the same compiled functions the world's Python
-step calls, on the world's own public records (changed in place):
+Python methods of the world and the components. This module runs the same step in compiled
+code, in the same order, calling the same compiled functions the world's Python step calls, on
+the world's own public records (changed in place), for an imitator whose components declare the
+kernels it takes (:mod:`mirrorsim.kernels`, whatever their classes): the perception a
+:class:`~mirrorsim.kernels.PerceptionKernel` (the ``minmax`` plug-in's), the recaller a
+:class:`~mirrorsim.kernels.RecallKernel` (the learned mirror system of a network and schema
+update that declare theirs, the GWR and ``single``; the ``shuffled``, ``nearest``,
+``snapshot`` and constant controls), the inverse model a :class:`~.inverse_model.PIDKernel`
+(``humanoid_pid``). A component that declares none keeps the Python loop, and the run's log
+says which, once (:meth:`~mirrorsim.scheduler.Run.recall_in_python`). The recaller's state is
+handed over in its kernel (:data:`mirrorsim.kernels.RECALL_STATE`), changed in place by the
+loop, and given back when the episode is over (``recaller.resume(kernel, steps)``):
 
 * the view (:func:`.perception.view_entries`; MuJoCo's ``mju_quat2Vel`` and numpy's BLAS
   ``dgemv`` by address, the C functions :class:`~.perception.View` calls through the bindings);
 * the demonstrator's script and the commands (:func:`.step.script_row`, :func:`.step.act`,
   :func:`.step.hold` on ``world.step_state``);
-* the perception (the episode's noise drawn at once: the same stream), the winner search and its
-  bookkeeping, the ``nearest`` control's search (the engine's, :mod:`mirrorsim._recall_kernel`);
+* the perception: ``minmax_step`` of ``plugins/perception.py`` (the plug-in's own compiled step:
+  the finite check, the scaling, the noise; the episode's noise drawn at once: the same stream);
+* the recaller: the winner search and the mirror system's bookkeeping
+  (:func:`mirrorsim.recognition.note_winner`), the ``nearest`` control's search and memo (the
+  engine's, :mod:`mirrorsim._recall_kernel`), on the recall kernel's arrays and state;
 * the physics: :func:`.pid.pid_step` on ``world.pid.state``, then ``mj_step2``/``mj_step1`` of
   the same model and data by address; the boundary conditions (:func:`.interaction.hand_step`
   on ``world.hand_records``); the trace (:func:`.step.trace_row`).
@@ -20,8 +30,8 @@ step calls, on the world's own public records (changed in place):
 Every product sum goes through numpy's own BLAS (:mod:`mirrorsim.native`), so the traces are
 those of the Python loop bit for bit (``tests/test_compiled_recall.py`` compares them, and the
 records, controls and mirror activation included). The loop's own state is a record
-(:data:`LOOP`), its settings another (:data:`SETTINGS`), what turns a perception into a command
-a :class:`RecallPlan`.
+(:data:`LOOP`), its settings another (:data:`SETTINGS`), the kernels the components declared a
+:class:`RecallPlan`.
 
 What the compiled loop does not do, it hands back: when a hand must take hold of its glass (a few
 times an episode) it returns, :meth:`~.interaction.Hand.attach` runs in Python on the same MuJoCo
@@ -30,14 +40,15 @@ search finds for the first time (its command is made), and for the search's inde
 remembered search first fails to answer, as the Python loop builds it). A call runs at most
 :data:`SLICE` steps, so Python takes a Ctrl-C within ~0.1 s. A frame kept for the video returns
 too (the keeper runs in Python, with the world as the Python loop has it then). Anything else
-(another plug-in, observer step hooks, the tanh encoding, the sequence schema, the reach inverse
-model) keeps the Python loop: :func:`recall_episode` answers None. ``compiled_recall=false``
-turns it off.
+(a component that declares no kernel: e.g. the sequence schema, the reach inverse model; observer
+step hooks, the tanh encoding, a world subclass that overrides the step) keeps the Python loop:
+:func:`recall_episode` answers None. ``compiled_recall=false`` turns it off.
 
-The commands are computed by the inverse model itself (``command(target)`` of each node's target,
-of each stimulus ``snapshot`` draws, its draws made as the Python loop makes them: one call a
-step, or of each stimulus ``nearest`` finds): the paper's model's command is a function of the
-target alone, so the compiled loop only looks them up.
+The commands are computed by the inverse model itself (its :class:`~.inverse_model.PIDKernel`'s
+``command(target)`` of each target of the recall kernel: each node's, each stimulus ``snapshot``
+draws, its draws made by its kernel as the Python loop makes them, one a step, or each stimulus
+``nearest`` finds, when first found): the kernel declares the command a function of the target
+alone, so the compiled loop only looks them up.
 """
 
 from __future__ import annotations
@@ -45,35 +56,34 @@ from __future__ import annotations
 import ctypes
 import functools
 import glob
-import math
 import os
 from typing import Any, NamedTuple
 
 import mujoco
 import numpy as np
+from _mirrorsim_plugins import perception as minmax_plugin
 
 from mirrorsim import _recall_kernel, native
-from mirrorsim._recall_kernel import (
-    memo_arrays,
-    note_step,
-    note_winner,
-    recognise,
-    remembered_or_nearest,
-    search_arrays,
-)
+from mirrorsim._recall_kernel import note_step, note_winner, recognise, remembered_or_nearest
 from mirrorsim.compiled import njit
 from mirrorsim.errors import StimulusError
+from mirrorsim.kernels import NEAREST, TABLE, PerceptionKernel, RecallKernel
 
 from . import interaction, perception, step
 from . import pid as pid_module
-from .model import NJ
+from .inverse_model import PIDKernel
 
 # the world's step functions, compiled in place (the very objects the world's step calls)
 pid_module.compiled()
 perception.compiled()
 step.compiled()
+#: the ``minmax`` perception's step (:func:`_mirrorsim_plugins.perception.minmax_step`), compiled
+#: where the perception runs it: the very function a declared :class:`~mirrorsim.kernels.
+#: PerceptionKernel` stands for
+minmax_step = minmax_plugin.compiled_step()
 #: the files of the compiled functions the loop calls: a change in any compiles it afresh
 DEPENDS = (
+    minmax_plugin.__file__,
     pid_module.__file__,
     interaction.__file__,
     perception.__file__,
@@ -88,24 +98,16 @@ DONE, ATTACH_DEMO, ATTACH_IMIT, NONFINITE, NEED_COMMAND, NEED_INDEX, KEEP_FRAME 
 SLICE = 5000
 # Where it resumes within a step (LOOP's stage).
 AT_START, AFTER_DEMO_HAND, AFTER_IMIT_HAND = range(3)
-# What turns a perception into a command (SETTINGS' mode).
-NETWORK, TABLE, NEAREST = range(3)
 #: The addresses of MuJoCo's functions the loop calls (:func:`_mujoco_functions`), by index.
 MJ_STEP1, MJ_STEP2, QUAT2VEL = range(3)
-#: the loop's own state, read and written (the world's is its own records): the episode's step
-#: and where within it the loop resumes; the mirror system's last winner and run length; the
-#: nearest control's last match and searches, and the learnt stimulus whose command it needs
-LOOP = np.dtype(
-    [
-        (name, np.int64)
-        for name in ("step", "stage", "last_winner", "run_length", "nearest_last", "searched",
-                     "need_row")
-    ]
-)  # fmt: skip
-#: the loop's settings, fixed for the episode: what turns a perception into a command
-#: (:data:`NETWORK` ...); whether it keeps the own body's view and the perception for the
-#: mirror activation; whether the perception is noisy; the nearest control's memo steps,
-#: whether it records what it first finds and whether its index is built; every how many steps
+#: the loop's own state, read and written (the world's is its own records, the recaller's its
+#: kernel's ``state``, :data:`mirrorsim.kernels.RECALL_STATE`): the episode's step and where
+#: within it the loop resumes; the recall kernel's target whose command it needs (``nearest``)
+LOOP = np.dtype([(name, np.int64) for name in ("step", "stage", "need_row")])
+#: the loop's settings, fixed for the episode: what turns a perception into a command (the
+#: recall kernel's mode, :data:`mirrorsim.kernels.NETWORK` ...); whether it keeps the own body's
+#: view and the perception for the mirror activation; whether the perception is noisy; the
+#: nearest control's memo steps and whether it records what it first finds; every how many steps
 #: a video frame is kept (0: none); the novelty threshold (squared); the perception noise's sd
 SETTINGS = np.dtype(
     [
@@ -115,17 +117,10 @@ SETTINGS = np.dtype(
         ("noisy", np.int64),
         ("memo_steps", np.int64),
         ("record_found", np.int64),
-        ("indexed", np.int64),
         ("keep_every", np.int64),
         ("novel_sq", np.float64),
         ("sd", np.float64),
     ]
-)
-#: a recall's command for a learnt stimulus (a node's target, a control's stimulus): the 11 PID
-#: targets, the grasp wish, and whether it is made yet (the nearest control's: made when first
-#: found)
-COMMAND = np.dtype(
-    [("posture", np.float64, (NJ,)), ("grasp", np.bool_), ("known", np.bool_)], align=True
 )
 
 
@@ -171,9 +166,13 @@ class MuJoCoArrays(NamedTuple):
 
 
 class RecallArrays(NamedTuple):
-    """The recall's: the perception's scaling (``lo``, ``span``) and its episode's noise; the
-    network's weights, half squared norms and coupling (placeholders without one); the commands
-    (:data:`COMMAND`) and a control's row of each step (:class:`RecallPlan`)."""
+    """The recall's, from the kernels the components declared: the perception's scaling
+    (``lo``, ``span``: its :class:`~mirrorsim.kernels.PerceptionKernel`) and its episode's
+    noise; the recall kernel's network (weights, half squared norms; placeholders without one),
+    coupling, a table's row of each step and its state (one record of
+    :data:`mirrorsim.kernels.RECALL_STATE`, changed in place); the commands of the recall
+    kernel's targets (:data:`~.inverse_model.COMMAND`, the inverse model's
+    :class:`~.inverse_model.PIDKernel`'s)."""
 
     lo: np.ndarray
     span: np.ndarray
@@ -183,6 +182,7 @@ class RecallArrays(NamedTuple):
     coupling: np.ndarray
     commands: np.ndarray
     rows: np.ndarray
+    state: np.ndarray
 
 
 class TraceArrays(NamedTuple):
@@ -263,6 +263,8 @@ def _steps(natives, stop, loop, settings, world, data, recall, trace, scratch, s
     lo, span, noise, rows = recall.lo, recall.span, recall.noise, recall.rows
     s, x, scores = scratch.stimulus, scratch.x, scratch.scores
     lp, st, ws, wp = loop[0], settings[0], step_state[0], step_params[0]
+    rs = recall.state[0]
+    noisy = st["noisy"] != 0
     commands = recall.commands
     postures, grasps, known = commands["posture"], commands["grasp"], commands["known"]
     desired = ws["desired"]
@@ -276,22 +278,15 @@ def _steps(natives, stop, loop, settings, world, data, recall, trace, scratch, s
             # the demonstrator's script
             p = step.script_row(ws["t"], targets.shape[0])
             step.act(step_state, pid_state, 0, targets[p], wishes[p])
-            # the imitator: perception (the minmax plug-in's check, scaling and noise)
-            if not math.isfinite(native.dot(blas, s, s)):
-                for j in range(s.shape[0]):
-                    if not math.isfinite(s[j]):
-                        return NONFINITE
-            for j in range(s.shape[0]):
-                v = (s[j] - lo[j]) / span[j]
-                if st["noisy"]:
-                    v = v + noise[t, j] * st["sd"]
-                x[j] = v
+            # the imitator: perception (the minmax plug-in's own step)
+            if not minmax_step(s, lo, span, noise[t if noisy else 0], st["sd"], noisy, x):
+                return NONFINITE
             if st["mode"] == TABLE:  # no network: this step's row of the table
                 winner = -1
                 k = rows[t]
             elif st["mode"] == NEAREST:  # the nearest learnt stimulus, if not novel
                 i, d2, searched = remembered_or_nearest(
-                    blas, x, t, st["memo_steps"], st["indexed"], lp["nearest_last"], search.near,
+                    blas, x, t, st["memo_steps"], rs["indexed"], rs["nearest_last"], search.near,
                     search.memo,
                 )  # fmt: skip
                 if i == -2:
@@ -302,14 +297,14 @@ def _steps(natives, stop, loop, settings, world, data, recall, trace, scratch, s
                     lp["need_row"] = k
                     return NEED_COMMAND
                 if searched:
-                    lp["searched"] += 1
+                    rs["searched"] += 1
                 note_step(search.decided, search.found, st["record_found"], t, x, i, d2,
                           winner >= 0)  # fmt: skip
-                lp["nearest_last"] = i
+                rs["nearest_last"] = i
             else:  # GrowWhenRequired.recognise, then MirrorSystem.recall's bookkeeping
                 winner = recognise(blas, recall.weights, recall.half_sq, st["novel_sq"], x, scores)
-                lp["last_winner"], lp["run_length"] = note_winner(
-                    lp["last_winner"], lp["run_length"], winner
+                rs["last_winner"], rs["run_length"] = note_winner(
+                    rs["last_winner"], rs["run_length"], winner
                 )
                 k = recall.coupling[winner] if winner >= 0 else -1
             trace.winners[t] = winner
@@ -348,8 +343,9 @@ def recall_episode(
     world, run, learner, steps: int, selfrec, keep=None
 ) -> dict[str, np.ndarray] | None:
     """The trace of a recall episode of ``steps`` steps, just begun (``Run.begin_episode``), run
-    compiled; None where its components are not the ones this loop reproduces (the caller then
-    steps it in Python).
+    compiled; None where its components do not all declare a kernel this loop takes
+    (:mod:`mirrorsim.kernels`; the run's log then says which, once) or the episode is not one
+    it reproduces (the caller then steps it in Python).
 
     Args:
         world: the :class:`~.world.HumanoidWorld`.
@@ -359,15 +355,15 @@ def recall_episode(
         selfrec: the episode's :class:`~mirrorsim.mirror_activation.SelfRecognition`, or None.
         keep: the episode's frame keeper (``keep(step)`` every ``keep.every`` steps), or None.
     """
-    plan = recall_plan(world, learner, steps)
+    plan = recall_plan(world, run, learner, steps)
     if plan is None:
         return None
     d, m, pid = world.data, world.model, world.pid
     dim = world.stimulus_dim
+    pk, rk = plan.perception, plan.recall
     # the episode's random draws, made at once where the Python loop makes one a step
     noise_row = world.draw_observation_noise(steps)
-    perception_ = learner.perception
-    sd = float(perception_.config.noise)
+    sd = pk.sd
     noise = learner.rng.standard_normal((steps, dim)) if sd > 0 else np.zeros((1, 1))
     keep_own = selfrec is not None
     keep_seen = keep_own and selfrec.needs_seen
@@ -375,17 +371,12 @@ def recall_episode(
     seen = np.empty((steps if keep_seen else 1, dim))
     records = np.empty(steps, dtype=step.TRACE)
     winners = np.empty(steps, dtype=np.int64)
-    mirror, near = run.mirror, plan.nearest
     loop = np.zeros(1, dtype=LOOP)
     lp = loop[0]
-    lp["stage"] = AT_START
-    lp["last_winner"], lp["run_length"] = mirror._last_winner, mirror._run_length
-    lp["nearest_last"], lp["need_row"] = -1 if near is None else near.last, -1
-    memo, found, memo_steps = memo_arrays(near, steps, dim)
+    lp["stage"], lp["need_row"] = AT_START, -1
     settings = np.array(
-        [(plan.mode, keep_own, keep_seen, sd > 0, memo_steps, near is not None and not near.memo,
-          near is not None and near._index is not None, 0 if keep is None else int(keep.every),
-          plan.novel_sq, sd)],
+        [(rk.mode, keep_own, keep_seen, sd > 0, rk.memo_steps, rk.record_found,
+          0 if keep is None else int(keep.every), rk.novel_sq, sd)],
         dtype=SETTINGS,
     )  # fmt: skip
     natives = Natives(plan.fns, plan.blas, (m._address, d._address))
@@ -395,13 +386,12 @@ def recall_episode(
         world.plan.desired,
     )  # fmt: skip
     data = MuJoCoArrays(d.qpos, d.qvel, d.xpos, d.xmat, d.site_xpos, d.eq_active, m.body_gravcomp)
-    recall = RecallArrays(perception_.lo, perception_.span, noise, *plan.net, plan.commands,
-                          plan.rows)  # fmt: skip
+    recall = RecallArrays(pk.lo, pk.span, noise, rk.weights, rk.half_sq, rk.coupling,
+                          plan.commands, rk.rows, rk.state)  # fmt: skip
     trace = TraceArrays(records, winners, own, seen)
     # the last step's raw view (the run's last observation) and perception
-    scratch = Scratch(np.empty(dim), np.empty(dim), np.empty(max(len(plan.net[0]), 1)))
-    decided = np.array(near.decided if near is not None else (-math.inf, math.inf))
-    search = Search(search_arrays(near, dim), memo, found, decided)
+    scratch = Scratch(np.empty(dim), np.empty(dim), np.empty(max(len(rk.weights), 1)))
+    search = Search(rk.search, rk.memo, rk.found, rk.decided)
     while True:
         # at most SLICE steps a call: Python takes a Ctrl-C only between calls
         stop = min(steps, int(lp["step"]) + SLICE)
@@ -415,8 +405,7 @@ def recall_episode(
             raise StimulusError("stimulus holds NaN or inf")
         if why == NEED_COMMAND:  # a stimulus the nearest control found: its command, once
             i = int(lp["need_row"])
-            c = plan.command(near.to_world(near.points[i]), None)
-            plan.commands[i] = (c.posture, c.grasp, True)
+            plan.inverse.make(plan.commands, i, rk.target(i))
             continue  # the step again: nothing of it was changed
         if why == KEEP_FRAME:  # the world and the learner as the Python loop has them then
             t = int(lp["step"]) - 1
@@ -424,24 +413,13 @@ def recall_episode(
             keep(t)
             continue
         if why == NEED_INDEX:  # a perception the remembered search does not answer
-            near.index  # noqa: B018 - built on first use, as the Python loop builds it
-            settings[0]["indexed"] = 1
-            search = search._replace(near=search_arrays(near, dim))
+            search = search._replace(near=rk.index())  # built as the Python loop builds it
             continue
         world.hands[0 if why == ATTACH_DEMO else 1].attach()  # (it resumes after that hand)
-    # the mirror system, the control and the learner as the Python loop leaves them (the
-    # world's, the PID's and the hands' records are changed in place)
-    if plan.mode == NETWORK:
-        mirror._last_winner = int(lp["last_winner"])
-        mirror._run_length = int(lp["run_length"])
-    if near is not None:
-        near.kept(
-            steps,
-            int(lp["nearest_last"]),
-            int(lp["searched"]),
-            found if settings[0]["record_found"] else None,
-            (float(decided[0]), float(decided[1])),
-        )
+    # the recaller and the learner as the Python loop leaves them: the recall kernel handed
+    # back (the world's, the PID's and the hands' records are changed in place; the inverse
+    # model's kernel keeps no state)
+    learner.recaller.resume(rk, steps)
     learner.winner = int(winners[-1]) if steps else -1
     learner.perceived = scratch.x.copy()  # the last step's perception
     if steps:  # the last observation, as the Python loop leaves it (its state read too late)
@@ -461,84 +439,42 @@ def recall_episode(
 
 
 class RecallPlan:
-    """What turns a perception into a command in the compiled loop, for one recall: the mode
-    (:data:`NETWORK`, :data:`TABLE`, :data:`NEAREST`), the commands (:data:`COMMAND`, one a
-    node's target or a control's stimulus, made by the inverse model), the table's row of each
-    step (a control's), the network (weights, half squared norms, coupling) and its novelty
-    threshold (squared), the inverse model's ``command`` and the ``nearest`` control."""
+    """The kernels the components declared for one recall episode (:mod:`mirrorsim.kernels`):
+    the perception's (:class:`~mirrorsim.kernels.PerceptionKernel`), the recaller's
+    (:class:`~mirrorsim.kernels.RecallKernel`: its mode, targets in world units, network arrays
+    and state) and the inverse model's (:class:`~.inverse_model.PIDKernel`), with the commands
+    of the recall kernel's targets (:data:`~.inverse_model.COMMAND`, by the inverse model's
+    kernel: all made now, or, for the ``nearest`` control, each when first found)."""
 
-    def __init__(self, mode, commands, net, novel_sq, command, rows=None, nearest=None):
+    def __init__(self, perception: PerceptionKernel, recall: RecallKernel, inverse: PIDKernel):
         self.blas, self.fns = native.numpy_blas(), _mujoco_functions()
-        self.mode, self.commands, self.net, self.novel_sq = mode, commands, net, novel_sq
-        self.command, self.nearest = command, nearest
-        self.rows = np.zeros(1, dtype=np.int64) if rows is None else rows
+        self.perception, self.recall, self.inverse = perception, recall, inverse
+        self.commands = inverse.table(recall.targets, made=recall.mode != NEAREST)
 
 
-def _commands_of(command, targets) -> np.ndarray:
-    """The commands (:data:`COMMAND`) of the inverse model's ``command`` of each target (at
-    least one row)."""
-    out = np.zeros(max(len(targets), 1), dtype=COMMAND)
-    for k, target in enumerate(targets):
-        c = command(target, None)
-        out[k] = (c.posture, c.grasp, True)
-    return out
+def recall_plan(world, run, learner, steps: int) -> RecallPlan | None:
+    """The plan of the learner's recall for the compiled loop, or None where its components do
+    not declare what the loop takes (said in the run's log, once: the first component that
+    declares none) or the episode (or this platform) is not one the loop reproduces."""
+    from mirrorsim.agent import Imitator
+    from mirrorsim.kernels import imitator_kernels
 
-
-def recall_plan(world, learner, steps: int) -> RecallPlan | None:
-    """The plan of the learner's recall for the compiled loop, or None where its components
-    are not the paper model's (or its controls')."""
-    from _mirrorsim_plugins.perception import MinMaxPerception
-    from _mirrorsim_plugins.schemas import SingleTarget
-
-    from mirrorsim import controls as ctl
-    from mirrorsim.gwr import GrowWhenRequired
-
-    from .inverse_model import PIDInverseModel
-
-    if world.velocity_scale is not None or type(learner.perception) is not MinMaxPerception:
+    if world.velocity_scale is not None:  # the tanh encoding: a view the loop does not compute
         return None
-    if type(learner.inverse_model) is not PIDInverseModel:
+    if not isinstance(learner, Imitator) or type(learner).step is not Imitator.step:
         return None
     if native.numpy_blas() is None or _mujoco_functions() is None:
         return None
-    recaller = learner.recaller
-    command = learner.inverse_model.command
     dim = world.stimulus_dim
-    no_net = (np.zeros((0, dim)), np.zeros(0), np.zeros(1, dtype=np.int64))
-    kind = type(recaller)
-    if kind is ctl.ConstantRecall:
-        rows = np.zeros(steps, dtype=np.int64)
-        return RecallPlan(TABLE, _commands_of(command, [recaller.target]), no_net, 0.0, command,
-                          rows)  # fmt: skip
-    if kind is ctl.SnapshotRecall:
-        # each step's draw, one call a step as the Python loop makes them (the same stream)
-        draw, n = recaller.rng.integers, len(recaller.stimuli)
-        picks = np.array([draw(n) for _ in range(steps)], dtype=np.int64)
-        unique, rows = np.unique(picks, return_inverse=True)
-        commands = _commands_of(command, [recaller.stimuli[i] for i in unique])
-        rows = rows.astype(np.int64).reshape(-1)
-        return RecallPlan(TABLE, commands, no_net, 0.0, command, rows)
-    if kind is ctl.NearestRecall:
-        # a command per learnt stimulus, made the first time the search finds it
-        commands = np.zeros(len(recaller.points), dtype=COMMAND)
-        return RecallPlan(NEAREST, commands, no_net, recaller.radius_sq, command,
-                          nearest=recaller)  # fmt: skip
-    if kind is not ctl.MirrorRecall:
+
+    def accept(pk: PerceptionKernel, ik: PIDKernel) -> str | None:
+        if pk.dim != dim:
+            return f"the perception's kernel is {pk.dim}-dimensional, the stimulus {dim}"
         return None
-    mirror = recaller.mirror
-    network = mirror.attention
-    if type(network) is not GrowWhenRequired or type(mirror.schema_update) is not SingleTarget:
+
+    kernels = imitator_kernels(learner, steps, PIDKernel, accept)
+    if isinstance(kernels, str):
+        run.recall_in_python(kernels)
         return None
-    weights, half_sq, novel_sq = network.recognition_arrays()
-    ids, schema_update = network.node_ids, mirror.schema_update
-    n = len(ids)
-    # each node's command, by the inverse model itself
-    targets = [
-        recaller.to_world(schema_update.target(mirror.schemas[int(ids[k])], 0, network.weights[k]))
-        for k in range(n)
-    ]
-    coupling = np.arange(max(n, 1), dtype=np.int64)
-    if recaller.coupling is not None:
-        coupling[:n] = np.asarray(recaller.coupling, dtype=np.int64)
-    net = (weights, half_sq, coupling)
-    return RecallPlan(NETWORK, _commands_of(command, targets), net, novel_sq, command)
+    pk, ik, rk = kernels
+    return RecallPlan(pk, rk, ik)

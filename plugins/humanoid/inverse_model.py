@@ -50,6 +50,9 @@ target vector), so the kinematics runs once per change of winner.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import dataclass
+
 import numpy as np
 
 from mirrorsim.world import Observation
@@ -57,7 +60,45 @@ from mirrorsim.world import Observation
 from . import perception
 from .config import PIDConfig, ReachConfig, as_config
 from .kinematics import WRIST_IN_FOREARM, Kinematics
+from .model import NJ
 from .pid import PostureCommand
+
+#: a command the compiled recall loop looks up (:meth:`PIDKernel.table`), one a target: the 11
+#: PID targets, the grasp wish, and whether it is made yet (the ``nearest`` control's: made when
+#: the search first finds its stimulus)
+COMMAND = np.dtype(
+    [("posture", np.float64, (NJ,)), ("grasp", np.bool_), ("known", np.bool_)], align=True
+)
+
+
+@dataclass(eq=False)
+class PIDKernel:
+    """What the humanoid's compiled recall loop (``fused.py``) takes of an inverse model that
+    declares it (``kernel()``, :mod:`mirrorsim.kernels`): its ``command(target, observation)``,
+    which the declaration promises is a function of the target alone (the observation unread,
+    no state kept between steps: the paper's model's). The loop makes each target's command
+    once, by that very function, and looks it up every step that asks for the target; there is
+    no state to give back.
+
+    Attributes:
+        command: ``command(target, None) -> PostureCommand`` (a target in world units).
+    """
+
+    command: Callable[[np.ndarray, Observation | None], PostureCommand]
+
+    def table(self, targets: np.ndarray, made: bool = True) -> np.ndarray:
+        """The commands (:data:`COMMAND`) of each row of ``targets``, at least one record;
+        ``made=False``: none made yet (:meth:`make` makes one when it is first asked for)."""
+        out = np.zeros(max(len(targets), 1), dtype=COMMAND)
+        if made:
+            for k in range(len(targets)):
+                self.make(out, k, targets[k])
+        return out
+
+    def make(self, table: np.ndarray, k: int, target: np.ndarray) -> None:
+        """Record ``k`` of ``table``: the command of ``target``, made."""
+        c = self.command(target, None)
+        table[k] = (c.posture, c.grasp, True)
 
 
 class PIDInverseModel:
@@ -114,6 +155,14 @@ class PIDInverseModel:
             return None
         target = np.asarray(target, dtype=float)
         return PostureCommand(self.posture(target), self.hand_at_glass(target))
+
+    def kernel(self) -> PIDKernel | None:
+        """What the compiled recall loop computes with (:class:`PIDKernel`: this model's
+        ``command``, a function of the target alone); None for a subclass whose ``command`` is
+        its own (``humanoid_reach``'s reads the imitator's glass and keeps state)."""
+        if type(self).command is not PIDInverseModel.command:
+            return None
+        return PIDKernel(self.command)
 
 
 class ReachInverseModel(PIDInverseModel):
