@@ -18,6 +18,7 @@ def _circle(plugin_dir, *extra):
     return ["+world=circle", f"plugins.paths=[{plugin_dir}]", "attention.novelty=0.9", *extra]
 
 
+@pytest.mark.slow  # ~19 s: a run, then a parallel sweep of two jobs
 def test_a_failed_plugin_is_said_once_by_a_run_and_by_a_parallel_sweep(in_tmp, plugin_dir):
     (plugin_dir / "broken.py").write_text(BROKEN)
     one = run_command(*_circle(plugin_dir, "figures=false"), cwd=in_tmp)

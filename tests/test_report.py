@@ -6,6 +6,7 @@ import csv
 import json
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -284,6 +285,7 @@ def test_sweep_figures_draw_the_baselines_and_every_control():
     assert "constant target 'nowall'" in drawn[2][1]
 
 
+@pytest.mark.slow  # ~16 s: renders a sweep's two picked runs and their videos
 def test_a_sweep_draws_the_pictures_and_video_of_its_picked_runs_only(in_tmp):
     """The paper's sweeps draw nothing per job (``render=false``); the report draws the pair's
     two runs, once: a second report leaves their files as they are."""
