@@ -14,7 +14,8 @@ component that offers none keeps the generic (Python) step loop, said once in th
  schema update         ``kernel(schemas, weights)``            each node's fixed target
  recaller              ``kernel(steps)``, ``resume(k, steps)``  :class:`RecallKernel`
  inverse model         ``kernel()``                            the world's own record (the
-                                                               B21's ``rules.RulesKernel``)
+                                                               B21's ``rules.RulesKernel``,
+                                                               the humanoid's ``PIDKernel``)
 =====================  ======================================  ===============================
 
 State is handed over and given back explicitly (Brax's ``step(state, action) -> state`` is the
