@@ -26,7 +26,6 @@ The arithmetic of a step's perception is one compilable function, :func:`minmax_
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any
 
