@@ -131,9 +131,9 @@ def tracking(world: HumanoidWorld) -> None:
     dt = world.config.timestep * world.config.substeps
     for _ in range(500):  # settle at the start posture
         world.step()
-    hold = np.abs(world.data.qpos[:NJ] - world._pid.target[:NJ]).max()
-    target = world._pid.target[:NJ] + STEP
-    world._pid.target[:NJ] = target
+    hold = np.abs(world.data.qpos[:NJ] - world.pid.target[:NJ]).max()
+    target = world.pid.target[:NJ] + STEP
+    world.pid.target[:NJ] = target
     n = int(round(1.0 / dt))
     err = np.empty((n, NJ))
     for k in range(n):

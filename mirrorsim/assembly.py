@@ -84,6 +84,12 @@ class _LoadedPlugins:
 _loaded = _LoadedPlugins()
 
 
+def loaded_registry() -> plugins.Registry:
+    """The registry this process loaded last (a page written mid-run reads the run's own), or
+    the installed plug-ins' when none is loaded yet."""
+    return _loaded.registry or registry(announce=False)
+
+
 def registry(
     paths: tuple[str, ...] = (), strict: bool = False, announce: bool = True
 ) -> plugins.Registry:

@@ -243,7 +243,7 @@ def _world_class(world: str) -> Any:
     try:
         from mirrorsim import assembly
 
-        reg = assembly._loaded.registry or assembly.registry(announce=False)
+        reg = assembly.loaded_registry()
         return reg.get("world", world).factory
     except Exception:  # a page is written whatever the plug-ins do
         return None

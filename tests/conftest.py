@@ -119,6 +119,11 @@ def count_compiled(monkeypatch, fused) -> list[bool]:
     return calls
 
 
+def python_loop_lines(caplog) -> list[str]:
+    """The log's lines saying a recall runs in the Python loop (a component declared no kernel)."""
+    return [r.getMessage() for r in caplog.records if "Python loop" in r.getMessage()]
+
+
 def learnt_run_of(args: list[str]):
     """The :class:`~mirrorsim.scheduler.Run` that ``mirrorsim <args>`` builds, its
     demonstration recorded and learnt (not recalled)."""

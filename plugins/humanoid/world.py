@@ -240,11 +240,6 @@ class HumanoidWorld(World):
         """The steps taken this episode."""
         return int(self._t_field[0])
 
-    @property
-    def _pid(self) -> PID:
-        """The PID under its former name (``benchmarks/bench_humanoid.py`` reads it)."""
-        return self.pid
-
     def step(self) -> None:
         m, d, pid = self.model, self.data, self.pid
         for _ in range(self.step_params["substeps"][0]):

@@ -12,6 +12,7 @@ import pytest
 
 from mirrorsim.errors import StimulusError
 from mirrorsim.kernels import TABLE, PerceptionKernel, RecallKernel
+from tests.conftest import python_loop_lines
 from tests.test_b21_compiled_recall import assert_same, learnt_run, recalls
 
 NAMES = ("mirror", "nearest", "snapshot", "nowall")
@@ -82,8 +83,7 @@ def _same(a: np.ndarray, b: np.ndarray) -> bool:
     return a.dtype == b.dtype and a.shape == b.shape and a.tobytes() == b.tobytes()
 
 
-def _said(caplog) -> list[str]:
-    return [r.getMessage() for r in caplog.records if "Python loop" in r.getMessage()]
+_said = python_loop_lines
 
 
 @pytest.fixture

@@ -13,6 +13,7 @@ import pytest
 
 from mirrorsim.errors import StimulusError
 from mirrorsim.kernels import TABLE, PerceptionKernel, RecallKernel
+from tests.conftest import python_loop_lines
 from tests.test_compiled_recall import assert_same, learnt_run, recalls
 
 NAMES = ("mirror", "nearest", "snapshot", "rest")
@@ -108,8 +109,7 @@ def _commanding(run, inverse_model) -> None:
     run.inverse_model = run.imitator.inverse_model = inverse_model
 
 
-def _said(caplog) -> list[str]:
-    return [r.getMessage() for r in caplog.records if "Python loop" in r.getMessage()]
+_said = python_loop_lines
 
 
 @pytest.fixture
