@@ -150,6 +150,7 @@ def _execute(
         if callable(prepare):  # one that learns from its own exploration caches it beside
             prepare(folder)  # the recording (b21_explored)
         shared = ctl.SharedResults(folder / "controls", shared_key(cfg, run))
+        world.share_results(shared.folder)  # what the world's recalls share (its own results)
         if cfg.get("render", True):
             run.frames = rendering.keeper(world)  # None where the world cannot draw here
         try:

@@ -182,6 +182,11 @@ class World(ABC):
         they are then; a loop that cannot do that answers None."""
         return None
 
+    def share_results(self, folder: Path | None) -> None:
+        """Where the world may keep what every run of a seed shares of its own making (the
+        humanoid: the demonstrator's performance of each recall episode), beside the per-seed
+        controls; a run calls it once, before learning. The default keeps nothing."""
+
     def self_stimulus(self) -> np.ndarray | None:
         """The learner's own state as the stimulus it perceives of the demonstrator (the same
         entries, frame and units, raw), for the mirror system to recognise its own body in

@@ -34,23 +34,19 @@ def world_state(run) -> dict:
     (the world's step state, the PID's, the hands' and the views')."""
     w = run.world
     hands = [(h.picked, h.drink_count, h.put_down, h.attached) for h in w.hands]
-    out = {
-        "qpos": w.data.qpos.copy(),
-        "qvel": w.data.qvel.copy(),
-        "ctrl": w.data.ctrl.copy(),
-        "eq_active": w.data.eq_active.copy(),
-        "gravcomp": w.model.body_gravcomp.copy(),
-        "hands": hands,
-        "t": w.t,
-    }
+    out = {"hands": hands, "t": w.t}
+    for body in w.bodies:  # each in its own model
+        for key in ("qpos", "qvel", "ctrl", "eq_active"):
+            out[f"{body.agent}.{key}"] = getattr(body.data, key).copy()
+        out[f"{body.agent}.gravcomp"] = body.model.body_gravcomp.copy()
+        for name in ("state", "gains"):
+            record = getattr(body.pid, name)
+            for field in record.dtype.names:
+                out[f"{body.agent}.pid.{name}.{field}"] = record[field].copy()
     for name in ("step_state", "step_params", "hand_records", "view_records"):
         record = getattr(w, name)
         for field in record.dtype.names:
             out[f"{name}.{field}"] = record[field].copy()
-    for name in ("state", "gains"):
-        record = getattr(w.pid, name)
-        for field in record.dtype.names:
-            out[f"pid.{name}.{field}"] = record[field].copy()
     return out | {
         "winner": run.imitator.winner,
         "perceived": run.imitator.perceived.copy(),
@@ -171,8 +167,8 @@ def test_the_nearest_control_with_its_remembered_search_as_in_python(compiled_ca
         # built then, mid-episode)
         broken = {k: v.copy() for k, v in memo.items()}
         broken["x/1"][100, 0] += 1e-3
-        # and a threshold that rejects the farther half of the remembered steps: the recall
-        # leaves the remembered one, and the largest distance taken and the smallest refused
+        # and a threshold that rejects the farther half of the remembered steps: the largest
+        # distance taken and the smallest refused
         # (the thresholds that would make it: NearestRecall.within) are the same both ways
         median = float(np.median(np.concatenate([memo["d/0"], memo["d/1"]])))
         strict = math.exp(-math.sqrt(median))  # radius_sq = ln(novelty) ** 2 = the median
@@ -193,7 +189,9 @@ def test_the_nearest_control_with_its_remembered_search_as_in_python(compiled_ca
     assert [p[3] for p in python] == [c[3] for c in compiled]
     assert python[0][1] == 2 * 1500 and python[1][1] == 0 and python[2][1] >= 1
     lo, hi = python[3][3]
-    assert python[3][1] > 0 and lo < hi < math.inf  # it left the memo; it refused some steps
+    # it refused some steps, and the memo still answered every one: what the imitator
+    # perceives is the demonstrator's replayed performance, whatever its own body does
+    assert python[3][1] == 0 and lo < hi < math.inf
     for (p_traces, _, p_memo, _), (c_traces, _, c_memo, _) in zip(python, compiled, strict=True):
         assert_same({"n": (p_traces, None, python_state)}, {"n": (c_traces, None, compiled_state)})
         assert p_memo.keys() == c_memo.keys()
@@ -252,7 +250,9 @@ def test_a_nan_in_the_view_is_a_stimulus_error_in_both_loops():
 
         def broken(*args, original=original, world=run.world):
             original(*args)
-            world.data.qvel[3] = np.nan  # a demonstrator's joint velocity
+            seen = world.performance.views.copy()  # (the kept performance stays as it is)
+            seen[5, 14] = np.nan  # a demonstrator's joint velocity, as the imitator sees it
+            world.performance = world.performance._replace(views=seen)
 
         run.world.initialize_episode = broken
         with pytest.raises(StimulusError, match="NaN or inf"):

@@ -16,35 +16,36 @@ from mirrorsim import app, mirror_activation  # noqa: E402
 from mirrorsim.gwr import GrowWhenRequired  # noqa: E402
 
 NJ = M.NJ
-DEMO_GLASS_Q, IMIT_GLASS_Q = 2 * NJ, 2 * NJ + 7
-DEMO_GLASS_V, IMIT_GLASS_V = 2 * NJ, 2 * NJ + 6
+GLASS_Q = GLASS_V = NJ  # a body's glass's qpos and dof addresses in its own model
 
 
 def _same_state(world, rng):
     """Both bodies in one random state: joints, glass pose (each at its own place) and motion."""
-    d = world.data
+    demo, imit = (body.data for body in world.bodies)
     q = rng.uniform(-0.6, 0.6, NJ)
     v = rng.normal(0.0, 1.0, NJ)
-    d.qpos[:NJ] = d.qpos[NJ : 2 * NJ] = q
-    d.qvel[:NJ] = d.qvel[NJ : 2 * NJ] = v
+    demo.qpos[:NJ] = imit.qpos[:NJ] = q
+    demo.qvel[:NJ] = imit.qvel[:NJ] = v
     lift = np.array([0.02, -0.03, 0.15])
     shift = M.base_position("imit") - M.base_position("demo")
-    d.qpos[DEMO_GLASS_Q : DEMO_GLASS_Q + 3] += lift
-    d.qpos[IMIT_GLASS_Q : IMIT_GLASS_Q + 3] = d.qpos[DEMO_GLASS_Q : DEMO_GLASS_Q + 3] + shift
+    demo.qpos[GLASS_Q : GLASS_Q + 3] += lift
+    imit.qpos[GLASS_Q : GLASS_Q + 3] = demo.qpos[GLASS_Q : GLASS_Q + 3] + shift
     quat = rng.normal(size=4)
-    d.qpos[DEMO_GLASS_Q + 3 : DEMO_GLASS_Q + 7] = d.qpos[IMIT_GLASS_Q + 3 : IMIT_GLASS_Q + 7] = (
+    demo.qpos[GLASS_Q + 3 : GLASS_Q + 7] = imit.qpos[GLASS_Q + 3 : GLASS_Q + 7] = (
         quat / np.linalg.norm(quat)
     )
     motion = rng.normal(0.0, 0.5, 6)
-    d.qvel[DEMO_GLASS_V : DEMO_GLASS_V + 6] = d.qvel[IMIT_GLASS_V : IMIT_GLASS_V + 6] = motion
-    mujoco.mj_forward(world.model, d)
+    demo.qvel[GLASS_V : GLASS_V + 6] = imit.qvel[GLASS_V : GLASS_V + 6] = motion
+    for body in world.bodies:
+        mujoco.mj_forward(body.model, body.data)
 
 
 @pytest.mark.parametrize("encoding", ["raw", "tanh"])
 def test_the_self_view_is_the_demonstrators_view_when_both_bodies_are_in_one_state(encoding):
     world = HumanoidWorld(HumanoidConfig(velocity_encoding=encoding))
     try:
-        world.initialize_episode("recall", 0, np.random.default_rng(0))
+        # a record episode: the demonstrator's view live (a recall replays its performance)
+        world.initialize_episode("record", 0, np.random.default_rng(0))
         rng = np.random.default_rng(3)
         for _ in range(3):
             _same_state(world, rng)
@@ -53,9 +54,10 @@ def test_the_self_view_is_the_demonstrators_view_when_both_bodies_are_in_one_sta
             np.testing.assert_allclose(own, seen, rtol=0, atol=1e-12)
             assert np.ptp(own[22:25]) > 0 and np.abs(own[28:34]).max() > 0  # glass posed, moving
         # the imitator's own joints move its self-view, not its view of the demonstrator
-        world.data.qpos[NJ + 4] += 0.3
-        world.data.qpos[IMIT_GLASS_Q + 2] += 0.05
-        mujoco.mj_forward(world.model, world.data)
+        imit = world.bodies[1]
+        imit.data.qpos[4] += 0.3
+        imit.data.qpos[GLASS_Q + 2] += 0.05
+        mujoco.mj_forward(imit.model, imit.data)
         changed = np.flatnonzero(~np.isclose(world.self_stimulus(), seen, atol=1e-12, rtol=0))
         assert list(changed) == [4, 24]
         np.testing.assert_allclose(world.observe().stimulus, seen, rtol=0, atol=1e-12)

@@ -129,7 +129,7 @@ class HumanoidEnv(MirrorsimEnv):
 
         if self._renderer is None:
             try:
-                self._renderer = mujoco.Renderer(self.world.model, height, width)
+                self._renderer = mujoco.Renderer(self.world.scene_model, height, width)
             except Exception as exc:  # no OpenGL context (MUJOCO_GL=disable, no EGL/OSMesa)
                 import os
 
@@ -143,7 +143,8 @@ class HumanoidEnv(MirrorsimEnv):
             camera.lookat[:] = (0.2, 0.0, float(self._world_members["table_height"]) + 0.1)
             camera.distance, camera.azimuth, camera.elevation = 2.4, 200.0, -20.0
             self._camera = camera
-        self._renderer.update_scene(self.world.data, camera=self._camera)
+        _, data = self.world.scene()  # both bodies, each simulated in its own model, in one scene
+        self._renderer.update_scene(data, camera=self._camera)
         return self._renderer.render().copy()
 
     def close(self) -> None:

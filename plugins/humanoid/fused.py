@@ -1,5 +1,9 @@
 """A recall episode of the paper's model in one compiled loop, bit for bit the Python loop's.
 
+It simulates the imitator only, in its own model: the demonstrator's performance of the episode
+is replayed (:mod:`.performance`, simulated once for every recall of the seed), what the imitator
+sees of it read off a row a step, its part of the trace taken whole.
+
 The scheduler's step loop (:meth:`mirrorsim.scheduler.Run._episode`) calls, per step, a dozen
 Python methods of the world and the components. This module runs the same step in compiled
 code, in the same order, calling the same compiled functions the world's Python step calls, on
@@ -14,18 +18,20 @@ says which, once (:meth:`~mirrorsim.scheduler.Run.recall_in_python`). The recall
 handed over in its kernel (:data:`mirrorsim.kernels.RECALL_STATE`), changed in place by the
 loop, and given back when the episode is over (``recaller.resume(kernel, steps)``):
 
-* the view (:func:`.perception.view_entries`; MuJoCo's ``mju_quat2Vel`` and numpy's BLAS
-  ``dgemv`` by address, the C functions :class:`~.perception.View` calls through the bindings);
-* the demonstrator's script and the commands (:func:`.step.script_row`, :func:`.step.act`,
-  :func:`.step.hold` on ``world.step_state``);
+* what the imitator sees: the demonstrator's replayed view, or in solo recall its own, and its
+  own for the mirror activation (:func:`.perception.view_entries`; MuJoCo's ``mju_quat2Vel`` and
+  numpy's BLAS ``dgemv`` by address, the C functions :class:`~.perception.View` calls through the
+  bindings);
+* the commands (:func:`.step.act`, :func:`.step.hold` on ``world.step_state``);
 * the perception: ``minmax_step`` of ``plugins/perception.py`` (the plug-in's own compiled step:
   the finite check, the scaling, the noise; the episode's noise drawn at once: the same stream);
 * the recaller: the winner search and the mirror system's bookkeeping
   (:func:`mirrorsim.recognition.note_winner`), the ``nearest`` control's search and memo (the
   engine's, :mod:`mirrorsim._recall_kernel`), on the recall kernel's arrays and state;
-* the physics: :func:`.pid.pid_step` on ``world.pid.state``, then ``mj_step2``/``mj_step1`` of
-  the same model and data by address; the boundary conditions (:func:`.interaction.hand_step`
-  on ``world.hand_records``); the trace (:func:`.step.trace_row`).
+* the physics: :func:`.pid.pid_step` on the imitator's ``pid.state``, then
+  ``mj_step2``/``mj_step1`` of its model and data by address (:meth:`.body.Body.advance`'s
+  order); the boundary conditions (:func:`.interaction.hand_step` on ``world.hand_records``); the
+  trace (:func:`.step.trace_row`).
 
 Every product sum goes through numpy's own BLAS (:mod:`mirrorsim.native`), so the traces are
 those of the Python loop bit for bit (``tests/test_compiled_recall.py`` compares them, and the
@@ -33,7 +39,7 @@ records, controls and mirror activation included). The loop's own state is a rec
 (:data:`LOOP`), its settings another (:data:`SETTINGS`), the kernels the components declared a
 :class:`RecallPlan`.
 
-What the compiled loop does not do, it hands back: when a hand must take hold of its glass (a few
+What the compiled loop does not do, it hands back: when the hand must take hold of its glass (a few
 times an episode) it returns, :meth:`~.interaction.Hand.attach` runs in Python on the same MuJoCo
 data, and the loop resumes where it stopped (``LOOP.stage``); so for a stimulus the ``nearest``
 search finds for the first time (its command is made), and for the search's index (built when a
@@ -93,11 +99,11 @@ DEPENDS = (
 )
 
 # Why the loop returned.
-DONE, ATTACH_DEMO, ATTACH_IMIT, NONFINITE, NEED_COMMAND, NEED_INDEX, KEEP_FRAME = range(7)
+DONE, ATTACH, NONFINITE, NEED_COMMAND, NEED_INDEX, KEEP_FRAME = range(6)
 #: Steps a call of the loop runs at most (~0.1 s): a signal (Ctrl-C) is handled between calls.
 SLICE = 5000
 # Where it resumes within a step (LOOP's stage).
-AT_START, AFTER_DEMO_HAND, AFTER_IMIT_HAND = range(3)
+AT_START, AFTER_HAND = range(2)
 #: The addresses of MuJoCo's functions the loop calls (:func:`_mujoco_functions`), by index.
 MJ_STEP1, MJ_STEP2, QUAT2VEL = range(3)
 #: the loop's own state, read and written (the world's is its own records, the recaller's its
@@ -126,7 +132,7 @@ SETTINGS = np.dtype(
 
 class Natives(NamedTuple):
     """What the loop calls by address: MuJoCo's functions (:data:`MJ_STEP1` ...), numpy's BLAS
-    (:func:`mirrorsim.native.numpy_blas`), the model's and the data's addresses."""
+    (:func:`mirrorsim.native.numpy_blas`), the imitator's model's and data's addresses."""
 
     fns: tuple
     blas: tuple
@@ -135,10 +141,10 @@ class Natives(NamedTuple):
 
 class WorldRecords(NamedTuple):
     """The world's records the loop changes in place (and reads), and the demonstrator's
-    script: :data:`.step.STEP_STATE`, :data:`.step.STEP_PARAMS`, the PID's state and gains
-    (:mod:`.pid`) and the joints' angles, velocities and torques it reads and writes, the hands'
-    (:data:`.interaction.HAND`) and the views' (:data:`.perception.VIEW`); the script's targets
-    and attachment wishes, a row a step."""
+    performance: :data:`.step.STEP_STATE`, :data:`.step.STEP_PARAMS`, the imitator's PID's state
+    and gains (:mod:`.pid`) and its joints' angles, velocities and torques it reads and writes,
+    the hands' (:data:`.interaction.HAND`) and the views' (:data:`.perception.VIEW`); what the
+    imitator sees of the demonstrator after each step (:attr:`.performance.Performance.views`)."""
 
     step_state: np.ndarray
     step_params: np.ndarray
@@ -149,12 +155,11 @@ class WorldRecords(NamedTuple):
     torques: np.ndarray
     hands: np.ndarray
     views: np.ndarray
-    targets: np.ndarray
-    wishes: np.ndarray
+    played: np.ndarray
 
 
 class MuJoCoArrays(NamedTuple):
-    """The MuJoCo data's (and model's) arrays the loop reads and writes."""
+    """The imitator's MuJoCo data's (and model's) arrays the loop reads and writes."""
 
     qpos: np.ndarray
     qvel: np.ndarray
@@ -257,7 +262,7 @@ def _steps(natives, stop, loop, settings, world, data, recall, trace, scratch, s
     :class:`Search`."""
     fns, blas, ptrs = natives.fns, natives.blas, natives.ptrs
     step_state, step_params, pid_state = world.step_state, world.step_params, world.pid_state
-    hands, views, targets, wishes = world.hands, world.views, world.targets, world.wishes
+    hands, views, played = world.hands, world.views, world.played
     qpos, qvel, xpos, xmat = data.qpos, data.qvel, data.xpos, data.xmat
     site_xpos, eq_active, gravcomp = data.site_xpos, data.eq_active, data.body_gravcomp
     lo, span, noise, rows = recall.lo, recall.span, recall.noise, recall.rows
@@ -271,13 +276,14 @@ def _steps(natives, stop, loop, settings, world, data, recall, trace, scratch, s
     while lp["step"] < stop:
         t = lp["step"]
         if lp["stage"] == AT_START:
-            # observe: what the imitator sees (the demonstrator, or in solo itself), own body
-            _view(fns, blas, s, views, 1 if wp["perceive_self"] else 0, qpos, qvel, xmat)
+            # observe: what the imitator sees (the demonstrator replayed, or in solo itself),
+            # its own body
+            if wp["perceive_self"]:
+                _view(fns, blas, s, views, 1, qpos, qvel, xmat)
+            else:
+                s[:] = played[t]
             if st["keep_own"]:
                 _view(fns, blas, trace.own[t], views, 1, qpos, qvel, xmat)
-            # the demonstrator's script
-            p = step.script_row(ws["t"], targets.shape[0])
-            step.act(step_state, pid_state, 0, targets[p], wishes[p])
             # the imitator: perception (the minmax plug-in's own step)
             if not minmax_step(s, lo, span, noise[t if noisy else 0], st["sd"], noisy, x):
                 return NONFINITE
@@ -315,23 +321,19 @@ def _steps(natives, stop, loop, settings, world, data, recall, trace, scratch, s
                 step.hold(step_state, step_params, pid_state, qpos)
             else:
                 step.act(step_state, pid_state, 1, postures[k], grasps[k])
-            # HumanoidWorld.step: the physics, then the boundary conditions
+            # HumanoidWorld.step, the imitator's body (Body.advance): the physics, then the
+            # boundary conditions
             for _ in range(wp["substeps"]):
                 pid_module.pid_step(pid_state, world.pid_gains, world.angles, world.velocities,
                                     world.torques)  # fmt: skip
                 native.call_pp(fns[MJ_STEP2], ptrs[0], ptrs[1])
                 native.call_pp(fns[MJ_STEP1], ptrs[0], ptrs[1])
-            lp["stage"] = AFTER_DEMO_HAND
-            if interaction.hand_step(hands, 0, desired[0] != 0, eq_active, gravcomp, xpos,
-                                     site_xpos):  # fmt: skip
-                return ATTACH_DEMO
-        if lp["stage"] == AFTER_DEMO_HAND:
-            lp["stage"] = AFTER_IMIT_HAND
+            lp["stage"] = AFTER_HAND
             if interaction.hand_step(hands, 1, desired[1] != 0, eq_active, gravcomp, xpos,
                                      site_xpos):  # fmt: skip
-                return ATTACH_IMIT
+                return ATTACH
         ws["t"] += 1
-        step.trace_row(trace.records, t, step_state, hands, views, xpos, site_xpos, eq_active)
+        step.trace_row(trace.records, t, 1, step_state, hands, views, xpos, site_xpos, eq_active)
         lp["step"] = t + 1
         lp["stage"] = AT_START
         if st["keep_every"] > 0 and t % st["keep_every"] == 0:
@@ -355,10 +357,14 @@ def recall_episode(
         selfrec: the episode's :class:`~mirrorsim.mirror_activation.SelfRecognition`, or None.
         keep: the episode's frame keeper (``keep(step)`` every ``keep.every`` steps), or None.
     """
+    played = world.performance
+    if played is None or played.steps < steps:  # (not a replayed recall)
+        return None
     plan = recall_plan(world, run, learner, steps)
     if plan is None:
         return None
-    d, m, pid = world.data, world.model, world.pid
+    imit = world.bodies[1]
+    d, m, pid = imit.data, imit.model, imit.pid
     dim = world.stimulus_dim
     pk, rk = plan.perception, plan.recall
     # the episode's random draws, made at once where the Python loop makes one a step
@@ -382,8 +388,7 @@ def recall_episode(
     natives = Natives(plan.fns, plan.blas, (m._address, d._address))
     world_records = WorldRecords(
         world.step_state, world.step_params, pid.state, pid.gains, pid.angles, pid.velocities,
-        pid.torques, world.hand_records, world.view_records, world.plan.targets,
-        world.plan.desired,
+        pid.torques, world.hand_records, world.view_records, played.views,
     )  # fmt: skip
     data = MuJoCoArrays(d.qpos, d.qvel, d.xpos, d.xmat, d.site_xpos, d.eq_active, m.body_gravcomp)
     recall = RecallArrays(pk.lo, pk.span, noise, rk.weights, rk.half_sq, rk.coupling,
@@ -415,7 +420,7 @@ def recall_episode(
         if why == NEED_INDEX:  # a perception the remembered search does not answer
             search = search._replace(near=rk.index())  # built as the Python loop builds it
             continue
-        world.hands[0 if why == ATTACH_DEMO else 1].attach()  # (it resumes after that hand)
+        imit.hand.attach()  # (it resumes after the hand)
     # the recaller and the learner as the Python loop leaves them: the recall kernel handed
     # back (the world's, the PID's and the hands' records are changed in place; the inverse
     # model's kernel keeps no state)
@@ -427,13 +432,12 @@ def recall_episode(
     if keep_own:
         selfrec.keep_all(own, seen if keep_seen else None)
     out: dict[str, Any] = {}
-    for h, who in enumerate(("demo", "imit")):
-        out[f"{who}_wrist"] = records["wrist"][:, h]
-        out[f"{who}_glass"] = records["glass"][:, h]
-        out[f"{who}_mouth"] = records["mouth"][:, h]
+    for key in ("wrist", "glass", "mouth"):
+        out[f"demo_{key}"] = played.trace[f"demo_{key}"][1 : steps + 1]  # (replayed)
+        out[f"imit_{key}"] = records[key][:, 1]
     for key in ("attached", "desired", "goals"):  # (the records' 0 / 1)
-        for h, who in enumerate(("demo", "imit")):
-            out[f"{who}_{key}"] = records[key][:, h].astype(bool)
+        out[f"demo_{key}"] = played.trace[f"demo_{key}"][1 : steps + 1]
+        out[f"imit_{key}"] = records[key][:, 1].astype(bool)
     out["winner"] = winners
     return {key: np.ascontiguousarray(value) for key, value in out.items()}
 

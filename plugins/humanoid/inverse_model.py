@@ -106,7 +106,7 @@ class PIDInverseModel:
 
     Args:
         config: its options (:class:`~.config.PIDConfig`).
-        world: the :class:`~.world.HumanoidWorld` it serves (its compiled model gives the joint
+        world: the :class:`~.world.HumanoidWorld` it serves (its scene model gives the joint
             ranges and the kinematics, its config the boundary-condition radius); None builds a
             scene of its own with the default radius.
     """
@@ -116,7 +116,7 @@ class PIDInverseModel:
     def __init__(self, config: PIDConfig | None = None, world=None) -> None:
         self.config = as_config(config, self.config_class)
         if world is not None:
-            mj_model, self._radius = world.model, float(world.config.radius)
+            mj_model, self._radius = world.scene_model, float(world.config.radius)
         else:
             from dm_control import mjcf
 

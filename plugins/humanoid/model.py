@@ -1,10 +1,13 @@
-"""The MJCF scene: two 11-DoF upper-body humanoids, a table at waist level and one glass each.
+"""The MJCF scenes: 11-DoF upper-body humanoids, a table at waist level and one glass each.
 
-Built with :mod:`dm_control.mjcf`. Each humanoid is its own ``mjcf.RootElement`` (model name
-``demo`` or ``imit``) attached to the world at its waist, with no joint, so its torso is fixed to
-the world. The attachment prefixes every name: the joints are ``demo/neck_x`` ... ``imit/l_elbow``.
-The table and the two glasses live in the top-level model (a free joint cannot sit inside an
-attached sub-model).
+Built with :mod:`dm_control.mjcf`. Each humanoid is simulated in a model of its own, :func:`physics`
+``(agent=...)``: the humanoid, its glass, the table and the floor (the two never touch, so one's
+motion cannot perturb the other's, not even in its last bits); the whole scene, both humanoids and
+both glasses (:func:`scene`), is for drawing and for kinematics only. Each humanoid is its own
+``mjcf.RootElement`` (model name ``demo`` or ``imit``) attached to the world at its waist, with no
+joint, so its torso is fixed to the world. The attachment prefixes every name: the joints are
+``demo/neck_x`` ... ``imit/l_elbow``. The table and the glasses live in the top-level model (a
+free joint cannot sit inside an attached sub-model).
 
 Frames: z up, both humanoids face +x; a humanoid's right is its -y side. The demonstrator stands at
 ``y = +SEPARATION/2``, the imitator at ``y = -SEPARATION/2``; each torso frame is the world frame
@@ -29,8 +32,9 @@ Joints of one humanoid, in qpos order (``JOINTS``; all hinges, angles in radians
 10    l_elbow          -y                     flexion
 ====  ===============  =====================  ============================================
 
-The model's qpos is ``[demo joints (11), imit joints (11), demo glass free joint (7), imit glass
-free joint (7)]`` and qvel ``[11, 11, 6, 6]``; :func:`build` checks this layout, so the inner loop
+A humanoid's own model's qpos is ``[its joints (11), its glass's free joint (7)]`` and qvel
+``[11, 6]``; the whole scene's qpos is ``[demo joints (11), imit joints (11), demo glass (7), imit
+glass (7)]`` and qvel ``[11, 11, 6, 6]``. :func:`check_layout` checks either, so the inner loop
 can use fixed slices instead of named indexing.
 
 Collisions (contype/conaffinity bits): table and floor ``1/0``; glasses ``2/1`` (they touch only the
@@ -212,21 +216,34 @@ def base_position(agent: str) -> np.ndarray:
     return np.array([0.0, y, BASE_HEIGHT])
 
 
-@functools.lru_cache(maxsize=4)
-def _scene_xml(timestep: float) -> tuple[str, dict]:
-    root = build(timestep)
+@functools.lru_cache(maxsize=8)
+def _scene_xml(timestep: float, agents: tuple[str, ...]) -> tuple[str, dict]:
+    root = build(timestep, agents)
     return root.to_xml_string(), root.get_assets()
 
 
-def physics(timestep: float = 0.002) -> mjcf.Physics:
-    """A fresh, compiled :func:`build` scene. The scene's XML is made once per process and
-    timestep (0.05 s a time): every job of a sweep compiles the same one."""
-    xml, assets = _scene_xml(float(timestep))
+def physics(timestep: float = 0.002, agent: str | None = None) -> mjcf.Physics:
+    """A fresh, compiled scene: ``agent``'s own model (its humanoid, its glass, the table), or
+    with ``agent`` None the whole :func:`build` scene. Each scene's XML is made once per process
+    and timestep (0.05 s a time): every job of a sweep compiles the same one."""
+    agents = AGENTS if agent is None else (agent,)
+    xml, assets = _scene_xml(float(timestep), agents)
     return mjcf.Physics.from_xml_string(xml_string=xml, assets=dict(assets))
 
 
-def build(timestep: float = 0.002) -> mjcf.RootElement:
-    """The whole scene as an ``mjcf.RootElement`` (compile it with ``mjcf.Physics``)."""
+@functools.lru_cache(maxsize=4)
+def scene(timestep: float = 0.002):
+    """The whole scene (both humanoids, both glasses), compiled once per process and timestep:
+    a ``mujoco.MjModel`` for kinematics and drawing only (nothing simulates it)."""
+    import mujoco
+
+    xml, assets = _scene_xml(float(timestep), AGENTS)
+    return mujoco.MjModel.from_xml_string(xml, dict(assets))
+
+
+def build(timestep: float = 0.002, agents: tuple[str, ...] = AGENTS) -> mjcf.RootElement:
+    """The scene of ``agents`` (default: both, the whole scene) as an ``mjcf.RootElement``
+    (compile it with ``mjcf.Physics``): their humanoids and glasses, the table, the floor."""
     root = mjcf.RootElement(model="mirror_humanoids")
     root.compiler.angle = "radian"
     root.option.timestep = timestep
@@ -243,7 +260,7 @@ def build(timestep: float = 0.002) -> mjcf.RootElement:
         contype=1,
         conaffinity=0,
     )
-    for agent in AGENTS:
+    for agent in agents:
         frame = root.attach(_humanoid(agent))
         frame.pos = base_position(agent)
     root.worldbody.add(
@@ -256,7 +273,7 @@ def build(timestep: float = 0.002) -> mjcf.RootElement:
         contype=1,
         conaffinity=0,
     )
-    for agent in AGENTS:
+    for agent in agents:
         spot = base_position(agent) + GLASS_SPOT
         root.worldbody.add("site", name=f"{agent}_spot", pos=spot, size=(0.01,), rgba=(0, 0, 0, 1))
         glass = root.worldbody.add("body", name=f"{agent}_glass", pos=spot)
@@ -296,11 +313,13 @@ def build(timestep: float = 0.002) -> mjcf.RootElement:
     return root
 
 
-def check_layout(model) -> None:
-    """Assert the qpos/qvel layout the inner loop relies on (see the module docstring)."""
+def check_layout(model, agents: tuple[str, ...] = AGENTS) -> None:
+    """Assert the qpos/qvel layout the inner loop relies on (see the module docstring) of the
+    scene of ``agents`` (one agent: its own model)."""
     import mujoco
 
-    for a, agent in enumerate(AGENTS):
+    n = len(agents)
+    for a, agent in enumerate(agents):
         for i, joint in enumerate(JOINTS):
             jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"{agent}/{joint}")
             assert jid >= 0, f"{agent}/{joint} missing"
@@ -308,6 +327,6 @@ def check_layout(model) -> None:
             assert model.jnt_dofadr[jid] == a * NJ + i, f"{agent}/{joint} dof out of place"
             assert model.actuator_trnid[a * NJ + i, 0] == jid, f"{agent}/{joint} actuator order"
         jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"{agent}_glass")
-        assert model.jnt_qposadr[jid] == 2 * NJ + 7 * a, f"{agent}_glass qpos out of place"
-        assert model.jnt_dofadr[jid] == 2 * NJ + 6 * a, f"{agent}_glass dof out of place"
-    assert model.nq == 2 * NJ + 14 and model.nv == 2 * NJ + 12 and model.nu == 2 * NJ
+        assert model.jnt_qposadr[jid] == n * NJ + 7 * a, f"{agent}_glass qpos out of place"
+        assert model.jnt_dofadr[jid] == n * NJ + 6 * a, f"{agent}_glass dof out of place"
+    assert model.nq == n * (NJ + 7) and model.nv == n * (NJ + 6) and model.nu == n * NJ

@@ -54,11 +54,12 @@ def initial_state() -> np.ndarray:
 
 
 def act(state, pid_state, body, posture, grasp):  # pragma: no cover - compiled
-    """Humanoid ``body``'s command (0: the demonstrator, 1: the imitator): its 11 PID targets
-    ``posture`` and its attachment wish ``grasp``; the imitator no longer holds."""
+    """Humanoid ``body``'s command (0: the demonstrator, 1: the imitator): the 11 targets of its
+    PID (``pid_state``: its own) ``posture`` and its attachment wish ``grasp``; the imitator no
+    longer holds."""
     target = pid_state[0]["target"]
     for j in range(NJ):
-        target[body * NJ + j] = posture[j]
+        target[j] = posture[j]
     s = state[0]
     s["desired"][body] = 1 if grasp else 0
     if body == 1:
@@ -67,12 +68,13 @@ def act(state, pid_state, body, posture, grasp):  # pragma: no cover - compiled
 
 def hold(state, params, pid_state, qpos):  # pragma: no cover - compiled
     """No command for the imitator: it holds its posture (``hold_posture=current``: the one it
-    has when it starts holding; else its last target) and its wish."""
+    has when it starts holding; else its last target) and its wish; ``pid_state`` and ``qpos``
+    its PID's and its own model's."""
     s = state[0]
     if s["holding"] == 0 and params[0]["hold_current"] != 0:
         target = pid_state[0]["target"]
         for j in range(NJ):
-            target[NJ + j] = qpos[NJ + j]
+            target[j] = qpos[j]
     s["holding"] = 1
 
 
@@ -82,22 +84,20 @@ def script_row(t, n):  # pragma: no cover - compiled
     return t if t < n - 1 else n - 1
 
 
-def trace_row(rows, t, state, hands, views, xpos, site_xpos, eq_active):  # pragma: no cover
-    """Row ``t`` of the trace records ``rows`` (:data:`TRACE`) from the MuJoCo arrays, the
-    hands' records (:data:`.interaction.HAND`), the views' (:data:`.perception.VIEW`, for the
-    torso frames) and the step state."""
+def trace_row(rows, t, h, state, hands, views, xpos, site_xpos, eq_active):  # pragma: no cover
+    """Humanoid ``h``'s part of row ``t`` of the trace records ``rows`` (:data:`TRACE`) from
+    its own model's MuJoCo arrays, the hands' records (:data:`.interaction.HAND`), the views'
+    (:data:`.perception.VIEW`, for the torso frames) and the step state."""
     r = rows[t]
     wrist, glass, mouth = r["wrist"], r["glass"], r["mouth"]
-    attached, desired, goals = r["attached"], r["desired"], r["goals"]
-    for h in range(2):
-        base, hand = views[h]["base"], hands[h]
-        for j in range(3):
-            wrist[h, j] = site_xpos[hand["wrist"], j] - base[j]
-            glass[h, j] = xpos[hand["glass"], j] - base[j]
-            mouth[h, j] = site_xpos[hand["mouth"], j] - base[j]
-        attached[h] = eq_active[hand["eq"]] != 0
-        desired[h] = state[0]["desired"][h] != 0
-        interaction.goal_flags(hands, h, goals[h])
+    base, hand = views[h]["base"], hands[h]
+    for j in range(3):
+        wrist[h, j] = site_xpos[hand["wrist"], j] - base[j]
+        glass[h, j] = xpos[hand["glass"], j] - base[j]
+        mouth[h, j] = site_xpos[hand["mouth"], j] - base[j]
+    r["attached"][h] = eq_active[hand["eq"]] != 0
+    r["desired"][h] = state[0]["desired"][h] != 0
+    interaction.goal_flags(hands, h, r["goals"][h])
 
 
 #: this module's compiled functions (:func:`.jit.compile_in_place`)

@@ -1,25 +1,32 @@
 """The object-interactions world: two humanoids, a table, two glasses, on dm-control / MuJoCo.
 
-One world step is ``substeps`` physics steps, each with a PID update of all 22 joints; then the
-boundary conditions of both hands (:mod:`.interaction`). The scene is built with ``dm_control.mjcf``
-and compiled into a ``dm_control.mjcf.Physics``; the inner loop calls ``mujoco.mj_step2`` /
-``mujoco.mj_step1`` on ``physics.model.ptr`` / ``physics.data.ptr`` with array views made once (no
-named indexing), so after ``step()`` every position (wrists, mouths, glasses) is current.
+Each humanoid and its glass is simulated in a MuJoCo model of its own (:mod:`.body`): the two never
+touch, so neither's motion reaches the other's numbers. One world step is, for each body that is
+simulated, ``substeps`` physics steps, each with a PID update of its 11 joints, then the boundary
+conditions of its hand (:mod:`.interaction`). The inner loop calls ``mujoco.mj_step2`` /
+``mujoco.mj_step1`` on each body's ``physics.model.ptr`` / ``physics.data.ptr`` with array views
+made once (no named indexing), so after ``step()`` every position (wrists, mouths, glasses) is
+current.
 
 Phases: in ``record`` the demonstrator performs its script and the imitator only watches, holding
-its start posture (``innate_behaviour`` is None); in ``recall`` the demonstrator performs again and
-the imitator acts through ``act_learner`` (``has_demonstrator_in_recall``). With
-``recall.mode=solo`` (beyond the paper) the imitator perceives, in recall, only itself: its own
-joints and glass in the frame and encoding it sees the demonstrator in (``self_stimulus``). The
-demonstrator still performs the episode's script, unseen, as the yardstick of the measures (the
-wrist distance, the demonstrator's score): the two bodies touch nothing of each other's.
+its start posture (``innate_behaviour`` is None), both bodies simulated step by step; in ``recall``
+the demonstrator performs again (``has_demonstrator_in_recall``) and the imitator acts through
+``act_learner``. The demonstrator's performance of a recall episode is the same for every recall
+of the seed (its script is drawn from the episode's generator, and nothing the imitator does
+reaches it), so it is simulated once, in its own model, and replayed (:mod:`.performance`): what
+the imitator sees of it, its part of the trace and its poses; a recall simulates only the
+imitator. With ``recall.mode=solo`` (beyond the paper) the imitator perceives, in recall, only
+itself: its own joints and glass in the frame and encoding it sees the demonstrator in
+(``self_stimulus``). The demonstrator still performs the episode's script, unseen, as the yardstick
+of the measures (the wrist distance, the demonstrator's score).
 
-The world's state is public records it owns (:mod:`.step`: ``step_state``, ``step_params``; the
-PID's ``pid.state``, the hands' ``hand_records``, the views' ``view_records``), and the step's
-arithmetic is written once, compiled, in the modules that own it (the PID, the boundary
+The world's state is public records it owns (:mod:`.step`: ``step_state``, ``step_params``; each
+body's PID's ``pid.state``, the hands' ``hand_records``, the views' ``view_records``), and the
+step's arithmetic is written once, compiled, in the modules that own it (the PID, the boundary
 conditions, the view's entries, the command, the hold and the trace): this class calls them step
 by step, the compiled recall loop (``fused.py``) for a whole recall episode at once, on the same
-records.
+records. Both bodies are drawn in one scene (:func:`.model.scene`, for drawing and kinematics
+only: :meth:`HumanoidWorld.render_state`, :meth:`HumanoidWorld.scene`).
 """
 
 from __future__ import annotations
@@ -37,13 +44,15 @@ os.environ.setdefault("MUJOCO_GL", "disable")
 
 from mirrorsim.world import Controller, Observation, Phase, SweepFigure, World  # noqa: E402
 
-from . import demonstrator, model, perception, score, step  # noqa: E402
+from . import demonstrator, model, perception, performance, score, step  # noqa: E402
 from . import render as drawing  # noqa: E402
+from .body import Body  # noqa: E402
 from .config import HumanoidConfig, as_config  # noqa: E402
-from .interaction import HAND, Hand  # noqa: E402
-from .pid import PID, PostureCommand  # noqa: E402
+from .interaction import HAND  # noqa: E402
+from .pid import PostureCommand  # noqa: E402
 
 NJ = model.NJ
+TRACE_POSITIONS = ("wrist", "glass", "mouth")
 #: the methods the compiled recall loop stands in for: a subclass overriding any keeps the
 #: Python loop
 COMPILED_METHODS = (
@@ -143,22 +152,7 @@ class HumanoidWorld(World):
     def __init__(self, config: HumanoidConfig | None = None) -> None:
         config = as_config(config, HumanoidConfig)
         super().__init__(config)
-        self.physics = model.physics(config.timestep)
-        m = self.model = self.physics.model.ptr
-        d = self.data = self.physics.data.ptr
-        model.check_layout(m)
-        self._qpos, self._qvel = d.qpos, d.qvel
         step.compiled()
-        #: the joints' PID (its state: ``pid.state``)
-        self.pid = PID(config.pid, config.timestep, d.qpos[: 2 * NJ], d.qvel[: 2 * NJ], d.ctrl)
-        #: both hands' records (:data:`.interaction.HAND`: demonstrator, imitator), the hands'
-        self.hand_records = np.zeros(2, dtype=HAND)
-        self.hands = tuple(
-            Hand(m, d, agent, config.radius, config.drink_steps, config.grip, config.conditions,
-                 record=self.hand_records[i : i + 1])
-            for i, agent in enumerate(model.AGENTS)
-        )  # fmt: skip
-        self._base = {agent: model.base_position(agent) for agent in model.AGENTS}
         self.velocity_scale = (
             perception.velocity_scales(
                 config.joint_velocity_scale,
@@ -168,25 +162,24 @@ class HumanoidWorld(World):
             if config.velocity_encoding == "tanh"
             else None
         )
+        #: both hands' records (:data:`.interaction.HAND`: demonstrator, imitator)
+        self.hand_records = np.zeros(2, dtype=HAND)
         #: both views' records (:data:`.perception.VIEW`): the imitator's view of the
         #: demonstrator, its view of itself (its torso frame: the imitator's trace's too)
         self.view_records = np.zeros(2, dtype=perception.VIEW)
-        #: what the imitator sees of the demonstrator
-        self.view = perception.View(
-            d, self.hands[0].glass, self._base["demo"], 2 * NJ, 2 * NJ, self.velocity_scale,
-            record=self.view_records[0:1],
+        #: the demonstrator and the imitator, each with its glass in a model of its own
+        self.bodies = tuple(
+            Body(agent, config, self.hand_records[i : i + 1], self.view_records[i : i + 1],
+                 self.velocity_scale)
+            for i, agent in enumerate(model.AGENTS)
         )  # fmt: skip
+        demo, imit = self.bodies
+        #: both hands (demonstrator, imitator)
+        self.hands = (demo.hand, imit.hand)
+        #: what the imitator sees of the demonstrator (live: in record)
+        self.view = demo.view
         #: the imitator's view of its own body and glass: the same frame and encoding
-        self.self_view = perception.View(
-            d,
-            self.hands[1].glass,
-            self._base["imit"],
-            2 * NJ + 7,
-            2 * NJ + 6,
-            self.velocity_scale,
-            joints=NJ,
-            record=self.view_records[1:2],
-        )
+        self.self_view = imit.view
         #: the state between steps (a record of :data:`.step.STEP_STATE`; the same array for
         #: the world's life, reset in place by each episode)
         self.step_state = step.initial_state()
@@ -196,12 +189,16 @@ class HumanoidWorld(World):
         self.step_params = np.zeros(1, dtype=step.STEP_PARAMS)
         self.step_params["substeps"] = config.substeps
         self.step_params["hold_current"] = config.hold_posture == "current"
-        self._mujoco = (d.xpos, d.site_xpos, d.eq_active)  # what the trace reads (views)
+        #: the demonstrator's performance this recall episode replays (None: it is simulated
+        #: step by step, in record)
+        self.performance: performance.Performance | None = None
+        self._shared: Path | None = None  # where performances are kept (share_results)
         self._kinematics = None  # for node_labels, built when first needed
+        self._scene = None  # the whole scene's data, for drawing (scene())
         self._proprio_sd = np.repeat([config.proprio_noise, config.proprio_vel_noise], NJ)
         self._noisy = bool(self._proprio_sd.any())
-        self._imit_joints = (d.qpos[NJ : 2 * NJ], d.qvel[NJ : 2 * NJ])
-        self._spot_imit = self.hands[1].spot - self._base["imit"]
+        self._imit_joints = (imit.data.qpos[:NJ], imit.data.qvel[:NJ])
+        self._spot_imit = imit.hand.spot - imit.base
         self._solo = config.recall.mode == "solo"
         self._steps = {
             "record": config.learn.steps,
@@ -214,14 +211,8 @@ class HumanoidWorld(World):
 
     # -- lifecycle -----------------------------------------------------------------------------
     def initialize_episode(self, phase: Phase, episode: int, rng: np.random.Generator) -> None:
-        m, d = self.model, self.data
-        mujoco.mj_resetData(m, d)  # glasses back on their spots (qpos0), weld and gravcomp off
-        d.qpos[:NJ] = model.START_POSTURE
-        d.qpos[NJ : 2 * NJ] = model.START_POSTURE
-        for hand in self.hands:
-            hand.reset()
-        mujoco.mj_forward(m, d)
-        self.pid.reset(np.tile(model.START_POSTURE, 2))
+        for body in self.bodies:
+            body.reset()
         cfg = self.config
         steps = self._steps.get(phase, cfg.recall.steps)
         self.plan = demonstrator.plan(steps, rng, cfg.posture_noise, cfg.timing_noise)
@@ -234,6 +225,28 @@ class HumanoidWorld(World):
         self._noise = np.empty((0, 2 * NJ))
         self._draw = 0
         self.step_state[:] = step.initial_state()
+        self.performance = self._performance(steps) if phase == "recall" else None
+
+    def _performance(self, steps: int) -> performance.Performance:
+        """The demonstrator's performance of this episode's plan: kept, or simulated now in its
+        own model (which is then put back in its start state)."""
+        key = performance.key(self.config, self.plan, steps, type(self))
+
+        def simulate() -> performance.Performance:
+            demo = self.bodies[0]
+            substeps = int(self.step_params["substeps"][0])
+            done = performance.perform(
+                demo, self.plan, steps, substeps, self.hand_records, self.view_records
+            )
+            demo.reset()
+            return done
+
+        return performance.cached(key, self._shared, simulate)
+
+    def share_results(self, folder: Path | None) -> None:
+        """Keep the demonstrator's performances in ``folder`` (the per-seed shared results'),
+        for every run of the seed; None: in this process only."""
+        self._shared = None if folder is None else Path(folder)
 
     @property
     def t(self) -> int:
@@ -241,22 +254,27 @@ class HumanoidWorld(World):
         return int(self._t_field[0])
 
     def step(self) -> None:
-        m, d, pid = self.model, self.data, self.pid
-        for _ in range(self.step_params["substeps"][0]):
-            pid()
-            mujoco.mj_step2(m, d)
-            mujoco.mj_step1(m, d)
-        demo, imit = self.hands
-        desired = self._desired
-        demo.update(bool(desired[0]))
-        imit.update(bool(desired[1]))
+        substeps, desired = int(self.step_params["substeps"][0]), self._desired
+        demo, imit = self.bodies
+        if self.performance is None:
+            demo.advance(substeps, bool(desired[0]))
+        elif self.t >= self.performance.steps:
+            raise RuntimeError(
+                f"the recall episode is {self.performance.steps} steps long; it has ended"
+            )
+        imit.advance(substeps, bool(desired[1]))
         self._t_field[0] += 1
 
     # -- agents --------------------------------------------------------------------------------
     def observe(self) -> Observation:
         noise = self.draw_observation_noise(1)
-        view = self.self_view if self.step_params["perceive_self"][0] else self.view
-        return Observation(view(), True, _ImitatorState(self, noise))
+        if self.step_params["perceive_self"][0]:
+            stimulus = self.self_view()
+        elif self.performance is not None:  # replayed
+            stimulus = self.performance.views[self.t].copy()
+        else:
+            stimulus = self.view()
+        return Observation(stimulus, True, _ImitatorState(self, noise))
 
     def draw_observation_noise(self, steps: int) -> np.ndarray | None:
         """The proprioception noise of ``steps`` observations (``observe()`` draws its own, the
@@ -317,7 +335,9 @@ class HumanoidWorld(World):
         return self.self_view()
 
     def demonstrator(self, phase: Phase) -> Controller | None:
-        return self._demonstrate
+        """The scripted demonstrator's controller; None while its performance is replayed (a
+        recall episode: :attr:`performance`), where no controller acts on it."""
+        return None if self.performance is not None else self._demonstrate
 
     def _demonstrate(self, observation: Observation, rng: np.random.Generator) -> PostureCommand:
         """The scripted demonstrator: this step's target and attachment wish from the plan."""
@@ -326,14 +346,16 @@ class HumanoidWorld(World):
 
     def act_demonstrator(self, command: PostureCommand | None) -> None:
         if command is not None:
-            step.act(self.step_state, self.pid.state, 0, _posture(command), bool(command.grasp))
+            pid = self.bodies[0].pid
+            step.act(self.step_state, pid.state, 0, _posture(command), bool(command.grasp))
 
     def act_learner(self, command: PostureCommand | None) -> None:
         """Set the imitator's PID target and attachment wish; ``None`` holds its posture."""
+        imit = self.bodies[1]
         if command is None:
-            step.hold(self.step_state, self.step_params, self.pid.state, self._qpos)
+            step.hold(self.step_state, self.step_params, imit.pid.state, imit.data.qpos)
             return
-        step.act(self.step_state, self.pid.state, 1, _posture(command), bool(command.grasp))
+        step.act(self.step_state, imit.pid.state, 1, _posture(command), bool(command.grasp))
 
     def constant_target(self, name: str) -> np.ndarray:
         if name == "rest":
@@ -342,10 +364,13 @@ class HumanoidWorld(World):
 
     # -- evaluation ----------------------------------------------------------------------------
     def _trace_row(self):
-        """This step's trace record (:data:`.step.TRACE`, :func:`.step.trace_row`)."""
+        """This step's trace record (:data:`.step.TRACE`, :func:`.step.trace_row`): each
+        body's part from its own model (the demonstrator's left unset while it is replayed)."""
         rows = np.empty(1, dtype=step.TRACE)
-        step.trace_row(rows, 0, self.step_state, self.hand_records, self.view_records,
-                       *self._mujoco)  # fmt: skip
+        records = (self.step_state, self.hand_records, self.view_records)
+        for h, body in enumerate(self.bodies):
+            if h == 1 or self.performance is None:
+                step.trace_row(rows, 0, h, *records, *body.arrays)
         return rows[0]
 
     def trace(self) -> dict[str, float | np.ndarray]:
@@ -353,6 +378,13 @@ class HumanoidWorld(World):
         wrist, glass, mouth, goals = r["wrist"], r["glass"], r["mouth"], r["goals"].astype(bool)
         demo_attached, imit_attached = map(bool, r["attached"])
         demo_desired, imit_desired = map(bool, r["desired"])
+        if self.performance is not None:  # the demonstrator's part replayed
+            played, t = self.performance.trace, self.t
+            wrist, glass, mouth, goals = wrist.copy(), glass.copy(), mouth.copy(), goals.copy()
+            wrist[0], glass[0], mouth[0] = (played[f"demo_{k}"][t] for k in TRACE_POSITIONS)
+            goals[0] = played["demo_goals"][t]
+            demo_attached = bool(played["demo_attached"][t])
+            demo_desired = bool(played["demo_desired"][t])
         return {
             "demo_wrist": wrist[0],
             "imit_wrist": wrist[1],
@@ -406,6 +438,12 @@ class HumanoidWorld(World):
         kin = self._kinematics_of_model()
         return kin.lo.copy(), kin.hi.copy()
 
+    @property
+    def scene_model(self) -> mujoco.MjModel:
+        """The whole scene, both humanoids and glasses (:func:`.model.scene`): for kinematics
+        and drawing only (each body is simulated in its own model)."""
+        return model.scene(self.config.timestep)
+
     def goal_points(self, goals: np.ndarray) -> float:
         """An episode's points for its goal flags so far (picked up, drunk, put down), with the
         world's bonus for all three, as the scaled score counts them."""
@@ -415,7 +453,7 @@ class HumanoidWorld(World):
         from .kinematics import Kinematics
 
         if self._kinematics is None:
-            self._kinematics = Kinematics(self.model)
+            self._kinematics = Kinematics(self.scene_model)
         return self._kinematics
 
     def node_labels(self, vectors: np.ndarray) -> list[str]:
@@ -463,7 +501,25 @@ class HumanoidWorld(World):
         # both bodies and both glasses; the demonstrator's script segment (its task phase); whether
         # the imitator perceives only itself (solo recall: the demonstrator performs unseen)
         solo = bool(self.step_params["perceive_self"][0])
-        return {"qpos": self._qpos.copy(), "segment": int(segment), "solo": solo}
+        return {"qpos": self.scene_qpos(), "segment": int(segment), "solo": solo}
+
+    def scene_qpos(self) -> np.ndarray:
+        """Both bodies' poses now in the whole scene's ``qpos`` layout (:mod:`.model`): the
+        demonstrator's as replayed (a recall) or simulated, the imitator's."""
+        played = self.performance
+        demo = self.bodies[0].data.qpos if played is None else played.qpos[self.t]
+        imit = self.bodies[1].data.qpos
+        return np.concatenate([demo[:NJ], imit[:NJ], demo[NJ:], imit[NJ:]])
+
+    def scene(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
+        """The whole scene (:attr:`scene_model`) with both bodies where they are now, positions
+        computed: what a renderer draws (``mujoco.Renderer.update_scene(data)``)."""
+        if self._scene is None:
+            self._scene = mujoco.MjData(self.scene_model)
+        d = self._scene
+        d.qpos[:] = self.scene_qpos()
+        mujoco.mj_kinematics(self.scene_model, d)
+        return self.scene_model, d
 
     def render_unavailable(self) -> str | None:
         return drawing.gl_problem()
@@ -476,7 +532,8 @@ class HumanoidWorld(World):
         return drawing.render(out_dir, self.config.timestep, rendering, dt)
 
     def close(self) -> None:
-        self.physics.free()
+        for body in self.bodies:
+            body.close()
 
 
 def _posture(command: PostureCommand) -> np.ndarray:

@@ -57,7 +57,7 @@ def test_plan_scales_to_the_episode_and_marks_the_grasp():
 def test_via_points_are_within_joint_ranges(name):
     world = HumanoidWorld()
     q = D.via_points()[name]
-    lo, hi = world.model.jnt_range[:11].T
+    lo, hi = world.bodies[0].model.jnt_range[:11].T
     assert ((q >= lo - 1e-9) & (q <= hi + 1e-9)).all()
 
 
@@ -67,7 +67,7 @@ def test_substeps_keep_the_episode_length_and_the_skill():
     )
     goals = _perform(world, np.random.default_rng(0))
     np.testing.assert_array_equal(goals, [True, True, True])
-    assert world.data.time == pytest.approx(6.0)
+    assert world.bodies[0].data.time == pytest.approx(6.0)
 
 
 def test_the_kept_via_points_are_what_the_inverse_kinematics_finds():

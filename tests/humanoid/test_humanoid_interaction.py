@@ -16,13 +16,20 @@ from _mirrorsim_plugins.humanoid.pid import PostureCommand  # noqa: E402
 
 @pytest.fixture()
 def world():
+    """A world in a record episode: both bodies simulated step by step (a recall replays the
+    demonstrator's performance)."""
     w = HumanoidWorld(HumanoidConfig())
-    w.initialize_episode("recall", 0, np.random.default_rng(0))
+    w.initialize_episode("record", 0, np.random.default_rng(0))
     return w
 
 
+def _body(world, hand):
+    """The body (its own model and data) ``hand`` belongs to."""
+    return world.bodies[world.hands.index(hand)]
+
+
 def _rel(world, hand):
-    d = world.data
+    d = _body(world, hand).data
     rot = d.xmat[hand.forearm].reshape(3, 3)
     return rot.T @ (d.xpos[hand.glass] - d.xpos[hand.forearm])
 
@@ -41,9 +48,10 @@ def test_attached_glass_follows_the_wrist_weightless(world):
     _run(world, points["grasp"], True, 1)
     assert hand.attached and not hand.picked  # grasped; picked up once it leaves the table spot
     rel = _rel(world, hand)
-    start = world.data.xpos[hand.glass].copy()
+    d = _body(world, hand).data
+    start = d.xpos[hand.glass].copy()
     _run(world, points["drink"], True, 600)
-    lifted = world.data.xpos[hand.glass]
+    lifted = d.xpos[hand.glass]
     assert lifted[2] - start[2] > 0.3  # carried up to the mouth
     assert hand.picked
     np.testing.assert_allclose(_rel(world, hand), rel, atol=2e-3)  # rigidly held
@@ -51,9 +59,9 @@ def test_attached_glass_follows_the_wrist_weightless(world):
     assert np.linalg.norm(world.observe().state["glass"] - mouth) < world.config.radius
     assert hand.drunk
     # weightless: gravity compensation carries the glass's whole weight, the weld none of it
-    dof = M.NJ * 2 + 6 + 2  # imitator glass, linear z
-    assert world.data.qfrc_gravcomp[dof] == pytest.approx(M.GLASS_MASS * 9.81, rel=1e-6)
-    assert np.abs(world.data.qfrc_constraint[dof]) < 0.05 * M.GLASS_MASS * 9.81
+    dof = M.NJ + 2  # its glass, linear z (in its own model)
+    assert d.qfrc_gravcomp[dof] == pytest.approx(M.GLASS_MASS * 9.81, rel=1e-6)
+    assert np.abs(d.qfrc_constraint[dof]) < 0.05 * M.GLASS_MASS * 9.81
 
 
 def test_release_only_near_the_table_spot(world):
@@ -70,7 +78,7 @@ def test_release_only_near_the_table_spot(world):
     glass = world.observe().state["glass"]
     assert np.linalg.norm(glass - M.GLASS_SPOT) < world.config.radius  # on the table, at its spot
     assert glass[2] == pytest.approx(M.GLASS_HALF_HEIGHT, abs=1e-3)
-    assert world.data.qfrc_gravcomp[M.NJ * 2 + 8] == 0.0
+    assert _body(world, hand).data.qfrc_gravcomp[M.NJ + 2] == 0.0
     np.testing.assert_array_equal(hand.goals(), [True, False, True])
 
 
@@ -89,22 +97,24 @@ def test_no_attachment_from_afar_and_a_detached_glass_falls(world):
     _run(world, M.START_POSTURE, True, 300)  # desired, but the wrist is ~10 cm away
     assert not hand.attached
     # a glass let go in mid-air falls on to the table
-    d = world.data
-    d.qpos[M.NJ * 2 + 7 + 2] += 0.2
-    mujoco.mj_forward(world.model, d)
+    imit = world.bodies[1]
+    d = imit.data
+    d.qpos[M.NJ + 2] += 0.2  # its glass's z
+    mujoco.mj_forward(imit.model, d)
     _run(world, M.START_POSTURE, False, 400)
     assert world.observe().state["glass"][2] == pytest.approx(M.GLASS_HALF_HEIGHT, abs=1e-3)
 
 
 def _place_glass(world, hand, offset):
     """Put ``hand``'s glass, upright and still, at ``offset`` (world frame) from its wrist."""
-    d = world.data
-    jnt = world.model.body_jntadr[hand.glass]
-    q, v = world.model.jnt_qposadr[jnt], world.model.jnt_dofadr[jnt]
+    body = _body(world, hand)
+    m, d = body.model, body.data
+    jnt = m.body_jntadr[hand.glass]
+    q, v = m.jnt_qposadr[jnt], m.jnt_dofadr[jnt]
     d.qpos[q : q + 3] = hand._wrist + offset
     d.qpos[q + 3 : q + 7] = (1, 0, 0, 0)
     d.qvel[v : v + 6] = 0
-    mujoco.mj_forward(world.model, d)
+    mujoco.mj_forward(m, d)
 
 
 def _hold_both(world, posture, steps):
@@ -124,22 +134,23 @@ def test_grip_hand_snaps_the_glass_into_one_fixed_grip(agent, offset):
     pose of the demonstrator's scripted grasp relative to the forearm, for both humanoids, and
     stays there as the arm moves."""
     world = HumanoidWorld(HumanoidConfig(grip="hand"))
-    world.initialize_episode("recall", 0, np.random.default_rng(0))
+    world.initialize_episode("record", 0, np.random.default_rng(0))
     hand = world.hands[agent]
     points = via_points()
     _run(world, points["pregrasp"], False, 300)
     _place_glass(world, hand, np.array(offset))
-    assert np.linalg.norm(hand._wrist - world.data.xpos[hand.glass]) < world.config.radius
+    body = _body(world, hand)
+    assert np.linalg.norm(hand._wrist - body.data.xpos[hand.glass]) < world.config.radius
     hand.update(True)
     assert hand.attached
     pos, quat = grip_pose()
     np.testing.assert_allclose(_rel(world, hand), pos, atol=1e-9)  # snapped, at once
     rel_quat = np.empty(4)
     mujoco.mju_mulQuat(
-        rel_quat, _inverse(world.data.xquat[hand.forearm]), world.data.xquat[hand.glass]
+        rel_quat, _inverse(body.data.xquat[hand.forearm]), body.data.xquat[hand.glass]
     )
     np.testing.assert_allclose(np.abs(rel_quat @ quat), 1.0, atol=1e-9)
-    np.testing.assert_allclose(world.model.eq_data[hand.eq, 3:6], pos)
+    np.testing.assert_allclose(body.model.eq_data[hand.eq, 3:6], pos)
     _hold_both(world, points["drink"], 400)
     np.testing.assert_allclose(_rel(world, hand), pos, atol=2e-3)  # held in the grip
 
@@ -154,7 +165,7 @@ def test_grip_pose_is_the_scripted_grasp():
 @pytest.mark.parametrize("offset", _OFFSETS[1:])
 def test_grip_where_welds_the_glass_where_it_is(offset):
     world = HumanoidWorld(HumanoidConfig(grip="where"))
-    world.initialize_episode("recall", 0, np.random.default_rng(0))
+    world.initialize_episode("record", 0, np.random.default_rng(0))
     hand = world.hands[1]
     points = via_points()
     _run(world, points["pregrasp"], False, 300)
@@ -162,7 +173,7 @@ def test_grip_where_welds_the_glass_where_it_is(offset):
     before = _rel(world, hand)
     hand.update(True)
     assert hand.attached
-    np.testing.assert_allclose(world.model.eq_data[hand.eq, 3:6], before, atol=1e-12)
+    np.testing.assert_allclose(_body(world, hand).model.eq_data[hand.eq, 3:6], before, atol=1e-12)
     _hold_both(world, points["drink"], 400)
     np.testing.assert_allclose(_rel(world, hand), before, atol=2e-3)
     assert np.linalg.norm(before - grip_pose()[0]) > 0.01  # not the fixed grip
@@ -181,9 +192,9 @@ def _hand_at(conditions, *, held, wrist=None, glass=None):
     """The imitator's hand of a fresh world under ``conditions``, its glass held or not, with the
     wrist and the glass centre put where given (world frame; positions as ``update`` reads them)."""
     world = HumanoidWorld(HumanoidConfig(conditions=conditions))
-    world.initialize_episode("recall", 0, np.random.default_rng(0))
+    world.initialize_episode("record", 0, np.random.default_rng(0))
     hand = world.hands[1]
-    d = world.data
+    d = world.bodies[1].data
     if held:
         d.eq_active[hand.eq] = 1
     if wrist is not None:
@@ -195,7 +206,7 @@ def _hand_at(conditions, *, held, wrist=None, glass=None):
 
 def _mouth(conditions):
     world, hand = _hand_at(conditions, held=False)
-    return world.data.site_xpos[hand.mouth_site].copy()
+    return world.bodies[1].data.site_xpos[hand.mouth_site].copy()
 
 
 @pytest.mark.parametrize("conditions, drinks", [("worded", 1), ("sphere", 0)])
@@ -222,11 +233,11 @@ def test_a_put_down_anywhere_on_the_table_releases_under_worded(conditions, rele
     (still over the table): released, and goal C, under ``worded``; kept under ``sphere``."""
     world, hand = _hand_at(conditions, held=True)
     lifted = hand.spot + (0.12, 0.16, 0.10)
-    world.data.xpos[hand.glass] = lifted
+    world.bodies[1].data.xpos[hand.glass] = lifted
     hand.update(True)
     assert hand.picked and hand.attached
     elsewhere = hand.spot + (0.12, 0.16, 0.002)  # 20 cm off the spot, 2 mm above the rest height
-    world.data.xpos[hand.glass] = elsewhere
+    world.bodies[1].data.xpos[hand.glass] = elsewhere
     hand.update(True)  # still desired: kept
     assert hand.attached
     hand.update(False)
@@ -244,10 +255,10 @@ def test_worded_keeps_a_glass_off_the_table_or_above_it():
         (x_hi + 0.01, hand.spot[1], hand.spot[2]),
         hand.spot + (0, 0, 1.01 * world.config.radius),
     ):
-        world.data.xpos[hand.glass] = glass
+        world.bodies[1].data.xpos[hand.glass] = glass
         hand.update(False)
         assert hand.attached
-    world.data.xpos[hand.glass] = (x_hi - 0.01, hand.spot[1], hand.spot[2] - 0.001)
+    world.bodies[1].data.xpos[hand.glass] = (x_hi - 0.01, hand.spot[1], hand.spot[2] - 0.001)
     hand.update(False)
     assert not hand.attached
 
@@ -259,16 +270,16 @@ def test_goal_a_needs_the_glass_lifted_off_the_table_under_worded(conditions):
     it was)."""
     world, hand = _hand_at(conditions, held=True)
     radius = world.config.radius
-    world.data.xpos[hand.glass] = hand.spot + (0.12, 0.16, 0.0)
+    world.bodies[1].data.xpos[hand.glass] = hand.spot + (0.12, 0.16, 0.0)
     hand.update(True)
     assert hand.picked is (conditions == "sphere")
     hand.update(False)  # let go there: put down under worded, but not a pick-up first
     assert not hand.put_down
     world, hand = _hand_at(conditions, held=True)
-    world.data.xpos[hand.glass] = hand.spot + (0, 0, 0.99 * radius)
+    world.bodies[1].data.xpos[hand.glass] = hand.spot + (0, 0, 0.99 * radius)
     hand.update(True)
     assert not hand.picked
-    world.data.xpos[hand.glass] = hand.spot + (0, 0, 1.01 * radius)
+    world.bodies[1].data.xpos[hand.glass] = hand.spot + (0, 0, 1.01 * radius)
     hand.update(True)
     assert hand.picked
 
@@ -277,16 +288,16 @@ def test_goal_a_needs_the_glass_lifted_off_the_table_under_worded(conditions):
 def test_the_attach_condition_is_the_same_under_both(conditions):
     world, hand = _hand_at(conditions, held=False)
     radius = world.config.radius
-    world.data.site_xpos[hand.wrist_site] = hand.spot + (0.99 * radius, 0, 0)
-    world.data.xpos[hand.glass] = hand.spot
+    world.bodies[1].data.site_xpos[hand.wrist_site] = hand.spot + (0.99 * radius, 0, 0)
+    world.bodies[1].data.xpos[hand.glass] = hand.spot
     hand.update(False)
     assert not hand.attached  # not desired
-    world.data.site_xpos[hand.wrist_site] = hand.spot + (1.01 * radius, 0, 0)
-    world.data.xpos[hand.glass] = hand.spot
+    world.bodies[1].data.site_xpos[hand.wrist_site] = hand.spot + (1.01 * radius, 0, 0)
+    world.bodies[1].data.xpos[hand.glass] = hand.spot
     hand.update(True)
     assert not hand.attached  # too far
-    world.data.site_xpos[hand.wrist_site] = hand.spot + (0.99 * radius, 0, 0)
-    world.data.xpos[hand.glass] = hand.spot
+    world.bodies[1].data.site_xpos[hand.wrist_site] = hand.spot + (0.99 * radius, 0, 0)
+    world.bodies[1].data.xpos[hand.glass] = hand.spot
     hand.update(True)
     assert hand.attached
 
@@ -296,4 +307,5 @@ def test_an_unknown_reading_of_the_conditions_is_refused():
 
     world = HumanoidWorld(HumanoidConfig())
     with pytest.raises(ValueError, match="conditions"):
-        Hand(world.model, world.data, "imit", 0.04, 20, conditions="cube")
+        imit = world.bodies[1]
+        Hand(imit.model, imit.data, "imit", 0.04, 20, conditions="cube")

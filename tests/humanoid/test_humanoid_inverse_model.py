@@ -59,7 +59,7 @@ def test_posture_is_the_targets_clipped(world):
     np.testing.assert_allclose(resting.posture, M.START_POSTURE)
     wild = _target(np.full(11, 10.0), glass=(0.0, 0.0, 0.3))
     command = inverse.command(wild, world.observe())
-    np.testing.assert_allclose(command.posture, world.model.jnt_range[M.NJ : 2 * M.NJ, 1])
+    np.testing.assert_allclose(command.posture, world.scene_model.jnt_range[M.NJ : 2 * M.NJ, 1])
     assert wild[6] == 10.0  # the target itself is left alone
 
 
@@ -70,7 +70,7 @@ def test_hand_at_glass_reads_the_targets_posture_and_glass(world):
     assert not inverse.hand_at_glass(_target(M.START_POSTURE))
     assert not inverse.hand_at_glass(_target(via_points()["pregrasp"]))
     # lifted together: the glass where the lift posture's hand holds it
-    kin = Kinematics(world.model)
+    kin = Kinematics(world.scene_model)
     held = kin.wrist(lift) + (SPOT - kin.wrist(grasp))
     assert inverse.hand_at_glass(_target(lift, held))
     assert not inverse.hand_at_glass(_target(lift, SPOT))  # the hand went up, the glass did not
@@ -97,7 +97,7 @@ def test_the_papers_command_depends_on_the_target_alone(world, name):
     """Moving the imitator's own glass (or its wrist, or holding it) changes nothing."""
     inverse = PIDInverseModel(PIDConfig(), world)
     inverse.reset(np.random.default_rng(0))
-    kin = Kinematics(world.model)
+    kin = Kinematics(world.scene_model)
     q = via_points()[name]
     # the target's glass where the demonstrator's hand holds it (grasp onwards) or on its spot
     glass = SPOT if name in ("start", "pregrasp", "grasp", "retreat") else None
@@ -115,7 +115,7 @@ def test_the_papers_command_depends_on_the_target_alone(world, name):
 
 def test_the_papers_grasp_wish_is_what_the_target_shows(world):
     inverse = PIDInverseModel(PIDConfig(), world)
-    kin = Kinematics(world.model)
+    kin = Kinematics(world.scene_model)
     grasp, lift = via_points()["grasp"], via_points()["lift"]
     held = kin.wrist(lift) + (SPOT - kin.wrist(grasp))
     shows = {
@@ -173,7 +173,7 @@ def test_reach_brings_the_wrist_onto_its_glass_and_grasps_only_there(world):
     assert np.abs(far.posture - target[:11]).max() > 1e-3  # the arm was corrected ...
     np.testing.assert_array_equal(far.posture[:3], target[:3])  # ... and only the right arm
     np.testing.assert_array_equal(far.posture[7:], target[7:11])
-    kin = Kinematics(world.model)
+    kin = Kinematics(world.scene_model)
     glass = world.observe().state["glass"]
     pos, rot = kin.forearm(far.posture)
     assert np.linalg.norm(pos + rot @ WRIST_IN_FOREARM - glass) < 0.005
@@ -206,7 +206,7 @@ def test_a_held_glass_is_kept_until_carried_and_released_when_the_hand_leaves(wo
 
 def test_carry_moves_the_held_glass_to_the_targets_glass(world):
     inverse = ReachInverseModel(ReachConfig(carry=True), world)
-    kin = Kinematics(world.model)
+    kin = Kinematics(world.scene_model)
     grasp, lift = via_points()["grasp"], via_points()["lift"]
     pos, rot = kin.forearm(grasp)
     spot = world.observe().state["spot"]

@@ -11,8 +11,8 @@ from _mirrorsim_plugins.humanoid import HumanoidConfig, HumanoidWorld  # noqa: E
 from _mirrorsim_plugins.humanoid import model as M  # noqa: E402
 from _mirrorsim_plugins.humanoid import perception as P  # noqa: E402
 
-GLASS_Q = 2 * M.NJ  # demonstrator glass qpos address
-GLASS_V = 2 * M.NJ  # and dof address
+GLASS_Q = M.NJ  # a body's glass's qpos address in its own model
+GLASS_V = M.NJ  # and dof address
 
 
 def _world(**options):
@@ -27,10 +27,12 @@ def world():
     return _world(velocity_encoding="raw")
 
 
-def _changed(world, edit):
+def _changed(world, edit, body=0):
+    """The stimulus entries that ``edit`` of body ``body``'s data (0: the demonstrator's) moves."""
     before = world.observe().stimulus.copy()
-    edit(world.data)
-    mujoco.mj_forward(world.model, world.data)
+    b = world.bodies[body]
+    edit(b.data)
+    mujoco.mj_forward(b.model, b.data)
     after = world.observe().stimulus
     return np.flatnonzero(~np.isclose(before, after, atol=1e-12, rtol=0))
 
@@ -59,10 +61,11 @@ def test_a_demonstrator_joint_moves_exactly_its_entries(world, j):
 
 def test_imitator_joints_are_not_in_the_stimulus(world):
     def imitator(d):
-        d.qpos[M.NJ : 2 * M.NJ] += 0.1
-        d.qvel[M.NJ : 2 * M.NJ] += 0.1
+        d.qpos[: M.NJ] += 0.1
+        d.qvel[: M.NJ] += 0.1
+        d.qpos[GLASS_Q + 2] += 0.1
 
-    assert _changed(world, imitator).size == 0
+    assert _changed(world, imitator, body=1).size == 0
 
 
 def test_glass_entries(world):
@@ -82,10 +85,11 @@ def test_glass_entries(world):
 
 
 def test_angular_velocity_in_world_frame(world):
-    d = world.data
+    demo = world.bodies[0]
+    d = demo.data
     mujoco.mju_axisAngle2Quat(d.qpos[GLASS_Q + 3 : GLASS_Q + 7], np.array([1.0, 0, 0]), np.pi / 2)
     d.qvel[GLASS_V + 3 : GLASS_V + 6] = (0, 0, 1.0)  # about the glass's own axis
-    mujoco.mj_forward(world.model, d)
+    mujoco.mj_forward(demo.model, d)
     np.testing.assert_allclose(world.observe().stimulus[31:34], [0, -1, 0], atol=1e-12)
 
 
@@ -94,10 +98,11 @@ def test_velocities_are_raw_by_default_and_tanh_on_request():
     assert raw.config.velocity_encoding == "raw" and raw.velocity_scale is None
     speeds = np.linspace(-3, 3, 11)
     for w in (raw, seen):
-        w.data.qvel[: M.NJ] = speeds
-        w.data.qvel[GLASS_V : GLASS_V + 6] = (0.05, -0.2, 1.0, 0.5, -2.0, 0.1)
-        w.data.qpos[3] += 0.2
-        mujoco.mj_forward(w.model, w.data)
+        demo = w.bodies[0]
+        demo.data.qvel[: M.NJ] = speeds
+        demo.data.qvel[GLASS_V : GLASS_V + 6] = (0.05, -0.2, 1.0, 0.5, -2.0, 0.1)
+        demo.data.qpos[3] += 0.2
+        mujoco.mj_forward(demo.model, demo.data)
     x, y = raw.observe().stimulus, seen.observe().stimulus
     scale = P.velocity_scales(0.1, 0.03, 0.2)
     np.testing.assert_allclose(y, P.encode_velocities(x, scale), atol=1e-12)

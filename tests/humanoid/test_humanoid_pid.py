@@ -24,14 +24,13 @@ def test_pid_tracks_a_step_target(world):
     world.initialize_episode("record", 0, np.random.default_rng(0))
     for _ in range(250):
         world.step()
-    target = world.pid.target.copy()
-    target[:NJ] += STEP
-    target[NJ:] += STEP * 0.5
-    world.pid.target[:] = target
+    demo, imit = world.bodies
+    target = np.concatenate([demo.pid.target + STEP, imit.pid.target + STEP * 0.5])
+    demo.pid.target[:], imit.pid.target[:] = target[:NJ], target[NJ:]
     err = []
     for _ in range(500):  # 1 s
         world.step()
-        err.append(np.abs(target - world.data.qpos[: 2 * NJ]))
+        err.append(np.abs(target - np.concatenate([demo.data.qpos[:NJ], imit.data.qpos[:NJ]])))
     err = np.array(err)
     # settled within 2 % of the step after 0.8 s, and the steady-state error is tiny
     assert (err[400:, :NJ] <= 0.02 * STEP + 1e-4).all()

@@ -27,14 +27,16 @@ def test_solo_recall_perceives_the_imitators_own_state_and_record_the_demonstrat
         for _ in range(200):
             obs = world.observe()
             own = world.self_stimulus()
-            world.act_demonstrator(demo(obs, rng))
+            if demo is not None:  # (None in recall: the demonstrator's performance replayed)
+                world.act_demonstrator(demo(obs, rng))
             world.act_learner(reach if phase == "recall" else None)
             world.step()
         if phase == "record":  # it watches the demonstrator, who has moved; it has not
             assert not np.allclose(obs.stimulus, own, atol=1e-3)
         else:  # what it perceives is its own body, moving, not the demonstrator's
             assert np.array_equal(obs.stimulus, own)
-            assert not np.allclose(obs.stimulus, world.view(), atol=1e-3)
+            demonstrator = world.performance.views[world.t]  # where it is, replayed
+            assert not np.allclose(obs.stimulus, demonstrator, atol=1e-3)
     world.close()
 
 
@@ -47,11 +49,10 @@ def test_the_demonstrator_still_performs_unseen_in_solo_recall():
         )
         rng = np.random.default_rng(3)
         world.initialize_episode("recall", 0, rng)
-        demo = world.demonstrator("recall")
         rows = []
         for _ in range(400):
-            obs = world.observe()
-            world.act_demonstrator(demo(obs, rng))
+            world.observe()
+            world.act_learner(None)
             world.step()
             rows.append(world.trace()["demo_wrist"])
         traces.append(np.array(rows))

@@ -24,11 +24,12 @@ NJ = M.NJ
 def _episode(world, phase, rng, learner=None, steps=None):
     """What the scheduler does for one episode; returns the stacked trace."""
     world.initialize_episode(phase, 0, rng)
-    demo = world.demonstrator(phase)
+    demo = world.demonstrator(phase)  # (None in recall: the performance is replayed)
     rows = []
     for _ in range(steps or world.config.recall.steps):
         obs = world.observe()
-        world.act_demonstrator(demo(obs, rng))
+        if demo is not None:
+            world.act_demonstrator(demo(obs, rng))
         if learner is not None:
             world.act_learner(learner(obs))
         world.before_step()
@@ -49,7 +50,11 @@ def test_class_attributes(world):
     assert world.default_inverse_model == "humanoid_pid"
     assert world.has_demonstrator_in_recall is True
     assert world.innate_behaviour("record") is None
-    assert world.demonstrator("record") is not None and world.demonstrator("recall") is not None
+    world.initialize_episode("record", 0, np.random.default_rng(0))
+    assert world.demonstrator("record") is not None and world.performance is None
+    # in recall the demonstrator performs too, replayed: no controller acts on it
+    world.initialize_episode("recall", 0, np.random.default_rng(0))
+    assert world.demonstrator("recall") is None and world.performance is not None
     cfg = world.config
     assert (cfg.learn.episodes, cfg.learn.steps, cfg.recall.episodes, cfg.recall.steps) == (
         20,
@@ -61,7 +66,7 @@ def test_class_attributes(world):
 
 def test_record_imitator_holds_its_start_posture(world):
     trace = _episode(world, "record", np.random.default_rng(0), steps=1500)
-    assert np.abs(world.data.qpos[NJ : 2 * NJ] - M.START_POSTURE).max() < 2e-3
+    assert np.abs(world.bodies[1].data.qpos[:NJ] - M.START_POSTURE).max() < 2e-3
     assert np.ptp(trace["imit_wrist"], axis=0).max() < 5e-3
     assert trace["demo_attached"].any() and not trace["imit_attached"].any()
 
@@ -72,11 +77,11 @@ def test_recall_holds_posture_and_grip_on_none(world):
     for _ in range(50):
         world.act_learner(PostureCommand(via_points()["drink"], False))
         world.step()
-    moving = world.data.qpos[NJ : 2 * NJ].copy()  # on its way to the drink posture
+    moving = world.bodies[1].data.qpos[:NJ].copy()  # on its way to the drink posture
     for _ in range(500):
         world.act_learner(None)
         world.step()
-    held = world.data.qpos[NJ : 2 * NJ]
+    held = world.bodies[1].data.qpos[:NJ]
     assert np.abs(held - moving).max() < 0.05  # it stopped where it was
     assert np.abs(held - via_points()["drink"]).max() > 0.1  # and did not go on to the target
     # with hold_posture="target" it goes on to the last target instead
@@ -86,7 +91,7 @@ def test_recall_holds_posture_and_grip_on_none(world):
     for _ in range(500):
         other.act_learner(None)
         other.step()
-    assert np.abs(other.data.qpos[NJ : 2 * NJ] - grasp).max() < 0.01
+    assert np.abs(other.bodies[1].data.qpos[:NJ] - grasp).max() < 0.01
 
 
 def test_recall_imitating_the_live_stimulus_succeeds(world):
@@ -142,7 +147,7 @@ def test_node_labels_name_the_task_phases(world):
         "pair": "fig4_pair",
     }
     q = via_points()
-    kin = Kinematics(world.model)
+    kin = Kinematics(world.scene_model)
     spot = np.array(M.GLASS_SPOT)
     in_hand = spot - kin.wrist(q["grasp"])  # the glass relative to the wrist, once held
 
@@ -186,7 +191,8 @@ def test_observed_state_is_built_on_demand_with_the_noise_of_one_draw_per_observ
         observations = [world.observe(), world.observe()]  # each observe draws its own noise
         for obs in observations:
             noise = sd * draws.standard_normal(2 * NJ)
-            joints = np.concatenate([world.data.qpos[NJ : 2 * NJ], world.data.qvel[NJ : 2 * NJ]])
+            imit = world.bodies[1].data
+            joints = np.concatenate([imit.qpos[:NJ], imit.qvel[:NJ]])
             assert np.array_equal(obs.state["qpos"], (joints + noise)[:NJ])
             assert np.array_equal(obs.state["qvel"], (joints + noise)[NJ:])
             assert obs.state["step"] == step and set(obs.state) >= {"wrist", "glass", "spot"}
