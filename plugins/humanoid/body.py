@@ -1,7 +1,7 @@
 """One humanoid's physics: its own MuJoCo model, its PID, its hand and its view.
 
 The two humanoids never touch (the table is all they share, and neither moves it), so each is
-simulated in a model of its own (:func:`.model.physics` with ``agent``): the humanoid, its glass,
+simulated in a model of its own (:func:`.model.own_model`): the humanoid, its glass,
 the table and the floor. Nothing of one body's motion then reaches the other's numbers, not even
 in their last bits, so the demonstrator's performance of a recall episode is one trajectory for
 every recall of a seed, simulated once (:mod:`.performance`), while each recall simulates only
@@ -46,9 +46,10 @@ class Body:
         velocity_scale: np.ndarray | None,
     ) -> None:
         self.agent = agent
-        self.physics = model.physics(config.timestep, agent)
-        m = self.model = self.physics.model.ptr
-        d = self.data = self.physics.data.ptr
+        # plain MuJoCo structures (no dm_control wrapper: its named indexing, never used here,
+        # costs ~10x the copy of a compiled model)
+        m = self.model = model.own_model(config.timestep, agent)
+        d = self.data = mujoco.MjData(m)
         model.check_layout(m, (agent,))
         #: the body's joints' PID (its state: ``pid.state``)
         self.pid = PID(config.pid, config.timestep, d.qpos[:NJ], d.qvel[:NJ], d.ctrl)
@@ -83,4 +84,4 @@ class Body:
         self.hand.update(desired)
 
     def close(self) -> None:
-        self.physics.free()
+        """Nothing to free (the model and data go with the body)."""

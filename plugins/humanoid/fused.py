@@ -482,3 +482,91 @@ def recall_plan(world, run, learner, steps: int) -> RecallPlan | None:
         return None
     pk, ik, rk = kernels
     return RecallPlan(pk, rk, ik)
+
+
+# -- the demonstrator's performance (performance.perform), compiled ------------------------------
+
+
+class Script(NamedTuple):
+    """The demonstrator's script of an episode (:class:`~.demonstrator.Plan`): its PID targets
+    and attachment wishes, a row a step."""
+
+    targets: np.ndarray
+    wishes: np.ndarray
+
+
+class Performed(NamedTuple):
+    """What a performance keeps after each step (:class:`~.performance.Performance`): the view
+    of the demonstrator, its ``qpos``, its trace records (:data:`.step.TRACE`, body 0)."""
+
+    seen: np.ndarray
+    qpos: np.ndarray
+    rows: np.ndarray
+
+
+@njit(nogil=True, depends=DEPENDS)
+def _perform_steps(natives, stop, loop, world, data, script, out):  # pragma: no cover - compiled
+    """The demonstrator's steps of :func:`.performance.perform_steps` from ``loop.step``
+    (entering it at ``loop.stage``) to ``stop``, in its order and by the same functions: the
+    script's row, :func:`.step.act`, :meth:`.body.Body.advance` (the PID, ``mj_step2`` then
+    ``mj_step1``, the boundary conditions), then what is kept of the step. Returns
+    :data:`DONE`, or :data:`ATTACH` where the hand must take hold of its glass (in Python)."""
+    fns, blas, ptrs = natives.fns, natives.blas, natives.ptrs
+    step_state, step_params, pid_state = world.step_state, world.step_params, world.pid_state
+    hands, views = world.hands, world.views
+    qpos, qvel, xpos, xmat = data.qpos, data.qvel, data.xpos, data.xmat
+    site_xpos, eq_active, gravcomp = data.site_xpos, data.eq_active, data.body_gravcomp
+    lp, ws, wp = loop[0], step_state[0], step_params[0]
+    desired = ws["desired"]
+    n = script.targets.shape[0]
+    while lp["step"] < stop:
+        t = lp["step"]
+        if lp["stage"] == AT_START:
+            p = step.script_row(t, n)
+            step.act(step_state, pid_state, 0, script.targets[p], script.wishes[p])
+            for _ in range(wp["substeps"]):
+                pid_module.pid_step(pid_state, world.pid_gains, world.angles, world.velocities,
+                                    world.torques)  # fmt: skip
+                native.call_pp(fns[MJ_STEP2], ptrs[0], ptrs[1])
+                native.call_pp(fns[MJ_STEP1], ptrs[0], ptrs[1])
+            lp["stage"] = AFTER_HAND
+            if interaction.hand_step(hands, 0, desired[0] != 0, eq_active, gravcomp, xpos,
+                                     site_xpos):  # fmt: skip
+                return ATTACH
+        ws["t"] += 1
+        _view(fns, blas, out.seen[t + 1], views, 0, qpos, qvel, xmat)
+        out.qpos[t + 1, :] = qpos
+        step.trace_row(out.rows, t + 1, 0, step_state, hands, views, xpos, site_xpos, eq_active)
+        lp["step"] = t + 1
+        lp["stage"] = AT_START
+    return DONE
+
+
+def perform(world, body, plan, steps: int, state, seen, qpos, rows) -> bool:
+    """:func:`.performance.perform_steps`' steps after the first row in one compiled loop, into
+    ``seen``, ``qpos`` and ``rows`` (row 0 filled by the caller); False (nothing done) where it
+    does not reproduce them: the tanh encoding (a view the loop does not compute), no MuJoCo or
+    BLAS functions found."""
+    fns, blas = _mujoco_functions(), native.numpy_blas()
+    if world.velocity_scale is not None or fns is None or blas is None:
+        return False
+    m, d, pid = body.model, body.data, body.pid
+    natives = Natives(fns, blas, (m._address, d._address))
+    records = WorldRecords(
+        state, world.step_params, pid.state, pid.gains, pid.angles, pid.velocities, pid.torques,
+        world.hand_records, world.view_records, seen,
+    )  # fmt: skip
+    data = MuJoCoArrays(d.qpos, d.qvel, d.xpos, d.xmat, d.site_xpos, d.eq_active, m.body_gravcomp)
+    script = Script(np.ascontiguousarray(plan.targets), plan.desired.astype(np.bool_))
+    out = Performed(seen, qpos, rows)
+    loop = np.zeros(1, dtype=LOOP)
+    lp = loop[0]
+    lp["stage"] = AT_START
+    while True:
+        stop = min(steps, int(lp["step"]) + SLICE)
+        why = _perform_steps(natives, stop, loop, records, data, script, out)
+        if why == DONE:
+            if stop < steps:
+                continue
+            return True
+        body.hand.attach()  # (it resumes after the hand)

@@ -1,7 +1,7 @@
 """The MJCF scenes: 11-DoF upper-body humanoids, a table at waist level and one glass each.
 
-Built with :mod:`dm_control.mjcf`. Each humanoid is simulated in a model of its own, :func:`physics`
-``(agent=...)``: the humanoid, its glass, the table and the floor (the two never touch, so one's
+Built with :mod:`dm_control.mjcf`. Each humanoid is simulated in a model of its own,
+:func:`own_model`: the humanoid, its glass, the table and the floor (the two never touch, so one's
 motion cannot perturb the other's, not even in its last bits); the whole scene, both humanoids and
 both glasses (:func:`scene`), is for drawing and for kinematics only. Each humanoid is its own
 ``mjcf.RootElement`` (model name ``demo`` or ``imit``) attached to the world at its waist, with no
@@ -43,6 +43,7 @@ table and the floor); arms ``4/1`` (they touch only the table); torso and head t
 
 from __future__ import annotations
 
+import copy
 import functools
 import os
 
@@ -231,14 +232,26 @@ def physics(timestep: float = 0.002, agent: str | None = None) -> mjcf.Physics:
     return mjcf.Physics.from_xml_string(xml_string=xml, assets=dict(assets))
 
 
-@functools.lru_cache(maxsize=4)
-def scene(timestep: float = 0.002):
-    """The whole scene (both humanoids, both glasses), compiled once per process and timestep:
-    a ``mujoco.MjModel`` for kinematics and drawing only (nothing simulates it)."""
+@functools.lru_cache(maxsize=8)
+def _compiled(timestep: float, agents: tuple[str, ...]):
     import mujoco
 
-    xml, assets = _scene_xml(float(timestep), AGENTS)
+    xml, assets = _scene_xml(float(timestep), agents)
     return mujoco.MjModel.from_xml_string(xml, dict(assets))
+
+
+def own_model(timestep: float, agent: str):
+    """A fresh copy of ``agent``'s own model (its humanoid, its glass, the table), a
+    ``mujoco.MjModel``: compiled once per process and timestep, copied for each world (a world
+    changes its weld's pose and its glass's gravity compensation)."""
+    return copy.copy(_compiled(float(timestep), (agent,)))
+
+
+def scene(timestep: float = 0.002):
+    """The whole scene (both humanoids, both glasses), compiled once per process and timestep:
+    a ``mujoco.MjModel`` for kinematics and drawing only (nothing simulates it, nothing changes
+    it)."""
+    return _compiled(float(timestep), AGENTS)
 
 
 def build(timestep: float = 0.002, agents: tuple[str, ...] = AGENTS) -> mjcf.RootElement:

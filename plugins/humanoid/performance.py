@@ -52,35 +52,47 @@ class Performance(NamedTuple):
         return len(self.views) - 1
 
 
-def perform(body, plan, steps: int, substeps: int, hands: np.ndarray, views: np.ndarray):
+def perform(world, body, plan, steps: int, compiled: bool = True) -> Performance:
     """The demonstrator's ``body`` (:class:`~.body.Body`, in its start state) performing
-    ``plan`` alone for ``steps`` steps: the world's own step (the script's row, :func:`.step.act`,
-    :meth:`~.body.Body.advance`, :func:`.step.trace_row`), body 0 of the hands' and views'
-    records. Returns its :class:`Performance`."""
+    ``plan`` alone for ``steps`` steps in ``world`` (its hands' and views' records, body 0; its
+    step settings): the world's own step, the script's row, :func:`.step.act`,
+    :meth:`~.body.Body.advance`, :func:`.step.trace_row`; in one compiled loop calling the same
+    functions (``fused.perform``, the same numbers) unless ``compiled`` is False or the loop does
+    not reproduce this world's. Returns its :class:`Performance`."""
     state = step.initial_state()
     rows = np.empty(steps + 1, dtype=step.TRACE)
     seen = np.empty((steps + 1, DIM))
     qpos = np.empty((steps + 1, body.model.nq))
+    hands, views = world.hand_records, world.view_records
+    seen[0], qpos[0] = body.view(), body.data.qpos
+    step.trace_row(rows, 0, 0, state, hands, views, *body.arrays)
+    done = False
+    if compiled:
+        from . import fused  # numba: loaded by the first recall, not by every command
+
+        done = fused.perform(world, body, plan, steps, state, seen, qpos, rows)
+    if not done:
+        perform_steps(body, plan, steps, int(world.step_params["substeps"][0]), state, hands,
+                      views, seen, qpos, rows)  # fmt: skip
+    trace = {f"demo_{k}": np.ascontiguousarray(rows[k][:, 0]) for k in TRACE_KEYS}
+    for k in ("demo_attached", "demo_desired", "demo_goals"):
+        trace[k] = trace[k].astype(bool)
+    return Performance(seen, qpos, trace)
+
+
+def perform_steps(body, plan, steps, substeps, state, hands, views, seen, qpos, rows) -> None:
+    """The steps of :func:`perform` in Python, step by step, into ``seen``, ``qpos`` and ``rows``
+    from row 1 on (what the compiled loop gives, bit for bit)."""
     data, pid_state, n = body.data, body.pid.state, len(plan.desired)
     targets, wishes = plan.targets, plan.desired
-
-    def keep(t: int) -> None:
-        seen[t] = body.view()
-        qpos[t] = data.qpos
-        step.trace_row(rows, t, 0, state, hands, views, *body.arrays)
-
-    keep(0)
     s = state[0]
     for t in range(steps):
         p = step.script_row(t, n)
         step.act(state, pid_state, 0, targets[p], bool(wishes[p]))
         body.advance(substeps, bool(s["desired"][0]))
         s["t"] += 1
-        keep(t + 1)
-    trace = {f"demo_{k}": np.ascontiguousarray(rows[k][:, 0]) for k in TRACE_KEYS}
-    for k in ("demo_attached", "demo_desired", "demo_goals"):
-        trace[k] = trace[k].astype(bool)
-    return Performance(seen, qpos, trace)
+        seen[t + 1], qpos[t + 1] = body.view(), data.qpos
+        step.trace_row(rows, t + 1, 0, state, hands, views, *body.arrays)
 
 
 def key(config, plan, steps: int, world_class: type) -> str:

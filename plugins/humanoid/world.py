@@ -4,7 +4,7 @@ Each humanoid and its glass is simulated in a MuJoCo model of its own (:mod:`.bo
 touch, so neither's motion reaches the other's numbers. One world step is, for each body that is
 simulated, ``substeps`` physics steps, each with a PID update of its 11 joints, then the boundary
 conditions of its hand (:mod:`.interaction`). The inner loop calls ``mujoco.mj_step2`` /
-``mujoco.mj_step1`` on each body's ``physics.model.ptr`` / ``physics.data.ptr`` with array views
+``mujoco.mj_step1`` on each body's ``model`` / ``data`` (plain MuJoCo structures) with array views
 made once (no named indexing), so after ``step()`` every position (wrists, mouths, glasses) is
 current.
 
@@ -234,10 +234,7 @@ class HumanoidWorld(World):
 
         def simulate() -> performance.Performance:
             demo = self.bodies[0]
-            substeps = int(self.step_params["substeps"][0])
-            done = performance.perform(
-                demo, self.plan, steps, substeps, self.hand_records, self.view_records
-            )
+            done = performance.perform(self, demo, self.plan, steps)
             demo.reset()
             return done
 

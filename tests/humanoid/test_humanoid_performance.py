@@ -199,3 +199,22 @@ def test_the_scene_draws_both_bodies_where_they_are():
             np.testing.assert_allclose(d.site_xpos[site], expected, atol=1e-12)
     finally:
         world.close()
+
+
+@pytest.mark.parametrize("options", [{}, {"grip": "hand", "substeps": 2, "timestep": 0.001}])
+def test_the_compiled_performance_is_the_python_steps_bit_for_bit(options):
+    from _mirrorsim_plugins.humanoid import demonstrator
+
+    world = HumanoidWorld(HumanoidConfig(**options))
+    try:
+        plan = demonstrator.plan(1200, np.random.default_rng(2), 0.02, 0.1)
+        made = []
+        for compiled in (True, False):
+            world.bodies[0].reset()
+            made.append(performance.perform(world, world.bodies[0], plan, 1200, compiled))
+        (a, b) = made
+        assert a.trace["demo_attached"].any()  # it took hold (the loop handed the grasp back)
+        assert np.array_equal(a.views, b.views) and np.array_equal(a.qpos, b.qpos)
+        assert all(np.array_equal(a.trace[k], b.trace[k]) for k in DEMO_KEYS)
+    finally:
+        world.close()
