@@ -36,6 +36,7 @@ from mirrorsim.assembly import (  # noqa: F401
     inverse_model_node,
     no_world_message,
     plugin_options,
+    recording_slot,
     registry,
     run_identity,
     shared_key,
@@ -129,11 +130,9 @@ def _execute(
     inverse_node = inverse_model_node(cfg, world)
     try:
         controls = ctl.resolve(cfg.controls, world.constant_controls)
-        h = world_hash(cfg.world, type(world))
         folder = Path(cfg.datasets_dir or datasets_dir or DEFAULT_DATASETS)
-        path = datasets.cache_path(folder, world.name, h, int(w.record_seed))
+        path, expect = recording_slot(cfg, world, folder)
         where.recording, where.episodes = path, int(w.learn.episodes)
-        expect = {"world": world.name, "config_hash": h, "record_seed": int(w.record_seed)}
         live = w.learn.episodes * w.learn.steps
         baselines = len(world.baselines())
         if run.progress is not None:

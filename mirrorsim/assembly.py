@@ -168,6 +168,15 @@ def world_hash(world_cfg: DictConfig, world_type: type | None = None) -> str:
     return datasets.config_hash(plain)
 
 
+def recording_slot(cfg: DictConfig, world, folder: Path) -> tuple[Path, dict[str, Any]]:
+    """Where in ``folder`` the recording of ``cfg``'s demonstration lives (``world``: the built
+    world), and the header values a file there must have to be it."""
+    h = world_hash(cfg.world, type(world))
+    record_seed = int(world.config.record_seed)
+    path = datasets.cache_path(Path(folder), world.name, h, record_seed)
+    return path, {"world": world.name, "config_hash": h, "record_seed": record_seed}
+
+
 def run_identity(cfg: DictConfig) -> str:
     """The hash of a run's whole config (where its plug-ins come from aside): a run folder holds
     the run of one config, and a re-run of that config reads it back instead of running again."""
