@@ -43,8 +43,9 @@ class Demonstrator(Agent):
 class Imitator(Agent):
     """The learner: perception -> mirror system -> inverse model -> the world.
 
-    While ``watching`` (the record phase) it keeps what it perceives, with the social-context flag,
-    and lets its innate behaviour (if the world has one: the B21 follows the human) move its body.
+    While ``watching`` (the record phase) it keeps what it perceives, with the social-context flag
+    and its own command, and lets its innate behaviour (if the world has one: the B21 follows the
+    human) move its body.
     Otherwise it imitates: its ``recaller`` (the mirror system, or a control standing in for it:
     :mod:`mirrorsim.controls`) turns the perceived stimulus into the winning node and a target in
     world units, which goes to the inverse model; no winner gives the inverse model ``None``.
@@ -65,7 +66,7 @@ class Imitator(Agent):
         self.inverse_model = inverse_model
         self.watching = True
         self.innate: Controller | None = None
-        self.recorded: list[tuple[np.ndarray, bool]] = []
+        self.recorded: list[tuple[np.ndarray, bool, Any]] = []
         self.winner = -1
         self.perceived: np.ndarray | None = None  # this recall step's perceived stimulus
         self.recaller: Any = None  # set by the run for each recall
@@ -74,9 +75,14 @@ class Imitator(Agent):
         obs = self.model.observation
         world = self.model.world
         if self.watching:
-            self.recorded.append((np.array(obs.stimulus, dtype=float), bool(obs.in_context)))
+            command = None
             if self.innate is not None:
-                world.act_learner(self.innate(obs, self.rng))
+                command = self.innate(obs, self.rng)
+                world.act_learner(command)
+            # the learner's own command is kept too (what behaviour cloning learns from)
+            self.recorded.append(
+                (np.array(obs.stimulus, dtype=float), bool(obs.in_context), command)
+            )
             return
         x = self.perceived = self.perception(obs.stimulus, self.rng)
         self.winner, goal = self.recaller(x)

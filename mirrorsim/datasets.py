@@ -1,9 +1,11 @@
 """Recorded demonstrations: written once, verified on every read, replayed into learning.
 
 A recording holds the learner's raw stimuli during the demonstration, the social-context flag of
-each step and its episode. The file is a ``.npz`` with a JSON header that names the world, the hash
-of the world config it was recorded under, the record seed and a SHA-256 of the arrays; a file that
-does not match or does not verify raises :class:`~mirrorsim.errors.DatasetError` in one sentence.
+each step and its episode, and, where the learner moved by its own innate behaviour while it
+watched (the B21 follows the human), its command each step. The file is a ``.npz`` with a JSON
+header that names the world, the hash of the world config it was recorded under, the record seed
+and a SHA-256 of the arrays; a file that does not match or does not verify raises
+:class:`~mirrorsim.errors.DatasetError` in one sentence.
 
 Recordings are cached by (world name, config hash, record seed) so every job of a sweep replays the
 same demonstration; lock files make parallel jobs record it once, and share the work: each records
@@ -43,22 +45,33 @@ class Recording:
         in_context: (T,) bool, the social context of each step (learn only where True).
         episode: (T,) int32 episode index of each step.
         meta: world name, config hash, record seed and anything else worth keeping.
+        actions: (T, A) float64, the learner's own command each step where it had an innate
+            behaviour (its numbers; NaN for the world's 'no command', None), else None.
     """
 
     stimuli: np.ndarray
     in_context: np.ndarray
     episode: np.ndarray
     meta: dict[str, Any] = field(default_factory=dict)
+    actions: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         self.stimuli = np.asarray(self.stimuli, dtype=np.float64)
         self.in_context = np.asarray(self.in_context, dtype=bool)
         self.episode = np.asarray(self.episode, dtype=np.int32)
         n = len(self.stimuli)
-        if self.stimuli.ndim != 2 or len(self.in_context) != n or len(self.episode) != n:
+        if self.actions is not None:
+            self.actions = np.asarray(self.actions, dtype=np.float64)
+        if (
+            self.stimuli.ndim != 2
+            or len(self.in_context) != n
+            or len(self.episode) != n
+            or (self.actions is not None and (self.actions.ndim != 2 or len(self.actions) != n))
+        ):
+            actions = None if self.actions is None else self.actions.shape
             raise DatasetError(
                 f"recording arrays disagree: stimuli {self.stimuli.shape}, in_context "
-                f"{self.in_context.shape}, episode {self.episode.shape}"
+                f"{self.in_context.shape}, episode {self.episode.shape}, actions {actions}"
             )
 
     @property
@@ -70,7 +83,34 @@ class Recording:
         h = hashlib.sha256()
         for a in (self.stimuli, self.in_context, self.episode):
             h.update(np.ascontiguousarray(a).tobytes())
+        if self.actions is not None:  # (a recording without them keeps its checksum)
+            h.update(np.ascontiguousarray(self.actions).tobytes())
         return h.hexdigest()
+
+
+def concatenated_actions(parts: list[Recording]) -> np.ndarray | None:
+    """The actions of consecutive recordings ``parts`` as one array (a part without any: NaN),
+    or None where none has any."""
+    width = next((p.actions.shape[1] for p in parts if p.actions is not None), None)
+    if width is None:
+        return None
+    return np.concatenate(
+        [
+            np.full((len(p.stimuli), width), np.nan) if p.actions is None else p.actions
+            for p in parts
+        ]
+    )
+
+
+def actions_of(commands: list[Any]) -> np.ndarray | None:
+    """The ``(T, A)`` numbers of a learner's commands, one a step (None: NaN), or None where
+    every command is None (the learner never moved by itself)."""
+    shaped = [None if c is None else np.asarray(c, dtype=np.float64).reshape(-1) for c in commands]
+    width = next((len(c) for c in shaped if c is not None), None)
+    if width is None:
+        return None
+    nothing = np.full(width, np.nan)
+    return np.array([nothing if c is None else c for c in shaped], dtype=np.float64)
 
 
 def config_hash(config: Mapping[str, Any]) -> str:
@@ -88,6 +128,7 @@ def save(path: Path, recording: Recording) -> Path:
         stimuli=recording.stimuli,
         in_context=recording.in_context,
         episode=recording.episode,
+        **({} if recording.actions is None else {"actions": recording.actions}),
         header=np.frombuffer(json.dumps(header, sort_keys=True).encode(), dtype=np.uint8),
     )
 
@@ -101,6 +142,8 @@ def load(path: Path, expect: Mapping[str, Any] | None = None) -> Recording:
         with np.load(path, allow_pickle=False) as data:
             header = json.loads(bytes(data["header"]).decode())
             arrays = {k: data[k] for k in ("stimuli", "in_context", "episode")}
+            if "actions" in data.files:
+                arrays["actions"] = data["actions"]
     except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile, UnicodeDecodeError) as exc:
         raise DatasetError(f"dataset file {path} is corrupt or not a recording ({exc})") from None
     if header.get("format") != FORMAT or header.get("version") != VERSION:
@@ -223,6 +266,7 @@ def load_or_record_episodes(
             np.concatenate([p.in_context for p in parts]),
             np.concatenate([p.episode for p in parts]),
             meta=dict(expect),
+            actions=concatenated_actions(parts),
         )
         save(path, recording)
         for ep in range(episodes):

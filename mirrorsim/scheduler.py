@@ -36,7 +36,7 @@ from mirrorsim.controls import (
     SnapshotRecall,
     derangement,
 )
-from mirrorsim.datasets import Recording
+from mirrorsim.datasets import Recording, actions_of, concatenated_actions
 from mirrorsim.errors import ConfigError, MirrorsimError, PluginError, StimulusError
 from mirrorsim.mirror import MirrorSystem
 from mirrorsim.mirror_activation import RECALLS as SELF_RECOGNISED_RECALLS
@@ -354,6 +354,7 @@ class Run:
             np.concatenate([p.stimuli for p in parts]),
             np.concatenate([p.in_context for p in parts]),
             np.concatenate([p.episode for p in parts]),
+            actions=concatenated_actions(parts),
         )
 
     def record_episode(self, episode: int) -> Recording:
@@ -371,10 +372,12 @@ class Run:
         steps, seed = self.lengths.learn_steps, self.record_seed
         self._episode("record", episode, steps, imitator, seed, False)
         recorded, imitator.recorded = imitator.recorded, []
-        stimuli = np.array([s for s, _ in recorded], dtype=float)
-        context = np.array([c for _, c in recorded], dtype=bool)
+        stimuli = np.array([s for s, _, _ in recorded], dtype=float)
+        context = np.array([c for _, c, _ in recorded], dtype=bool)
+        actions = actions_of([a for _, _, a in recorded])
         self.timings["record_s"] = self.timings.get("record_s", 0.0) + time.perf_counter() - t0
-        return Recording(stimuli, context, np.full(len(recorded), episode, dtype=np.int32))
+        episodes = np.full(len(recorded), episode, dtype=np.int32)
+        return Recording(stimuli, context, episodes, actions=actions)
 
     def learn(self, recording: Recording) -> int:
         """Replay the recording's in-context stimuli into the mirror system; return steps learnt."""

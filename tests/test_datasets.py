@@ -97,3 +97,17 @@ def test_written_files_get_the_usual_permissions(tmp_path):
     mask = os.umask(0)
     os.umask(mask)
     assert path.stat().st_mode & 0o777 == 0o666 & ~mask
+
+
+def test_the_learners_own_commands_round_trip_and_count_in_the_checksum(tmp_path):
+    rec = _recording()
+    commands = [None if i % 7 == 0 else i % 3 for i in range(len(rec.stimuli))]
+    rec.actions = datasets.actions_of(commands)
+    assert rec.actions.shape == (len(commands), 1)
+    assert np.isnan(rec.actions[0, 0]) and rec.actions[1, 0] == 1.0
+    back = datasets.load(datasets.save(tmp_path / "r.npz", rec), expect={"world": "w"})
+    assert np.array_equal(back.actions, rec.actions, equal_nan=True)
+    without = _recording()
+    assert without.checksum() != rec.checksum()
+    assert datasets.load(datasets.save(tmp_path / "n.npz", without)).actions is None
+    assert datasets.actions_of([None, None]) is None
