@@ -108,6 +108,10 @@ def main(argv: list[str] | None = None) -> int:
 
 def _main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
+    if argv[:1] == ["export"]:  # `mirrorsim export minari <overrides>`: no Hydra app
+        from mirrorsim import export
+
+        return export.main(argv[1:])
     flags = {a.split("=", 1)[0] for a in argv}
     overrides = [a for a in argv if not a.startswith("-")]
     modes = sorted({_MODES[f] for f in flags if f in _MODES})
