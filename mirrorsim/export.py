@@ -421,8 +421,9 @@ def main(argv: list[str]) -> int:
     except KeyboardInterrupt:
         interrupt.print_line("interrupted: no dataset was written")
         return interrupt.exit_status()
+    episodes = f"{done.episodes} episode{'' if done.episodes == 1 else 's'}"
     print(
-        f"mirrorsim: wrote the Minari dataset {done.dataset_id} ({done.episodes} episodes, "
-        f"{done.steps} steps) into {done.folder}, from the recording {done.recording}"
+        f"mirrorsim: wrote the Minari dataset {done.dataset_id} ({episodes}, {done.steps} steps) "
+        f"into {done.folder}, from the recording {done.recording}"
     )
     return 0
