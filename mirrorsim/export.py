@@ -34,6 +34,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import gymnasium
 import numpy as np
 
 from mirrorsim import assembly, interrupt, locations, logs
@@ -229,12 +230,10 @@ def to_minari(
         path, expect, episodes = _stepped(cfg, run, spec)
     finally:
         run.world.close()
-    import gymnasium
-
     env = gymnasium.make(spec.env_id, overrides=overrides, action=spec.env_action)
     try:
         observation_space, action_space = spec.spaces(env)
-        buffers = [_buffer(minari, k, e, spec) for k, e in enumerate(episodes)]
+        buffers = [_buffer(minari, k, e) for k, e in enumerate(episodes)]
         with _datasets_folder(folder):
             if target.exists():  # overwrite: only now that the new one is ready
                 with contextlib.redirect_stdout(io.StringIO()):  # its "deleted!" line
@@ -345,7 +344,7 @@ def _step_episode(run: Any, spec: Demonstration, ep: int) -> _Episode:
     return _Episode(part, actions, np.array(final.stimulus, dtype=float), bool(final.in_context))
 
 
-def _buffer(minari: Any, ep: int, episode: _Episode, spec: Demonstration) -> Any:
+def _buffer(minari: Any, ep: int, episode: _Episode) -> Any:
     """Episode ``ep`` as Minari's :class:`EpisodeBuffer`."""
     steps = len(episode.actions)
     truncated = np.zeros(steps, dtype=bool)
