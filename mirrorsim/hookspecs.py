@@ -55,12 +55,21 @@ def register_attention(register):
 
 
 @hookspec
-def register_schema_updates(register):
+def register_schemas(register):
     """Register motor-schema update mechanisms (config group ``schema``).
 
     Called once when plug-ins are loaded. ``factory(config)`` returns a
     :class:`mirrorsim.components.SchemaUpdate`.
     """
+
+
+@hookspec(
+    warn_on_impl=DeprecationWarning(
+        "the hook register_schema_updates is now register_schemas, after its config group schema"
+    )
+)
+def register_schema_updates(register):
+    """The old name of :func:`register_schemas`: still called, with a DeprecationWarning."""
 
 
 @hookspec

@@ -34,9 +34,11 @@ KINDS: dict[str, str] = {
     "world": "register_worlds",
     "perception": "register_perceptions",
     "attention": "register_attention",
-    "schema": "register_schema_updates",
+    "schema": "register_schemas",
     "inverse_model": "register_inverse_models",
 }
+#: Old hook name -> its kind: still collected (pluggy warns a plug-in that implements one)
+RENAMED_HOOKS: dict[str, str] = {"register_schema_updates": "schema"}
 
 ENTRY_POINT_GROUP = "mirrorsim"
 PATH_ENV = user_plugins.PATH_ENV
@@ -70,11 +72,14 @@ class Registry:
         self.info = info
         self.failures = failures
         self.components: dict[str, dict[str, Registration]] = {kind: {} for kind in KINDS}
-        for kind, hook_name in KINDS.items():
+        hooks = [(kind, hook) for kind, hook in KINDS.items()] + [
+            (kind, hook) for hook, kind in RENAMED_HOOKS.items()
+        ]
+        for kind, hook_name in hooks:
             for impl in getattr(pm.hook, hook_name).get_hookimpls():
-                self._collect(kind, impl)
+                self._collect(kind, impl, hook_name)
 
-    def _collect(self, kind: str, impl: pluggy.HookImpl) -> None:
+    def _collect(self, kind: str, impl: pluggy.HookImpl, hook_name: str) -> None:
         def register(name: str, factory: Callable[..., Any], config: type | None = None) -> None:
             if name in self.components[kind]:
                 other = self.components[kind][name].plugin
@@ -104,7 +109,7 @@ class Registry:
             raise
         except Exception as exc:  # a plug-in's own bug: name it, in one line
             raise PluginError(
-                f"plug-in {impl.plugin_name!r} failed in {KINDS[kind]}: {type(exc).__name__}: {exc}"
+                f"plug-in {impl.plugin_name!r} failed in {hook_name}: {type(exc).__name__}: {exc}"
             ) from exc
 
     def names(self, kind: str) -> list[str]:

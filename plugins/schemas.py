@@ -208,6 +208,6 @@ class SequenceTargets:
 
 
 @hookimpl
-def register_schema_updates(register):
+def register_schemas(register):
     register("single_target", lambda config: SingleTarget())
     register("sequence", SequenceTargets, config=SequenceConfig)

@@ -88,7 +88,7 @@ def test_folder_plugins_do_not_claim_top_level_names(plugin_dir):
 def test_register_and_unregister_from_code():
     class Extra:
         @hookimpl
-        def register_schema_updates(self, register):
+        def register_schemas(self, register):
             register("extra_schema", lambda config: None)
 
     extra = Extra()
@@ -100,10 +100,26 @@ def test_register_and_unregister_from_code():
     assert "extra_schema" not in plugins.load().names("schema")
 
 
+def test_a_plugin_on_the_hooks_old_name_still_registers_and_is_warned():
+    class Old:
+        @hookimpl
+        def register_schema_updates(self, register):
+            register("old_schema", lambda config: None)
+
+    old = Old()
+    plugins.register(old, name="old")
+    try:
+        with pytest.warns(DeprecationWarning, match="register_schemas"):
+            registry = plugins.load()
+        assert "old_schema" in registry.names("schema")
+    finally:
+        plugins.unregister(old)
+
+
 def test_two_plugins_claiming_one_name_is_an_error():
     class Dup:
         @hookimpl
-        def register_schema_updates(self, register):
+        def register_schemas(self, register):
             register("single_target", lambda config: None)
 
     dup = Dup()
