@@ -16,6 +16,11 @@ figures: true
 # The world's pictures of the run: fig2_demonstration.png (humanoid; needs MUJOCO_GL=egl or
 # osmesa), fig7_arena.png (b21) and recall.mp4 (both). The paper's sweeps turn it off.
 render: true
+# The baselines run beside the learned network under the same protocol: the world's own (`world`:
+# all of them; the B21's handcrafted and random) and, beyond the paper, behaviour cloning trained on
+# the same in-context steps (bc_knn, bc_mlp: `pip install 'mirrorsim[cloning]'`; not by default:
+# they cost fig9 more than 10% of its time, docs/results.md, issue 23).
+baselines: [world]
 # Beyond the paper, changing no action: in recall the network also recognises the imitator's own
 # state where the world has a self-view (the humanoid): mirror_index in metrics.json, fig3c_mirror.png.
 mirror_activation: true

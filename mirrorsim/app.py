@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
-from mirrorsim import atomic, datasets, interrupt, logs, pages, plugins, run_lock
+from mirrorsim import atomic, cloning, datasets, interrupt, logs, pages, plugins, run_lock
 from mirrorsim import controls as ctl
 from mirrorsim import overrides as overrides_
 from mirrorsim import render as rendering
@@ -130,13 +130,14 @@ def _execute(
     inverse_node = inverse_model_node(cfg, world)
     try:
         controls = ctl.resolve(cfg.controls, world.constant_controls)
+        baselines = cloning.resolve(cfg.get("baselines", ["world"]), list(world.baselines()))
+        options = cloning.options(cfg.get("cloning"))
         folder = Path(cfg.datasets_dir or datasets_dir or DEFAULT_DATASETS)
         path, expect = recording_slot(cfg, world, folder)
         where.recording, where.episodes = path, int(w.learn.episodes)
         live = w.learn.episodes * w.learn.steps
-        baselines = len(world.baselines())
         if run.progress is not None:
-            recalls = 1 + baselines + len(controls)
+            recalls = 1 + len(baselines) + len(controls)
             run.progress.start(2 * live + recalls * w.recall.episodes * w.recall.steps)
         recording, recorded = datasets.load_or_record_episodes(
             path, expect, run.record_episode, int(w.learn.episodes)
@@ -152,7 +153,7 @@ def _execute(
         if cfg.get("render", True):
             run.frames = rendering.keeper(world)  # None where the world cannot draw here
         try:
-            metrics = run.execute(recording, controls, shared)
+            metrics = run.execute(recording, controls, shared, baselines, options)
         finally:
             if run.progress is not None:
                 run.progress.close()
@@ -167,7 +168,7 @@ def _execute(
             recall_mode=str(getattr(w.recall, "mode", "watch")),
             inverse_model=inverse_node if isinstance(inverse_node, str) else inverse_node.name,
             controls=controls,
-            baselines=list(world.baselines()),
+            baselines=baselines,
             dataset=str(path),
             dataset_recorded=fresh,
             **{k: round(v, 4) for k, v in run.timings.items()},

@@ -122,6 +122,31 @@ class PluginsConfig:
 
 
 @dataclass
+class CloningConfig:
+    """Options of the behaviour-cloning baselines ``bc_knn`` and ``bc_mlp``
+    (:mod:`mirrorsim.cloning`; beyond the paper).
+
+    Attributes:
+        k: the neighbours ``bc_knn`` asks (a majority of their commands, or their targets' mean).
+        hidden: the rectified units of ``bc_mlp``'s one hidden layer.
+        epochs: the most passes of ``bc_mlp``'s Adam over the training steps.
+        lead: from observation only (a world whose learner has no command of its own while it
+            watches: the humanoid), a step's target is the demonstrated state this many steps
+            later in the same episode.
+    """
+
+    k: int = 5
+    hidden: int = 32
+    epochs: int = 30
+    lead: int = 25
+
+    def __post_init__(self) -> None:
+        for name in ("k", "hidden", "epochs", "lead"):
+            value = getattr(self, name)
+            require(value >= 1, f"cloning.{name}", f"must be at least 1, got {value}")
+
+
+@dataclass
 class RunConfig:
     """The top of the config tree (``conf/config.yaml`` fills it in).
 
@@ -131,6 +156,11 @@ class RunConfig:
         controls: the controls run beside the learned network (:mod:`mirrorsim.controls`):
             ``shuffled``, ``nearest``, ``snapshot`` and the world's constant targets by name,
             ``world`` for all of those; ``[]`` for none.
+        baselines: the baselines run beside the learned network under the same protocol: the
+            world's by name (the B21's ``handcrafted``, ``random``), ``world`` for all of them,
+            and the behaviour-cloning ``bc_knn``, ``bc_mlp`` (:mod:`mirrorsim.cloning`); ``[]``
+            for none.
+        cloning: the behaviour-cloning baselines' options.
         control_traces: keep the controls' and baselines' per-step traces in the run's
             ``recall_trace.npz`` (the paper's sweeps turn it off: 1100 runs of traces).
         render: draw the world's pictures of the run (:mod:`mirrorsim.render`: the humanoid's
@@ -157,6 +187,8 @@ class RunConfig:
     controls: list[str] = field(
         default_factory=lambda: ["shuffled", "nearest", "snapshot", "world"]
     )
+    baselines: list[str] = field(default_factory=lambda: ["world"])
+    cloning: CloningConfig = field(default_factory=CloningConfig)
     control_traces: bool = True
     render: bool = True
     mirror_activation: bool = True

@@ -400,11 +400,12 @@ def controls_hash(parts: dict[str, Any], code: Iterable[type] = ()) -> str:
 
 
 #: The engine's modules that a recording or a recall's numbers come from (kernels included), by
-#: path in the package; a folder stands for each of its modules (``nearest``: the control's).
+#: path in the package; a folder stands for each of its modules (``nearest``: the control's,
+#: ``cloning``: the behaviour-cloning baselines').
 ENGINE_FILES = (
     "scheduler.py", "agent.py", "controls.py", "world.py", "gwr.py", "mirror.py", "native.py",
     "compiled.py", "recognition.py", "_gwr_kernel.py", "_nearest_kernel.py", "_recall_kernel.py",
-    "kernels.py", "nearest",
+    "kernels.py", "nearest", "cloning",
 )  # fmt: skip
 
 

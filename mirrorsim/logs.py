@@ -155,7 +155,7 @@ def run_phases(run: Any, metrics: dict, controls: list[str]) -> None:
         100 * metrics["recall_no_node_fraction"],
     )
     log.info("controls: %s in %.3f s", ", ".join(controls) or "none", t.get("controls_s", 0.0))
-    names = ", ".join(run.world.baselines()) or "none"
+    names = ", ".join(run.baseline_names) or "none"
     log.info("baselines: %s in %.3f s", names, t.get("baselines_s", 0.0))
 
 

@@ -16,7 +16,7 @@ from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
-from mirrorsim import assembly, controls, datasets, locations, plain_values, plugins
+from mirrorsim import assembly, cloning, controls, datasets, locations, plain_values, plugins
 from mirrorsim.errors import ConfigError
 
 
@@ -288,6 +288,10 @@ def check_config(cfg: DictConfig, reg: plugins.Registry) -> None:
     world_cls = reg.get("world", cfg.world.name)
     plugins.to_config_object("world", world_cls.config, cfg.world)
     controls.resolve(cfg.controls, getattr(world_cls.factory, "constant_controls", ()))
+    own = cloning.declared_names(world_cls.factory)  # (else said once the world is built)
+    if own is not None and "baselines" in cfg:
+        cloning.resolve(cfg.baselines, own)
+    cloning.options(cfg.get("cloning"))  # its ranges
     dim = int(getattr(world_cls.factory, "stimulus_dim", 0) or 2)
     reg.create("perception", cfg.perception, dim=dim)
     reg.create("attention", cfg.attention, dim=dim, seed=0)

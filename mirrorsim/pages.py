@@ -167,7 +167,8 @@ MEASURES: dict[str, dict[str, tuple[str, str]]] = {
                         "recognises the imitator's own state (world.recall.mode)"),
         "controls": ("", "the controls recalled beside the learned network (their measures: "
                      "<measure>_<control>)"),
-        "baselines": ("", "the world's baselines run under the same protocol (their measures: "
+        "baselines": ("", "the baselines run under the same protocol, the world's and the "
+                      "behaviour-cloning ones (baselines=[...]; their measures: "
                       "<measure>_<baseline>)"),
         "dataset": ("", "the recording's file, cached by world config hash and record seed "
                     "(in datasets_dir, else a sweep's own folder, else runs/datasets/)"),
@@ -230,6 +231,12 @@ DRIVERS: dict[str, str] = {
     "on the table",
     "handcrafted": "baseline: the hand-crafted wall follower",
     "random": "baseline: random wandering",
+    # mirrorsim/cloning/ (issue 23): trained on the steps the network learnt from, as it saw them
+    "bc_knn": "baseline, behaviour cloning: k nearest neighbours (cloning.k) of the perceived "
+    "in-context steps; the b21's own command while following, the humanoid's demonstrated state "
+    "cloning.lead steps ahead, a target for the same inverse model",
+    "bc_mlp": "baseline, behaviour cloning: a perceptron of one hidden layer (cloning.hidden "
+    "units, scikit-learn, seeded) on the same steps and outputs as bc_knn",
 }
 
 

@@ -38,6 +38,7 @@ from hydra.experimental.callback import Callback
 
 from mirrorsim import atomic, interrupt, pages
 from mirrorsim.assembly import registry
+from mirrorsim.cloning import NAMES as CLONING_NAMES
 from mirrorsim.controls import PER_RUN
 from mirrorsim.errors import MirrorsimError, quiet_on_closed_pipe
 from mirrorsim.finished import collect
@@ -325,13 +326,26 @@ CONTROL_LABELS = {
 }
 
 
+#: How the sweep figures name the behaviour-cloning baselines (:mod:`mirrorsim.cloning`).
+BASELINE_LABELS = {
+    "bc_knn": "baseline: behaviour cloning, k nearest neighbours",
+    "bc_mlp": "baseline: behaviour cloning, perceptron",
+}
+
+
 def figure_references(
     rows: Sequence[dict[str, Any]], spec: SweepFigure
 ) -> list[tuple[str, str, bool]]:
     """What a sweep figure draws beside the learned runs: ``(metrics key, label, per_run)`` for
-    the world's references (its baselines), then every control the runs hold for the figure's
-    measure, in run order. ``per_run`` controls depend on the network and are drawn against
-    network size; the rest are the same for every run of a seed and are drawn as levels."""
+    the world's references (its baselines), the behaviour-cloning baselines the runs hold, then
+    every control the runs hold for the figure's measure, in run order. ``per_run`` controls
+    depend on the network and are drawn against network size; the rest are the same for every
+    run of a seed and are drawn as levels."""
+    cloned: list[tuple[str, str, bool]] = []
+    for name in CLONING_NAMES:
+        key = f"{spec.measure}_{name}"
+        if any(key in row for row in rows) and key not in dict(spec.references):
+            cloned.append((key, BASELINE_LABELS[name], False))
     names: list[str] = []
     for row in rows:
         for name in row.get("controls") or ():
@@ -348,7 +362,7 @@ def figure_references(
     chance = f"{spec.measure}_chance"  # a measure's chance level, where the runs hold one
     if any(chance in row for row in rows):
         controls.append((chance, "chance: independent sequences, the same node frequencies", True))
-    return [*((key, label, False) for key, label in spec.references), *controls]
+    return [*((key, label, False) for key, label in spec.references), *cloned, *controls]
 
 
 def _world_class(world: str) -> Any:

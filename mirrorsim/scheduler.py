@@ -24,9 +24,11 @@ from typing import Any
 
 import numpy as np
 
+from mirrorsim import cloning as cloning_
 from mirrorsim import logs, stop_request
 from mirrorsim.agent import Agent, Baseline, Demonstrator, Imitator
 from mirrorsim.components import InverseModel, Perception
+from mirrorsim.config import CloningConfig
 from mirrorsim.controls import (
     PER_RUN,
     ConstantRecall,
@@ -189,6 +191,8 @@ class Run:
         self.driver = "mirror"
         self.shared = SharedResults(None, "")  # per-seed results; execute() is given its own
         self.timings: dict[str, float] = {}
+        #: the baselines :meth:`execute` runs, by name (the world's, then behaviour cloning's)
+        self.baseline_names: list[str] = []
         #: recall episodes the world's compiled loop ran (:meth:`~mirrorsim.world.World.
         #: compiled_recall_episode` answered), and what kept the Python loop, each said once in
         #: the log (:meth:`recall_in_python`)
@@ -480,17 +484,34 @@ class Run:
             )
         return traces
 
+    def recall_cloned(self, name: str, recording: Recording, options: Any):
+        """Behaviour-cloning baseline ``name`` (:mod:`mirrorsim.cloning`) trained on
+        ``recording``'s in-context steps as this run learnt them, recalled under the same
+        protocol: a command it chooses drives the learner as a baseline does, a target it
+        chooses goes to the inverse model as a control's does."""
+        from mirrorsim.cloning.drivers import ClonedTargets  # (numba: with the first one)
+
+        driver = cloning_.build(name, self, recording, options)
+        if isinstance(driver, ClonedTargets):
+            return self.recall(driver, name)
+        return self.recall_baseline(name, driver)
+
     def execute(
         self,
         recording: Recording,
         controls: Sequence[str] = (),
         shared: SharedResults | None = None,
+        baselines: Sequence[str] | None = None,
+        cloning: Any = None,
     ) -> dict[str, Any]:
-        """Learn from ``recording``, recall, run the ``controls`` and the baselines, measure;
+        """Learn from ``recording``, recall, run the ``controls`` and the ``baselines``, measure;
         return the metrics.
 
         ``shared`` caches what depends only on the world, the seed and the inverse model (the
         controls outside :data:`~mirrorsim.controls.PER_RUN`, the baselines) across a sweep.
+        ``baselines`` names the world's baselines and the behaviour-cloning ones to run
+        (:func:`mirrorsim.cloning.resolve`'s; None: the world's), ``cloning`` the latter's
+        options (:class:`~mirrorsim.config.CloningConfig`; None: its defaults).
         """
         learnt = self.learn(recording)
         self.traces = self.recall()
@@ -521,12 +542,22 @@ class Run:
             self._add_reference(metrics, name, *results)
         self.timings["controls_s"] = time.perf_counter() - t0
         t0 = time.perf_counter()
-        for name, controller in self.world.baselines().items():
+        own = self.world.baselines()
+        self.baseline_names = list(own) if baselines is None else list(baselines)
+        options = CloningConfig() if cloning is None else cloning
+        for name in self.baseline_names:
+            if name in own:
 
-            def compute_baseline(name=name, controller=controller):
-                return measured(self.recall_baseline(name, controller))
+                def compute_baseline(name=name, controller=own[name]):
+                    return measured(self.recall_baseline(name, controller))
 
-            results = shared.get(name, compute_baseline)
+                results = shared.get(name, compute_baseline)
+            else:  # behaviour cloning: learnt from this recording, as this run perceived it
+
+                def compute_baseline(name=name):
+                    return measured(self.recall_cloned(name, recording, options))
+
+                results = shared.get(cloning_.shared_name(name, options), compute_baseline)
             self._add_reference(metrics, name, *results)
         self.timings["baselines_s"] = time.perf_counter() - t0
         self.driver = "mirror"

@@ -66,6 +66,8 @@ class B21World(World):
     default_inverse_model = "b21_rules"
     has_demonstrator_in_recall = False
     headline_measures = ("energy",)
+    #: the keys of :meth:`baselines`, said without building the world (``baselines=[...]``)
+    baseline_names = ("handcrafted", "random")
     #: ``nowall``: every sonar hears nothing; ``wallleft``: a wall on the left at the
     #: demonstrator's distance, the robot parallel to it (noise-free sonar)
     constant_controls = ("nowall", "wallleft")
@@ -139,10 +141,11 @@ class B21World(World):
         )
         self.walker = HumanWalker(self)
         self.follower = Follower(c)
-        self._baselines: dict[str, Any] = {
-            "handcrafted": HandcraftedFollower(self.sonar, self.robot_params),
-            "random": RandomWandering(Wanderer.from_config(c)),
-        }
+        handcrafted = HandcraftedFollower(self.sonar, self.robot_params)
+        wandering = RandomWandering(Wanderer.from_config(c))
+        self._baselines: dict[str, Any] = dict(
+            zip(self.baseline_names, (handcrafted, wandering), strict=True)
+        )
         self.arena: Arena | None = None
         self.phase: Phase = "record"
         self.rng = np.random.default_rng(0)
