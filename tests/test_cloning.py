@@ -211,3 +211,15 @@ def test_a_bad_cloning_option_is_one_sentence_before_anything_runs(tmp_path):
     with pytest.raises(ConfigError, match="^cloning.k must be at least 1, got 0$"):
         mirrorsim.run(["+world=b21", "cloning.k=0"], run_dir=tmp_path / "r")
     assert not (tmp_path / "r" / "metrics.json").exists()
+
+
+def test_without_scikit_learn_asking_for_cloning_says_how_to_install_it(monkeypatch):
+    import importlib.util
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(
+        importlib.util, "find_spec", lambda name, *a: None if name == "sklearn" else real(name, *a)
+    )
+    assert cloning.resolve(["world"], ["handcrafted"]) == ["handcrafted"]  # (not needed: fine)
+    with pytest.raises(ConfigError, match=r"bc_mlp need scikit-learn.*'mirrorsim\[cloning\]'"):
+        cloning.resolve(["bc_mlp"], ["handcrafted"])
