@@ -12,13 +12,14 @@ import tempfile
 import time
 from pathlib import Path
 
-from mirrorsim import app, datasets
-from mirrorsim.scheduler import Run
+from mirrorsim.application import execute as app
+from mirrorsim.engine.scheduler import Run
+from mirrorsim.store import datasets
 
 
 def learnt_run(overrides: list[str], folder: Path) -> Run:
     """The run ``overrides`` describe, its demonstration recorded into ``folder`` and learnt."""
-    from mirrorsim.cli import check_overrides, name_inverse_model
+    from mirrorsim.application.cli import check_overrides, name_inverse_model
 
     reg = app.registry(*app.plugin_options(overrides))
     cfg = check_overrides(name_inverse_model(list(overrides), reg), reg)

@@ -154,8 +154,8 @@ def bench_learning(world: HumanoidWorld, episodes: int = 4) -> None:
     from _mirrorsim_plugins.perception import MinMaxConfig, MinMaxPerception
     from _mirrorsim_plugins.schemas import SingleTarget
 
+    from mirrorsim.engine.mirror import MirrorSystem
     from mirrorsim.gwr import GrowWhenRequired
-    from mirrorsim.mirror import MirrorSystem
     from mirrorsim.testing import rollout
 
     steps = world.config.learn.steps

@@ -1,4 +1,4 @@
-"""What the mirror activation costs the humanoid's recall (mirrorsim.mirror_activation).
+"""What the mirror activation costs the humanoid's recall (mirrorsim.engine.mirror_activation).
 
     .venv/bin/python benchmarks/bench_mirror.py [--repeats 3] [--episodes 4]
 
@@ -20,8 +20,8 @@ import numpy as np
 
 os.environ.setdefault("MUJOCO_GL", "disable")
 
-from mirrorsim import app  # noqa: E402
-from mirrorsim import mirror_activation as mact  # noqa: E402
+from mirrorsim.application import execute as app  # noqa: E402
+from mirrorsim.engine import mirror_activation  # noqa: E402
 
 #: the recalls that recognise the self-view: (from_network, keep_views)
 KINDS = {
@@ -41,7 +41,7 @@ def added_work(run, from_network: bool, keep_views: bool, repeats: int) -> float
 
     best = float("inf")
     for _ in range(repeats):
-        rec = mact.SelfRecognition(
+        rec = mirror_activation.SelfRecognition(
             run.network,
             run.perception,
             np.random.default_rng(1),
@@ -85,7 +85,7 @@ def main() -> None:
             elapsed = time.perf_counter() - t0
             best[on] = min(best.get(on, elapsed), elapsed)
         t0 = time.perf_counter()
-        m = mact.run_measures(traces, {}, run.mirror_views)
+        m = mirror_activation.run_measures(traces, {}, run.mirror_views)
         measures_s = time.perf_counter() - t0
         added = {kind: added_work(run, *flags, args.repeats) for kind, flags in KINDS.items()}
     finally:

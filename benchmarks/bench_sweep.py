@@ -123,8 +123,9 @@ def costs(a: tuple, b: tuple, c: tuple, seeds: int) -> tuple[float, float]:
 def launcher_per_job(jobs: int = 40) -> tuple[float, float]:
     """CPU seconds a job costs outside its task: (Hydra's way: ``load_sweep_config`` and
     ``run_job``, as the joblib and basic launchers run a job; the mirrorsim launcher's:
-    :class:`mirrorsim.batch.JobConfig` moved to the job and :func:`mirrorsim.batch.run_one`),
-    each over ``jobs`` jobs of fig5_6 with a task that does nothing, interleaved in one process."""
+    :class:`mirrorsim.application.batch.JobConfig` moved to the job and
+    :func:`mirrorsim.application.batch.run_one`), each over ``jobs`` jobs of fig5_6 with a task that
+    does nothing, interleaved in one process."""
     from hydra._internal.callbacks import Callbacks
     from hydra._internal.hydra import Hydra
     from hydra._internal.utils import create_config_search_path
@@ -134,7 +135,8 @@ def launcher_per_job(jobs: int = 40) -> tuple[float, float]:
     from hydra.types import HydraContext, RunMode
     from omegaconf import open_dict
 
-    from mirrorsim import app, batch
+    from mirrorsim.application import batch
+    from mirrorsim.application import execute as app
 
     app.registry()
     with tempfile.TemporaryDirectory() as tmp:

@@ -48,7 +48,7 @@ def seeds(text: str) -> tuple[int, int]:
 
 def sweep(world: str, setting: list[str], first: int, end: int, thresholds: str) -> Path:
     """Run (or reuse) the sweep of ``setting``; its folder."""
-    from mirrorsim.app import sweep_name
+    from mirrorsim.application.execute import sweep_name
 
     overrides = [
         f"+experiment={EXPERIMENT[world]}",

@@ -75,7 +75,7 @@ DEVIATIONS = [
 
 
 def sweep(dev: Deviation, seeds: int, on: bool) -> Path:
-    from mirrorsim.app import sweep_name
+    from mirrorsim.application.execute import sweep_name
 
     novelty = (dev.novelty_on or dev.novelty) if on else dev.novelty
     overrides = [

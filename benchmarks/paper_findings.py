@@ -32,7 +32,7 @@ def sweep_overrides(world: str, full: bool, seeds: int) -> list[str]:
 
 
 def sweep_dir(world: str, full: bool, seeds: int) -> Path:
-    from mirrorsim.app import sweep_name
+    from mirrorsim.application.execute import sweep_name
 
     return Path("runs") / "sweeps" / sweep_name(sweep_overrides(world, full, seeds))
 

@@ -64,7 +64,7 @@ LAUNCHERS = {
     "mirrorsim_ray": (
         "mirrorsim_ray (batches as Ray tasks)",
         "hydra.launcher.ray.init.num_cpus={w}",
-        "hydra.verbose=[mirrorsim.ray_launch]",
+        "hydra.verbose=[mirrorsim.application.ray_launch]",
     ),
     "ray_local": (
         "Hydra's Ray launcher (a task a job)",

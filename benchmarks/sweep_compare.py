@@ -22,8 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
-from mirrorsim import atomic
-from mirrorsim.report import _binned_curve, bin_caption, mean_interval, size_bins
+from mirrorsim.outputs.report import _binned_curve, bin_caption, mean_interval, size_bins
+from mirrorsim.store import atomic
 
 #: the size bins of the printed table (the paper's: below 10, 10-29, 30 and more)
 TABLE_BINS = ((1, 9), (10, 29), (30, 10**6))

@@ -51,7 +51,7 @@ hydra:
         exclude_keys: [plugins.paths, plugins.strict, hydra/launcher, hydra.launcher.n_jobs]
   callbacks:
     report:
-      _target_: mirrorsim.report.ReportCallback
+      _target_: mirrorsim.outputs.report.ReportCallback
   help:
     header: |-
       mirrorsim: a mirror system that learns perception-action structures by watching a

@@ -52,7 +52,7 @@ class Attention(Protocol):
     of T; the GWR runs it compiled).
 
     Optional: ``kernel() -> NetworkKernel | None`` (:class:`mirrorsim.kernels.NetworkKernel`):
-    the arrays its ``recognise`` is :func:`mirrorsim.recognition.recognise` of (the GWR's).
+    the arrays its ``recognise`` is :func:`mirrorsim.engine.recognition.recognise` of (the GWR's).
     """
 
     weights: np.ndarray

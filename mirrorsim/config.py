@@ -163,12 +163,14 @@ class RunConfig:
         cloning: the behaviour-cloning baselines' options.
         control_traces: keep the controls' and baselines' per-step traces in the run's
             ``recall_trace.npz`` (the paper's sweeps turn it off: 1100 runs of traces).
-        render: draw the world's pictures of the run (:mod:`mirrorsim.render`: the humanoid's
+        render: draw the world's pictures of the run (:mod:`mirrorsim.outputs.render`: the
+        humanoid's
             ``fig2_demonstration.png``, the B21's ``fig7_arena.png``, ``recall.mp4``); the
             paper's sweeps turn it off.
         mirror_activation: in recall, the network also recognises the imitator's own state
-            where the world has a self-view (:mod:`mirrorsim.mirror_activation`: the humanoid);
-            it changes no action, only adds ``mirror_index`` and its kin to ``metrics.json``.
+            where the world has a self-view (:mod:`mirrorsim.engine.mirror_activation`: the
+            humanoid); it changes no action, only adds ``mirror_index`` and its kin to
+            ``metrics.json``.
         compiled_recall: step a recall episode in one compiled loop where the world has one for
             the run's components (both built-in worlds do, for the paper's model:
             ``plugins/humanoid/fused.py``, ``plugins/b21/fused.py``), the Python loop's numbers

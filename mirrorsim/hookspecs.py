@@ -11,7 +11,7 @@ component's options and defaults. It is stored in Hydra's ConfigStore under the 
 ``+world=<name> world.<field>=<value>`` works without any YAML file.
 
 Observer hooks are called in the order plug-ins were registered; their return values are ignored.
-Each gets the :class:`~mirrorsim.scheduler.Run` being stepped as ``run``.
+Each gets the :class:`~mirrorsim.engine.scheduler.Run` being stepped as ``run``.
 """
 
 from __future__ import annotations

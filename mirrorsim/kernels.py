@@ -41,8 +41,8 @@ import numpy as np
 NETWORK, TABLE, NEAREST = range(3)
 
 #: a recaller's state, as a compiled loop reads and writes it: the mirror system's last winner
-#: and how long it has been winning (:func:`mirrorsim.recognition.note_winner`); the ``nearest``
-#: control's last match, its searches this episode, and whether its index is built
+#: and how long it has been winning (:func:`mirrorsim.engine.recognition.note_winner`); the
+#: ``nearest`` control's last match, its searches this episode, and whether its index is built
 RECALL_STATE = np.dtype(
     [(name, np.int64) for name in ("last_winner", "run_length", "nearest_last", "searched",
                                    "indexed")]
@@ -73,7 +73,7 @@ class PerceptionKernel:
 
 @dataclass(eq=False)
 class NetworkKernel:
-    """A network's recognition as :func:`mirrorsim.recognition.recognise` computes it: the
+    """A network's recognition as :func:`mirrorsim.engine.recognition.recognise` computes it: the
     ``(N, dim)`` node weights (C-contiguous), ``0.5 ||w_i||^2`` per node and the squared novelty
     radius (:meth:`mirrorsim.gwr.GrowWhenRequired.recognition_arrays`). Valid while the network
     does not change (recall)."""
@@ -111,7 +111,8 @@ class RecallKernel:
     rows: np.ndarray | None = None
     nearest: Any = None
     state: np.ndarray = field(default_factory=lambda: np.zeros(1, dtype=RECALL_STATE))
-    #: the ``nearest`` control's arrays (:mod:`mirrorsim.nearest.step`; placeholders otherwise)
+    #: the ``nearest`` control's arrays (:mod:`mirrorsim.controls.nearest.step`; placeholders
+    #: otherwise)
     search: tuple = ()
     memo: tuple = ()
     found: tuple = ()
@@ -134,7 +135,7 @@ class RecallKernel:
         self.novel_sq = float(self.novel_sq)
         self.state[0]["last_winner"] = self.state[0]["nearest_last"] = -1
         if not self.search or not self.memo:  # placeholders (numba wants the same types)
-            from mirrorsim.nearest.step import memo_arrays, search_arrays
+            from mirrorsim.controls.nearest.step import memo_arrays, search_arrays
 
             if not self.search:
                 self.search = search_arrays(None, dim)
@@ -161,7 +162,7 @@ class RecallKernel:
         """Build the ``nearest`` control's search index (a perception its memo does not
         answer), as its Python step builds it; its new search arrays (:attr:`search`)."""
         self.nearest.index  # noqa: B018 - built on first use
-        from mirrorsim.nearest.step import search_arrays
+        from mirrorsim.controls.nearest.step import search_arrays
 
         self.search = search_arrays(self.nearest, self.dim)
         self.state[0]["indexed"] = 1

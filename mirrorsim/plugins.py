@@ -9,8 +9,8 @@ Plug-ins come from three places, all loaded the same way:
 
 A plug-in that fails to import, declares a hook with a wrong signature or a misspelt hook name is
 skipped and named in one line of :attr:`Registry.failures` (which
-:func:`mirrorsim.assembly.registry` logs as a warning, once); with ``strict=True`` that is fatal
-(a :class:`PluginError`).
+:func:`mirrorsim.application.assembly.registry` logs as a warning, once); with ``strict=True`` that
+is fatal (a :class:`PluginError`).
 """
 
 from __future__ import annotations
@@ -338,6 +338,7 @@ def load(paths: Iterable[str] = (), strict: bool = False) -> Registry:
         _add(pm, plugin, name, "register()", info, failures)
     if failures and strict:
         raise PluginError(failures[0])
-    # each failure is said once by whoever loads for the user (mirrorsim.assembly.registry), not
-    # here: a sweep loads the plug-ins again in every worker
+    # each failure is said once by whoever loads for the user
+    # (mirrorsim.application.assembly.registry), not here: a sweep loads the plug-ins again in every
+    # worker
     return Registry(pm, info, failures)

@@ -135,7 +135,9 @@ def _build_world(cls: type, config: Any) -> World:
             f"{cls.__name__}"
         )
     if config is None:
-        from mirrorsim.assembly import registry  # imports Hydra: only for a class's defaults
+        from mirrorsim.application.assembly import (
+            registry,  # imports Hydra: only for a class's defaults
+        )
         from mirrorsim.errors import MirrorsimError
 
         try:
@@ -332,8 +334,8 @@ def check_compiled_recall(run: Any, controls: tuple[str, ...] = ("shuffled",)) -
     """A world's compiled recall loop (:meth:`~mirrorsim.world.World.compiled_recall_episode`)
     gives the Python step loop's traces bit for bit.
 
-    ``run`` is a learnt :class:`~mirrorsim.scheduler.Run` (``run.learn(run.record())``) of the
-    components the loop stands in for. Its recall, and each of ``controls``', is made both ways;
+    ``run`` is a learnt :class:`~mirrorsim.engine.scheduler.Run` (``run.learn(run.record())``) of
+    the components the loop stands in for. Its recall, and each of ``controls``', is made both ways;
     every trace array must be equal, dtype and shape included, and the compiled loop must have
     run (not answered None) for at least one of them.
     """

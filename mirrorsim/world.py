@@ -132,7 +132,7 @@ class World(ABC):
     headline_measures: tuple[str, ...] = ()
     #: Constant-target controls this world names (``controls=[...]``; ``world`` means all).
     constant_controls: tuple[str, ...] = ()
-    #: Steps between kept frames per phase (:mod:`mirrorsim.render`); empty: no rendering.
+    #: Steps between kept frames per phase (:mod:`mirrorsim.outputs.render`); empty: no rendering.
     render_every: Mapping[str, int] = {}
     #: Steps of the demonstration's episode the pictures need (None: all of it).
     render_record_steps: int | None = None
@@ -175,8 +175,8 @@ class World(ABC):
         Python (the default). A world that has one must give the Python loop's numbers bit for
         bit, and answer None for components it does not reproduce (the humanoid's:
         ``plugins/humanoid/fused.py``). ``selfrec`` is the episode's
-        :class:`~mirrorsim.mirror_activation.SelfRecognition` (None without one): the loop keeps
-        its views (``selfrec.keep_all``). ``keep``, where frames are kept for rendering, is to
+        :class:`~mirrorsim.engine.mirror_activation.SelfRecognition` (None without one): the loop
+        keeps its views (``selfrec.keep_all``). ``keep``, where frames are kept for rendering, is to
         be called as the Python loop calls it: ``keep(step)`` after the trace of every step
         divisible by ``keep.every``, with the world (``render_state``) and ``learner.winner`` as
         they are then; a loop that cannot do that answers None."""
@@ -185,7 +185,7 @@ class World(ABC):
     def self_stimulus(self) -> np.ndarray | None:
         """The learner's own state as the stimulus it perceives of the demonstrator (the same
         entries, frame and units, raw), for the mirror system to recognise its own body in
-        recall (:mod:`mirrorsim.mirror_activation`); None: this world has no such view."""
+        recall (:mod:`mirrorsim.engine.mirror_activation`); None: this world has no such view."""
         return None
 
     def innate_behaviour(self, phase: Phase) -> Controller | None:
@@ -242,7 +242,8 @@ class World(ABC):
         """A state name per node vector (world units), to colour the network figure, or None."""
         return None
 
-    # -- rendering (optional: ``render=true`` runs, see :mod:`mirrorsim.render`) ----------------
+    # -- rendering (optional: ``render=true`` runs, see :mod:`mirrorsim.outputs.render`)
+    # ----------------
     def render_state(self) -> Mapping[str, Any]:
         """What a picture of this moment needs beyond :meth:`trace` (copies, never views).
 
@@ -260,8 +261,8 @@ class World(ABC):
         return None
 
     def render(self, out_dir: Path, rendering: Any) -> list[Path]:
-        """Draw the kept frames (a :class:`~mirrorsim.frames.Rendering`) into ``out_dir``: the
-        paper's demonstration and environment figures, ``recall.mp4``; return the paths."""
+        """Draw the kept frames (a :class:`~mirrorsim.outputs.frames.Rendering`) into ``out_dir``:
+        the paper's demonstration and environment figures, ``recall.mp4``; return the paths."""
         return []
 
     def close(self) -> None:

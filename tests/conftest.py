@@ -125,10 +125,10 @@ def python_loop_lines(caplog) -> list[str]:
 
 
 def learnt_run_of(args: list[str]):
-    """The :class:`~mirrorsim.scheduler.Run` that ``mirrorsim <args>`` builds, its
+    """The :class:`~mirrorsim.engine.scheduler.Run` that ``mirrorsim <args>`` builds, its
     demonstration recorded and learnt (not recalled)."""
-    from mirrorsim import app
-    from mirrorsim.cli import check_overrides, name_inverse_model
+    from mirrorsim.application import execute as app
+    from mirrorsim.application.cli import check_overrides, name_inverse_model
 
     reg = app.registry(*app.plugin_options(args))
     run = app.build_run(check_overrides(name_inverse_model(list(args), reg), reg), reg)

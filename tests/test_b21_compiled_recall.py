@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from mirrorsim import controls as ctl
+import mirrorsim.controls
 from mirrorsim.errors import StimulusError
 from mirrorsim.world import Observation
 from tests.conftest import count_compiled, learnt_run_of
@@ -66,7 +66,7 @@ def world_state(run) -> dict:
 
 
 def control_state(recaller) -> dict:
-    if not isinstance(recaller, ctl.NearestRecall):
+    if not isinstance(recaller, mirrorsim.controls.NearestRecall):
         return {}
     memo = recaller.memo_out()
     return {
@@ -200,7 +200,9 @@ def test_the_nearest_control_with_its_remembered_search_as_in_python(compiled_ca
             (broken, float(run.network.novelty)),
             (memo, strict),
         ):
-            again = ctl.NearestRecall(run.learnt, novelty, run.perception, remembered)
+            again = mirrorsim.controls.NearestRecall(
+                run.learnt, novelty, run.perception, remembered
+            )
             out.append((run.recall(again, "nearest"), control_state(again)))
         return out, world_state(run)
 

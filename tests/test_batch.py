@@ -10,7 +10,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from omegaconf import OmegaConf, open_dict
 
-from mirrorsim import app, batch
+from mirrorsim.application import batch
+from mirrorsim.application import execute as app
 
 SWEEP = ["+experiment=fig9", "attention.novelty=0.2,0.3", "seed=0,1,2", "world.recall.steps=40"]
 JOBS = [
@@ -223,7 +224,7 @@ def test_the_command_and_the_launcher_take_one_rule_for_a_plain_value(hydra, old
     moved from job to job) decide alike which job needs a compose of its own."""
     from hydra.core.global_hydra import GlobalHydra
 
-    from mirrorsim import overrides
+    from mirrorsim.application import overrides
 
     context, master = hydra
     first = ["+experiment=fig9", "world.recall.steps=40", old]

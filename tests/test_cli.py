@@ -246,7 +246,7 @@ def test_a_folder_where_the_recording_goes_is_one_line(in_tmp, plugin_dir):
 
 
 def test_the_fixed_part_of_an_output_template_is_what_is_checked():
-    from mirrorsim.locations import static_prefix
+    from mirrorsim.store.locations import static_prefix
 
     assert str(static_prefix("runs/${hydra:runtime.choices.world}/${now:%Y}")) == "runs"
     assert str(static_prefix("runs/x_${now:%H}")) == "runs"

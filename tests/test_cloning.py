@@ -9,11 +9,12 @@ import pytest
 
 pytest.importorskip("sklearn")
 
-from mirrorsim import cloning, datasets  # noqa: E402
+from mirrorsim import cloning  # noqa: E402
 from mirrorsim.cloning import models  # noqa: E402
 from mirrorsim.cloning.pairs import command_of, training_pairs  # noqa: E402
 from mirrorsim.config import CloningConfig  # noqa: E402
 from mirrorsim.errors import ConfigError, StimulusError  # noqa: E402
+from mirrorsim.store import datasets
 from tests.conftest import learnt_run_of, run_command  # noqa: E402
 
 #: a B21 run of a short demonstration and recall (~2 s without the controls)

@@ -10,8 +10,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mirrorsim import controls as ctl
-from mirrorsim import native
+import mirrorsim.controls
+from mirrorsim.compiled import native
 from mirrorsim.errors import StimulusError
 from tests.conftest import count_compiled, learnt_run_of
 
@@ -129,7 +129,7 @@ def test_the_compiled_loop_gives_the_python_loops_numbers(overrides, compiled_ca
 
 
 def test_frames_for_the_video_are_kept_as_in_python(compiled_calls):
-    from mirrorsim.frames import FrameKeeper
+    from mirrorsim.outputs.frames import FrameKeeper
 
     def kept(compiled: bool):
         run = learnt_run("world.recall.mode=solo")
@@ -181,7 +181,9 @@ def test_the_nearest_control_with_its_remembered_search_as_in_python(compiled_ca
             (broken, float(run.network.novelty)),
             (memo, strict),
         ):
-            again = ctl.NearestRecall(run.learnt, novelty, run.perception, remembered)
+            again = mirrorsim.controls.NearestRecall(
+                run.learnt, novelty, run.perception, remembered
+            )
             recalled = run.recall(again, "nearest")
             out.append((recalled, again.searched, again.memo_out(), again.decided))
         return out, world_state(run)

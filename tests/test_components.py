@@ -81,7 +81,7 @@ def test_shared_range_checks_name_the_field():
 def test_network_figure_adds_a_close_up_only_when_nodes_crowd(tmp_path):
     import matplotlib.image
 
-    from mirrorsim.figures import network_figure
+    from mirrorsim.outputs.figures import network_figure
 
     rng = np.random.default_rng(0)
     spread = rng.uniform(-1, 1, size=(20, 5))
@@ -144,7 +144,7 @@ def test_minmax_refuses_a_bad_scaling_option(option, match):
 
 
 def test_the_worlds_layout_reaches_the_perception():
-    from mirrorsim import app
+    from mirrorsim.application import execute as app
 
     reg = app.registry()  # first: the plug-ins bring their config groups
     run = app.build_run(app.compose(["+world=humanoid", "perception.scale=quantity"]), reg)

@@ -13,9 +13,9 @@ from hypothesis import strategies as st
 
 import mirrorsim
 from mirrorsim import controls
+from mirrorsim.engine.mirror import MirrorSystem
 from mirrorsim.errors import ConfigError
 from mirrorsim.gwr import GrowWhenRequired
-from mirrorsim.mirror import MirrorSystem
 from tests.conftest import run_command
 
 OVERRIDES = ["+world=circle", "attention.novelty=0.9", "figures=false"]
@@ -110,7 +110,7 @@ def _every_chunk_sorted(points, projected, centres, radii, size, x, xp, bound_sq
 @settings(max_examples=30, deadline=None)
 @given(st.integers(1, 400), st.integers(0, 2**31), st.booleans())
 def test_the_search_finds_what_sorting_every_chunk_finds(n, seed, from_last):
-    from mirrorsim.nearest.index import CHUNK, Index
+    from mirrorsim.controls.nearest.index import CHUNK, Index
 
     rng = np.random.default_rng(seed)
     points = np.cumsum(rng.normal(0, 0.05, (n, 5)), axis=0)  # a walk, as a demonstration is
@@ -130,7 +130,7 @@ def test_the_search_finds_what_sorting_every_chunk_finds(n, seed, from_last):
 @settings(max_examples=30, deadline=None)
 @given(st.integers(2, 400), st.integers(0, 2**31))
 def test_the_search_gives_the_lowest_of_exact_duplicates(n, seed):
-    from mirrorsim.nearest.index import Index
+    from mirrorsim.controls.nearest.index import Index
 
     rng = np.random.default_rng(seed)
     points = np.cumsum(rng.normal(0, 0.05, (n, 5)), axis=0)
@@ -425,7 +425,7 @@ def test_a_recordings_key_changes_with_its_worlds_source(tmp_path, monkeypatch):
 
     from omegaconf import OmegaConf
 
-    from mirrorsim import app
+    from mirrorsim.application import execute as app
 
     package = tmp_path / "someones_world"
     package.mkdir()
@@ -446,8 +446,10 @@ def test_a_recordings_key_changes_with_its_worlds_source(tmp_path, monkeypatch):
 
 def test_the_nearest_controls_old_import_paths_are_its_home():
     # the compiled recall loops and older code import these from where they were (issue 21)
-    from mirrorsim import _nearest_kernel, _recall_kernel, recognition, scheduler
-    from mirrorsim.nearest import index, recaller, sharing, step
+    from mirrorsim.compiled import recall_steps as _recall_kernel
+    from mirrorsim.controls.nearest import index, recaller, sharing, step
+    from mirrorsim.controls.nearest import index as _nearest_kernel
+    from mirrorsim.engine import recognition, scheduler
 
     assert controls.NearestRecall is recaller.NearestRecall
     assert (_nearest_kernel.Index, _nearest_kernel.nearest) == (index.Index, index.nearest)

@@ -180,26 +180,30 @@ def test_the_shared_results_key_changes_with_every_engine_module_the_results_com
     import shutil
     from pathlib import Path
 
-    from mirrorsim import _recall_kernel, controls
+    from mirrorsim import controls
+    from mirrorsim.compiled import recall_steps as _recall_kernel
 
-    engine = Path(controls.__file__).parent
+    engine = Path(controls.__file__).parents[1]
     copy = tmp_path / "mirrorsim"
     copy.mkdir()
     for name in controls.ENGINE_FILES:
         source = engine / name
         if source.is_dir():
-            shutil.copytree(source, copy / name, ignore=shutil.ignore_patterns("__pycache__"))
+            ignore = shutil.ignore_patterns("__pycache__")
+            shutil.copytree(source, copy / name, ignore=ignore, dirs_exist_ok=True)
         else:
             shutil.copy(source, copy / name)
-    monkeypatch.setattr(controls, "__file__", str(copy / "controls.py"))
+    monkeypatch.setattr(controls, "__file__", str(copy / "controls" / "__init__.py"))
     covered = {p.relative_to(copy) for p in controls._source_files([])}
     # the nearest control's every module, and every file the compiled loops' kernels inline
-    assert {Path("nearest") / p.name for p in (engine / "nearest").glob("*.py")} <= covered
+    nearest = Path("controls", "nearest")
+    assert {nearest / p.name for p in (engine / nearest).glob("*.py")} <= covered
     needed = {Path(f).resolve().relative_to(engine) for f in _recall_kernel.DEPENDS}
     assert needed <= covered, needed - covered
     controls._fingerprint.cache_clear()
     before = controls.controls_hash({"seed": 0})
-    for module in ("nearest/index.py", "nearest/step.py", "recognition.py", "_gwr_kernel.py"):
+    edited = ("controls/nearest/index.py", "controls/nearest/step.py", "engine/recognition.py")
+    for module in (*edited, "gwr/kernel.py", "kernels.py"):
         path = copy / module
         path.write_text(path.read_text() + "\n# edited\n")
         controls._fingerprint.cache_clear()

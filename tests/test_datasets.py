@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from mirrorsim import datasets
 from mirrorsim.errors import DatasetError
+from mirrorsim.store import datasets
 
 
 def _recording(n=50, d=3, seed=0):

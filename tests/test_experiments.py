@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from mirrorsim.app import compose, conf_dir, registry
+from mirrorsim.application.execute import compose, conf_dir, registry
 
 EXPERIMENTS = sorted(p.stem for p in (conf_dir() / "experiment").glob("*.yaml"))
 

@@ -11,8 +11,11 @@ import numpy as np
 import pytest
 
 import mirrorsim
-from mirrorsim import cli, datasets, export, plugins
+from mirrorsim import plugins
+from mirrorsim.application import cli
 from mirrorsim.errors import ConfigError
+from mirrorsim.store import datasets
+from mirrorsim.store import minari_export as export
 from tests.conftest import run_command
 
 needs_minari = pytest.mark.skipif(

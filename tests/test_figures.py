@@ -8,7 +8,7 @@ matplotlib.use("Agg")
 import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
-from mirrorsim.figures import place_labels  # noqa: E402
+from mirrorsim.outputs.figures import place_labels  # noqa: E402
 
 
 def _boxes(ax, points, texts, offsets, fontsize=7):

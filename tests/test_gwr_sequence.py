@@ -173,7 +173,7 @@ def test_empty_sequence_learns_nothing():
 
 def test_the_compiled_loop_is_installed():
     # numba is a dependency; without it learn_sequence still works, ~10x slower
-    from mirrorsim import _gwr_kernel
+    from mirrorsim.gwr import kernel as _gwr_kernel
 
     assert callable(_gwr_kernel.learn)
 

@@ -385,7 +385,7 @@ def test_env_from_a_run_folder_takes_its_config_and_overrides_on_it(b21_run):
 def test_policy_finds_a_sweep_jobs_recording_in_its_sweep_folder(b21_run, tmp_path, monkeypatch):
     import shutil
 
-    from mirrorsim.scheduler import Run
+    from mirrorsim.engine.scheduler import Run
 
     job = tmp_path / "sweep" / "job"
     shutil.copytree(b21_run, job)

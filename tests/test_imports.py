@@ -175,9 +175,10 @@ def _described(graph: dict[str, set[str]]) -> list[tuple[frozenset[str], str]]:
 
 def test_the_graph_sees_function_level_and_relative_imports():
     graph = import_graph()
-    assert "mirrorsim.app" in graph and "_mirrorsim_plugins.humanoid.world" in graph
-    # a function's own import counts (mirrorsim.__init__ imports mirrorsim.app inside run())
-    assert "mirrorsim.app" in graph["mirrorsim"]
+    assert "mirrorsim.application.execute" in graph and "_mirrorsim_plugins.humanoid.world" in graph
+    # a function's own import counts (mirrorsim.__init__ imports mirrorsim.application.execute
+    # inside run())
+    assert "mirrorsim.application.execute" in graph["mirrorsim"]
     # a relative import resolves (the humanoid package's "from .world import HumanoidWorld")
     assert "_mirrorsim_plugins.humanoid.world" in graph["_mirrorsim_plugins.humanoid"]
 

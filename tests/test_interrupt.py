@@ -19,7 +19,7 @@ from pathlib import Path
 
 import pytest
 
-from mirrorsim import interrupt
+from mirrorsim.application import interrupt
 from tests.conftest import run_command, script
 
 LINE = "mirrorsim: interrupted: {} of {} jobs done; run the same command to finish"

@@ -8,7 +8,8 @@ import numpy as np
 from _mirrorsim_plugins.perception import MinMaxConfig, MinMaxPerception
 from _mirrorsim_plugins.schemas import SequenceConfig, SequenceTargets, SingleTarget
 
-from mirrorsim import controls as ctl
+from mirrorsim import controls
+from mirrorsim.engine.mirror import MirrorSystem
 from mirrorsim.gwr import GrowWhenRequired
 from mirrorsim.kernels import (
     NETWORK,
@@ -19,7 +20,6 @@ from mirrorsim.kernels import (
     declared,
     imitator_kernels,
 )
-from mirrorsim.mirror import MirrorSystem
 
 
 def _mirror(schema=None) -> tuple[GrowWhenRequired, MirrorSystem]:
@@ -63,7 +63,7 @@ def test_the_gwr_and_single_targets_declare_theirs_a_sequence_schema_none():
 def test_the_mirror_recall_hands_its_winner_bookkeeping_over_and_takes_it_back():
     net, mirror = _mirror()
     p = _perception()
-    recaller = ctl.MirrorRecall(mirror, p, coupling=np.arange(len(net))[::-1].copy())
+    recaller = controls.MirrorRecall(mirror, p, coupling=np.arange(len(net))[::-1].copy())
     mirror.recall(np.array([0.0, 0.0]))
     mirror.recall(np.array([0.0, 0.0]))
     k = recaller.kernel(10)
@@ -82,13 +82,13 @@ def test_the_mirror_recall_hands_its_winner_bookkeeping_over_and_takes_it_back()
 
 def test_the_table_controls_declare_their_steps_targets():
     stimuli = np.arange(10.0).reshape(5, 2)
-    drawn = ctl.SnapshotRecall(stimuli, lambda ep: np.random.default_rng(ep))
-    python = ctl.SnapshotRecall(stimuli, lambda ep: np.random.default_rng(ep))
+    drawn = controls.SnapshotRecall(stimuli, lambda ep: np.random.default_rng(ep))
+    python = controls.SnapshotRecall(stimuli, lambda ep: np.random.default_rng(ep))
     k = drawn.kernel(20)
     assert k.mode == TABLE
     for t in range(20):  # the same stream: the same targets, step by step
         assert np.array_equal(k.target(k.rows[t]), python(None)[1])
-    constant = ctl.ConstantRecall(np.array([1.0, 2.0])).kernel(3)
+    constant = controls.ConstantRecall(np.array([1.0, 2.0])).kernel(3)
     assert list(constant.rows_asked(np.full(3, -1))) == [0, 0, 0]
 
 
@@ -96,7 +96,7 @@ def test_what_keeps_the_python_loop_is_said_by_name():
     class Learner:
         perception = _perception()
         inverse_model = object()
-        recaller = ctl.ConstantRecall(np.zeros(2))
+        recaller = controls.ConstantRecall(np.zeros(2))
 
     assert imitator_kernels(Learner, 5, tuple) == (
         "the inverse model 'object' declares no compiled kernel for this world"

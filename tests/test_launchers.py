@@ -66,7 +66,7 @@ def test_ray_local(in_tmp, monkeypatch, launcher):
 def _hydra_config(*overrides: str):
     from hydra import compose, initialize_config_dir
 
-    from mirrorsim.app import conf_dir, registry
+    from mirrorsim.application.execute import conf_dir, registry
 
     registry()  # the plug-ins' configs (world/b21) go into Hydra's ConfigStore
     with initialize_config_dir(config_dir=str(conf_dir()), version_base=None):
@@ -93,7 +93,7 @@ def test_mirrorsim_ray_composes_without_ray():
 def test_mirrorsim_ray_needs_ray(in_tmp, monkeypatch, capsys):
     """Without the ``ray`` extra, choosing the launcher is one line and exit status 2, before
     anything runs."""
-    from mirrorsim import cli
+    from mirrorsim.application import cli
 
     monkeypatch.setitem(sys.modules, "ray", None)  # as if it were not installed
     status = cli.main(["-m", "+world=b21", "hydra/launcher=mirrorsim_ray"])
@@ -110,7 +110,7 @@ def test_slurm_preset_composes():
     pytest.importorskip("hydra_plugins.hydra_submitit_launcher")
     from hydra import compose, initialize_config_dir
 
-    from mirrorsim.app import conf_dir, registry
+    from mirrorsim.application.execute import conf_dir, registry
 
     registry()  # the plug-ins' configs (world/b21) go into Hydra's ConfigStore
     with initialize_config_dir(config_dir=str(conf_dir()), version_base=None):

@@ -7,8 +7,8 @@ from _mirrorsim_plugins.schemas import SequenceConfig, SequenceTargets, SingleTa
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from mirrorsim.engine.mirror import MirrorSystem
 from mirrorsim.gwr import GrowWhenRequired
-from mirrorsim.mirror import MirrorSystem
 
 
 @settings(max_examples=25, deadline=None)

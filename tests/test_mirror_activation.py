@@ -12,7 +12,8 @@ import pytest  # noqa: E402
 from _mirrorsim_plugins.humanoid import HumanoidConfig, HumanoidWorld  # noqa: E402
 from _mirrorsim_plugins.humanoid import model as M  # noqa: E402
 
-from mirrorsim import app, mirror_activation  # noqa: E402
+from mirrorsim.application import execute as app  # noqa: E402
+from mirrorsim.engine import mirror_activation
 from mirrorsim.gwr import GrowWhenRequired  # noqa: E402
 
 NJ = M.NJ

@@ -130,8 +130,8 @@ def test_a_run_that_fails_leaves_no_half_written_folder(in_tmp):
 def test_a_full_disk_is_one_sentence_and_no_half_written_folder(tmp_path, circle, monkeypatch):
     import errno
 
-    from mirrorsim import atomic
     from mirrorsim.errors import RunError
+    from mirrorsim.store import atomic
 
     def full(*args, **kwargs):
         raise OSError(errno.ENOSPC, "No space left on device")

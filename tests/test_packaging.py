@@ -46,12 +46,12 @@ def test_the_wheel_carries_config_and_plugins_privately(tmp_path):
     for yaml in (ROOT / "conf").rglob("*.yaml"):
         assert str(yaml.relative_to(ROOT / "conf")) in shipped, yaml
     assert "_mirrorsim_plugins/b21/__init__.py" in names
-    assert "mirrorsim/gwr.py" in names
+    assert "mirrorsim/gwr/__init__.py" in names
     tops = {n.split("/", 1)[0] for n in names}
     assert not tops & {"plugins", "conf", "tests", "benchmarks", "runs"}
     entry_points = next(n for n in names if n.endswith("entry_points.txt"))
     text = zipfile.ZipFile(wheel).read(entry_points).decode()
-    assert "mirrorsim = mirrorsim.cli:main" in text and "[mirrorsim]" in text
+    assert "mirrorsim = mirrorsim.application.cli:main" in text and "[mirrorsim]" in text
 
 
 #: What a copy of the repository leaves out: local environments, build outputs, run outputs.

@@ -17,7 +17,8 @@ import numpy as np
 import pytest
 
 import mirrorsim
-from mirrorsim import pages, plugins, report
+from mirrorsim import plugins
+from mirrorsim.outputs import pages, report
 from tests.conftest import load_readme_plugin
 
 SEEDS = (2, 9, 10)  # as text, 10 < 2 < 9: a numeric sort is told from a text sort

@@ -1,6 +1,6 @@
 """The recall step's engine arithmetic has one source (issue 21): the Python recall calls the
-functions the compiled recall loops call (:mod:`mirrorsim.recognition`, ``minmax_step``), which
-give numpy's numbers bit for bit; the recognition threshold ``(ln a_T)^2`` is computed in one
+functions the compiled recall loops call (:mod:`mirrorsim.engine.recognition`, ``minmax_step``),
+which give numpy's numbers bit for bit; the recognition threshold ``(ln a_T)^2`` is computed in one
 function (:func:`mirrorsim.gwr.novelty_radius_sq`)."""
 
 from __future__ import annotations
@@ -12,9 +12,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mirrorsim import native, recognition
+from mirrorsim.compiled import native
+from mirrorsim.controls.nearest.recaller import NearestRecall
+from mirrorsim.engine import recognition
 from mirrorsim.gwr import GrowWhenRequired, novelty_radius_sq
-from mirrorsim.nearest.recaller import NearestRecall
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -90,7 +91,7 @@ def test_one_function_computes_the_recognition_threshold():
     assert near.radius_sq == novelty_radius_sq(0.8)
     # no other module squares a logarithm of its own
     squared_log = re.compile(r"log\([^()]*\)\s*\*\*\s*2")
-    home = ROOT / "mirrorsim" / "gwr.py"
+    home = ROOT / "mirrorsim" / "gwr" / "__init__.py"
     sources = [*(ROOT / "mirrorsim").rglob("*.py"), *(ROOT / "plugins").rglob("*.py")]
     found = [p for p in sources if p != home and squared_log.search(p.read_text())]
     assert found == []

@@ -9,7 +9,8 @@ import time
 import numpy as np
 import pytest
 
-from mirrorsim import app, datasets
+from mirrorsim.application import execute as app
+from mirrorsim.store import datasets
 
 SMALL = {
     "b21": ["+world=b21", "world.learn.episodes=3", "world.learn.steps=400"],

@@ -1,5 +1,5 @@
-"""Rendering a run (mirrorsim.render): frames kept only while rendering, the B21's pictures and
-video, re-rendering a finished run folder, and the humanoid's GL fallback and real pictures."""
+"""Rendering a run (mirrorsim.outputs.render): frames kept only while rendering, the B21's pictures
+and video, re-rendering a finished run folder, and the humanoid's GL fallback and real pictures."""
 
 from __future__ import annotations
 
@@ -13,11 +13,11 @@ import numpy as np
 import pytest
 
 import mirrorsim
-from mirrorsim import app
+from mirrorsim.application import execute as app
 from mirrorsim.errors import MirrorsimError
-from mirrorsim.frames import FrameKeeper
-from mirrorsim.render import render_run
-from mirrorsim.video import probe
+from mirrorsim.outputs.frames import FrameKeeper
+from mirrorsim.outputs.render import render_run
+from mirrorsim.outputs.video import probe
 from tests.conftest import ROOT, run_command
 
 B21 = [
@@ -102,7 +102,7 @@ def test_frames_are_kept_every_kth_step_of_the_mirror_recall_only():
 
 
 def test_render_run_redraws_a_finished_run_identically(in_tmp):
-    from mirrorsim import pages
+    from mirrorsim.outputs import pages
 
     res = mirrorsim.run(B21, run_dir=in_tmp / "r")
     before = {n: (res.run_dir / n).read_bytes() for n in ("recall.mp4", "fig7_arena.png")}
@@ -255,7 +255,7 @@ def test_the_plan_knows_its_script_segment_at_every_step():
 def test_fig2_picks_the_middle_of_each_script_segment():
     from _mirrorsim_plugins.humanoid.render import _picks
 
-    from mirrorsim.frames import Frame
+    from mirrorsim.outputs.frames import Frame
 
     segments = [0] * 3 + [1] * 8 + [2] * 5 + [3]  # the segment of each kept frame
     frames = [Frame("record", 0, 10 * i, -1, {"segment": k}) for i, k in enumerate(segments)]

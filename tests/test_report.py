@@ -10,7 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mirrorsim import report
+from mirrorsim.outputs import report
 from tests.conftest import run_command
 
 

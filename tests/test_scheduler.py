@@ -6,7 +6,7 @@ import numpy as np
 
 import mirrorsim
 from mirrorsim import hookimpl, plugins
-from mirrorsim.scheduler import Scheduler, derive_rng
+from mirrorsim.engine.scheduler import Scheduler, derive_rng
 
 OVERRIDES = ["+world=circle", "attention.novelty=0.9", "figures=false"]
 

@@ -2,8 +2,8 @@
 
 ``hydra/launcher=mirrorsim`` (the paper's experiments choose it): ``n_jobs`` worker processes
 (-1: one per core), each given batches of jobs (about ``batches_per_worker`` each; a seed's
-jobs together, :func:`mirrorsim.batch.by_seed`), composing the config once per batch and
-deriving each job's from it (:mod:`mirrorsim.batch`).
+jobs together, :func:`mirrorsim.application.batch.by_seed`), composing the config once per batch and
+deriving each job's from it (:mod:`mirrorsim.application.batch`).
 The job folders, their ``.hydra/`` records, the logs and the callbacks are Hydra's own.
 """
 
@@ -26,7 +26,7 @@ class MirrorsimLauncherConf:
     #: worker processes; -1: one per core, 1: every job in the launching process
     n_jobs: int = -1
     #: the first batch is 1 / (n_jobs x this) of the sweep; with whole seeds a batch, each next
-    #: one that share of the jobs left, down to one seed (``mirrorsim.batch.batches``)
+    #: one that share of the jobs left, down to one seed (``mirrorsim.application.batch.batches``)
     batches_per_worker: int = 4
 
 
@@ -53,7 +53,8 @@ class BatchLauncher(Launcher):
 
 
 class MirrorsimLauncher(BatchLauncher):
-    """A Hydra launcher running a sweep's jobs in batches (:func:`mirrorsim.batch.launch`)."""
+    """A Hydra launcher running a sweep's jobs in batches
+    (:func:`mirrorsim.application.batch.launch`)."""
 
     def __init__(self, n_jobs: int = -1, batches_per_worker: int = 4) -> None:
         super().__init__(batches_per_worker)
@@ -62,7 +63,7 @@ class MirrorsimLauncher(BatchLauncher):
     def launch(
         self, job_overrides: Sequence[Sequence[str]], initial_job_idx: int
     ) -> Sequence[JobReturn]:
-        from mirrorsim import batch
+        from mirrorsim.application import batch
 
         return batch.launch(self, job_overrides, initial_job_idx)
 

@@ -3,11 +3,11 @@
 ``hydra/launcher=mirrorsim_ray`` runs a sweep on a Ray cluster (the ``ray`` extra): the jobs
 cut into batches (a seed's jobs together), about ``batches_per_worker`` for each CPU the
 cluster has, each batch one Ray task that composes its config once and moves it from job to job
-(:mod:`mirrorsim.batch`, as the ``mirrorsim`` launcher's worker processes do). The job folders,
-their ``.hydra/`` records, the logs and the callbacks are the same. ``ray.init`` and
+(:mod:`mirrorsim.application.batch`, as the ``mirrorsim`` launcher's worker processes do). The job
+folders, their ``.hydra/`` records, the logs and the callbacks are the same. ``ray.init`` and
 ``ray.remote`` take the keys of Hydra's own Ray launcher (``hydra/launcher=ray``), which
-composes every job in the launching process instead (:mod:`mirrorsim.ray_launch` says why that
-caps a large sweep). The module imports without Ray; Ray is needed only to launch.
+composes every job in the launching process instead (:mod:`mirrorsim.application.ray_launch` says
+why that caps a large sweep). The module imports without Ray; Ray is needed only to launch.
 """
 
 from __future__ import annotations
@@ -53,7 +53,8 @@ ConfigStore.instance().store(
 
 
 class MirrorsimRayLauncher(BatchLauncher):
-    """A Hydra launcher: a sweep's batches as Ray tasks (:func:`mirrorsim.ray_launch.launch`)."""
+    """A Hydra launcher: a sweep's batches as Ray tasks
+    (:func:`mirrorsim.application.ray_launch.launch`)."""
 
     def __init__(self, ray: DictConfig | dict, batches_per_worker: int = 4) -> None:
         super().__init__(batches_per_worker)
@@ -62,7 +63,7 @@ class MirrorsimRayLauncher(BatchLauncher):
     def launch(
         self, job_overrides: Sequence[Sequence[str]], initial_job_idx: int
     ) -> Sequence[JobReturn]:
-        from mirrorsim import ray_launch
+        from mirrorsim.application import ray_launch
 
         return ray_launch.launch(self, job_overrides, initial_job_idx)
 

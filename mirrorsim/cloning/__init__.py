@@ -133,7 +133,7 @@ def shared_name(name: str, options: Any) -> str:
     scikit-learn that fits it are part of it (the code is in the shared key already)."""
     from importlib.metadata import version  # (importing scikit-learn takes seconds)
 
-    from mirrorsim.datasets import config_hash
+    from mirrorsim.store.datasets import config_hash
 
     plain = {key: int(getattr(options, key)) for key in ("k", "hidden", "epochs", "lead")}
     return f"{name}-{config_hash({**plain, 'sklearn': version('scikit-learn')})}"

@@ -15,8 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mirrorsim.datasets import Recording
 from mirrorsim.errors import StimulusError
+from mirrorsim.store.datasets import Recording
 
 
 @dataclass(eq=False)

@@ -1,8 +1,8 @@
 """A mirrorsim world as a Gymnasium environment: the recall phase, stepped by an outside learner.
 
 The environment is built from the same World plug-in, inverse model and recall protocol as
-mirrorsim's own recall (:meth:`mirrorsim.scheduler.Run.recall`): an episode is the world's recall
-episode, seeded from the run seed and the episode's index exactly as the recall seeds it; the
+mirrorsim's own recall (:meth:`mirrorsim.engine.scheduler.Run.recall`): an episode is the world's
+recall episode, seeded from the run seed and the episode's index exactly as the recall seeds it; the
 world's demonstrator (the humanoid's) performs under the same schedule; each ``step(action)`` is
 one step of the scheduler's loop with the action in place of the imitator's command::
 
@@ -31,8 +31,8 @@ import gymnasium
 import numpy as np
 from gymnasium.envs.registration import EnvSpec
 
-from mirrorsim import assembly
-from mirrorsim.agent import Agent
+from mirrorsim.application import assembly
+from mirrorsim.engine.agent import Agent
 from mirrorsim.envs.config import compose
 from mirrorsim.errors import ConfigError
 from mirrorsim.world import Observation

@@ -12,8 +12,9 @@ from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
-from mirrorsim import assembly, plugins
-from mirrorsim import overrides as checks
+from mirrorsim import plugins
+from mirrorsim.application import assembly
+from mirrorsim.application import overrides as checks
 from mirrorsim.errors import ConfigError, MirrorsimError
 
 

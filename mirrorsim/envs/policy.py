@@ -30,10 +30,11 @@ from typing import Any
 
 import numpy as np
 
-from mirrorsim import assembly, datasets
-from mirrorsim import controls as ctl
+from mirrorsim import controls
+from mirrorsim.application import assembly
 from mirrorsim.envs.config import run_config
 from mirrorsim.errors import ConfigError, DatasetError, MirrorsimError
+from mirrorsim.store import datasets
 
 #: world name -> (environment id, class path)
 WORLD_ENVS = {
@@ -100,7 +101,7 @@ class MirrorPolicy:
         self.seed = int(cfg.seed)
         self.episodes = int(run.lengths.recall_episodes)
         self.steps = int(run.lengths.recall_steps)
-        self.recaller = ctl.MirrorRecall(run.mirror, run.perception)
+        self.recaller = controls.MirrorRecall(run.mirror, run.perception)
         self.winner = -1
         self._episode: int | None = None
 

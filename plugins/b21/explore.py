@@ -9,8 +9,8 @@ every sonar snapshot and the move it then made. Obstacle avoidance still guards 
 the avoidance drove is marked as not the robot's own (``in_context`` False) and its transition is
 not counted: its move was not the one commanded.
 
-The exploration is a :class:`~mirrorsim.datasets.Recording` (stimuli: the ``sonar_count`` ranges,
-then the move, ``-1`` on an episode's last row), cached and verified like a demonstration
+The exploration is a :class:`~mirrorsim.store.datasets.Recording` (stimuli: the ``sonar_count``
+ranges, then the move, ``-1`` on an episode's last row), cached and verified like a demonstration
 (:func:`load_exploration`). :func:`transition_counts` discretises it with the rule model's state
 classes (:func:`.explored.state_index`) and counts, per (state, move), the next states.
 """
@@ -24,8 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
-from mirrorsim import datasets
-from mirrorsim.scheduler import derive_rng
+from mirrorsim.engine.scheduler import derive_rng
+from mirrorsim.store import datasets
 
 from .actions import ACTIONS
 from .config import B21Config, B21RecallConfig

@@ -1,7 +1,7 @@
 """A B21 recall episode in one compiled loop, bit for bit the Python loop's.
 
-The scheduler's step loop (:meth:`mirrorsim.scheduler.Run._episode`) calls, per recall step, the
-perception, the recaller, the inverse model and :meth:`~.world.B21World.step`, each from
+The scheduler's step loop (:meth:`mirrorsim.engine.scheduler.Run._episode`) calls, per recall step,
+the perception, the recaller, the inverse model and :meth:`~.world.B21World.step`, each from
 Python. This module runs the episode's steps in one compiled call, in the same order and calling
 the same compiled functions as the Python step does, for an imitator whose components declare
 the kernels it takes (:mod:`mirrorsim.kernels`, whatever their classes): the perception a
@@ -11,15 +11,15 @@ update that declare theirs, the GWR and ``single``; the ``shuffled``, ``nearest`
 ``snapshot`` and constant controls), the inverse model a :class:`~.rules.RulesKernel` (the
 ``b21_rules``); and for the world's two baselines (``handcrafted``; ``random``: the wanderer),
 with the analytic sonar. A component that declares none keeps the Python loop, and the run's
-log says which (:meth:`~mirrorsim.scheduler.Run.recall_in_python`). Each kernel's state is
+log says which (:meth:`~mirrorsim.engine.scheduler.Run.recall_in_python`). Each kernel's state is
 handed back when the episode is over (the recaller's ``resume(kernel, steps)``, the rules'
 ``resume(kernel, asked, target)``):
 
 * the perception (``minmax_step`` of ``plugins/perception.py``, compiled where the plug-in
   compiles it): the episode's perception noise drawn at once (``standard_normal((T, dim))`` is
   the stream of T one-step draws), the finite check, the scaling;
-* the recaller (the engine's side, :mod:`mirrorsim._recall_kernel`): the GWR's recognition, the
-  mirror system's winner bookkeeping (:func:`mirrorsim.recognition.note_winner`), the
+* the recaller (the engine's side, :mod:`mirrorsim.compiled.recall_steps`): the GWR's recognition,
+  the mirror system's winner bookkeeping (:func:`mirrorsim.engine.recognition.note_winner`), the
   ``nearest`` control's search and memo;
 * the rules (:func:`.rules.rule_command`; each target's goal read before the episode by
   :func:`.rules.goal_numbers`, the rules' memo of goals left as the Python loop leaves it), or
@@ -48,9 +48,9 @@ from typing import Any
 import numpy as np
 from _mirrorsim_plugins import perception as _perception
 
-from mirrorsim import _recall_kernel, native
-from mirrorsim._recall_kernel import note_step, note_winner, recognise, remembered_or_nearest
-from mirrorsim.compiled import njit
+from mirrorsim.compiled import native, njit
+from mirrorsim.compiled import recall_steps as _recall_kernel
+from mirrorsim.compiled.recall_steps import note_step, note_winner, recognise, remembered_or_nearest
 from mirrorsim.errors import StimulusError
 from mirrorsim.kernels import NEAREST, NETWORK, TABLE, RecallKernel, imitator_kernels
 
@@ -287,7 +287,7 @@ def recall_episode(world, run, learner, steps: int, selfrec, keep=None) -> dict 
 
     Args:
         world: the :class:`~.world.B21World` (its step methods its own: the world checks).
-        run: the :class:`~mirrorsim.scheduler.Run`.
+        run: the :class:`~mirrorsim.engine.scheduler.Run`.
         learner: the run's imitator, recalling, or a baseline's agent driving the robot.
         steps: the episode's steps.
         selfrec: the episode's self-recognition (the B21 has no self-view: None), or None.
@@ -374,7 +374,7 @@ def recall_episode(world, run, learner, steps: int, selfrec, keep=None) -> dict 
             args[search_arg] = rk.index()  # built on first use, as the Python loop builds it
             continue
         raise AssertionError(why)  # pragma: no cover
-    _leave(world, run, learner, steps, plan, lp, (r, pose, prev, x), (values, winners))
+    _hand_back_state(world, run, learner, steps, plan, lp, (r, pose, prev, x), (values, winners))
     out: dict[str, Any] = {key: values[:, j] for j, key in enumerate(KEYS)}
     out["winner"] = winners
     return {key: np.ascontiguousarray(value) for key, value in out.items()}
@@ -410,7 +410,7 @@ def rule_commands(inverse_model, currents: np.ndarray, targets: np.ndarray) -> n
     return out
 
 
-def _leave(world, run, learner, steps, plan, lp, state, trace) -> None:
+def _hand_back_state(world, run, learner, steps, plan, lp, state, trace) -> None:
     """The world, the space, the learner and the components as the Python loop leaves them: each
     component's kernel handed back (the recaller's ``resume(kernel, steps)``, the inverse
     model's ``resume(kernel, asked, target)``; the world's step state is its own record,
@@ -464,7 +464,7 @@ def _plan(world, run, learner, steps: int, selfrec, keep) -> RecallPlan | None:
     """The recall's plan for the compiled loop, or None where its components do not declare
     what the loop takes (said in the run's log, once) or the episode (or this platform) is not
     one the loop reproduces."""
-    from mirrorsim.agent import Baseline, Imitator
+    from mirrorsim.engine.agent import Baseline, Imitator
 
     if selfrec is not None or keep is not None:
         return None

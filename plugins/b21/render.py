@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mirrorsim.frames import Frame, Rendering
+from mirrorsim.outputs.frames import Frame, Rendering
 
 #: Steps between kept frames: the record's (Fig 7 picks one), the recall's (each a video frame:
 #: 50 steps = 12 s of the robot's time; at 20 frames a second the video is a 240 x time-lapse,
@@ -200,7 +200,7 @@ def arena_figure(path: Path, frames: list[Frame], config) -> Path:
 
 def recall_video(path: Path, rendering: Rendering, config) -> Path:
     """The mirror system's recall from above as ``path`` (H.264); returns ``path``."""
-    from mirrorsim.video import write_mp4
+    from mirrorsim.outputs.video import write_mp4
 
     return write_mp4(path, _VideoFrames(rendering, config), VIDEO_FPS)
 
@@ -217,7 +217,7 @@ class _VideoFrames:
         from matplotlib.collections import LineCollection
         from matplotlib.figure import Figure
 
-        from mirrorsim.video import TextStamp
+        from mirrorsim.outputs.video import TextStamp
 
         r, c = self.rendering, self.config
         labels = r.node_labels or []

@@ -68,11 +68,11 @@ class SonarArray:
         self.sin_list = [math.sin(b) for b in self.bearings]
         #: sonars within 20 degrees of ahead (the rules' "wall ahead") and within 36 degrees
         #: (obstacle avoidance)
-        self.front = self.within(20.0)
+        self.front = self.sectors_within(20.0)
         self.back = [
             i for i, b in enumerate(self.bearing_list) if abs(b) >= math.radians(170) - 1e-9
         ]
-        self.avoid_front = self.within(36.0)
+        self.avoid_front = self.sectors_within(36.0)
         #: the left and right halves, for the side-wall fits (sin(bearing) beyond +-0.3)
         self.left = [i for i, s in enumerate(self.sin_list) if s > 0.3]
         self.right = [i for i, s in enumerate(self.sin_list) if s < -0.3]
@@ -98,7 +98,7 @@ class SonarArray:
             dtype=RING,
         )
 
-    def within(self, degrees: float) -> list[int]:
+    def sectors_within(self, degrees: float) -> list[int]:
         """Indices of the sonars within ``degrees`` of straight ahead."""
         limit = math.radians(degrees) + 1e-9
         return [i for i, b in enumerate(self.bearing_list) if abs(b) <= limit]

@@ -1,6 +1,6 @@
 """A recall episode of the paper's model in one compiled loop, bit for bit the Python loop's.
 
-The scheduler's step loop (:meth:`mirrorsim.scheduler.Run._episode`) calls, per step, a dozen
+The scheduler's step loop (:meth:`mirrorsim.engine.scheduler.Run._episode`) calls, per step, a dozen
 Python methods of the world and the components. This module runs the same step in compiled
 code, in the same order, calling the same compiled functions the world's Python step calls, on
 the world's own public records (changed in place), for an imitator whose components declare the
@@ -10,7 +10,7 @@ kernels it takes (:mod:`mirrorsim.kernels`, whatever their classes): the percept
 update that declare theirs, the GWR and ``single``; the ``shuffled``, ``nearest``,
 ``snapshot`` and constant controls), the inverse model a :class:`~.inverse_model.PIDKernel`
 (``humanoid_pid``). A component that declares none keeps the Python loop, and the run's log
-says which, once (:meth:`~mirrorsim.scheduler.Run.recall_in_python`). The recaller's state is
+says which, once (:meth:`~mirrorsim.engine.scheduler.Run.recall_in_python`). The recaller's state is
 handed over in its kernel (:data:`mirrorsim.kernels.RECALL_STATE`), changed in place by the
 loop, and given back when the episode is over (``recaller.resume(kernel, steps)``):
 
@@ -21,14 +21,14 @@ loop, and given back when the episode is over (``recaller.resume(kernel, steps)`
 * the perception: ``minmax_step`` of ``plugins/perception.py`` (the plug-in's own compiled step:
   the finite check, the scaling, the noise; the episode's noise drawn at once: the same stream);
 * the recaller: the winner search and the mirror system's bookkeeping
-  (:func:`mirrorsim.recognition.note_winner`), the ``nearest`` control's search and memo (the
-  engine's, :mod:`mirrorsim._recall_kernel`), on the recall kernel's arrays and state;
+  (:func:`mirrorsim.engine.recognition.note_winner`), the ``nearest`` control's search and memo (the
+  engine's, :mod:`mirrorsim.compiled.recall_steps`), on the recall kernel's arrays and state;
 * the physics: :func:`.pid.pid_step` on ``world.pid.state``, then ``mj_step2``/``mj_step1`` of
   the same model and data by address; the boundary conditions (:func:`.interaction.hand_step`
   on ``world.hand_records``); the trace (:func:`.step.trace_row`).
 
-Every product sum goes through numpy's own BLAS (:mod:`mirrorsim.native`), so the traces are
-those of the Python loop bit for bit (``tests/test_compiled_recall.py`` compares them, and the
+Every product sum goes through numpy's own BLAS (:mod:`mirrorsim.compiled.native`), so the traces
+are those of the Python loop bit for bit (``tests/test_compiled_recall.py`` compares them, and the
 records, controls and mirror activation included). The loop's own state is a record
 (:data:`LOOP`), its settings another (:data:`SETTINGS`), the kernels the components declared a
 :class:`RecallPlan`.
@@ -63,9 +63,9 @@ import mujoco
 import numpy as np
 from _mirrorsim_plugins import perception as minmax_plugin
 
-from mirrorsim import _recall_kernel, native
-from mirrorsim._recall_kernel import note_step, note_winner, recognise, remembered_or_nearest
-from mirrorsim.compiled import njit
+from mirrorsim.compiled import native, njit
+from mirrorsim.compiled import recall_steps as _recall_kernel
+from mirrorsim.compiled.recall_steps import note_step, note_winner, recognise, remembered_or_nearest
 from mirrorsim.errors import StimulusError
 from mirrorsim.kernels import NEAREST, TABLE, PerceptionKernel, RecallKernel
 
@@ -126,7 +126,7 @@ SETTINGS = np.dtype(
 
 class Natives(NamedTuple):
     """What the loop calls by address: MuJoCo's functions (:data:`MJ_STEP1` ...), numpy's BLAS
-    (:func:`mirrorsim.native.numpy_blas`), the model's and the data's addresses."""
+    (:func:`mirrorsim.compiled.native.numpy_blas`), the model's and the data's addresses."""
 
     fns: tuple
     blas: tuple
@@ -206,8 +206,8 @@ class Scratch(NamedTuple):
 
 
 class Search(NamedTuple):
-    """The ``nearest`` control's (:mod:`mirrorsim.nearest.step`): its search arrays, its memo,
-    what its first search finds, and ``decided``: the largest squared distance it accepted and
+    """The ``nearest`` control's (:mod:`mirrorsim.controls.nearest.step`): its search arrays, its
+    memo, what its first search finds, and ``decided``: the largest squared distance it accepted and
     the smallest it rejected so far (``NearestRecall.decided``)."""
 
     near: tuple
@@ -349,11 +349,11 @@ def recall_episode(
 
     Args:
         world: the :class:`~.world.HumanoidWorld`.
-        run: the :class:`~mirrorsim.scheduler.Run`.
+        run: the :class:`~mirrorsim.engine.scheduler.Run`.
         learner: the run's imitator, recalling.
         steps: the episode's steps.
-        selfrec: the episode's :class:`~mirrorsim.mirror_activation.SelfRecognition`, or None.
-        keep: the episode's frame keeper (``keep(step)`` every ``keep.every`` steps), or None.
+        selfrec: the episode's :class:`~mirrorsim.engine.mirror_activation.SelfRecognition`, or
+        None. keep: the episode's frame keeper (``keep(step)`` every ``keep.every`` steps), or None.
     """
     plan = recall_plan(world, run, learner, steps)
     if plan is None:
@@ -456,7 +456,7 @@ def recall_plan(world, run, learner, steps: int) -> RecallPlan | None:
     """The plan of the learner's recall for the compiled loop, or None where its components do
     not declare what the loop takes (said in the run's log, once: the first component that
     declares none) or the episode (or this platform) is not one the loop reproduces."""
-    from mirrorsim.agent import Imitator
+    from mirrorsim.engine.agent import Imitator
     from mirrorsim.kernels import imitator_kernels
 
     if world.velocity_scale is not None:  # the tanh encoding: a view the loop does not compute

@@ -152,7 +152,7 @@ class View:
     """Builds the stimulus from the live MuJoCo data of the demonstrator (``agent`` 0's joints),
     or, with ``joints=NJ`` and the imitator's glass, the imitator's view of itself (the same
     frame and encoding: the mirror system recognises its own body as it recognises the
-    demonstrator's, :mod:`mirrorsim.mirror_activation`).
+    demonstrator's, :mod:`mirrorsim.engine.mirror_activation`).
 
     Args:
         data: the MuJoCo data (after kinematics, so the glass's ``xmat`` is current).

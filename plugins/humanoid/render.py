@@ -24,7 +24,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from mirrorsim.frames import Frame, Rendering
+from mirrorsim.outputs.frames import Frame, Rendering
 
 from . import model
 from .demonstrator import SEGMENT_PHASES
@@ -187,7 +187,7 @@ def filmstrip(path: Path, scene: Scene, rendering: Rendering) -> Path:
     its step and its segment of the demonstrator's script; returns ``path``."""
     from PIL import Image
 
-    from mirrorsim.video import TextStamp
+    from mirrorsim.outputs.video import TextStamp
 
     rows, cols = FILMSTRIP
     frames = _picks(rendering.demonstration, rows * cols)
@@ -224,7 +224,7 @@ def filmstrip(path: Path, scene: Scene, rendering: Rendering) -> Path:
 
 def recall_video(path: Path, scene: Scene, rendering: Rendering, dt: float) -> Path:
     """The recall as ``path`` (H.264), with its overlay; returns ``path``."""
-    from mirrorsim.video import write_mp4
+    from mirrorsim.outputs.video import write_mp4
 
     overlay = _Overlay(rendering, *VIDEO_SIZE, dt)
     frames = (overlay(scene.image(f.state["qpos"]), f) for f in rendering.recall)
@@ -235,7 +235,7 @@ class _Overlay:
     """Writes one recall frame's facts over its picture."""
 
     def __init__(self, rendering: Rendering, width: int, height: int, dt: float) -> None:
-        from mirrorsim.video import TextStamp
+        from mirrorsim.outputs.video import TextStamp
 
         self.traces = rendering.traces
         self.labels = rendering.node_labels or []

@@ -114,7 +114,8 @@ class HumanoidWorld(World):
             "score, imitator / demonstrator",
             title="Fig 6: task success against network size",
         ),
-        # beyond the paper (mirrorsim.mirror_activation): the own body recognised as the other's
+        # beyond the paper (mirrorsim.engine.mirror_activation): the own body recognised as the
+        # other's
         "mirror_index": SweepFigure(
             "mirror_index",
             "mirror index: own node = demonstrator's node, share of steps",

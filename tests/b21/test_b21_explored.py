@@ -31,8 +31,8 @@ from _mirrorsim_plugins.b21.world import Observation
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from mirrorsim.datasets import Recording
 from mirrorsim.errors import ConfigError
+from mirrorsim.store.datasets import Recording
 
 WORLD = B21World(B21Config())
 R = WORLD.config.robot_radius

@@ -1,13 +1,13 @@
 # The log of every run (and of every sweep job): the console shows one line per warning or error
 # and the run's summary line; the run folder's mirrorsim.log gets those and every INFO record
-# with its time: the phases and their durations, the summary (mirrorsim/logs.py).
+# with its time: the phases and their durations, the summary (mirrorsim/outputs/logs.py).
 version: 1
 formatters:
   timed:
     format: "[%(asctime)s][%(levelname)s] %(message)s"
 handlers:
   console:
-    (): mirrorsim.logs.ConsoleHandler
+    (): mirrorsim.outputs.logs.ConsoleHandler
   file:
     class: logging.FileHandler
     formatter: timed

@@ -1,0 +1,1 @@
+"""The engine core: the scheduler, the agents, the mirror system and its recognition."""

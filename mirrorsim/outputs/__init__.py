@@ -1,0 +1,1 @@
+"""What a run shows: figures, pictures, video, pages, sweep reports, log, progress."""
