@@ -3,7 +3,7 @@
     python benchmarks/two_sweeps_binned.py OLD NEW [--measures scaled_score wrist_distance]
 
 Each argument is a sweep folder (its ``summary.csv``) or a ``summary.csv``. The bins are the old
-sweep's (:func:`mirrorsim.report.size_bins` of its node counts), used for both; per bin and
+sweep's (:func:`mirrorsim.outputs.report.size_bins` of its node counts), used for both; per bin and
 measure it prints a Markdown table row: the old mean and its 95% interval (Student's t), the new
 mean, and whether the new mean lies within the old interval. Then the jobs paired by their
 ``seed`` and ``novelty``: how many have the same network size, and the same value of each measure.
@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mirrorsim.report import mean_interval, size_bins
+from mirrorsim.outputs.report import mean_interval, size_bins
 
 
 def rows(path: Path) -> list[dict[str, str]]:

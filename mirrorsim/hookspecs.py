@@ -11,7 +11,7 @@ component's options and defaults. It is stored in Hydra's ConfigStore under the 
 ``+world=<name> world.<field>=<value>`` works without any YAML file.
 
 Observer hooks are called in the order plug-ins were registered; their return values are ignored.
-Each gets the :class:`~mirrorsim.scheduler.Run` being stepped as ``run``.
+Each gets the :class:`~mirrorsim.engine.scheduler.Run` being stepped as ``run``.
 """
 
 from __future__ import annotations
@@ -55,12 +55,21 @@ def register_attention(register):
 
 
 @hookspec
-def register_schema_updates(register):
+def register_schemas(register):
     """Register motor-schema update mechanisms (config group ``schema``).
 
     Called once when plug-ins are loaded. ``factory(config)`` returns a
     :class:`mirrorsim.components.SchemaUpdate`.
     """
+
+
+@hookspec(
+    warn_on_impl=DeprecationWarning(
+        "the hook register_schema_updates is now register_schemas, after its config group schema"
+    )
+)
+def register_schema_updates(register):
+    """The old name of :func:`register_schemas`: still called, with a DeprecationWarning."""
 
 
 @hookspec

@@ -102,7 +102,7 @@ def key(config, plan, steps: int, world_class: type) -> str:
     digest = hashlib.sha256()
     for array in (plan.targets, plan.desired):
         digest.update(np.ascontiguousarray(array).tobytes())
-    from mirrorsim.datasets import config_hash
+    from mirrorsim.store.datasets import config_hash
 
     parts = {
         "world": dataclasses.asdict(config),

@@ -75,7 +75,7 @@ def test_the_performance_is_the_same_for_every_recall_and_threshold_of_a_seed(no
     # recall episode's plan: the same trajectory
     world = HumanoidWorld(HumanoidConfig(recall=RecallLengths(episodes=1, steps=800)))
     try:
-        from mirrorsim.scheduler import derive_rng
+        from mirrorsim.engine.scheduler import derive_rng
 
         world.initialize_episode("record", 0, np.random.default_rng(0))
         world.plan = _plan(world.config, 800, derive_rng(4, "recall/world/0"))  # the recall's
