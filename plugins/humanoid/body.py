@@ -84,4 +84,8 @@ class Body:
         self.hand.update(desired)
 
     def close(self) -> None:
-        """Nothing to free (the model and data go with the body)."""
+        """Let go of the MuJoCo model and data (and every view of them) at once: a world is
+        often held in a reference cycle (a run and its agents), which only the cyclic garbage
+        collector frees, and that does not count MuJoCo's own memory (measured: a sweep's
+        worker grew by ~8 MB a job without this)."""
+        self.model = self.data = self.pid = self.hand = self.view = self.arrays = None

@@ -529,8 +529,12 @@ class HumanoidWorld(World):
         return drawing.render(out_dir, self.config.timestep, rendering, dt)
 
     def close(self) -> None:
+        # the bodies' MuJoCo memory goes now, not when a reference cycle holding the world is
+        # collected (Body.close); the world's own views of it go with it
         for body in self.bodies:
             body.close()
+        self.hands, self.view, self.self_view, self._imit_joints = (), None, None, None
+        self._scene = self.performance = None
 
 
 def _posture(command: PostureCommand) -> np.ndarray:
