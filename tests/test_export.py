@@ -46,7 +46,7 @@ class _Commanded:
             trace = world.trace()
             row = (trace["command"], trace["avoidance"])
         else:
-            target = world.pid.state[0]["target"][:11]
+            target = world.bodies[0].pid.state[0]["target"]  # the demonstrator's own PID
             row = np.append(target, world.step_state[0]["desired"][0])
         self.rows.setdefault(episode, []).append(row)
 
