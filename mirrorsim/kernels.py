@@ -16,6 +16,12 @@ component that offers none keeps the generic (Python) step loop, said once in th
  inverse model         ``kernel()``                            the world's own record (the
                                                                B21's ``rules.RulesKernel``,
                                                                the humanoid's ``PIDKernel``)
+ a baseline's          ``kernel()`` (a cloned one's            the world's own (the B21's
+ controller            ``resume(k, steps)`` too)               ``FollowerKernel``, its
+                                                               wanderer), or the cloned
+                                                               commands' ``ClonedKernel``
+                                                               (:mod:`mirrorsim.cloning.
+                                                               drivers`)
 =====================  ======================================  ===============================
 
 State is handed over and given back explicitly (Brax's ``step(state, action) -> state`` is the

@@ -1,6 +1,7 @@
 """The B21's compiled recall loop (``plugins/b21/fused.py``) gives the Python step loop's numbers
 bit for bit, for the paper's model and its controls, under both readings of a target by the rules
-(``b21_rules``: its state; ``b21_rules_continuous``); it stands aside for anything else."""
+(``b21_rules``: its state; ``b21_rules_continuous``), and for the baselines, the behaviour-cloning
+ones included; it stands aside for anything else."""
 
 from __future__ import annotations
 
@@ -256,6 +257,102 @@ def test_a_nan_in_the_sonar_is_a_stimulus_error_in_both_loops():
             run.recall()
 
 
+def cloned_run(*overrides: str):
+    """:func:`learnt_run`'s run and the recording it learnt (what the cloned baselines fit)."""
+    from mirrorsim.application import execute as app
+    from mirrorsim.application.cli import check_overrides, name_inverse_model
+
+    args = ["+world=b21", "seed=1", *REDUCED, *overrides]
+    reg = app.registry(*app.plugin_options(args))
+    run = app.build_run(check_overrides(name_inverse_model(args, reg), reg), reg)
+    recording = run.record()
+    run.learn(recording)
+    return run, recording
+
+
+def cloned_recalls(compiled: bool, *overrides: str) -> dict:
+    """Each cloned baseline's traces and what it and the world keep after it."""
+    pytest.importorskip("sklearn")
+    from mirrorsim.config import CloningConfig
+
+    run, recording = cloned_run(*overrides)
+    run.compiled_recall = compiled
+    out = {}
+    for name in ("bc_knn", "bc_mlp"):
+        traces = run.recall_cloned(name, recording, CloningConfig())
+        agent = run.schedule.agents[-1]  # the last episode's
+        learner = agent.controller.learner
+        state = {
+            "agent rng": agent.rng.bit_generator.state,
+            "warm": learner.warm,
+            "scratch": [_bits(a) for a in (*learner.scratch, learner.counts)],
+        }
+        out[name] = (traces, {**state, **world_state(run)})
+    return out
+
+
+@pytest.mark.parametrize(
+    "overrides", [(), ("perception.noise=0", "world.sonar_noise=0")], ids=["paper", "no-noise"]
+)
+def test_the_cloned_baselines_in_the_compiled_loop_give_the_python_loops_numbers(
+    overrides, compiled_calls
+):
+    python = cloned_recalls(False, *overrides)
+    assert compiled_calls == []
+    compiled = cloned_recalls(True, *overrides)
+    assert compiled_calls == [True] * 4  # both baselines' two episodes
+    assert_same(python, compiled)
+    commands = {n: set(np.concatenate([t["command"] for t in python[n][0]])) for n in python}
+    assert all(len(c) > 1 for c in commands.values())  # (a clone that says one thing: trivial)
+    assert python["bc_knn"][1]["warm"] and -1.0 in commands["bc_knn"]  # (it waits, and turns)
+
+
+def test_a_cloned_baseline_whose_perception_declares_no_kernel_keeps_the_python_loop(
+    compiled_calls,
+):
+    pytest.importorskip("sklearn")
+    from _mirrorsim_plugins.perception import MinMaxPerception
+
+    from mirrorsim.cloning.drivers import ClonedCommands
+
+    class Scaled(MinMaxPerception):
+        def __call__(self, stimulus, rng):
+            return super().__call__(stimulus, rng)
+
+    run, recording = cloned_run("world.recall.episodes=1", "world.recall.steps=200")
+    from mirrorsim import cloning
+    from mirrorsim.config import CloningConfig
+
+    driver = cloning.build("bc_knn", run, recording, CloningConfig())
+    assert driver.kernel() is not None
+    driver.perception.__class__ = Scaled
+    assert driver.kernel() is None and ClonedCommands.kernel(driver) is None
+    run.recall_baseline("bc_knn", driver)
+    assert compiled_calls == [False]
+    assert run.python_recall == ["the baseline 'ClonedCommands' declares no compiled kernel for "
+                                 "this world"]  # fmt: skip
+
+
+def test_a_nan_in_the_sonar_is_a_stimulus_error_for_a_cloned_baseline_in_both_loops():
+    pytest.importorskip("sklearn")
+    from mirrorsim import cloning
+    from mirrorsim.config import CloningConfig
+
+    for compiled in (False, True):
+        run, recording = cloned_run("world.recall.episodes=1", "world.recall.steps=200")
+        run.compiled_recall = compiled
+        driver = cloning.build("bc_mlp", run, recording, CloningConfig())
+        original = run.world.initialize_episode
+
+        def broken(*args, original=original, world=run.world):
+            original(*args)
+            world.observe().stimulus[3] = math.nan
+
+        run.world.initialize_episode = broken
+        with pytest.raises(StimulusError, match="NaN or inf"):
+            run.recall_baseline("bc_mlp", driver)
+
+
 def test_the_conformance_check_passes_the_b21s_loop():
     from mirrorsim.testing import check_compiled_recall
 
@@ -308,6 +405,8 @@ def test_the_python_step_and_the_loop_share_the_step_functions():
     # one source: the loop calls the very functions the world's Python step and the rules call
     from _mirrorsim_plugins.b21 import arena, energy, fused, motion, rules, sonar, wallfollow
 
+    from mirrorsim.cloning import predict
+
     homes = {
         "arbitrate": motion,
         "analytic_ranges": sonar,
@@ -318,6 +417,8 @@ def test_the_python_step_and_the_loop_share_the_step_functions():
         "rule_command": rules,
         "goal_numbers": rules,
         "handcrafted_command": wallfollow,
+        "knn_class": predict,
+        "mlp_class": predict,
     }
     for name, home in homes.items():
         assert getattr(fused, name) is getattr(home, name), name

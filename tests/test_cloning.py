@@ -4,6 +4,8 @@ per seed."""
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 import pytest
 
@@ -38,11 +40,13 @@ def _data(classify: bool, n=400, dim=5, seed=0):
     return x, np.sin(3 * x[:, :3]) + 0.05 * rng.normal(size=(n, 3))
 
 
+@pytest.mark.filterwarnings("ignore::sklearn.exceptions.ConvergenceWarning")
 @pytest.mark.parametrize("kind", ["knn", "mlp"])
 @pytest.mark.parametrize("classify", [True, False])
 def test_a_cloned_prediction_is_scikit_learns(kind, classify):
     x, y = _data(classify)
-    learner, estimator = models.fit(kind, x, y, classify, k=5, hidden=16, epochs=40, seed=3)
+    learner = models.fit(kind, x, y, classify, k=5, hidden=16, epochs=40, seed=3)
+    estimator = models.estimator(kind, classify, k=5, hidden=16, epochs=40, seed=3).fit(x, y)
     queries = np.random.default_rng(9).random((200, x.shape[1]))
     expected = estimator.predict(queries)
     if classify:
@@ -57,9 +61,9 @@ def test_a_cloned_prediction_is_scikit_learns(kind, classify):
 def test_the_knn_ties_go_to_the_lower_row_and_the_lower_class():
     x = np.array([[0.0], [1.0], [1.0], [3.0]])
     labels = np.array([0, 2, 1, 0])
-    one, _ = models.fit("knn", x, labels, True, 1, 1, 1, 0)
+    one = models.fit("knn", x, labels, True, 1, 1, 1, 0)
     assert one.predict_class(np.array([1.0])) == 2  # rows 1 and 2 equally near: row 1's
-    two, _ = models.fit("knn", x, labels, True, 2, 1, 1, 0)
+    two = models.fit("knn", x, labels, True, 2, 1, 1, 0)
     assert two.predict_class(np.array([0.6])) == 1  # rows 1 and 2: classes 2 and 1 tie
 
 
@@ -127,6 +131,19 @@ def _learnt(args):
     """:func:`tests.conftest.learnt_run_of`, and the recording it learnt."""
     run = learnt_run_of(args)
     return run, run.record()  # (recorded again: the same recording, the record seed's)
+
+
+def test_a_knn_is_fitted_without_scikit_learn_and_an_mlp_with_it(monkeypatch):
+    # (a seed's bc_knn costs no import of scikit-learn and scipy.stats: ~1.5 s a process)
+    x, y = _data(True, n=60)
+    with monkeypatch.context() as patch:
+        for name in [n for n in sys.modules if n.split(".")[0] == "sklearn"] + ["sklearn"]:
+            patch.setitem(sys.modules, name, None)  # importing it raises ImportError
+        learner = models.fit("knn", x, y, True, 3, 8, 5, 0)
+        with pytest.raises(ImportError):
+            models.fit("mlp", x, y, True, 3, 8, 5, 0)
+    expected = models.estimator("knn", True, 3, 8, 5, 0).fit(x, y).predict(x)
+    assert [learner.predict_class(q) for q in x] == list(expected)
 
 
 def test_b21_knn_of_one_neighbour_gives_back_its_own_training_commands():

@@ -113,7 +113,7 @@ def build(name: str, run: Any, recording: Any, options: Any) -> Any:
 
     pairs = training_pairs(recording, run.learnt, int(options.lead))
     seed = int(run.rng(f"baselines/{name}").integers(2**31 - 1))
-    learner, _ = fit(
+    learner = fit(
         name.removeprefix("bc_"),
         pairs.inputs,
         pairs.outputs,

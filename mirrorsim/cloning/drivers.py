@@ -2,8 +2,9 @@
 
 * :class:`ClonedCommands` (the learner's own commands were cloned, the B21's): a baseline's
   controller; each step the stimulus goes through the run's perception (its noise drawn from the
-  baseline's generator) and the learner's class is the command. It declares no compiled kernel:
-  its recall runs in the Python step loop.
+  baseline's generator) and the learner's class is the command. It declares its kernel
+  (:class:`ClonedKernel`), which a world's compiled recall loop computes the same steps with
+  (the B21's, ``plugins/b21/fused.py``), calling the same compiled prediction.
 * :class:`ClonedTargets` (the demonstrated state ``lead`` steps ahead, the humanoid's): a
   recaller in the imitator's place of the mirror system: the perceived stimulus (the
   imitator's perception and noise) gives the target, mapped back into world units, which the
@@ -12,9 +13,36 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
+from mirrorsim.kernels import PerceptionKernel, declared
+
 from .models import Learner
+
+
+@dataclass(eq=False)
+class ClonedKernel:
+    """What a world's compiled recall loop computes a cloned command with: the perception's
+    kernel (:class:`~mirrorsim.kernels.PerceptionKernel`, its noise one
+    ``standard_normal(dim)`` of the baseline's generator a step), then the learner's prediction
+    on its fitted arrays (:func:`.predict.knn_class` for a ``knn``, :func:`.predict.mlp_class`
+    for an ``mlp``: ``learner.kind``) and that class's command.
+
+    Its state is the learner's: the arrays it predicts into (``learner.scratch``,
+    ``learner.counts``, changed in place by the loop) and ``learner.warm``, handed back when the
+    episode is over (:meth:`ClonedCommands.resume`).
+
+    Attributes:
+        perception: the run's perception's kernel.
+        learner: the fitted classifier.
+        commands: each class's command (None: the world's 'no command').
+    """
+
+    perception: PerceptionKernel
+    learner: Learner
+    commands: list
 
 
 class ClonedCommands:
@@ -35,6 +63,24 @@ class ClonedCommands:
     def __call__(self, observation, rng: np.random.Generator):
         x = self.perception(observation.stimulus, rng)
         return self.commands[self.learner.predict_class(x)]
+
+    def kernel(self) -> ClonedKernel | None:
+        """What a compiled recall loop computes the calls with (:class:`ClonedKernel`); None
+        where the perception declares no kernel, or for a subclass whose ``__call__`` is its
+        own."""
+        if type(self).__call__ is not ClonedCommands.__call__:
+            return None
+        pk = declared(self.perception)
+        if not isinstance(pk, PerceptionKernel):
+            return None
+        return ClonedKernel(pk, self.learner, self.commands)
+
+    def resume(self, kernel: ClonedKernel, steps: int) -> None:
+        """Take back the state ``steps`` steps of the compiled loop leave (``kernel``'s, from
+        :meth:`kernel`): the learner's arrays are its own, changed in place; a kNN's last
+        neighbours now bound its next search, as its own predictions would have left it."""
+        if steps > 0 and kernel.learner.kind == "knn":
+            kernel.learner.warm = True
 
 
 class ClonedTargets:

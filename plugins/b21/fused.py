@@ -9,11 +9,13 @@ the kernels it takes (:mod:`mirrorsim.kernels`, whatever their classes): the per
 :class:`~mirrorsim.kernels.RecallKernel` (the learned mirror system of a network and schema
 update that declare theirs, the GWR and ``single``; the ``shuffled``, ``nearest``,
 ``snapshot`` and constant controls), the inverse model a :class:`~.rules.RulesKernel` (the
-``b21_rules``); and for the world's two baselines (``handcrafted``; ``random``: the wanderer),
-with the analytic sonar. A component that declares none keeps the Python loop, and the run's
-log says which (:meth:`~mirrorsim.engine.scheduler.Run.recall_in_python`). Each kernel's state is
-handed back when the episode is over (the recaller's ``resume(kernel, steps)``, the rules'
-``resume(kernel, asked, target)``):
+``b21_rules``); and for the world's two baselines (``handcrafted``; ``random``: the wanderer)
+and the cloned commands of the behaviour-cloning baselines (``bc_knn``, ``bc_mlp``: a
+:class:`~mirrorsim.cloning.drivers.ClonedKernel`), with the analytic sonar. A component that
+declares none keeps the Python loop, and the run's log says which
+(:meth:`~mirrorsim.engine.scheduler.Run.recall_in_python`). Each kernel's state is handed back
+when the episode is over (the recaller's ``resume(kernel, steps)``, the rules'
+``resume(kernel, asked, target)``, the cloned commands' ``resume(kernel, steps)``):
 
 * the perception (``minmax_step`` of ``plugins/perception.py``, compiled where the plug-in
   compiles it): the episode's perception noise drawn at once (``standard_normal((T, dim))`` is
@@ -23,7 +25,9 @@ handed back when the episode is over (the recaller's ``resume(kernel, steps)``, 
   ``nearest`` control's search and memo;
 * the rules (:func:`.rules.rule_command`; each target's goal read before the episode by
   :func:`.rules.goal_numbers`, the rules' memo of goals left as the Python loop leaves it), or
-  the hand-crafted follower (:func:`.wallfollow.handcrafted_command`);
+  the hand-crafted follower (:func:`.wallfollow.handcrafted_command`), or a cloned learner's
+  command (the perception's step, then :func:`mirrorsim.cloning.predict.knn_class` or
+  :func:`~mirrorsim.cloning.predict.mlp_class` on its fitted arrays);
 * the world's step: :func:`.motion.arbitrate` on the world's own step state record
   (``world.step_state``, changed in place), the drive (:func:`.arena.heading_velocity`),
   pymunk's ``cpSpaceStep`` on the same space (:mod:`.chipmunk`), the analytic sonar and its
@@ -35,7 +39,7 @@ not batch-equivalent: :class:`~.wander.Wanderer` itself runs, in Python, wheneve
 and the ``nearest`` search's index (built when a remembered search first fails to answer). A
 call runs at most :data:`SLICE` steps, so a Ctrl-C is taken within ~0.1 s. Anything else
 (a component that declares no kernel, another sonar model, observer step hooks, frames kept for
-a video, a baseline other than those two, a world subclass that overrides the step, a platform
+a video, a baseline other than those four, a world subclass that overrides the step, a platform
 whose C calling convention for chipmunk's ``cpVect`` is not checked here) keeps the Python
 loop: :func:`recall_episode` answers None.
 """
@@ -48,6 +52,8 @@ from typing import Any
 import numpy as np
 from _mirrorsim_plugins import perception as _perception
 
+from mirrorsim.cloning import predict as _predict
+from mirrorsim.cloning.predict import knn_class, mlp_class
 from mirrorsim.compiled import native, njit
 from mirrorsim.compiled import recall_steps as _recall_kernel
 from mirrorsim.compiled.recall_steps import note_step, note_winner, recognise, remembered_or_nearest
@@ -61,6 +67,7 @@ from . import motion as _motion
 from . import rules as _rules
 from . import sonar as _sonar
 from . import wallfollow as _wallfollow
+from .actions import ACTIONS, STOP
 from .arena import heading_of, heading_velocity
 from .chipmunk import (
     GET_ANGLE,
@@ -98,6 +105,7 @@ DEPENDS = (
     *_rules.DEPENDS,
     _rules.__file__,
     _wallfollow.__file__,
+    _predict.__file__,
 )
 
 # Why the loop returned.
@@ -107,20 +115,24 @@ SLICE = 5000
 #: the loop's own state, read and written (the world's is its ``step_state``, the recaller's
 #: its kernel's ``state``, :data:`mirrorsim.kernels.RECALL_STATE`): the episode's step; the
 #: wanderer's move and the steps it holds it, and whether Python's wanderer drew this step's
-#: move; the hand-crafted follower's side (0 for None); the step's winner
+#: move; the hand-crafted follower's side (0 for None); the step's winner; whether a cloned
+#: kNN's last neighbours bound its next search (``Learner.warm``)
 LOOP = np.dtype(
     [
         (name, np.int64)
-        for name in ("step", "wander_action", "wander_left", "wandered", "hand_side", "winner")
+        for name in ("step", "wander_action", "wander_left", "wandered", "hand_side", "winner",
+                     "clone_warm")
     ]
 )  # fmt: skip
 #: the loop's settings, fixed for the episode: what drives the robot (:data:`NETWORK` ...),
 #: whether the perception and the sonar are noisy, the nearest control's memo steps, whether
 #: it records what it found, the novelty threshold (squared) and the perception noise's
-#: deviation
+#: deviation; a cloned learner's kind (:data:`CLONED_KNN`, :data:`CLONED_MLP`) and classes
 SETTINGS = np.dtype(
     [
         ("mode", np.int64),
+        ("clone_kind", np.int64),
+        ("clone_classes", np.int64),
         ("perception_noisy", np.int64),
         ("sonar_noisy", np.int64),
         ("memo_steps", np.int64),
@@ -132,7 +144,9 @@ SETTINGS = np.dtype(
 )
 # SETTINGS' mode: what turns a perception into a target (the engine's recall kernel modes,
 # :data:`mirrorsim.kernels.NETWORK` ...), or the baseline that drives the robot
-HANDCRAFTED, RANDOM = NEAREST + 1, NEAREST + 2
+HANDCRAFTED, RANDOM, CLONED = NEAREST + 1, NEAREST + 2, NEAREST + 3
+#: SETTINGS' clone_kind: the cloned learner's prediction
+CLONED_KNN, CLONED_MLP = range(2)
 #: the trace's keys, in the order ``B21World.trace`` gives them (then ``winner``)
 KEYS = ("x", "y", "heading", "energy", "avoidance", "avoidance_onset", "interrupt",
         "interrupt_onset", "command", "in_sight", "human_x", "human_y")  # fmt: skip
@@ -211,17 +225,41 @@ def _imitate(blas, loop, settings, sonar, rules, r, percept, recall, goals, x, n
     return command
 
 
+# -- a cloned learner's command -------------------------------------------------------------------
+@njit(depends=DEPENDS)
+def _cloned(loop, settings, percept, clone, r, x):  # pragma: no cover - compiled
+    """:meth:`~mirrorsim.cloning.drivers.ClonedCommands.__call__` at step ``loop.step``: the
+    perception of the sonar ``r`` into ``x`` (the minmax plug-in's own step), the learner's
+    class (its own compiled prediction, on its arrays), that class's command; (False, 0) for a
+    NaN or inf in the sonar (nothing changed). ``clone``: the kNN's arrays and scratch, the
+    MLP's, the votes and each class's command (:func:`_clone_arrays`)."""
+    lp, st = loop[0], settings[0]
+    lo, span, noise, _ = percept
+    points, labels, best_d, best_i, w1, b1, w2, b2, hidden, out, counts, commands = clone
+    noisy = st.perception_noisy != 0
+    if not minmax_step(r, lo, span, noise[lp.step if noisy else 0], st.perception_sd, noisy, x):
+        return False, 0
+    if st.clone_kind == CLONED_KNN:
+        c = knn_class(points, labels, st.clone_classes, x, best_d, best_i, counts,
+                      lp.clone_warm != 0)  # fmt: skip
+        lp.clone_warm = 1
+    else:
+        c = mlp_class(w1, b1, w2, b2, x, hidden, out)
+    return True, commands[c]
+
+
 # -- the episode ---------------------------------------------------------------------------------
 @njit(depends=DEPENDS)
 def _steps(fns, ptrs, blas, stop, loop, settings, world, sonar, rules, follow, r, prev, percept,
-           recall, goals, trace, x, near, memo, found, decided):  # fmt: skip
+           recall, goals, trace, x, near, memo, found, decided, clone):  # fmt: skip
     """Run the recall steps from ``loop.step`` to ``stop``; return (why, the step) where it
     stopped. ``world``: its step state, step numbers, motion table and energy numbers;
     ``sonar``: its sectors, directions and ring; ``recall``: the recall kernel's network,
     coupling, table rows and state (:class:`mirrorsim.kernels.RecallKernel`); ``prev``: the
     observation's ranges and pose before the last step (the run's last observation), the pose,
     scratch; ``decided``: the nearest control's largest squared distance accepted and smallest
-    rejected so far (``NearestRecall.decided``)."""
+    rejected so far (``NearestRecall.decided``); ``clone``: a cloned learner's
+    (:func:`_cloned`)."""
     lp, st = loop[0], settings[0]
     step_state, step_params, motion, energy = world
     sectors, directions, ring = sonar
@@ -245,6 +283,10 @@ def _steps(fns, ptrs, blas, stop, loop, settings, world, sonar, rules, follow, r
             else:
                 lp.wander_left -= 1
             command = lp.wander_action
+        elif st.mode == CLONED:
+            ok, command = _cloned(loop, settings, percept, clone, r, x)
+            if not ok:
+                return NONFINITE, t
         else:
             command = _imitate(blas, loop, settings, sonar, rules, r, percept, recall, goals, x,
                                near, memo, found, decided, scores)  # fmt: skip
@@ -312,9 +354,11 @@ def recall_episode(world, run, learner, steps: int, selfrec, keep=None) -> dict 
     lp = loop[0]
     lp["wander_action"], lp["wander_left"] = wander.action, wander.left
     lp["hand_side"], lp["winner"] = plan.side(), -1
+    clone, kind, classes = _clone_arrays(plan.cloned)
+    lp["clone_warm"] = plan.cloned is not None and plan.cloned.learner.warm
     settings = np.array(
-        [(plan.mode, sd > 0, sonar_noisy, rk.memo_steps, rk.record_found, rk.novel_sq, sd,
-          c.arena_size)],
+        [(plan.mode, kind, classes, sd > 0, sonar_noisy, rk.memo_steps, rk.record_found,
+          rk.novel_sq, sd, c.arena_size)],
         dtype=SETTINGS,
     )  # fmt: skip
     rules = plan.rules.rules
@@ -353,6 +397,7 @@ def recall_episode(world, run, learner, steps: int, selfrec, keep=None) -> dict 
         rk.memo,
         rk.found,
         rk.decided,
+        clone,
     ]
     search_arg = 13  # the nearest search's arrays, replaced once the index is built
     while True:
@@ -378,6 +423,24 @@ def recall_episode(world, run, learner, steps: int, selfrec, keep=None) -> dict 
     out: dict[str, Any] = {key: values[:, j] for j, key in enumerate(KEYS)}
     out["winner"] = winners
     return {key: np.ascontiguousarray(value) for key, value in out.items()}
+
+
+def _clone_arrays(kernel) -> tuple[tuple, int, int]:
+    """The ``clone`` argument of :func:`_steps` (:func:`_cloned`'s arrays) for a cloned learner's
+    :class:`~mirrorsim.cloning.drivers.ClonedKernel`, placeholders for the other kind's (or for
+    no clone: None), its kind and its classes. The learner's own arrays: the loop predicts into
+    them as its Python calls would."""
+    knn = (np.zeros((1, 1)), np.zeros(1, dtype=np.int64), np.zeros(1), np.zeros(1, dtype=np.int64))
+    mlp = (np.zeros((1, 1)), np.zeros(1), np.zeros((1, 1)), np.zeros(1), np.zeros(1), np.zeros(1))
+    if kernel is None:
+        return (*knn, *mlp, np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64)), 0, 0
+    learner = kernel.learner
+    commands = np.array([STOP if c is None else c for c in kernel.commands], dtype=np.int64)
+    if learner.kind == "knn":
+        knn, kind = (*learner.arrays, *learner.scratch), CLONED_KNN
+    else:
+        mlp, kind = (*learner.arrays, *learner.scratch), CLONED_MLP
+    return (*knn, *mlp, learner.counts, commands), kind, int(learner.classes)
 
 
 @njit(depends=DEPENDS)
@@ -421,6 +484,8 @@ def _hand_back_state(world, run, learner, steps, plan, lp, state, trace) -> None
     wander.action, wander.left = int(lp["wander_action"]), int(lp["wander_left"])
     if plan.follower is not None:
         plan.follower.side = None if lp["hand_side"] == 0 else int(lp["hand_side"])
+    if plan.cloned is not None:
+        learner.controller.resume(plan.cloned, steps)
     if plan.mode in (NETWORK, TABLE, NEAREST):  # an imitator's components
         learner.recaller.resume(plan.recall, steps)
         learner.inverse_model.resume(plan.rules, plan.recall.rows_asked(winners),
@@ -435,14 +500,19 @@ def _hand_back_state(world, run, learner, steps, plan, lp, state, trace) -> None
 
 class RecallPlan:
     """What drives the robot in the compiled loop, for one recall episode: the mode (the recall
-    kernel's, or a baseline's: :data:`HANDCRAFTED`, :data:`RANDOM`) and the kernels the
-    components declared (:mod:`mirrorsim.kernels`): the perception's, the recaller's (its
-    targets, one a row in world units, each one's goal read off it by :func:`_goals_of`), the
-    rules' (:class:`~.rules.RulesKernel`), or the baseline's follower and wanderer."""
+    kernel's, or a baseline's: :data:`HANDCRAFTED`, :data:`RANDOM`, :data:`CLONED`) and the
+    kernels the components declared (:mod:`mirrorsim.kernels`): the perception's, the
+    recaller's (its targets, one a row in world units, each one's goal read off it by
+    :func:`_goals_of`), the rules' (:class:`~.rules.RulesKernel`), or the baseline's follower,
+    wanderer or cloned learner (its :class:`~mirrorsim.cloning.drivers.ClonedKernel`, and its
+    perception's kernel as the plan's)."""
 
-    def __init__(self, mode, perception, recall, rules, wanderer, wander_rng, follower=None):
+    def __init__(
+        self, mode, perception, recall, rules, wanderer, wander_rng, follower=None, cloned=None
+    ):
         self.mode, self.perception, self.recall, self.rules = mode, perception, recall, rules
         self.wanderer, self.wander_rng, self.follower = wanderer, wander_rng, follower
+        self.cloned = cloned  # a cloned learner's ClonedKernel
         self.blas, self.fns = native.numpy_blas(), _chipmunk.functions()
         self.ptrs: Any = None  # the robot's and the space's chipmunk pointers
         self.follow: np.ndarray | None = None  # the hand-crafted follower's numbers
@@ -458,6 +528,18 @@ class RecallPlan:
         """The hand-crafted follower's side (0 for None)."""
         side = None if self.follower is None else self.follower.side
         return 0 if side is None else int(side)
+
+
+def _clone_amiss(kernel, dim: int) -> str | None:
+    """What keeps a cloned learner's commands out of this loop, in words, or None."""
+    learner = kernel.learner
+    if kernel.perception.dim != dim:
+        return f"the cloned baseline's perception is {kernel.perception.dim}-D, the sonar {dim}-D"
+    if learner.kind not in ("knn", "mlp") or learner.classes < 1:
+        return f"the cloned baseline's {learner.kind!r} is no classifier this loop runs"
+    if any(c is not None and (type(c) is not int or c not in ACTIONS) for c in kernel.commands):
+        return "the cloned baseline's commands are not all the robot's (forward, left, right, none)"
+    return None
 
 
 def _plan(world, run, learner, steps: int, selfrec, keep) -> RecallPlan | None:
@@ -505,7 +587,9 @@ def _plan(world, run, learner, steps: int, selfrec, keep) -> RecallPlan | None:
 
 def _baseline(world, run, agent, dim: int) -> RecallPlan | None:
     """The plan of a baseline driving the robot, or None: its controller declares its kernel
-    (``handcrafted``'s :class:`~.wallfollow.FollowerKernel`, ``random``'s wanderer)."""
+    (``handcrafted``'s :class:`~.wallfollow.FollowerKernel`, ``random``'s wanderer, the cloned
+    commands' :class:`~mirrorsim.cloning.drivers.ClonedKernel`)."""
+    from mirrorsim.cloning.drivers import ClonedKernel
     from mirrorsim.kernels import PerceptionKernel, declared
 
     from .wallfollow import FollowerKernel
@@ -523,6 +607,13 @@ def _baseline(world, run, agent, dim: int) -> RecallPlan | None:
         return plan
     if isinstance(kernel, Wanderer):
         return RecallPlan(RANDOM, none, no_recall, rules, kernel, agent.rng)
+    if isinstance(kernel, ClonedKernel):
+        amiss = _clone_amiss(kernel, dim)
+        if amiss is None:  # (its perception's noise is drawn from the agent's generator)
+            return RecallPlan(CLONED, kernel.perception, no_recall, rules, rules.wanderer, None,
+                              cloned=kernel)  # fmt: skip
+        run.recall_in_python(amiss)
+        return None
     name = type(controller).__name__
     run.recall_in_python(f"the baseline {name!r} declares no compiled kernel for this world")
     return None
