@@ -67,6 +67,29 @@ def test_the_knn_ties_go_to_the_lower_row_and_the_lower_class():
     assert two.predict_class(np.array([0.6])) == 1  # rows 1 and 2: classes 2 and 1 tie
 
 
+def test_the_knn_search_finds_the_rows_a_full_scan_in_row_order_finds():
+    # the pruned search (the index's chunks and projection, the last answer's bound) against
+    # every row's distance summed in order, ties to the lower row; quarters make exact ties
+    rng = np.random.default_rng(4)
+    grid = np.round(rng.random((400, 6)) * 4) / 4
+    x = np.concatenate([rng.random((300, 6)), grid, grid[:100], rng.random((100, 6)) + 3])
+    labels = rng.integers(0, 3, len(x))
+    learner = models.fit("knn", x, labels, True, 7, 1, 1, 0)
+    walk = x[:300] + rng.normal(0, 0.02, (300, 6))  # each near the last: the bound prunes
+    queries = np.concatenate([walk, grid[rng.integers(0, 400, 100)], rng.random((100, 6)) * 5])
+    ties = 0
+    for q in queries:
+        learner.predict_class(q)
+        d = np.zeros(len(x))
+        for j in range(x.shape[1]):  # (summed in the search's order)
+            d += (x[:, j] - q[j]) ** 2
+        want = np.lexsort((np.arange(len(x)), d))[:7]
+        assert learner.scratch[1].tolist() == want.tolist()
+        assert learner.scratch[0].tolist() == d[want].tolist()
+        ties += len(set(d[want])) < 7
+    assert learner.warm and ties > 50
+
+
 def _recording(actions: bool):
     episode = np.repeat([0, 1], 6).astype(np.int32)
     context = np.ones(12, dtype=bool)

@@ -16,6 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mirrorsim.controls.nearest.index import Index
+
 from . import predict as _predict
 
 
@@ -26,12 +28,15 @@ class Learner:
     Attributes:
         kind: ``knn`` or ``mlp``.
         arrays: ``knn``: the training inputs ``(N, dim)`` and their labels (class indices,
-            ``(N,)`` int64) or targets ``(N, out)``; ``mlp``: its weights and biases, input to
-            hidden then hidden to output.
+            ``(N,)`` int64) or targets ``(N, out)`` (given), then their search index (made
+            here: :class:`~mirrorsim.controls.nearest.index.Index`' projection, chunk centres
+            and radii, mean and axes); ``mlp``: its weights and biases, input to hidden then
+            hidden to output.
         classes: the number of classes of a classifier; 0 for a regressor.
         k: the neighbours a ``knn`` asks.
         scratch: what a prediction writes: ``knn``: the neighbours' squared distances and rows
-            (the last prediction's); ``mlp``: the hidden layer and the output.
+            (the last prediction's), the perception's projection, each chunk's lower bound and
+            the chunks searched; ``mlp``: the hidden layer and the output.
         counts: a ``knn`` classifier's votes of each class.
         warm: a ``knn``'s ``scratch`` holds the last prediction's neighbours, whose rows bound
             the next search (the same answer, found sooner). A compiled recall loop predicts
@@ -47,7 +52,18 @@ class Learner:
     def __post_init__(self) -> None:
         self.arrays = tuple(np.ascontiguousarray(a) for a in self.arrays)
         if self.kind == "knn":
-            self.scratch = (np.empty(self.k), np.empty(self.k, dtype=np.int64))
+            if len(self.arrays) == 2:  # (the inputs and outputs: the index is made once)
+                index = Index(self.arrays[0])
+                found = (index.projected, index.centres, index.radii, index.mean, index.axes)
+                self.arrays = (*self.arrays, *(np.ascontiguousarray(a) for a in found))
+            chunks = len(self.arrays[3])
+            self.scratch = (
+                np.empty(self.k),
+                np.empty(self.k, dtype=np.int64),
+                np.empty(self.arrays[6].shape[1]),
+                np.empty(chunks),
+                np.empty(chunks, dtype=np.int64),
+            )
         else:
             self.scratch = (np.empty(self.arrays[0].shape[1]), np.empty(self.arrays[2].shape[1]))
         self.counts = np.zeros(max(self.classes, 1), dtype=np.int64)
@@ -61,23 +77,23 @@ class Learner:
     def predict_class(self, x: np.ndarray) -> int:
         """The class index ``x`` is given (a classifier)."""
         x = np.ascontiguousarray(x, dtype=float)
-        a, (s0, s1) = self.arrays, self.scratch
+        a, scratch = self.arrays, self.scratch
         if self.kind == "knn":
-            c = _predict.knn_class(a[0], a[1], self.classes, x, s0, s1, self.counts, self.warm)
+            c = _predict.knn_class(a, self.classes, x, scratch, self.counts, self.warm)
             self.warm = True
             return int(c)
-        return int(_predict.mlp_class(a[0], a[1], a[2], a[3], x, s0, s1))
+        return int(_predict.mlp_class(a[0], a[1], a[2], a[3], x, *scratch))
 
     def predict(self, x: np.ndarray) -> np.ndarray:
         """The target vector ``x`` is given (a regressor), a new array."""
         x = np.ascontiguousarray(x, dtype=float)
-        a, (s0, s1) = self.arrays, self.scratch
+        a, scratch = self.arrays, self.scratch
         out = np.empty(self.out_dim)
         if self.kind == "knn":
-            _predict.knn_mean(a[0], a[1], x, s0, s1, out, self.warm)
+            _predict.knn_mean(a, x, scratch, out, self.warm)
             self.warm = True
         else:
-            _predict.mlp_output(a[0], a[1], a[2], a[3], x, s0, out)
+            _predict.mlp_output(a[0], a[1], a[2], a[3], x, scratch[0], out)
         return out
 
 

@@ -1,23 +1,46 @@
 """The cloned policies' arithmetic: a prediction of each learner, one compiled function each.
 
-scikit-learn fits the learners (:mod:`.models`); a prediction is a few hundred operations, where
+scikit-learn fits the MLP (:mod:`.models`); a prediction is a few hundred operations, where
 scikit-learn's ``predict`` costs ~0.5-1 ms a call in checks and conversions, so both the Python
 step and a world's compiled recall loop call these instead, on the fitted arrays (the tests
-check them against scikit-learn's ``predict``).
+check them against scikit-learn's ``predict``). The kNN's search is exact, pruned by the
+``nearest`` control's index (:mod:`mirrorsim.controls.nearest.index`) and by the last answer:
+on a B21 recall's perceptions ~3.5x faster than a full scan, the same rows (a test checks them
+against every row's distance).
 """
 
 from __future__ import annotations
 
+import math
+
+import numpy as np
+
 from mirrorsim.compiled import njit
+from mirrorsim.controls.nearest import index as _index
+from mirrorsim.controls.nearest.index import CHUNK
+
+#: the files whose compiled code or constants (the index's :data:`CHUNK`) these functions use
+DEPENDS = (_index.__file__,)
 
 
-@njit()
-def nearest_rows(points, x, k, best_d, best_i, warm):  # pragma: no cover - compiled
-    """The ``k`` rows of ``points`` nearest to ``x`` (squared Euclidean distance) into
-    ``best_i``, nearest first, their squared distances into ``best_d``; ties go to the lower
-    row: what a full scan in row order finds. A row's sum stops once it is past the ``k``-th
-    best so far, or (``warm``: ``best_i`` holds any ``k`` rows, the last call's) past the
-    farthest of those rows from ``x``, which no row of the answer is."""
+@njit(depends=DEPENDS)
+def nearest_rows(arrays, x, scratch, warm):  # pragma: no cover - compiled
+    """The ``k`` rows of the training inputs nearest to ``x`` (squared Euclidean distance) into
+    ``best_i``, nearest first, their squared distances into ``best_d`` (``k = len(best_i)``);
+    ties go to the lower row: what a full scan in row order finds. Returns how many it found.
+
+    ``arrays``: a kNN's (:class:`~.models.Learner`): the inputs, their labels or targets and
+    their search index (:class:`mirrorsim.controls.nearest.index.Index`' projection, chunks of
+    :data:`~mirrorsim.controls.nearest.index.CHUNK` rows, mean and axes); ``scratch``: ``best_d``,
+    ``best_i`` and the index's working arrays. The index prunes as the ``nearest`` control's
+    does: a chunk is searched only while the lower bound of its ball is within the ``k``-th best
+    so far, a row's distance is summed only while its projected one is (a little slack for
+    rounding, so no row at exactly the ``k``-th distance is passed over), and stops once it is
+    past. ``warm`` (``best_i`` holds any ``k`` rows, the last call's): the farthest of those
+    rows from ``x`` bounds the search from the start, as no row of the answer is farther."""
+    points, _, projected, centres, radii, mean, axes = arrays
+    best_d, best_i, xp, lower, candidates = scratch
+    k = best_i.shape[0]
     n, dim = points.shape
     bound = 1e308
     if warm:
@@ -29,35 +52,68 @@ def nearest_rows(points, x, k, best_d, best_i, warm):  # pragma: no cover - comp
                 s += g * g
             if s > bound:
                 bound = s
-    m = 0
-    for i in range(n):
-        limit = best_d[k - 1] if m == k else bound
+    for a in range(axes.shape[1]):
         s = 0.0
         for d in range(dim):
-            g = points[i, d] - x[d]
+            s += (x[d] - mean[d]) * axes[d, a]
+        xp[a] = s
+    count = 0
+    for c in range(centres.shape[0]):
+        s = 0.0
+        for a in range(axes.shape[1]):
+            g = centres[c, a] - xp[a]
             s += g * g
+        low = max(math.sqrt(s) - radii[c], 0.0)
+        lower[c] = low
+        if low * low <= bound:  # (the radii hold the slack for rounding)
+            candidates[count] = c
+            count += 1
+    kept = candidates[:count]
+    m = 0
+    for c in kept[np.argsort(lower[kept])]:
+        limit = best_d[k - 1] if m == k else bound
+        if lower[c] * lower[c] > limit:
+            break
+        for i in range(c * CHUNK, min((c + 1) * CHUNK, n)):
+            limit = best_d[k - 1] if m == k else bound
+            slack = limit * (1.0 + 1e-9) + 1e-12
+            s = 0.0
+            for a in range(axes.shape[1]):
+                g = projected[i, a] - xp[a]
+                s += g * g
+                if s > slack:
+                    break
+            if s > slack:
+                continue
+            s = 0.0
+            for d in range(dim):
+                g = points[i, d] - x[d]
+                s += g * g
+                if s > limit:
+                    break
             if s > limit:
-                break
-        if s > limit or (m == k and s >= limit):
-            continue  # (an equal distance: the lower row found first stays)
-        p = m if m < k else k - 1
-        while p > 0 and best_d[p - 1] > s:
-            best_d[p] = best_d[p - 1]
-            best_i[p] = best_i[p - 1]
-            p -= 1
-        best_d[p] = s
-        best_i[p] = i
-        if m < k:
-            m += 1
+                continue
+            if m == k and s == limit and i > best_i[k - 1]:
+                continue  # (an equal distance: the lower row stays, as a scan in order keeps it)
+            p = m if m < k else k - 1
+            while p > 0 and (best_d[p - 1] > s or (best_d[p - 1] == s and best_i[p - 1] > i)):
+                best_d[p] = best_d[p - 1]
+                best_i[p] = best_i[p - 1]
+                p -= 1
+            best_d[p] = s
+            best_i[p] = i
+            if m < k:
+                m += 1
     return m
 
 
-@njit()
-def knn_class(points, labels, classes, x, best_d, best_i, counts, warm):  # pragma: no cover
-    """The majority class (an index into the ``classes`` classes) of the ``len(best_i)`` rows
-    nearest to ``x``, ``labels`` each row's class index; a tie goes to the lower class (as
-    scikit-learn's ``KNeighborsClassifier``). ``warm``: as :func:`nearest_rows`'."""
-    m = nearest_rows(points, x, best_i.shape[0], best_d, best_i, warm)
+@njit(depends=DEPENDS)
+def knn_class(arrays, classes, x, scratch, counts, warm):  # pragma: no cover - compiled
+    """The majority class (an index into the ``classes`` classes) of the ``k`` training rows
+    nearest to ``x`` (:func:`nearest_rows`), ``arrays[1]`` each row's class index; a tie goes
+    to the lower class (as scikit-learn's ``KNeighborsClassifier``)."""
+    m = nearest_rows(arrays, x, scratch, warm)
+    labels, best_i = arrays[1], scratch[1]
     for c in range(classes):
         counts[c] = 0
     for j in range(m):
@@ -69,11 +125,13 @@ def knn_class(points, labels, classes, x, best_d, best_i, counts, warm):  # prag
     return best
 
 
-@njit()
-def knn_mean(points, targets, x, best_d, best_i, out, warm):  # pragma: no cover - compiled
-    """The mean of ``targets`` over the ``len(best_i)`` rows of ``points`` nearest to ``x``,
-    into ``out`` (scikit-learn's ``KNeighborsRegressor``, uniform weights)."""
-    m = nearest_rows(points, x, best_i.shape[0], best_d, best_i, warm)
+@njit(depends=DEPENDS)
+def knn_mean(arrays, x, scratch, out, warm):  # pragma: no cover - compiled
+    """The mean of the targets (``arrays[1]``) of the ``k`` training rows nearest to ``x``
+    (:func:`nearest_rows`), into ``out`` (scikit-learn's ``KNeighborsRegressor``, uniform
+    weights)."""
+    m = nearest_rows(arrays, x, scratch, warm)
+    targets, best_i = arrays[1], scratch[1]
     for d in range(out.shape[0]):
         s = 0.0
         for j in range(m):

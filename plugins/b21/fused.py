@@ -106,6 +106,7 @@ DEPENDS = (
     _rules.__file__,
     _wallfollow.__file__,
     _predict.__file__,
+    *_predict.DEPENDS,
 )
 
 # Why the loop returned.
@@ -232,19 +233,19 @@ def _cloned(loop, settings, percept, clone, r, x):  # pragma: no cover - compile
     perception of the sonar ``r`` into ``x`` (the minmax plug-in's own step), the learner's
     class (its own compiled prediction, on its arrays), that class's command; (False, 0) for a
     NaN or inf in the sonar (nothing changed). ``clone``: the kNN's arrays and scratch, the
-    MLP's, the votes and each class's command (:func:`_clone_arrays`)."""
+    MLP's, the votes and each class's command (:func:`_clone_arrays`; the learner's own)."""
     lp, st = loop[0], settings[0]
     lo, span, noise, _ = percept
-    points, labels, best_d, best_i, w1, b1, w2, b2, hidden, out, counts, commands = clone
+    knn, knn_scratch, mlp, mlp_scratch, counts, commands = clone
     noisy = st.perception_noisy != 0
     if not minmax_step(r, lo, span, noise[lp.step if noisy else 0], st.perception_sd, noisy, x):
         return False, 0
     if st.clone_kind == CLONED_KNN:
-        c = knn_class(points, labels, st.clone_classes, x, best_d, best_i, counts,
-                      lp.clone_warm != 0)  # fmt: skip
+        c = knn_class(knn, st.clone_classes, x, knn_scratch, counts, lp.clone_warm != 0)
         lp.clone_warm = 1
     else:
-        c = mlp_class(w1, b1, w2, b2, x, hidden, out)
+        w1, b1, w2, b2 = mlp
+        c = mlp_class(w1, b1, w2, b2, x, mlp_scratch[0], mlp_scratch[1])
     return True, commands[c]
 
 
@@ -430,16 +431,18 @@ def _clone_arrays(kernel) -> tuple[tuple, int, int]:
     :class:`~mirrorsim.cloning.drivers.ClonedKernel`, placeholders for the other kind's (or for
     no clone: None), its kind and its classes. The learner's own arrays: the loop predicts into
     them as its Python calls would."""
-    knn = (np.zeros((1, 1)), np.zeros(1, dtype=np.int64), np.zeros(1), np.zeros(1, dtype=np.int64))
-    mlp = (np.zeros((1, 1)), np.zeros(1), np.zeros((1, 1)), np.zeros(1), np.zeros(1), np.zeros(1))
+    table, vector = np.zeros((1, 1)), np.zeros(1)
+    rows = np.zeros(1, dtype=np.int64)
+    knn = ((table, rows, table, table, vector, vector, table), (vector, rows, vector, vector, rows))
+    mlp = ((table, vector, table, vector), (vector, vector))
     if kernel is None:
-        return (*knn, *mlp, np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64)), 0, 0
+        return (*knn, *mlp, rows, rows), 0, 0
     learner = kernel.learner
     commands = np.array([STOP if c is None else c for c in kernel.commands], dtype=np.int64)
     if learner.kind == "knn":
-        knn, kind = (*learner.arrays, *learner.scratch), CLONED_KNN
+        knn, kind = (learner.arrays, learner.scratch), CLONED_KNN
     else:
-        mlp, kind = (*learner.arrays, *learner.scratch), CLONED_MLP
+        mlp, kind = (learner.arrays, learner.scratch), CLONED_MLP
     return (*knn, *mlp, learner.counts, commands), kind, int(learner.classes)
 
 
