@@ -220,6 +220,31 @@ def test_baselines_bc_knn_runs_that_one_alone_and_a_seeds_result_is_shared(tmp_p
     assert again["nodes"] != one["nodes"]
 
 
+def test_a_result_asked_once_is_computed_by_one_job_and_the_other_reads_it(tmp_path):
+    import threading
+    import time
+
+    from mirrorsim.controls import SharedResults
+
+    computed, got = [], []
+
+    def fit_and_recall():  # (two jobs of a seed at once: the second comes while it runs)
+        computed.append(1)
+        time.sleep(0.3)
+        return {"energy": 1.0}, [{"x": np.arange(3.0)}]
+
+    def job():
+        got.append(SharedResults(tmp_path, "k").get("bc_mlp-x", fit_and_recall, once=True))
+
+    jobs = [threading.Thread(target=job) for _ in range(2)]
+    for j in jobs:
+        j.start()
+    for j in jobs:
+        j.join()
+    assert len(computed) == 1 and [m for m, _ in got] == [{"energy": 1.0}] * 2
+    assert [t[0]["x"].tolist() for _, t in got] == [[0.0, 1.0, 2.0]] * 2
+
+
 def test_a_cloned_target_goes_to_the_inverse_model(circle, tmp_path):
     import mirrorsim
 

@@ -231,10 +231,18 @@ class SharedResults:
         name: str,
         compute: Callable[[], tuple[dict, Traces]],
         keep: Callable[[], bool] | None = None,
+        once: bool = False,
     ) -> tuple[dict, Traces]:
         """The cached ``(measures, traces)`` of ``name``, computed and saved if missing (saved
-        only if ``keep()`` says so after the computation, where given)."""
+        only if ``keep()`` says so after the computation, where given). ``once``: computed by
+        one process at a time (a lock of its file): a second job asking meanwhile waits, then
+        reads it (for a result that costs seconds: the behaviour-cloning baselines' fits)."""
         path = self.path(name)
+        if once and path is not None:
+            from mirrorsim.store.datasets import locked
+
+            with locked(path):
+                return self.get(name, compute, keep)
         if path is not None and path.is_file():
             cached = _load(path)
             if cached is not None:

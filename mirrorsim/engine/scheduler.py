@@ -559,7 +559,9 @@ class Run:
                 def compute_baseline(name=name):
                     return measured(self.recall_cloned(name, recording, options))
 
-                results = shared.get(cloning_.shared_name(name, options), compute_baseline)
+                # (once: two jobs of a seed running at once do not both fit it)
+                key = cloning_.shared_name(name, options)
+                results = shared.get(key, compute_baseline, once=True)
             self._add_reference(metrics, name, *results)
         self.timings["baselines_s"] = time.perf_counter() - t0
         self.driver = "mirror"

@@ -169,7 +169,10 @@ def cache_path(folder: Path, world: str, hash_: str, record_seed: int) -> Path:
 
 
 @contextmanager
-def _locked(path: Path):
+def locked(path: Path):
+    """Hold the exclusive lock of ``path`` (an ``flock`` of ``<path>.lock``, the file left for
+    the next) while the block runs, waiting while another process holds it: one process at a
+    time makes the file at ``path``."""
     path.parent.mkdir(parents=True, exist_ok=True)
     with open(path.with_suffix(path.suffix + ".lock"), "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
@@ -236,7 +239,7 @@ def load_or_record_episodes(
     cached = _cached(path, expect)
     if cached is not None:
         return cached, 0
-    with _locked(path):
+    with locked(path):
         if path.exists():
             try:
                 return _remember(path, load(path, expect)), 0
@@ -255,7 +258,7 @@ def load_or_record_episodes(
         with _episode_locked(path, ep):
             if not path.exists():
                 recorded += _ensure_episode(path, expect, ep, record_episode)
-    with _locked(path):
+    with locked(path):
         if path.exists():
             return _remember(path, load(path, expect)), recorded
         parts = [load(episode_path(path, ep), {**expect, "episode": ep}) for ep in range(episodes)]
