@@ -1,4 +1,6 @@
-"""numba's ``njit(cache=True)`` with its cache kept out of the installed package.
+"""The compiled loops' driver: numba's ``njit(cache=True)``, with its cache kept out of the
+installed package (here); C functions called by address (:mod:`.native`); the engine's steps
+the worlds' recall loops call (:mod:`.recall_steps`).
 
 numba caches a compiled function beside its source (``__pycache__``) when that folder is
 writable, so a regular install leaves files in ``site-packages/mirrorsim/`` that pip does not

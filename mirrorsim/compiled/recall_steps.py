@@ -1,5 +1,5 @@
-"""Re-export shim: what the worlds' compiled recall loops (``plugins/*/fused.py``) import from
-here now lives where its Python counterpart does, written once for both:
+"""The engine's steps the worlds' compiled recall loops (``plugins/*/fused.py``) call, in one
+place; each lives where its Python counterpart does, written once for both:
 
 * :func:`recognise`: :mod:`mirrorsim.engine.recognition` (the GWR's winner search, with
   :func:`~mirrorsim.engine.recognition.note_winner`, the mirror system's bookkeeping);
