@@ -4,6 +4,8 @@ per seed."""
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 import pytest
 
@@ -38,11 +40,13 @@ def _data(classify: bool, n=400, dim=5, seed=0):
     return x, np.sin(3 * x[:, :3]) + 0.05 * rng.normal(size=(n, 3))
 
 
+@pytest.mark.filterwarnings("ignore::sklearn.exceptions.ConvergenceWarning")
 @pytest.mark.parametrize("kind", ["knn", "mlp"])
 @pytest.mark.parametrize("classify", [True, False])
 def test_a_cloned_prediction_is_scikit_learns(kind, classify):
     x, y = _data(classify)
-    learner, estimator = models.fit(kind, x, y, classify, k=5, hidden=16, epochs=40, seed=3)
+    learner = models.fit(kind, x, y, classify, k=5, hidden=16, epochs=40, seed=3)
+    estimator = models.estimator(kind, classify, k=5, hidden=16, epochs=40, seed=3).fit(x, y)
     queries = np.random.default_rng(9).random((200, x.shape[1]))
     expected = estimator.predict(queries)
     if classify:
@@ -57,10 +61,33 @@ def test_a_cloned_prediction_is_scikit_learns(kind, classify):
 def test_the_knn_ties_go_to_the_lower_row_and_the_lower_class():
     x = np.array([[0.0], [1.0], [1.0], [3.0]])
     labels = np.array([0, 2, 1, 0])
-    one, _ = models.fit("knn", x, labels, True, 1, 1, 1, 0)
+    one = models.fit("knn", x, labels, True, 1, 1, 1, 0)
     assert one.predict_class(np.array([1.0])) == 2  # rows 1 and 2 equally near: row 1's
-    two, _ = models.fit("knn", x, labels, True, 2, 1, 1, 0)
+    two = models.fit("knn", x, labels, True, 2, 1, 1, 0)
     assert two.predict_class(np.array([0.6])) == 1  # rows 1 and 2: classes 2 and 1 tie
+
+
+def test_the_knn_search_finds_the_rows_a_full_scan_in_row_order_finds():
+    # the pruned search (the index's chunks and projection, the last answer's bound) against
+    # every row's distance summed in order, ties to the lower row; quarters make exact ties
+    rng = np.random.default_rng(4)
+    grid = np.round(rng.random((400, 6)) * 4) / 4
+    x = np.concatenate([rng.random((300, 6)), grid, grid[:100], rng.random((100, 6)) + 3])
+    labels = rng.integers(0, 3, len(x))
+    learner = models.fit("knn", x, labels, True, 7, 1, 1, 0)
+    walk = x[:300] + rng.normal(0, 0.02, (300, 6))  # each near the last: the bound prunes
+    queries = np.concatenate([walk, grid[rng.integers(0, 400, 100)], rng.random((100, 6)) * 5])
+    ties = 0
+    for q in queries:
+        learner.predict_class(q)
+        d = np.zeros(len(x))
+        for j in range(x.shape[1]):  # (summed in the search's order)
+            d += (x[:, j] - q[j]) ** 2
+        want = np.lexsort((np.arange(len(x)), d))[:7]
+        assert learner.scratch[1].tolist() == want.tolist()
+        assert learner.scratch[0].tolist() == d[want].tolist()
+        ties += len(set(d[want])) < 7
+    assert learner.warm and ties > 50
 
 
 def _recording(actions: bool):
@@ -129,6 +156,19 @@ def _learnt(args):
     return run, run.record()  # (recorded again: the same recording, the record seed's)
 
 
+def test_a_knn_is_fitted_without_scikit_learn_and_an_mlp_with_it(monkeypatch):
+    # (a seed's bc_knn costs no import of scikit-learn and scipy.stats: ~1.5 s a process)
+    x, y = _data(True, n=60)
+    with monkeypatch.context() as patch:
+        for name in [n for n in sys.modules if n.split(".")[0] == "sklearn"] + ["sklearn"]:
+            patch.setitem(sys.modules, name, None)  # importing it raises ImportError
+        learner = models.fit("knn", x, y, True, 3, 8, 5, 0)
+        with pytest.raises(ImportError):
+            models.fit("mlp", x, y, True, 3, 8, 5, 0)
+    expected = models.estimator("knn", True, 3, 8, 5, 0).fit(x, y).predict(x)
+    assert [learner.predict_class(q) for q in x] == list(expected)
+
+
 def test_b21_knn_of_one_neighbour_gives_back_its_own_training_commands():
     run, recording = _learnt([*B21, "cloning.k=1"])
     driver = cloning.build("bc_knn", run, recording, CloningConfig(k=1))
@@ -178,6 +218,31 @@ def test_baselines_bc_knn_runs_that_one_alone_and_a_seeds_result_is_shared(tmp_p
     ).metrics
     assert fits == ["knn"] and again["energy_bc_knn"] == one["energy_bc_knn"]
     assert again["nodes"] != one["nodes"]
+
+
+def test_a_result_asked_once_is_computed_by_one_job_and_the_other_reads_it(tmp_path):
+    import threading
+    import time
+
+    from mirrorsim.controls import SharedResults
+
+    computed, got = [], []
+
+    def fit_and_recall():  # (two jobs of a seed at once: the second comes while it runs)
+        computed.append(1)
+        time.sleep(0.3)
+        return {"energy": 1.0}, [{"x": np.arange(3.0)}]
+
+    def job():
+        got.append(SharedResults(tmp_path, "k").get("bc_mlp-x", fit_and_recall, once=True))
+
+    jobs = [threading.Thread(target=job) for _ in range(2)]
+    for j in jobs:
+        j.start()
+    for j in jobs:
+        j.join()
+    assert len(computed) == 1 and [m for m, _ in got] == [{"energy": 1.0}] * 2
+    assert [t[0]["x"].tolist() for _, t in got] == [[0.0, 1.0, 2.0]] * 2
 
 
 def test_a_cloned_target_goes_to_the_inverse_model(circle, tmp_path):
