@@ -410,7 +410,8 @@ def controls_hash(parts: dict[str, Any], code: Iterable[type] = ()) -> str:
 #: path in the package; a folder stands for each of its modules (``nearest``: the control's,
 #: ``cloning``: the behaviour-cloning baselines').
 ENGINE_FILES = (
-    "engine", "controls", "controls/nearest", "gwr", "compiled", "world.py", "kernels.py",
+    "engine", "controls", "controls/nearest", "gwr", "compiled", "cloning", "world.py",
+    "kernels.py",
 )  # fmt: skip
 
 
