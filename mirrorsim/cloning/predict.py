@@ -11,13 +11,11 @@ against every row's distance).
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from mirrorsim.compiled import njit
 from mirrorsim.controls.nearest import index as _index
-from mirrorsim.controls.nearest.index import CHUNK
+from mirrorsim.controls.nearest.index import CHUNK, bounded_sq_distance, chunks_within
 
 #: the files whose compiled code or constants (the index's :data:`CHUNK`) these functions use
 DEPENDS = (_index.__file__,)
@@ -57,17 +55,7 @@ def nearest_rows(arrays, x, scratch, warm):  # pragma: no cover - compiled
         for d in range(dim):
             s += (x[d] - mean[d]) * axes[d, a]
         xp[a] = s
-    count = 0
-    for c in range(centres.shape[0]):
-        s = 0.0
-        for a in range(axes.shape[1]):
-            g = centres[c, a] - xp[a]
-            s += g * g
-        low = max(math.sqrt(s) - radii[c], 0.0)
-        lower[c] = low
-        if low * low <= bound:  # (the radii hold the slack for rounding)
-            candidates[count] = c
-            count += 1
+    count = chunks_within(centres, radii, xp, bound, lower, candidates)
     kept = candidates[:count]
     m = 0
     for c in kept[np.argsort(lower[kept])]:
@@ -77,20 +65,9 @@ def nearest_rows(arrays, x, scratch, warm):  # pragma: no cover - compiled
         for i in range(c * CHUNK, min((c + 1) * CHUNK, n)):
             limit = best_d[k - 1] if m == k else bound
             slack = limit * (1.0 + 1e-9) + 1e-12
-            s = 0.0
-            for a in range(axes.shape[1]):
-                g = projected[i, a] - xp[a]
-                s += g * g
-                if s > slack:
-                    break
-            if s > slack:
+            if bounded_sq_distance(projected, i, xp, slack) > slack:
                 continue
-            s = 0.0
-            for d in range(dim):
-                g = points[i, d] - x[d]
-                s += g * g
-                if s > limit:
-                    break
+            s = bounded_sq_distance(points, i, x, limit)
             if s > limit:
                 continue
             if m == k and s == limit and i > best_i[k - 1]:

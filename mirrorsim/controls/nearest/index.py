@@ -66,18 +66,27 @@ def chunks(points: np.ndarray, size: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 @njit(nogil=True)
-def nearest(points, projected, centres, radii, size, x, xp, bound_sq):
-    n, d = points.shape
-    k = projected.shape[1]
-    m = centres.shape[0]
-    lower = np.empty(m)
-    # only the chunks the starting bound leaves in are sorted (the order of the rest never
-    # matters: the answer is the lowest-row nearest point whatever order finds it)
-    candidates = np.empty(m, dtype=np.int64)
+def bounded_sq_distance(rows, i, x, limit):  # pragma: no cover - compiled
+    """``||rows[i] - x||^2`` summed column by column, given up (and past ``limit``) as soon as
+    it exceeds ``limit``: both searches' distance to a row, projected or whole."""
+    s = 0.0
+    for j in range(rows.shape[1]):
+        t = rows[i, j] - x[j]
+        s += t * t
+        if s > limit:
+            break
+    return s
+
+
+@njit(nogil=True)
+def chunks_within(centres, radii, xp, bound_sq, lower, candidates):  # pragma: no cover - compiled
+    """Each chunk's lower bound on the distance from projection ``xp`` to its rows into
+    ``lower``; the chunks whose bound is within ``bound_sq`` (squared) into ``candidates``, in
+    chunk order; returns how many those are (the radii hold the slack for rounding)."""
     count = 0
-    for c in range(m):
+    for c in range(centres.shape[0]):
         s = 0.0
-        for j in range(k):
+        for j in range(centres.shape[1]):
             t = centres[c, j] - xp[j]
             s += t * t
         low = max(np.sqrt(s) - radii[c], 0.0)
@@ -85,6 +94,18 @@ def nearest(points, projected, centres, radii, size, x, xp, bound_sq):
         if low * low <= bound_sq:
             candidates[count] = c
             count += 1
+    return count
+
+
+@njit(nogil=True)
+def nearest(points, projected, centres, radii, size, x, xp, bound_sq):
+    n = points.shape[0]
+    m = centres.shape[0]
+    lower = np.empty(m)
+    # only the chunks the starting bound leaves in are sorted (the order of the rest never
+    # matters: the answer is the lowest-row nearest point whatever order finds it)
+    candidates = np.empty(m, dtype=np.int64)
+    count = chunks_within(centres, radii, xp, bound_sq, lower, candidates)
     kept = candidates[:count]
     order = kept[np.argsort(lower[kept])]
     best, arg = bound_sq, -1
@@ -96,20 +117,9 @@ def nearest(points, projected, centres, radii, size, x, xp, bound_sq):
             # of their own): a little slack, or a point at exactly the best distance (a duplicate
             # of the best, whose row may be lower) could be passed over
             limit = best * (1.0 + 1e-9) + 1e-12
-            s = 0.0
-            for j in range(k):
-                t = projected[i, j] - xp[j]
-                s += t * t
-                if s > limit:
-                    break
-            if s > limit:
+            if bounded_sq_distance(projected, i, xp, limit) > limit:
                 continue
-            s = 0.0
-            for j in range(d):
-                t = points[i, j] - x[j]
-                s += t * t
-                if s > best:
-                    break
+            s = bounded_sq_distance(points, i, x, best)
             if s < best or (s == best and (arg < 0 or i < arg)):
                 best, arg = s, i
     return arg, best
