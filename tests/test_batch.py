@@ -118,6 +118,18 @@ def test_batches_are_runs_of_consecutive_jobs_a_few_per_worker():
     assert batch.batches([], 2) == []
 
 
+def test_with_few_seeds_the_batches_that_start_together_are_on_different_seeds():
+    # fig9's shape: 15 thresholds x 5 seeds on 2 workers, 4 batches a worker
+    grid = [(n, s) for n in range(15) for s in range(5)]
+    jobs = batch.by_seed(
+        [(i, [f"attention.novelty={n}", f"seed={s}"]) for i, (n, s) in enumerate(grid)]
+    )
+    parts = batch.batches(jobs, workers=2, per_worker=4)
+    seeds = [[batch._seed(j) for j in p] for p in parts]
+    assert seeds == [[s] * 8 for s in range(5)] + [[s] * 7 for s in range(5)]
+    assert sorted(j for p in parts for j in p) == sorted(jobs)
+
+
 def test_whole_seed_batches_shrink_to_one_seed_so_the_workers_finish_together():
     # fig5_6's shape: 22 thresholds x 50 seeds on 2 workers
     grid = [(n, s) for n in range(22) for s in range(50)]
@@ -182,13 +194,29 @@ def test_batches_hold_every_job_once_in_order_and_whole_seeds_when_there_are_eno
         [(i, [f"attention.novelty={i}", f"seed={s}"]) for i, s in enumerate(seeds)]
     )
     parts = batch.batches(jobs, workers, per_worker)
-    assert [j for p in parts for j in p] == jobs
     assert all(parts)
     count = workers * per_worker
-    if len(set(seeds)) < count:  # runs of equal length, the last shorter
-        size = -(-len(jobs) // count)
-        assert [len(p) for p in parts[:-1]] == [size] * (len(parts) - 1)
+    if len(set(seeds)) < count:  # each seed cut into pieces, which go out a round at a time
+        assert sorted(j for p in parts for j in p) == sorted(jobs)
+        owners = [{batch._seed(j) for j in p} for p in parts]
+        assert all(len(o) == 1 for o in owners)  # a piece holds one seed's jobs
+        for p in parts:  # consecutive jobs of its seed
+            start = jobs.index(p[0])
+            assert jobs[start : start + len(p)] == p
+        first = [o.pop() for o in owners]
+        together = min(len(set(seeds)), workers)
+        assert len(set(first[:together])) == together  # those that start together: all seeds
+        seen: list[int] = []
+        for s in first:  # every seed's first piece before any seed's second
+            if s in seen:
+                assert set(seen) == set(seeds)
+            seen.append(s)
+        sizes = {}
+        for p in parts:  # a seed's pieces of one length, the last no longer
+            sizes.setdefault(batch._seed(p[0]), []).append(len(p))
+        assert all(set(v[:-1]) <= {v[0]} and v[-1] <= v[0] for v in sizes.values())
         return
+    assert [j for p in parts for j in p] == jobs
     owners = [{batch._seed(j) for j in p} for p in parts]
     assert sum(map(len, owners)) == len(set(seeds))  # no seed in two batches
     left = len(jobs)

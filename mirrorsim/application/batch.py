@@ -169,22 +169,40 @@ def _seed(job: Job) -> int:
 
 
 def batches(jobs: Sequence[Job], workers: int, per_worker: int = 4) -> list[list[Job]]:
-    """``jobs`` cut into runs of consecutive jobs, about ``per_worker`` batches a worker (so a
-    worker that finishes early takes another batch while the rest run: none waits long).
+    """``jobs`` cut into batches, about ``per_worker`` a worker (so a worker that finishes early
+    takes another batch while the rest run: none waits long), each a run of consecutive jobs.
 
     Where the jobs have at least as many seeds as there are batches, a batch ends only where the
     ``seed`` changes: a seed's jobs are then in one batch (:func:`by_seed`), and two batches
     running at once never both make a seed's shared results. Those batches shrink as the sweep
     goes (:func:`_shrinking`), down to one seed each, so the workers finish together. With fewer
     seeds (fig9: 5), whole seeds would make too few batches to keep the workers busy to the end:
-    runs of equal length instead."""
+    each seed's jobs are cut into equal pieces instead, and the pieces go out a round at a time
+    (every seed's first piece, then every seed's second, ...: :func:`_in_rounds`), so the batches
+    that start together are on different seeds, and a seed's later pieces find its shared results
+    made."""
     if not jobs:
         return []
     count = max(1, workers) * per_worker
-    if len({_seed(job) for job in jobs} - {-1}) >= count:
+    seeds = {_seed(job) for job in jobs}
+    if len(seeds - {-1}) >= count:
         return _shrinking(jobs, count)
-    size = max(1, math.ceil(len(jobs) / count))
-    return [list(jobs[i : i + size]) for i in range(0, len(jobs), size)]
+    return _in_rounds(jobs, math.ceil(count / len(seeds)))
+
+
+def _in_rounds(jobs: Sequence[Job], pieces: int) -> list[list[Job]]:
+    """Each seed's jobs (in their order) cut into ``pieces`` runs of about equal length (fewer
+    where the seed has fewer jobs), ordered by round: the first run of every seed (in the seeds'
+    order), then the second of every seed, and so on."""
+    groups: dict[int, list[Job]] = {}
+    for job in jobs:
+        groups.setdefault(_seed(job), []).append(job)
+    rounds: list[list[list[Job]]] = [[] for _ in range(pieces)]
+    for group in groups.values():
+        size = math.ceil(len(group) / pieces)
+        for r, start in enumerate(range(0, len(group), size)):
+            rounds[r].append(group[start : start + size])
+    return [part for round_ in rounds for part in round_]
 
 
 def _shrinking(jobs: Sequence[Job], count: int) -> list[list[Job]]:
