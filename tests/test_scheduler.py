@@ -169,3 +169,37 @@ def test_learning_step_by_step_or_in_one_call_gives_the_same_run(circle, in_tmp)
     with np.load(fast.run_dir / "network.npz") as a, np.load(slow.run_dir / "network.npz") as b:
         assert all(np.array_equal(a[k], b[k]) for k in a.files)
         assert len(a["weights"]) > 3
+
+
+def test_a_finished_run_lets_go_of_its_arrays_without_the_cycle_collector(in_tmp, circle):
+    """A run and its agents refer to each other; when the run ends, its learnt stimuli and its
+    traces go at once (``Run.close``), not when the cycle collector comes round: a sweep worker
+    otherwise held several jobs' arrays at once."""
+    import gc
+    import weakref
+
+    import mirrorsim
+
+    refs = []
+
+    class Observer:
+        @hookimpl
+        def on_run_end(self, run, metrics):
+            refs.append(weakref.ref(run.learnt))
+            refs.append(weakref.ref(run.traces[0]["winner"]))
+            refs.append(weakref.ref(run))
+
+    observer = Observer()
+    plugins.register(observer, name="observer")
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        mirrorsim.run(["+world=circle", "attention.novelty=0.9", "figures=false"],
+                      run_dir=in_tmp / "run")  # fmt: skip
+        learnt, winners, run = (ref() for ref in refs)
+        assert run is not None  # the run itself is still in its cycle: gc is off
+        assert learnt is None and winners is None
+    finally:
+        if enabled:
+            gc.enable()
+        plugins.unregister(observer)

@@ -32,7 +32,7 @@ from typing import Any
 import yaml
 from omegaconf import DictConfig, OmegaConf, open_dict, read_write
 
-from mirrorsim.application import hydra_internals, plain_values
+from mirrorsim.application import freed_memory, hydra_internals, plain_values
 
 log = logging.getLogger(__name__)
 
@@ -309,6 +309,7 @@ def run_one(job: JobConfig, idx: int, hydra_context: Any, task_function: Any) ->
     ret.task_name = JobRuntime.instance().get("name")
     _flush_loggers()
     callbacks.on_job_end(config=cfg, job_return=ret)
+    freed_memory.give_back()  # what the job freed, for the worker's next jobs' neighbours too
     return ret
 
 

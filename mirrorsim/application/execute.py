@@ -193,7 +193,7 @@ def _execute(
         where.stage = "its last line"
         return RunResult(metrics, run_dir)
     finally:
-        world.close()
+        run.close()  # its physics and arrays go now, not when the cycle collector finds them
 
 
 def _maybe_float(value: Any) -> float | None:

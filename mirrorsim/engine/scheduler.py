@@ -580,6 +580,17 @@ class Run:
         )
         return metrics
 
+    def close(self) -> None:
+        """Let go of what the run holds, now: the world's physics (:meth:`World.close`), the
+        learnt stimuli, the traces, the last observation. A run and its agents refer to each
+        other (``Imitator(..., run, ...)``), a cycle only the cyclic garbage collector frees,
+        and that runs seldom: a sweep worker held several finished jobs' learnt stimuli at once
+        (16 MB each on fig5_6), and its memory grew by seed. The run is not used after."""
+        self.world.close()
+        self.learnt = self.learnable = None
+        self.traces, self.mirror_views, self.observation = [], [], None
+        self.reference_traces = {}
+
     def end(self, metrics: dict) -> None:
         """Call the plug-ins' ``on_run_end`` with the run's whole record (``metrics``, what
         ``metrics.json`` will hold: :meth:`execute`'s measures and counts, and the identity and
