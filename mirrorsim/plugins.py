@@ -15,9 +15,11 @@ is fatal (a :class:`PluginError`).
 
 from __future__ import annotations
 
+import copy
 import importlib
 import importlib.metadata
 import os
+from collections import OrderedDict
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field, is_dataclass
 from pathlib import Path
@@ -177,8 +179,45 @@ def prefix_option(kind: str, message: str, config: type) -> str:
     return f"{kind}: {message}"
 
 
+#: config objects already made in this process, by (kind, schema, the node's plain values):
+#: a sweep's jobs build the same world, perception and schema configs again and again (a merge
+#: into the structured schema costs 1-14 ms each, ~50 ms of a fig5_6 job), and only the swept
+#: values differ. Each caller gets its own copy.
+_MADE: OrderedDict[tuple, Any] = OrderedDict()
+_MADE_KEPT = 64
+
+
 def to_config_object(kind: str, schema: type, node: Any) -> Any:
-    """Turn a composed config node into its dataclass, running its ``__post_init__`` checks."""
+    """Turn a composed config node into its dataclass, running its ``__post_init__`` checks.
+
+    A node equal to one made before in this process (the same kind, schema and plain values)
+    gives a copy of that object, checked then; a node whose checks fail is never kept."""
+    key = _plain_key(kind, schema, node)
+    if key is not None and key in _MADE:
+        _MADE.move_to_end(key)
+        return copy.deepcopy(_MADE[key])
+    made = _to_config_object(kind, schema, node)
+    if key is not None:
+        _MADE[key] = copy.deepcopy(made)
+        while len(_MADE) > _MADE_KEPT:
+            _MADE.popitem(last=False)
+    return made
+
+
+def _plain_key(kind: str, schema: type, node: Any) -> tuple | None:
+    """What makes the config object of ``node``: its kind, its schema and its plain values, or
+    None where the node does not give them plainly (an interpolation it cannot resolve alone)."""
+    from omegaconf import OmegaConf
+    from omegaconf.errors import OmegaConfBaseException
+
+    try:
+        plain = OmegaConf.to_container(node, resolve=True)
+    except (OmegaConfBaseException, ValueError, TypeError):
+        return None
+    return kind, schema, repr(plain)
+
+
+def _to_config_object(kind: str, schema: type, node: Any) -> Any:
     from omegaconf import OmegaConf
     from omegaconf.errors import OmegaConfBaseException
 

@@ -237,3 +237,39 @@ def test_on_run_end_gets_the_whole_record_that_metrics_json_holds(in_tmp, circle
     written = json.loads((result.run_dir / "metrics.json").read_text())
     assert written.pop("added_by_a_hook") == 1
     assert written == seen
+
+
+def test_equal_config_nodes_give_equal_separate_objects_and_bad_ones_fail_every_time():
+    """A sweep's jobs build equal configs again and again; each gets its own object (a change
+    to one is not seen by the next), a changed value its own, and a failing check fails for
+    every job, not only the first."""
+    from dataclasses import dataclass, field
+
+    from omegaconf import OmegaConf
+
+    from mirrorsim.errors import ConfigError
+
+    built = []
+
+    @dataclass
+    class Options:
+        name: str = "x"
+        rate: float = 0.5
+        sizes: list = field(default_factory=lambda: [1, 2])
+
+        def __post_init__(self):
+            built.append(self.rate)
+            if not 0 <= self.rate <= 1:
+                raise ConfigError(f"rate must be in [0, 1], got {self.rate}")
+
+    node = OmegaConf.create({"name": "x", "rate": 0.25, "sizes": [3, 4]})
+    first = plugins.to_config_object("thing", Options, node)
+    first.sizes.append(99)
+    second = plugins.to_config_object("thing", Options, OmegaConf.create(dict(node)))
+    assert second is not first and second.sizes == [3, 4] and second.rate == 0.25
+    other = plugins.to_config_object("thing", Options, OmegaConf.create({"name": "x", "rate": 1}))
+    assert other.rate == 1.0 and other.sizes == [1, 2]
+    for _ in range(2):
+        with pytest.raises(ConfigError, match=r"thing.rate must be in \[0, 1\], got 2"):
+            plugins.to_config_object("thing", Options, OmegaConf.create({"name": "x", "rate": 2}))
+    assert built.count(2.0) == 2  # checked each time
