@@ -12,7 +12,13 @@ component that offers none keeps the generic (Python) step loop, said once in th
  perception            ``kernel()``                            :class:`PerceptionKernel`
  attention network     ``kernel()``                            :class:`NetworkKernel`
  schema update         ``kernel(schemas, weights)``            each node's fixed target
- recaller              ``kernel(steps)``, ``resume(k, steps)``  :class:`RecallKernel`
+ recaller              ``kernel(steps)``, ``resume(k, steps)``  :class:`RecallKernel`, or
+                                                               one a world's loop takes (the
+                                                               humanoid's takes the
+                                                               ``ClonedTargetsKernel`` of
+                                                               the cloned targets,
+                                                               :mod:`mirrorsim.cloning.
+                                                               drivers`)
  inverse model         ``kernel()``                            the world's own record (the
                                                                B21's ``rules.RulesKernel``,
                                                                the humanoid's ``PIDKernel``)
@@ -191,13 +197,16 @@ def imitator_kernels(
     steps: int,
     inverse_model_kernel: type,
     accept: Callable[[PerceptionKernel, Any], str | None] | None = None,
-) -> tuple[PerceptionKernel, Any, RecallKernel] | str:
+    recall_kernels: tuple[type, ...] = (RecallKernel,),
+) -> tuple[PerceptionKernel, Any, Any] | str:
     """The kernels of an imitator's perception, inverse model and recaller for a compiled loop
     of ``steps`` steps, or what keeps the Python loop, in words: the first component that
     declares no kernel, or one this loop does not take (the inverse model's must be an
-    ``inverse_model_kernel``; ``accept(perception's, inverse model's)`` says what else the
-    world finds amiss, or None). The recaller is asked last, once nothing else can turn the
-    loop down: its ``kernel`` may draw the episode's numbers (``snapshot``'s)."""
+    ``inverse_model_kernel``, the recaller's one of ``recall_kernels``, a
+    :class:`RecallKernel` unless the loop takes others; ``accept(perception's, inverse
+    model's)`` says what else the world finds amiss, or None). The recaller is asked last, once
+    nothing else can turn the loop down: its ``kernel`` may draw the episode's numbers
+    (``snapshot``'s)."""
     perception, im, recaller = learner.perception, learner.inverse_model, learner.recaller
     pk = declared(perception)
     if not isinstance(pk, PerceptionKernel):
@@ -209,7 +218,7 @@ def imitator_kernels(
     if amiss is not None:
         return amiss
     rk = declared(recaller, steps) if getattr(recaller, "resume", None) is not None else None
-    if not isinstance(rk, RecallKernel):
+    if not isinstance(rk, recall_kernels):
         undeclared = getattr(recaller, "undeclared", None)
         who = None if undeclared is None else undeclared()
         return f"{who or f'the recaller {_name(recaller)!r}'} declares no compiled kernel"

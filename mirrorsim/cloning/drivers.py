@@ -8,11 +8,15 @@
 * :class:`ClonedTargets` (the demonstrated state ``lead`` steps ahead, the humanoid's): a
   recaller in the imitator's place of the mirror system: the perceived stimulus (the
   imitator's perception and noise) gives the target, mapped back into world units, which the
-  run's inverse model turns into the command, as a node's target is.
+  run's inverse model turns into the command, as a node's target is. It declares its kernel
+  (:class:`ClonedTargetsKernel`), which a world's compiled recall loop computes the targets
+  with (the humanoid's, ``plugins/humanoid/fused.py``), calling the same compiled prediction
+  and the same ``to_world``.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -79,8 +83,40 @@ class ClonedCommands:
         """Take back the state ``steps`` steps of the compiled loop leave (``kernel``'s, from
         :meth:`kernel`): the learner's arrays are its own, changed in place; a kNN's last
         neighbours now bound its next search, as its own predictions would have left it."""
-        if steps > 0 and kernel.learner.kind == "knn":
-            kernel.learner.warm = True
+        _predicted(kernel.learner, steps)
+
+
+def _predicted(learner: Learner, steps: int) -> None:
+    """The learner as ``steps`` of its own predictions leave it (its arrays are changed in place
+    already): a kNN's last neighbours bound its next search."""
+    if steps > 0 and learner.kind == "knn":
+        learner.warm = True
+
+
+@dataclass(eq=False)
+class ClonedTargetsKernel:
+    """What a world's compiled recall loop computes a cloned target with (a
+    :class:`ClonedTargets` recaller's): the learner's prediction of the perception on its
+    fitted arrays (:func:`.predict.knn_mean` for a ``knn``, :func:`.predict.mlp_output` for an
+    ``mlp``: ``learner.kind``; what :meth:`~.models.Learner.predict` calls), then ``to_world``
+    of it (the perception's, in Python: the recaller's own call).
+
+    A step's target is a function of its perception alone (a kNN's last neighbours change how
+    fast its search finds the answer, not the answer), so where what the imitator perceives does
+    not follow its own body (the demonstrator's replayed view) a loop may predict an episode's
+    perceptions before it steps them, in step order (so the learner's arrays and ``warm`` end as
+    the steps' own predictions leave them), and hand the targets to the inverse model as a table.
+
+    Its state is the learner's, as :class:`ClonedKernel`'s: ``learner.scratch`` changed in place,
+    ``learner.warm`` handed back when the episode is over (:meth:`ClonedTargets.resume`).
+
+    Attributes:
+        learner: the fitted regressor (network units to network units).
+        to_world: the perception's ``to_world`` (network units to world units).
+    """
+
+    learner: Learner
+    to_world: Callable[[np.ndarray], np.ndarray]
 
 
 class ClonedTargets:
@@ -100,3 +136,18 @@ class ClonedTargets:
 
     def __call__(self, x: np.ndarray) -> tuple[int, np.ndarray | None]:
         return -1, self.to_world(self.learner.predict(x))
+
+    def kernel(self, steps: int) -> ClonedTargetsKernel | None:
+        """What a compiled recall loop computes the calls with (:class:`ClonedTargetsKernel`);
+        None for a subclass whose ``__call__`` is its own, or a learner that is no regressor
+        (``knn`` or ``mlp``) :meth:`~.models.Learner.predict` runs."""
+        if type(self).__call__ is not ClonedTargets.__call__:
+            return None
+        if self.learner.kind not in ("knn", "mlp") or self.learner.classes != 0:
+            return None
+        return ClonedTargetsKernel(self.learner, self.to_world)
+
+    def resume(self, kernel: ClonedTargetsKernel, steps: int) -> None:
+        """Take back the state ``steps`` steps of the compiled loop leave (``kernel``'s, from
+        :meth:`kernel`), as :meth:`ClonedCommands.resume` does."""
+        _predicted(kernel.learner, steps)

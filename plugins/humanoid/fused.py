@@ -12,11 +12,13 @@ kernels it takes (:mod:`mirrorsim.kernels`, whatever their classes): the percept
 :class:`~mirrorsim.kernels.PerceptionKernel` (the ``minmax`` plug-in's), the recaller a
 :class:`~mirrorsim.kernels.RecallKernel` (the learned mirror system of a network and schema
 update that declare theirs, the GWR and ``single``; the ``shuffled``, ``nearest``,
-``snapshot`` and constant controls), the inverse model a :class:`~.inverse_model.PIDKernel`
-(``humanoid_pid``). A component that declares none keeps the Python loop, and the run's log
-says which, once (:meth:`~mirrorsim.engine.scheduler.Run.recall_in_python`). The recaller's state is
-handed over in its kernel (:data:`mirrorsim.kernels.RECALL_STATE`), changed in place by the
-loop, and given back when the episode is over (``recaller.resume(kernel, steps)``):
+``snapshot`` and constant controls), or the behaviour-cloning baselines' ``bc_knn`` and
+``bc_mlp`` a :class:`~mirrorsim.cloning.drivers.ClonedTargetsKernel` (below), the inverse model
+a :class:`~.inverse_model.PIDKernel` (``humanoid_pid``). A component that declares none keeps
+the Python loop, and the run's log says which, once
+(:meth:`~mirrorsim.engine.scheduler.Run.recall_in_python`). The recaller's state is handed over
+in its kernel (:data:`mirrorsim.kernels.RECALL_STATE`), changed in place by the loop, and given
+back when the episode is over (``recaller.resume(kernel, steps)``):
 
 * what the imitator sees: the demonstrator's replayed view, or in solo recall its own, and its
   own for the mirror activation (:func:`.perception.view_entries`; MuJoCo's ``mju_quat2Vel`` and
@@ -55,6 +57,18 @@ The commands are computed by the inverse model itself (its :class:`~.inverse_mod
 draws, its draws made by its kernel as the Python loop makes them, one a step, or each stimulus
 ``nearest`` finds, when first found): the kernel declares the command a function of the target
 alone, so the compiled loop only looks them up.
+
+The behaviour-cloning baselines' targets (a :class:`~mirrorsim.cloning.drivers.ClonedTargets`
+recaller's) are each a function of the step's perception alone, and what the imitator perceives
+is the demonstrator's replayed view, its noise drawn for the episode at once: so they are
+predicted before the episode is stepped, in step order (:func:`_cloned_predictions`: the
+perception by ``minmax_step``, the learner's own compiled prediction,
+:func:`mirrorsim.cloning.predict.knn_mean` or :func:`~mirrorsim.cloning.predict.mlp_output`, on
+its arrays), mapped into world units by the perception's own ``to_world`` (the recaller's call,
+in Python), and the episode runs as a table of those targets (:data:`~mirrorsim.kernels.TABLE`),
+each distinct one's command made by the inverse model as ever. In solo recall the imitator
+perceives itself, so its targets follow its own steps: that keeps the Python loop (the log says
+so, once); a per-step command from Python would cost about what the Python step does.
 """
 
 from __future__ import annotations
@@ -69,6 +83,9 @@ import mujoco
 import numpy as np
 from _mirrorsim_plugins import perception as minmax_plugin
 
+from mirrorsim.cloning import predict as _predict
+from mirrorsim.cloning.drivers import ClonedTargetsKernel
+from mirrorsim.cloning.predict import knn_mean, mlp_output
 from mirrorsim.compiled import native, njit
 from mirrorsim.compiled import recall_steps as _recall_kernel
 from mirrorsim.compiled.recall_steps import note_step, note_winner, recognise, remembered_or_nearest
@@ -96,6 +113,8 @@ DEPENDS = (
     step.__file__,
     _recall_kernel.__file__,
     *_recall_kernel.DEPENDS,
+    _predict.__file__,
+    *_predict.DEPENDS,
 )
 
 # Why the loop returned.
@@ -366,11 +385,14 @@ def recall_episode(
     imit = world.bodies[1]
     d, m, pid = imit.data, imit.model, imit.pid
     dim = world.stimulus_dim
-    pk, rk = plan.perception, plan.recall
+    pk = plan.perception
     # the episode's random draws, made at once where the Python loop makes one a step
     noise_row = world.draw_observation_noise(steps)
     sd = pk.sd
     noise = learner.rng.standard_normal((steps, dim)) if sd > 0 else np.zeros((1, 1))
+    if plan.cloned is not None:  # the cloned targets of the replayed view, predicted now
+        plan.use(cloned_table(plan.cloned, pk, played.views, noise, steps))
+    rk = plan.recall
     keep_own = selfrec is not None
     keep_seen = keep_own and selfrec.needs_seen
     own = np.empty((steps if keep_own else 1, dim))
@@ -424,7 +446,7 @@ def recall_episode(
     # the recaller and the learner as the Python loop leaves them: the recall kernel handed
     # back (the world's, the PID's and the hands' records are changed in place; the inverse
     # model's kernel keeps no state)
-    learner.recaller.resume(rk, steps)
+    learner.recaller.resume(rk if plan.cloned is None else plan.cloned, steps)
     learner.winner = int(winners[-1]) if steps else -1
     learner.perceived = scratch.x.copy()  # the last step's perception
     if steps:  # the last observation, as the Python loop leaves it (its state read too late)
@@ -448,12 +470,31 @@ class RecallPlan:
     (:class:`~mirrorsim.kernels.RecallKernel`: its mode, targets in world units, network arrays
     and state) and the inverse model's (:class:`~.inverse_model.PIDKernel`), with the commands
     of the recall kernel's targets (:data:`~.inverse_model.COMMAND`, by the inverse model's
-    kernel: all made now, or, for the ``nearest`` control, each when first found)."""
+    kernel: all made now, or, for the ``nearest`` control, each when first found).
 
-    def __init__(self, perception: PerceptionKernel, recall: RecallKernel, inverse: PIDKernel):
+    A cloned recaller's kernel (:class:`~mirrorsim.cloning.drivers.ClonedTargetsKernel`,
+    :attr:`cloned`) becomes a recall kernel once the episode's noise is drawn
+    (:func:`cloned_table`, :meth:`use`); until then :attr:`recall` is None."""
+
+    def __init__(
+        self,
+        perception: PerceptionKernel,
+        recall: RecallKernel | ClonedTargetsKernel,
+        inverse: PIDKernel,
+    ):
         self.blas, self.fns = native.numpy_blas(), _mujoco_functions()
-        self.perception, self.recall, self.inverse = perception, recall, inverse
-        self.commands = inverse.table(recall.targets, made=recall.mode != NEAREST)
+        self.perception, self.inverse = perception, inverse
+        self.cloned = recall if isinstance(recall, ClonedTargetsKernel) else None
+        self.recall: RecallKernel | None = None
+        self.commands: np.ndarray | None = None
+        if self.cloned is None:
+            self.use(recall)
+
+    def use(self, recall: RecallKernel) -> None:
+        """Run the episode with ``recall``: its targets' commands made (all now, or for the
+        ``nearest`` control each when first found)."""
+        self.recall = recall
+        self.commands = self.inverse.table(recall.targets, made=recall.mode != NEAREST)
 
 
 def recall_plan(world, run, learner, steps: int) -> RecallPlan | None:
@@ -476,12 +517,102 @@ def recall_plan(world, run, learner, steps: int) -> RecallPlan | None:
             return f"the perception's kernel is {pk.dim}-dimensional, the stimulus {dim}"
         return None
 
-    kernels = imitator_kernels(learner, steps, PIDKernel, accept)
+    kernels = imitator_kernels(
+        learner, steps, PIDKernel, accept, (RecallKernel, ClonedTargetsKernel)
+    )
     if isinstance(kernels, str):
         run.recall_in_python(kernels)
         return None
     pk, ik, rk = kernels
+    if isinstance(rk, ClonedTargetsKernel):
+        amiss = _cloned_amiss(world, rk, dim)
+        if amiss is not None:
+            run.recall_in_python(amiss)
+            return None
     return RecallPlan(pk, rk, ik)
+
+
+# -- the behaviour-cloning baselines' targets (ClonedTargets), predicted for the episode -----------
+
+
+def _cloned_amiss(world, kernel: ClonedTargetsKernel, dim: int) -> str | None:
+    """What keeps a cloned recaller's targets out of this loop, in words, or None."""
+    if world.step_params["perceive_self"][0]:
+        return (
+            "the cloned baseline's targets follow the imitator's own view in solo recall: "
+            "they are predicted for the compiled loop only from the demonstrator's replayed view"
+        )
+    learner = kernel.learner
+    first = learner.arrays[0]  # (a kNN's inputs, (N, dim); an MLP's first weights, (dim, hidden))
+    inputs = first.shape[1] if learner.kind == "knn" else first.shape[0]
+    if inputs != dim:
+        return f"the cloned baseline's learner takes {inputs}-D perceptions, the stimulus {dim}-D"
+    return None
+
+
+def _learner_arrays(learner) -> tuple[tuple, tuple]:
+    """The ``knn`` and ``mlp`` arguments of :func:`_cloned_predictions`: a regressor's own arrays
+    and scratch (:class:`~mirrorsim.cloning.models.Learner`; the loop predicts into them as its
+    Python calls would), placeholders for the other kind's."""
+    table, vector, rows = np.zeros((1, 1)), np.zeros(1), np.zeros(1, dtype=np.int64)
+    knn = (
+        (table, table, table, table, vector, vector, table),
+        (vector, rows, vector, vector, rows),
+    )
+    mlp = ((table, vector, table, vector), (vector, vector))
+    if learner.kind == "knn":
+        return (learner.arrays, learner.scratch), mlp
+    return knn, (learner.arrays, learner.scratch)
+
+
+@njit(nogil=True, depends=DEPENDS)
+def _cloned_predictions(is_knn, knn, mlp, seen, lo, span, noise, sd, noisy, x, out, warm):
+    """The cloned learner's predictions (network units) of the perceptions of ``seen``'s rows,
+    into ``out``'s, in step order, as :class:`~mirrorsim.cloning.drivers.ClonedTargets` makes
+    them a step: the perception (``minmax_step``, row ``t`` of ``noise``), then the learner's
+    prediction on its arrays (:func:`mirrorsim.cloning.predict.knn_mean`, its last neighbours
+    bounding the next search from the second on where ``warm``, or
+    :func:`~mirrorsim.cloning.predict.mlp_output`). Returns the rows predicted: all of ``out``'s,
+    or fewer where the next row holds a NaN or inf (the loop raises at that step)."""
+    knn_arrays, knn_scratch = knn
+    (w1, b1, w2, b2), (hidden, _) = mlp
+    for t in range(out.shape[0]):
+        if not minmax_step(seen[t], lo, span, noise[t if noisy else 0], sd, noisy, x):
+            return t
+        if is_knn:
+            knn_mean(knn_arrays, x, knn_scratch, out[t], warm)
+            warm = True
+        else:
+            mlp_output(w1, b1, w2, b2, x, hidden, out[t])
+    return out.shape[0]
+
+
+def cloned_table(
+    kernel: ClonedTargetsKernel, pk: PerceptionKernel, seen: np.ndarray, noise: np.ndarray, steps
+) -> RecallKernel:
+    """The recall kernel of a cloned recaller's episode of ``steps`` steps: a table
+    (:data:`~mirrorsim.kernels.TABLE`) of each distinct target and each step's row. The targets:
+    :func:`_cloned_predictions` of the perceptions of ``seen``'s rows (the replayed view) with
+    ``noise`` (the episode's, drawn at once), each mapped by the kernel's ``to_world`` (the
+    perception's, as the recaller calls it). A step after a NaN or inf in the view gets row 0
+    (the loop raises at that step before it acts)."""
+    learner = kernel.learner
+    out = np.empty((steps, learner.out_dim))
+    knn, mlp = _learner_arrays(learner)
+    x = np.empty(pk.dim)
+    predicted = _cloned_predictions(learner.kind == "knn", knn, mlp, seen, pk.lo, pk.span, noise,
+                                    pk.sd, pk.sd > 0, x, out, learner.warm)  # fmt: skip
+    rows = np.zeros(max(steps, 1), dtype=np.int64)
+    found: dict[bytes, int] = {}
+    targets = []
+    for t in range(predicted):
+        target = np.asarray(kernel.to_world(out[t]), dtype=float)
+        row = found.setdefault(target.tobytes(), len(targets))
+        if row == len(targets):
+            targets.append(target)
+        rows[t] = row
+    dim = len(targets[0]) if targets else pk.dim
+    return RecallKernel(TABLE, np.array(targets).reshape(len(targets), dim), rows=rows)
 
 
 # -- the demonstrator's performance (performance.perform), compiled ------------------------------
