@@ -140,12 +140,15 @@ class ClonedTargets:
     def kernel(self, steps: int) -> ClonedTargetsKernel | None:
         """What a compiled recall loop computes the calls with (:class:`ClonedTargetsKernel`);
         None for a subclass whose ``__call__`` is its own, or a learner that is no regressor
-        (``knn`` or ``mlp``) :meth:`~.models.Learner.predict` runs."""
+        (``knn`` or ``mlp``) :meth:`~.models.Learner.predict` runs (or predicts its own way)."""
+        learner = self.learner
         if type(self).__call__ is not ClonedTargets.__call__:
             return None
-        if self.learner.kind not in ("knn", "mlp") or self.learner.classes != 0:
+        if type(learner).predict is not Learner.predict:
             return None
-        return ClonedTargetsKernel(self.learner, self.to_world)
+        if learner.kind not in ("knn", "mlp") or learner.classes != 0:
+            return None
+        return ClonedTargetsKernel(learner, self.to_world)
 
     def resume(self, kernel: ClonedTargetsKernel, steps: int) -> None:
         """Take back the state ``steps`` steps of the compiled loop leave (``kernel``'s, from

@@ -594,8 +594,8 @@ def cloned_table(
     (:data:`~mirrorsim.kernels.TABLE`) of each distinct target and each step's row. The targets:
     :func:`_cloned_predictions` of the perceptions of ``seen``'s rows (the replayed view) with
     ``noise`` (the episode's, drawn at once), each mapped by the kernel's ``to_world`` (the
-    perception's, as the recaller calls it). A step after a NaN or inf in the view gets row 0
-    (the loop raises at that step before it acts)."""
+    perception's, as the recaller calls it). From the first NaN or inf in the view on, a step
+    gets row 0 (the loop raises at that step before it acts, as the Python loop does)."""
     learner = kernel.learner
     out = np.empty((steps, learner.out_dim))
     knn, mlp = _learner_arrays(learner)

@@ -122,3 +122,30 @@ def test_a_cloned_recaller_that_declares_no_kernel_keeps_the_python_loop(compile
     for a, b in zip(declared, traces, strict=True):  # the same numbers, stepped in Python
         for key in a:
             np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+
+
+def test_a_nan_in_the_view_is_a_stimulus_error_at_that_step_in_both_loops(monkeypatch):
+    from _mirrorsim_plugins.humanoid import fused
+
+    from mirrorsim.errors import StimulusError
+
+    tabled = []
+    table = fused.cloned_table
+    monkeypatch.setattr(fused, "cloned_table", lambda *a: tabled.append(1) or table(*a))
+    stepped = []
+    for compiled in (False, True):
+        run, recording = recorded_run("world.recall.steps=30")
+        run.compiled_recall = compiled
+        original = run.world.initialize_episode
+
+        def broken(*args, original=original, world=run.world):
+            original(*args)
+            seen = world.performance.views.copy()  # (the kept performance stays as it is)
+            seen[7, 14] = np.nan  # a demonstrator's joint velocity, as the imitator sees it
+            world.performance = world.performance._replace(views=seen)
+
+        run.world.initialize_episode = broken
+        with pytest.raises(StimulusError, match="NaN or inf"):
+            run.recall_cloned("bc_mlp", recording, OPTIONS)
+        stepped.append(run.world.t)
+    assert stepped == [7, 7] and tabled == [1]  # (the compiled loop raised at the step)
