@@ -26,6 +26,26 @@ from mirrorsim.kernels import PerceptionKernel, declared
 from .models import Learner
 
 
+def compiled_arrays(learner: Learner | None, classify: bool) -> tuple[tuple, tuple]:
+    """``(knn, mlp)``: each kind's ``(arrays, scratch)`` as the compiled predictions
+    (:mod:`.predict`) take them: ``learner``'s own for its kind (a loop predicts into them as its
+    Python calls would), placeholders of the same types for the other kind (or both, for no
+    learner), so a world's loop compiles once for either. ``classify``: a classifier's (its
+    labels a row of class indices) or a regressor's (a table of targets)."""
+    table, vector, rows = np.zeros((1, 1)), np.zeros(1), np.zeros(1, dtype=np.int64)
+    labels = rows if classify else table
+    knn = (
+        (table, labels, table, table, vector, vector, table),
+        (vector, rows, vector, vector, rows),
+    )
+    mlp = ((table, vector, table, vector), (vector, vector))
+    if learner is None:
+        return knn, mlp
+    if learner.kind == "knn":
+        return (learner.arrays, learner.scratch), mlp
+    return knn, (learner.arrays, learner.scratch)
+
+
 @dataclass(eq=False)
 class ClonedKernel:
     """What a world's compiled recall loop computes a cloned command with: the perception's

@@ -431,18 +431,15 @@ def _clone_arrays(kernel) -> tuple[tuple, int, int]:
     :class:`~mirrorsim.cloning.drivers.ClonedKernel`, placeholders for the other kind's (or for
     no clone: None), its kind and its classes. The learner's own arrays: the loop predicts into
     them as its Python calls would."""
-    table, vector = np.zeros((1, 1)), np.zeros(1)
-    rows = np.zeros(1, dtype=np.int64)
-    knn = ((table, rows, table, table, vector, vector, table), (vector, rows, vector, vector, rows))
-    mlp = ((table, vector, table, vector), (vector, vector))
-    if kernel is None:
+    from mirrorsim.cloning.drivers import compiled_arrays
+
+    learner = None if kernel is None else kernel.learner
+    knn, mlp = compiled_arrays(learner, classify=True)
+    if learner is None:
+        rows = np.zeros(1, dtype=np.int64)
         return (*knn, *mlp, rows, rows), 0, 0
-    learner = kernel.learner
     commands = np.array([STOP if c is None else c for c in kernel.commands], dtype=np.int64)
-    if learner.kind == "knn":
-        knn, kind = (learner.arrays, learner.scratch), CLONED_KNN
-    else:
-        mlp, kind = (learner.arrays, learner.scratch), CLONED_MLP
+    kind = CLONED_KNN if learner.kind == "knn" else CLONED_MLP
     return (*knn, *mlp, learner.counts, commands), kind, int(learner.classes)
 
 

@@ -84,7 +84,7 @@ import numpy as np
 from _mirrorsim_plugins import perception as minmax_plugin
 
 from mirrorsim.cloning import predict as _predict
-from mirrorsim.cloning.drivers import ClonedTargetsKernel
+from mirrorsim.cloning.drivers import ClonedTargetsKernel, compiled_arrays
 from mirrorsim.cloning.predict import knn_mean, mlp_output
 from mirrorsim.compiled import native, njit
 from mirrorsim.compiled import recall_steps as _recall_kernel
@@ -550,21 +550,6 @@ def _cloned_amiss(world, kernel: ClonedTargetsKernel, dim: int) -> str | None:
     return None
 
 
-def _learner_arrays(learner) -> tuple[tuple, tuple]:
-    """The ``knn`` and ``mlp`` arguments of :func:`_cloned_predictions`: a regressor's own arrays
-    and scratch (:class:`~mirrorsim.cloning.models.Learner`; the loop predicts into them as its
-    Python calls would), placeholders for the other kind's."""
-    table, vector, rows = np.zeros((1, 1)), np.zeros(1), np.zeros(1, dtype=np.int64)
-    knn = (
-        (table, table, table, table, vector, vector, table),
-        (vector, rows, vector, vector, rows),
-    )
-    mlp = ((table, vector, table, vector), (vector, vector))
-    if learner.kind == "knn":
-        return (learner.arrays, learner.scratch), mlp
-    return knn, (learner.arrays, learner.scratch)
-
-
 @njit(nogil=True, depends=DEPENDS)
 def _cloned_predictions(is_knn, knn, mlp, seen, lo, span, noise, sd, noisy, x, out, warm):
     """The cloned learner's predictions (network units) of the perceptions of ``seen``'s rows,
@@ -598,7 +583,7 @@ def cloned_table(
     gets row 0 (the loop raises at that step before it acts, as the Python loop does)."""
     learner = kernel.learner
     out = np.empty((steps, learner.out_dim))
-    knn, mlp = _learner_arrays(learner)
+    knn, mlp = compiled_arrays(learner, classify=False)
     x = np.empty(pk.dim)
     predicted = _cloned_predictions(learner.kind == "knn", knn, mlp, seen, pk.lo, pk.span, noise,
                                     pk.sd, pk.sd > 0, x, out, learner.warm)  # fmt: skip
