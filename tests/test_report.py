@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import shutil
 
 import numpy as np
 import pytest
@@ -11,7 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mirrorsim.outputs import report
-from tests.conftest import run_command
+from tests.conftest import readme_plugin_source, run_command
 
 
 def _sweep(cwd, plugin_dir, *extra):
@@ -27,10 +28,32 @@ def _sweep(cwd, plugin_dir, *extra):
     )
 
 
-def test_a_sweep_leaves_summary_and_figures_and_a_rerun_skips_finished_jobs(in_tmp, plugin_dir):
-    proc = _sweep(in_tmp, plugin_dir)
+@pytest.fixture(scope="module")
+def circle_sweep(tmp_path_factory):
+    """The 4-job sweep of :func:`_sweep`, run once for the tests that look at it: its folder (the
+    sweep under ``runs/sweeps``), its plug-in folder and the finished command. Each test works on
+    a copy (:func:`_copy_of`)."""
+    folder = tmp_path_factory.mktemp("circle_sweep")
+    plugin_dir = folder / "my_plugins"
+    plugin_dir.mkdir()
+    (plugin_dir / "circle.py").write_text(readme_plugin_source())
+    proc = _sweep(folder, plugin_dir)
     assert proc.returncode == 0, proc.stderr
-    (sweep,) = (in_tmp / "runs" / "sweeps").iterdir()
+    return folder, plugin_dir, proc
+
+
+def _copy_of(circle_sweep, cwd):
+    """The shared sweep's ``runs/`` copied into ``cwd``: the same command run there finds it (a
+    sweep's folder is named by its overrides, not by where its plug-ins are)."""
+    folder, _, _ = circle_sweep
+    shutil.copytree(folder / "runs", cwd / "runs")
+    (sweep,) = (cwd / "runs" / "sweeps").iterdir()
+    return sweep
+
+
+def test_a_sweep_leaves_summary_and_figures_and_a_rerun_skips_finished_jobs(in_tmp, circle_sweep):
+    _, plugin_dir, proc = circle_sweep
+    sweep = _copy_of(circle_sweep, in_tmp)
     rows = list(csv.DictReader((sweep / "summary.csv").open()))
     assert len(rows) == 4
     assert list(rows[0])[:5] == ["world", "novelty", "seed", "nodes", "edges"]
@@ -61,9 +84,8 @@ def test_a_sweep_leaves_summary_and_figures_and_a_rerun_skips_finished_jobs(in_t
     assert len(ran) == 1 and done[0].parent.name in ran[0]
 
 
-def test_a_partial_sweep_is_reported_with_what_is_missing(in_tmp, plugin_dir, capsys):
-    assert _sweep(in_tmp, plugin_dir).returncode == 0
-    (sweep,) = (in_tmp / "runs" / "sweeps").iterdir()
+def test_a_partial_sweep_is_reported_with_what_is_missing(in_tmp, circle_sweep, capsys):
+    sweep = _copy_of(circle_sweep, in_tmp)
     next(sweep.rglob("metrics.json")).unlink()
     rep = report.make_report(sweep)
     assert (len(rep.rows), rep.expected, rep.missing) == (3, 4, 1)

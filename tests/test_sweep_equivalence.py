@@ -21,6 +21,7 @@ SMALL = [
     "world.recall.steps=500",
     "world.recall.interrupt_every=250",
     "figures=false",
+    "render=false",  # drawing changes no number (tests/test_render.py); it costs time
 ]
 VOLATILE = {"duration_s", "record_s", "learn_s", "recall_s", "baselines_s", "controls_s", "dataset"}
 VOLATILE |= {"dataset_recorded", "render_s"}
