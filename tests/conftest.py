@@ -124,13 +124,25 @@ def python_loop_lines(caplog) -> list[str]:
     return [r.getMessage() for r in caplog.records if "Python loop" in r.getMessage()]
 
 
+#: The checked config of each command line :func:`learnt_run_of` was given: composing and checking
+#: one (Hydra's compose, several times) costs more than recording and learning a reduced run, and
+#: the compiled loops' tests build the same run again and again (one for each loop they compare).
+_CHECKED: dict[tuple[str, ...], object] = {}
+
+
 def learnt_run_of(args: list[str]):
     """The :class:`~mirrorsim.engine.scheduler.Run` that ``mirrorsim <args>`` builds, its
-    demonstration recorded and learnt (not recalled)."""
+    demonstration recorded and learnt (not recalled). The config is checked once per command
+    line; each run gets a copy of it, and its own world, recording and network."""
+    import copy
+
     from mirrorsim.application import execute as app
     from mirrorsim.application.cli import check_overrides, name_inverse_model
 
     reg = app.registry(*app.plugin_options(args))
-    run = app.build_run(check_overrides(name_inverse_model(list(args), reg), reg), reg)
+    key = tuple(args)
+    if key not in _CHECKED:
+        _CHECKED[key] = check_overrides(name_inverse_model(list(args), reg), reg)
+    run = app.build_run(copy.deepcopy(_CHECKED[key]), reg)
     run.learn(run.record())
     return run
