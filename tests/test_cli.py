@@ -13,6 +13,18 @@ from tests.conftest import run_command
 mirrorsim_cli = run_command
 
 
+def _in_process(args, capsys):
+    """``mirrorsim <args>`` through the command's entry point in this process (the plug-ins
+    registered from code): its exit status and what it printed, as a finished process's."""
+    import subprocess
+
+    from mirrorsim.application import cli
+
+    status = cli.main(list(args))
+    out, err = capsys.readouterr()
+    return subprocess.CompletedProcess(["mirrorsim", *args], status, out, err)
+
+
 def _one_line_error(proc):
     assert proc.returncode != 0
     lines = [line for line in proc.stderr.splitlines() if line.strip()]
@@ -27,19 +39,38 @@ def test_no_world_names_the_worlds(in_tmp, plugin_dir):
     assert "+world=circle" in line and "+world=b21" in line
 
 
+#: A case of an error test that runs as the user types it, the installed command in a process of
+#: its own (what a process adds: the console's logging, warnings, the exit status): one for each
+#: stage that checks a command line. The other cases call the same entry point in this process,
+#: :func:`_in_process`: the same checks, one process start less each.
+TYPED = pytest.mark.typed
+
+
+def _as_typed(request, args, cwd):
+    """``mirrorsim <args>`` in ``cwd``: the installed command for a case marked :data:`TYPED`
+    (the README's plug-in loaded from a folder), else :func:`_in_process` (registered from
+    code)."""
+    if request.node.get_closest_marker("typed"):
+        plugin_dir = request.getfixturevalue("plugin_dir")
+        return mirrorsim_cli(*args, f"plugins.paths=[{plugin_dir}]", cwd=cwd)
+    request.getfixturevalue("circle")
+    return _in_process(args, request.getfixturevalue("capsys"))
+
+
 @pytest.mark.parametrize(
     ("args", "expected"),
     [
-        (["+world=nope"], "unknown world 'nope'"),
+        pytest.param(["+world=nope"], "unknown world 'nope'", marks=TYPED),
         (["world=circle"], "+world=circle"),
-        (["+world=circle", "attention.novelty=abc"], "attention.novelty"),
+        pytest.param(["+world=circle", "attention.novelty=abc"], "attention.novelty", marks=TYPED),
         (["+world=circle", "attention.novelty=1.5"], "attention.novelty"),
         (["+world=circle", "attention=nope"], "unknown attention 'nope'"),
         (["+world=circle", "world.radius=-1"], "world.radius must be positive"),
         (["+world=circle", "world.learn.steps=0"], "world.learn.steps must be at least 1"),
-        (
+        pytest.param(
             ["+world=b21", "world.recall.mode=alone"],
             "world.recall.mode must be one of watch, solo, got 'alone'",
+            marks=TYPED,
         ),
         (["+world=circle", "seed=abc"], "seed"),
         (["+world=circle", "seed=-1"], "seed must be a non-negative integer, got -1"),
@@ -51,7 +82,9 @@ def test_no_world_names_the_worlds(in_tmp, plugin_dir):
         (["+world=circle", "no_such_option=1"], "no_such_option"),
         (["-m", "+world=circle", "attention.novelty=0.5,1.5"], "attention.novelty"),
         # an experiment's own sweep is checked value by value before anything is launched
-        (["-m", "+experiment=fig9", 'hydra.sweeper.params.seed="0,abc"'], "seed"),
+        pytest.param(
+            ["-m", "+experiment=fig9", 'hydra.sweeper.params.seed="0,abc"'], "seed", marks=TYPED
+        ),
         # ... also when the command line sweeps a key of its own
         (
             [
@@ -62,11 +95,15 @@ def test_no_world_names_the_worlds(in_tmp, plugin_dir):
             ],
             "seed",
         ),
-        (["-m", "+world=circle", "--cfg", "job"], "--cfg and --multirun cannot be combined"),
+        pytest.param(
+            ["-m", "+world=circle", "--cfg", "job"],
+            "--cfg and --multirun cannot be combined",
+            marks=TYPED,
+        ),
     ],
 )
-def test_bad_input_is_one_line_and_nonzero(in_tmp, plugin_dir, args, expected):
-    line = _one_line_error(mirrorsim_cli(*args, f"plugins.paths=[{plugin_dir}]", cwd=in_tmp))
+def test_bad_input_is_one_line_and_nonzero(in_tmp, request, args, expected):
+    line = _one_line_error(_as_typed(request, args, in_tmp))
     assert expected in line
     # checked before any work starts: no run folder, empty or not, is left behind
     assert not (in_tmp / "runs").exists() or not [
@@ -213,24 +250,31 @@ def test_a_corrupt_cached_recording_is_recorded_again_not_used(in_tmp, plugin_di
 @pytest.mark.parametrize(
     ("setup", "args", "expected"),
     [
-        (None, ["hydra.run.dir=/proc/mirrorsim"], "the run folder's location /proc/mirrorsim"),
+        pytest.param(
+            None,
+            ["hydra.run.dir=/proc/mirrorsim"],
+            "the run folder's location /proc/mirrorsim",
+            marks=TYPED,
+        ),
         (None, ["datasets_dir=/proc/mirrorsim"], "datasets_dir) /proc/mirrorsim cannot be"),
         ("runs", [], "runs cannot be made: it is a file, not a folder"),
         ("runs/datasets", [], "datasets cannot be made: it is a file, not a folder"),
         (None, ["-m", "seed=0,1", "hydra.sweep.dir=/proc/x"], "the sweep folder's location"),
-        ("runs", ["-m", "seed=0,1"], "runs/sweeps cannot be made: /"),
+        pytest.param("runs", ["-m", "seed=0,1"], "runs/sweeps cannot be made: /", marks=TYPED),
     ],
 )
 def test_an_unusable_output_location_is_one_line_before_any_work(
-    in_tmp, plugin_dir, setup, args, expected
+    in_tmp, request, setup, args, expected
 ):
     if setup:  # a file where a folder must go
         (in_tmp / setup).parent.mkdir(parents=True, exist_ok=True)
         (in_tmp / setup).write_text("")
-    proc = mirrorsim_cli("+world=circle", *args, f"plugins.paths=[{plugin_dir}]", cwd=in_tmp)
+    proc = _as_typed(request, ["+world=circle", *args], in_tmp)
     assert proc.returncode == 2
     assert expected in _one_line_error(proc)
-    made = [p for p in in_tmp.rglob("*") if p.is_dir() and "my_plugins" not in p.parts]
+    # (the plug-in's own folder, or its bytecode where it was imported in this process)
+    mine = {"my_plugins", "__pycache__"}
+    made = [p for p in in_tmp.rglob("*") if p.is_dir() and not mine & set(p.parts)]
     assert made == [] or made == [in_tmp / "runs"]  # nothing was run, nothing left behind
 
 
