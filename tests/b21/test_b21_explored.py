@@ -3,6 +3,7 @@ its choice of move, its cache and its task-blindness."""
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 
@@ -203,14 +204,21 @@ def test_bad_options_fail_in_one_sentence():
 
 # -- task-blindness: properties of the default exploration's model --------------------------------
 
-MODEL = ExploredInverseModel(ExploredConfig(), WORLD)
-MODEL.prepare(None)
 NO_WALL_TARGET = WORLD.constant_target("nowall")
 WALL_LEFT_TARGET = WORLD.constant_target("wallleft")
 
 
+@functools.cache
+def model() -> ExploredInverseModel:
+    """The default exploration's model, explored once when a test first asks (~2 s: not while the
+    suite is collected)."""
+    explored = ExploredInverseModel(ExploredConfig(), WORLD)
+    explored.prepare(None)
+    return explored
+
+
 def command(current, target):
-    return MODEL.command(target, Observation(current, True, {"ranges": current}))
+    return model().command(target, Observation(current, True, {"ranges": current}))
 
 
 @settings(max_examples=60, deadline=None)
@@ -240,7 +248,7 @@ def test_driven_by_constant_targets_it_follows_walls_only_when_told():
         for episode in range(2):
             rng = np.random.default_rng(episode)
             WORLD.initialize_episode("recall", episode, rng)
-            MODEL.reset(rng)
+            model().reset(rng)
             for _ in range(900):
                 WORLD.act_learner(command(WORLD.observe().stimulus, target))
                 WORLD.step()
