@@ -124,6 +124,16 @@ def test_a_run_writes_into_runs_of_the_current_folder(in_tmp, plugin_dir):
     assert top == {"runs", "my_plugins"} or top == {"runs"}  # nothing else in the cwd's root
 
 
+#: each launcher's sweep: the basic launcher's jobs draw their figures in the command's process,
+#: joblib's in its workers; the mirrorsim launcher's as the experiments that use it run them, with
+#: no per-job figures (conf/experiment/)
+_MULTIRUN = {
+    "basic": ["figures=true"],
+    "joblib": ["hydra.launcher.n_jobs=2", "figures=true"],
+    "mirrorsim": ["hydra.launcher.n_jobs=2", "figures=false"],
+}
+
+
 @pytest.mark.parametrize("launcher", ["basic", "joblib", "mirrorsim"])
 def test_multirun_sweeps_each_value(in_tmp, plugin_dir, launcher):
     proc = mirrorsim_cli(
@@ -132,7 +142,7 @@ def test_multirun_sweeps_each_value(in_tmp, plugin_dir, launcher):
         "attention.novelty=0.5,0.9",
         f"plugins.paths=[{plugin_dir}]",
         f"hydra/launcher={launcher}",
-        "hydra.launcher.n_jobs=2" if launcher != "basic" else "figures=true",
+        *_MULTIRUN[launcher],
         cwd=in_tmp,
         timeout=300,
     )
