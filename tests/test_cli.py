@@ -246,7 +246,7 @@ def test_a_corrupt_cached_recording_is_recorded_again_not_used(in_tmp, plugin_di
         f"plugins.paths=[{plugin_dir}]",
         "figures=false",
     ]
-    assert mirrorsim_cli(*args, cwd=in_tmp).returncode == 0
+    mirrorsim.run(args)  # the first run, from Python: it records what the command then finds
     (cached,) = (in_tmp / "runs" / "datasets").glob("circle-*.npz")
     cached.write_bytes(b"this is not a recording")
     proc = mirrorsim_cli(*args, cwd=in_tmp)
@@ -290,7 +290,7 @@ def test_an_unusable_output_location_is_one_line_before_any_work(
 
 def test_a_folder_where_the_recording_goes_is_one_line(in_tmp, plugin_dir):
     args = ["+world=circle", f"plugins.paths=[{plugin_dir}]", "attention.novelty=0.9"]
-    assert mirrorsim_cli(*args, "figures=false", cwd=in_tmp).returncode == 0
+    mirrorsim.run([*args, "figures=false"])  # (from Python) its recording: where it goes
     (recording,) = (in_tmp / "runs" / "datasets").glob("circle-*.npz")
     recording.unlink()
     recording.mkdir()

@@ -66,9 +66,10 @@ def test_mirrorsim_log_holds_the_phases_with_their_times_and_the_summary(in_tmp,
     (summary,) = [line for line in proc.stdout.splitlines() if line.startswith("mirrorsim: /")]
     assert said[-1] == summary.removeprefix("mirrorsim: ")
 
-    again = run_command(*_circle(plugin_dir, "figures=false"), cwd=in_tmp)
-    assert again.returncode == 0, again.stderr
+    # run again (from Python: the same run, one process start less), it reads the recording
+    again = mirrorsim.run(_circle(plugin_dir, "figures=false"))
     newest = max((in_tmp / "runs" / "circle").glob("*/mirrorsim.log"), key=lambda p: p.parent)
+    assert newest == again.run_dir / "mirrorsim.log"
     assert ", recorded before: runs/datasets/circle-" in newest.read_text()
 
 
