@@ -296,7 +296,7 @@ _SIGNALS = [
 def test_sigterm_or_sighup_during_a_run_is_one_line_and_the_same_command_runs_it(
     in_tmp, plugin_dir, sig, group
 ):
-    args = [*_CIRCLE, f"plugins.paths=[{plugin_dir}]", "world.recall.steps=80000"]  # ~4 s
+    args = [*_CIRCLE, f"plugins.paths=[{plugin_dir}]", "world.recall.steps=40000"]  # ~2 s
     proc = _start(*args, cwd=in_tmp)
     runs = in_tmp / "runs" / "circle"
 
