@@ -87,6 +87,28 @@ def run_command(*args: str, cwd: Path, timeout: float = 300, command: str = "mir
     )
 
 
+#: A short humanoid run: 2 demonstrations of 600 steps, 1 recall episode of 600
+HUMANOID_SHORT = [
+    "+world=humanoid",
+    "world.learn.episodes=2",
+    "world.learn.steps=600",
+    "world.recall.episodes=1",
+    "world.recall.steps=600",
+]
+
+
+@pytest.fixture(scope="session")
+def typed_humanoid_run(tmp_path_factory):
+    """``mirrorsim +world=humanoid`` (:data:`HUMANOID_SHORT`) typed once, in a folder of its own,
+    without OpenGL (``MUJOCO_GL=disable``, as the CI runs): the folder and the finished command,
+    for the tests that read what it wrote and said (none changes it)."""
+    folder = tmp_path_factory.mktemp("typed_humanoid")
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv("MUJOCO_GL", "disable")
+        proc = run_command(*HUMANOID_SHORT, cwd=folder)
+    return folder, proc
+
+
 def run_with_closed_stdout(*command: str, cwd: Path, timeout: float = 300):
     """Run ``command`` with its standard output a pipe whose reader has gone (``| head -1``
     done): every write to it fails with EPIPE. Its stderr captured as text."""

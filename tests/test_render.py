@@ -18,7 +18,7 @@ from mirrorsim.errors import MirrorsimError
 from mirrorsim.outputs.frames import FrameKeeper
 from mirrorsim.outputs.render import render_run
 from mirrorsim.outputs.video import probe
-from tests.conftest import ROOT, run_command
+from tests.conftest import ROOT
 
 B21 = [
     "+world=b21",
@@ -161,18 +161,18 @@ def _run_python(code: str, gl: str, cwd) -> subprocess.CompletedProcess:
     )
 
 
-def test_humanoid_without_gl_says_so_once_and_completes(in_tmp, monkeypatch):
-    monkeypatch.setenv("MUJOCO_GL", "disable")  # as the CI runs
-    proc = run_command(*HUMANOID, "hydra.run.dir=r", cwd=in_tmp)
+def test_humanoid_without_gl_says_so_once_and_completes(typed_humanoid_run):
+    folder, proc = typed_humanoid_run  # a humanoid run typed with MUJOCO_GL=disable, as CI runs
     assert proc.returncode == 0, proc.stderr
     lines = [line for line in proc.stderr.splitlines() if line.strip()]
     assert len(lines) == 1, proc.stderr
     assert lines[0].startswith("mirrorsim: warning: humanoid rendering skipped: no OpenGL")
     assert "MUJOCO_GL=egl" in lines[0] and "osmesa" in lines[0]
-    names = {p.name for p in (in_tmp / "r").iterdir()}
+    (run_dir,) = (folder / "runs" / "humanoid").iterdir()
+    names = {p.name for p in run_dir.iterdir()}
     assert {"metrics.json", "fig4_wrist_trajectories.png"} <= names
     assert not names & {"recall.mp4", "fig2_demonstration.png"}
-    assert json.loads((in_tmp / "r" / "metrics.json").read_text())["complete"]
+    assert json.loads((run_dir / "metrics.json").read_text())["complete"]
 
 
 def test_humanoid_renders_both_bodies_and_the_glasses_with_egl(in_tmp):

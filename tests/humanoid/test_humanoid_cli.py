@@ -4,20 +4,15 @@ from __future__ import annotations
 
 import json
 
-from tests.conftest import run_command
+from tests.conftest import HUMANOID_SHORT
 
-SHORT = [
-    "world.learn.episodes=2",
-    "world.learn.steps=600",
-    "world.recall.episodes=1",
-    "world.recall.steps=600",
-]
+SHORT = HUMANOID_SHORT[1:]
 
 
-def test_a_short_humanoid_run_writes_its_measures_and_figures(in_tmp):
-    proc = run_command("+world=humanoid", *SHORT, cwd=in_tmp)
+def test_a_short_humanoid_run_writes_its_measures_and_figures(typed_humanoid_run):
+    folder, proc = typed_humanoid_run  # mirrorsim +world=humanoid <SHORT>, typed
     assert proc.returncode == 0, proc.stderr
-    (metrics_file,) = (in_tmp / "runs" / "humanoid").glob("*/metrics.json")
+    (metrics_file,) = (folder / "runs" / "humanoid").glob("*/metrics.json")
     metrics = json.loads(metrics_file.read_text())
     assert metrics["complete"] is True and metrics["world"] == "humanoid"
     assert metrics["novelty"] == 0.3 and metrics["nodes"] >= 2 and metrics["edges"] >= 1
@@ -31,7 +26,7 @@ def test_a_short_humanoid_run_writes_its_measures_and_figures(in_tmp):
         png = run_dir / f"{name}.png"
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
     assert (run_dir / "network.npz").is_file() and (run_dir / "recall_trace.npz").is_file()
-    assert list((in_tmp / "runs" / "datasets").glob("humanoid-*.npz"))
+    assert list((folder / "runs" / "datasets").glob("humanoid-*.npz"))
 
 
 def test_paper_length_learning_with_a_network_of_30_or_more_nodes(in_tmp):
