@@ -279,8 +279,9 @@ def test_an_explored_run_caches_its_exploration_and_repeats_its_numbers(in_tmp):
     assert first.returncode == 0, first.stderr
     (explored,) = (in_tmp / "runs" / "datasets").glob("b21-explore-*-seed0.npz")
     stamp = explored.stat().st_mtime_ns
-    second = run_command(*args, cwd=in_tmp)
-    assert second.returncode == 0, second.stderr
+    import mirrorsim
+
+    mirrorsim.run(list(args))  # the same run again (from Python: one process start less)
     assert explored.stat().st_mtime_ns == stamp  # read from the cache, not explored again
     runs = sorted((in_tmp / "runs" / "b21").iterdir())
     m1, m2 = (json.loads((r / "metrics.json").read_text()) for r in runs)
