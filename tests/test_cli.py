@@ -134,7 +134,18 @@ _MULTIRUN = {
 }
 
 
-@pytest.mark.parametrize("launcher", ["basic", "joblib", "mirrorsim"])
+@pytest.mark.parametrize(
+    "launcher",
+    [
+        # ~8 s; in the default suite a sweep on the basic launcher (Hydra's default) runs each
+        # value in test_report's test_a_sweep_leaves_summary_and_figures_and_a_rerun_skips_...
+        # and draws per-job figures in test_output's test_the_same_sweep_started_twice_at_once_...
+        pytest.param("basic", marks=pytest.mark.slow),
+        "joblib",
+        # ~9 s; test_sweep_equivalence sweeps on it (2 workers, 4 jobs), each job checked
+        pytest.param("mirrorsim", marks=pytest.mark.slow),
+    ],
+)
 def test_multirun_sweeps_each_value(in_tmp, plugin_dir, launcher):
     proc = mirrorsim_cli(
         "-m",
