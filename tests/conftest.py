@@ -87,6 +87,28 @@ def run_command(*args: str, cwd: Path, timeout: float = 300, command: str = "mir
     )
 
 
+#: A short humanoid run: 2 demonstrations of 600 steps, 1 recall episode of 600
+HUMANOID_SHORT = [
+    "+world=humanoid",
+    "world.learn.episodes=2",
+    "world.learn.steps=600",
+    "world.recall.episodes=1",
+    "world.recall.steps=600",
+]
+
+
+@pytest.fixture(scope="session")
+def typed_humanoid_run(tmp_path_factory):
+    """``mirrorsim +world=humanoid`` (:data:`HUMANOID_SHORT`) typed once, in a folder of its own,
+    without OpenGL (``MUJOCO_GL=disable``, as the CI runs): the folder and the finished command,
+    for the tests that read what it wrote and said (none changes it)."""
+    folder = tmp_path_factory.mktemp("typed_humanoid")
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv("MUJOCO_GL", "disable")
+        proc = run_command(*HUMANOID_SHORT, cwd=folder)
+    return folder, proc
+
+
 def run_with_closed_stdout(*command: str, cwd: Path, timeout: float = 300):
     """Run ``command`` with its standard output a pipe whose reader has gone (``| head -1``
     done): every write to it fails with EPIPE. Its stderr captured as text."""
@@ -124,13 +146,25 @@ def python_loop_lines(caplog) -> list[str]:
     return [r.getMessage() for r in caplog.records if "Python loop" in r.getMessage()]
 
 
+#: The checked config of each command line :func:`learnt_run_of` was given: composing and checking
+#: one (Hydra's compose, several times) costs more than recording and learning a reduced run, and
+#: the compiled loops' tests build the same run again and again (one for each loop they compare).
+_CHECKED: dict[tuple[str, ...], object] = {}
+
+
 def learnt_run_of(args: list[str]):
     """The :class:`~mirrorsim.engine.scheduler.Run` that ``mirrorsim <args>`` builds, its
-    demonstration recorded and learnt (not recalled)."""
+    demonstration recorded and learnt (not recalled). The config is checked once per command
+    line; each run gets a copy of it, and its own world, recording and network."""
+    import copy
+
     from mirrorsim.application import execute as app
     from mirrorsim.application.cli import check_overrides, name_inverse_model
 
     reg = app.registry(*app.plugin_options(args))
-    run = app.build_run(check_overrides(name_inverse_model(list(args), reg), reg), reg)
+    key = tuple(args)
+    if key not in _CHECKED:
+        _CHECKED[key] = check_overrides(name_inverse_model(list(args), reg), reg)
+    run = app.build_run(copy.deepcopy(_CHECKED[key]), reg)
     run.learn(run.record())
     return run
