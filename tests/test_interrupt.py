@@ -359,7 +359,7 @@ def _interrupt_a_sweep(in_tmp: Path, args: list[str], jobs: int, sig: int, group
     return finished
 
 
-@pytest.mark.slow  # ~19 s; the parallel sweeps' Ctrl-C and SIGTERM stay in the default suite
+@pytest.mark.slow  # ~19 s; a single run's SIGTERM (above) stays in the default suite
 @pytest.mark.parametrize(
     "sig, group",
     [_SIGNALS[0], pytest.param(*_SIGNALS[1].values, id=_SIGNALS[1].id, marks=pytest.mark.slow)],
