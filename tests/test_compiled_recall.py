@@ -244,19 +244,25 @@ def test_an_observer_step_hook_keeps_the_python_loop(compiled_calls):
     assert compiled_calls == [] and len(seen) == 2 * 1500
 
 
+def nan_in_the_view(run, row: int) -> None:
+    """From the next recall episode on, ``run``'s imitator sees a NaN in the demonstrator's
+    replayed view after ``row`` steps (one joint velocity; the kept performance unchanged)."""
+    original = run.world.initialize_episode
+
+    def broken(*args, world=run.world):
+        original(*args)
+        seen = world.performance.views.copy()  # (the kept performance stays as it is)
+        seen[row, 14] = np.nan  # a demonstrator's joint velocity, as the imitator sees it
+        world.performance = world.performance._replace(views=seen)
+
+    run.world.initialize_episode = broken
+
+
 def test_a_nan_in_the_view_is_a_stimulus_error_in_both_loops():
     for compiled in (False, True):
         run = learnt_run()
         run.compiled_recall = compiled
-        original = run.world.initialize_episode
-
-        def broken(*args, original=original, world=run.world):
-            original(*args)
-            seen = world.performance.views.copy()  # (the kept performance stays as it is)
-            seen[5, 14] = np.nan  # a demonstrator's joint velocity, as the imitator sees it
-            world.performance = world.performance._replace(views=seen)
-
-        run.world.initialize_episode = broken
+        nan_in_the_view(run, 5)
         with pytest.raises(StimulusError, match="NaN or inf"):
             run.recall()
 

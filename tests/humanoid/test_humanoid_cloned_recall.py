@@ -14,7 +14,7 @@ import pytest
 from mirrorsim.cloning.drivers import ClonedTargets, ClonedTargetsKernel
 from mirrorsim.config import CloningConfig
 from tests.conftest import count_compiled, python_loop_lines
-from tests.test_compiled_recall import assert_same, world_state
+from tests.test_compiled_recall import assert_same, nan_in_the_view, world_state
 
 #: a short run: the demonstration of 2 episodes, 2 recall episodes of 1500 steps (the imitator
 #: takes hold of its glass in them: the loop hands over to Python and resumes)
@@ -136,15 +136,7 @@ def test_a_nan_in_the_view_is_a_stimulus_error_at_that_step_in_both_loops(monkey
     for compiled in (False, True):
         run, recording = recorded_run("world.recall.steps=30")
         run.compiled_recall = compiled
-        original = run.world.initialize_episode
-
-        def broken(*args, original=original, world=run.world):
-            original(*args)
-            seen = world.performance.views.copy()  # (the kept performance stays as it is)
-            seen[7, 14] = np.nan  # a demonstrator's joint velocity, as the imitator sees it
-            world.performance = world.performance._replace(views=seen)
-
-        run.world.initialize_episode = broken
+        nan_in_the_view(run, 7)
         with pytest.raises(StimulusError, match="NaN or inf"):
             run.recall_cloned("bc_mlp", recording, OPTIONS)
         stepped.append(run.world.t)
