@@ -47,6 +47,8 @@ from typing import Any
 
 import numpy as np
 
+from mirrorsim.compiled import records
+
 #: :attr:`RecallKernel.mode`: a network recognises the perception (its winner's target), a table
 #: of each step's target (a control that does not read the perception), or the ``nearest``
 #: control's search of every learnt stimulus. A world's loop may number its own modes after these.
@@ -122,7 +124,7 @@ class RecallKernel:
     coupling: np.ndarray | None = None
     rows: np.ndarray | None = None
     nearest: Any = None
-    state: np.ndarray = field(default_factory=lambda: np.zeros(1, dtype=RECALL_STATE))
+    state: np.ndarray = field(default_factory=lambda: records(np.zeros(1, dtype=RECALL_STATE)))
     #: the ``nearest`` control's arrays (:mod:`mirrorsim.controls.nearest.step`; placeholders
     #: otherwise)
     search: tuple = ()

@@ -20,6 +20,15 @@ import os
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
+import numpy as np
+
+
+def records(array: np.ndarray) -> np.ndarray:
+    """``array``, of a record dtype, as a :class:`numpy.recarray`: the same memory and the same
+    numba type, its elements read and written by attribute (``lp.step``) in Python as in compiled
+    code, so the compiled functions that do so also run as Python (``NUMBA_DISABLE_JIT=1``)."""
+    return array.view(np.recarray)
+
 
 def cache_dir() -> str:
     """Where mirrorsim's kernels are cached: ``NUMBA_CACHE_DIR`` if set, else the user's cache."""

@@ -54,7 +54,7 @@ from _mirrorsim_plugins import perception as _perception
 
 from mirrorsim.cloning import predict as _predict
 from mirrorsim.cloning.predict import knn_class, mlp_class
-from mirrorsim.compiled import native, njit
+from mirrorsim.compiled import native, njit, records
 from mirrorsim.compiled import recall_steps as _recall_kernel
 from mirrorsim.compiled.recall_steps import note_step, note_winner, recognise, remembered_or_nearest
 from mirrorsim.errors import StimulusError
@@ -351,21 +351,21 @@ def recall_episode(world, run, learner, steps: int, selfrec, keep=None) -> dict 
     if w_noise is None:
         w_noise = np.zeros((steps, 1))
     wander = plan.wanderer
-    loop = np.zeros(1, dtype=LOOP)
+    loop = records(np.zeros(1, dtype=LOOP))
     lp = loop[0]
     lp["wander_action"], lp["wander_left"] = wander.action, wander.left
     lp["hand_side"], lp["winner"] = plan.side(), -1
     clone, kind, classes = _clone_arrays(plan.cloned)
     lp["clone_warm"] = plan.cloned is not None and plan.cloned.learner.warm
-    settings = np.array(
+    settings = records(np.array(
         [(plan.mode, kind, classes, sd > 0, sonar_noisy, rk.memo_steps, rk.record_found,
           rk.novel_sq, sd, c.arena_size)],
         dtype=SETTINGS,
-    )  # fmt: skip
+    ))  # fmt: skip
     rules = plan.rules.rules
     follow = plan.follow_record(world)
     geometry = (sonar.sectors, sonar.directions, sonar.ring)
-    goals = np.zeros(len(rk.targets), dtype=GOAL)
+    goals = records(np.zeros(len(rk.targets), dtype=GOAL))
     _goals_of(rk.targets, geometry, rules, goals)
     ranges, pose0, _ = world.sensed()
     r = np.array(ranges, dtype=float)
@@ -465,7 +465,7 @@ def rule_commands(inverse_model, currents: np.ndarray, targets: np.ndarray) -> n
     s = inverse_model.sonar
     geometry = (s.sectors, s.directions, s.ring)
     targets = np.ascontiguousarray(targets, dtype=float)
-    goals = np.zeros(len(targets), dtype=GOAL)
+    goals = records(np.zeros(len(targets), dtype=GOAL))
     _goals_of(targets, geometry, inverse_model.rules, goals)
     out = np.empty(len(targets), dtype=np.int64)
     _commands(np.ascontiguousarray(currents, dtype=float), geometry, inverse_model.rules, goals,

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from mirrorsim.compiled import njit
+from mirrorsim.compiled import njit, records
 
 from . import features as _features
 from . import sonar as _sonar
@@ -62,7 +62,7 @@ STOP_ROW = 3
 
 def initial_state() -> np.ndarray:
     """An episode's first step state: no command, no avoidance, no interrupt."""
-    state = np.zeros(1, dtype=STEP_STATE)
+    state = records(np.zeros(1, dtype=STEP_STATE))
     s = state[0]
     s["pending"] = s["command"] = STOP
     s["avoid_dir"] = s["int_dir"] = 1

@@ -84,7 +84,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from mirrorsim.compiled import njit
+from mirrorsim.compiled import njit, records
 
 from . import actions as _actions
 from . import features as _features
@@ -164,7 +164,7 @@ def rules_record(config: RulesConfig) -> np.ndarray:
 
 @functools.lru_cache(maxsize=64)
 def _rules_record(numbers: tuple) -> np.ndarray:
-    record = np.array([numbers], dtype=RULES)
+    record = records(np.array([numbers], dtype=RULES))
     record.flags.writeable = False
     return record
 
@@ -326,7 +326,7 @@ class RuleInverseModel:
 
 
 def _goal_record(sonar: SonarArray, target, rules: np.ndarray) -> np.ndarray:
-    goal = np.zeros(1, dtype=GOAL)
+    goal = records(np.zeros(1, dtype=GOAL))
     row = as_ranges(target)
     goal_numbers(row, sonar.sectors, sonar.directions, sonar.ring, rules, goal, 0)
     return goal

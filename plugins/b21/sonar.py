@@ -30,7 +30,7 @@ import math
 import numpy as np
 import pymunk
 
-from mirrorsim.compiled import njit
+from mirrorsim.compiled import njit, records
 
 from .arena import SONAR_FILTER
 
@@ -93,10 +93,8 @@ class SonarArray:
         #: :data:`BEARING`
         self.directions = np.array([self.cos_list, self.sin_list, self.bearings], dtype=float)
         #: the ring's numbers, one record of :data:`RING`
-        self.ring = np.array(
-            [(self.radius, self.max_range, self.max_range * 0.999, self.fit_offset, self.count)],
-            dtype=RING,
-        )
+        numbers = (self.radius, self.max_range, self.max_range * 0.999, self.fit_offset, self.count)
+        self.ring = records(np.array([numbers], dtype=RING))
 
     def sectors_within(self, degrees: float) -> list[int]:
         """Indices of the sonars within ``degrees`` of straight ahead."""

@@ -26,7 +26,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from mirrorsim.compiled import njit
+from mirrorsim.compiled import njit, records
 
 from . import actions as _actions
 from . import features as _features
@@ -78,11 +78,11 @@ class WallFollowParams:
     @functools.cached_property
     def record(self) -> np.ndarray:
         """The parameters as the compiled functions take them: one record of :data:`FOLLOW`."""
-        out = np.array(
+        out = records(np.array(
             [(self.target, self.front_turn, self.lost, self.gain, self.max_approach,
               self.tolerance)],
             dtype=FOLLOW,
-        )  # fmt: skip
+        ))  # fmt: skip
         out.flags.writeable = False
         return out
 

@@ -37,6 +37,7 @@ from typing import Any
 
 import numpy as np
 
+from mirrorsim.compiled import records
 from mirrorsim.world import Controller, Observation, Phase, SweepFigure, World
 
 from . import render as drawing
@@ -110,11 +111,11 @@ class B21World(World):
         )  # fmt: skip
         #: the step's numbers (a record of :data:`.motion.STEP_PARAMS`); the interrupts' period
         #: is set for each episode's phase
-        self.step_params = np.array(
+        self.step_params = records(np.array(
             [(c.dt, turn, c.forward_speed, c.avoid_distance, c.avoid_release, 0,
               c.interrupt_turn_steps, c.interrupt_forward_steps)],
             dtype=STEP_PARAMS,
-        )  # fmt: skip
+        ))  # fmt: skip
         #: the state between steps (a record of :data:`.motion.STEP_STATE`)
         self.step_state = initial_state()
         hs = c.human_speed
