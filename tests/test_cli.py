@@ -355,3 +355,25 @@ def test_an_unknown_world_whose_plugin_failed_to_load_says_why(in_tmp, plugin_di
     error = ran.stderr.strip().splitlines()[-1]
     assert error.startswith("mirrorsim: error: unknown world 'sandbox' (plug-in 'sandbox' ")
     assert "failed to import: RuntimeError: no display here" in error
+
+
+def test_python_dash_m_is_the_command(in_tmp):
+    """``python -m mirrorsim`` (where the script is not on PATH) is the same command: the same
+    composed config, the same one-line error and exit status."""
+    import subprocess
+    import sys
+
+    def both(*args):
+        typed = mirrorsim_cli(*args, cwd=in_tmp)
+        module = subprocess.run(
+            [sys.executable, "-m", "mirrorsim", *args],
+            cwd=in_tmp, capture_output=True, text=True, timeout=300,
+        )  # fmt: skip
+        return typed, module
+
+    typed, module = both("+world=b21", "attention.novelty=0.3", "--cfg", "job")
+    assert module.returncode == typed.returncode == 0, module.stderr
+    assert "novelty: 0.3" in module.stdout and module.stdout == typed.stdout
+    typed, module = both("+world=nowhere")
+    assert module.returncode == typed.returncode == 2
+    assert _one_line_error(module) == _one_line_error(typed)
