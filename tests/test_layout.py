@@ -16,8 +16,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 #: the plug-in API, the package's top: everything else lives in a folder of its concern
 TOP = {
-    "__init__", "_moved", "components", "config", "errors", "hookspecs", "kernels", "plugins",
-    "testing", "world",
+    "__init__", "__main__", "_moved", "components", "config", "errors", "hookspecs", "kernels",
+    "plugins", "testing", "world",
 }  # fmt: skip
 CONCERNS = {
     "application", "cloning", "compiled", "controls", "engine", "envs", "gwr", "outputs", "store",
