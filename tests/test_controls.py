@@ -82,15 +82,16 @@ def test_nearest_is_the_exact_nearest_learnt_stimulus_unless_novel(n, dim, novel
             assert np.array_equal(target, points[winner])
 
 
-def _every_chunk_sorted(points, projected, centres, radii, size, x, xp, bound_sq):
-    """The search before its candidates were filtered: every chunk's bound (summed in the same
-    order), every chunk sorted; the reference."""
+def _every_chunk_sorted(points, centres, radii, size, x, xp, bound_sq):
+    """The search before its candidates were filtered, row by row: every chunk's bound (summed
+    in the same order; ``centres`` axis by axis), every chunk sorted, every row's full distance;
+    the reference."""
     n, d = points.shape
-    lower = np.empty(len(centres))
-    for c in range(len(centres)):
+    lower = np.empty(centres.shape[1])
+    for c in range(centres.shape[1]):
         s = 0.0
         for j in range(len(xp)):
-            t = centres[c, j] - xp[j]
+            t = centres[j, c] - xp[j]
             s += t * t  # not t ** 2: numpy's scalar power is libm's pow, not always t * t
         lower[c] = max(math.sqrt(s) - radii[c], 0.0)
     best, arg = bound_sq, -1
@@ -108,21 +109,22 @@ def _every_chunk_sorted(points, projected, centres, radii, size, x, xp, bound_sq
 
 
 @settings(max_examples=30, deadline=None)
-@given(st.integers(1, 400), st.integers(0, 2**31), st.booleans())
-def test_the_search_finds_what_sorting_every_chunk_finds(n, seed, from_last):
+@given(st.integers(1, 400), st.sampled_from([5, 40]), st.integers(0, 2**31), st.booleans())
+def test_the_search_finds_what_sorting_every_chunk_finds(n, dim, seed, from_last):
+    """(40-D: more dimensions than the projection keeps, as in a run; 5-D: fewer.)"""
     from mirrorsim.controls.nearest.index import CHUNK, Index
 
     rng = np.random.default_rng(seed)
-    points = np.cumsum(rng.normal(0, 0.05, (n, 5)), axis=0)  # a walk, as a demonstration is
+    points = np.cumsum(rng.normal(0, 0.05, (n, dim)), axis=0)  # a walk, as a demonstration is
     index = Index(points)
     last = 0
-    for x in points[rng.integers(n, size=10)] + rng.normal(0, 0.2, (10, 5)):
+    for x in points[rng.integers(n, size=10)] + rng.normal(0, 0.2, (10, dim)):
         bound = math.inf
         if from_last:  # as the control starts: from the last step's match
             gap = points[last] - x
             bound = float(gap @ gap) * (1 + 1e-9)
         xp = np.ascontiguousarray((x - index.mean) @ index.axes)
-        args = (index.points, index.projected, index.centres, index.radii, CHUNK, x, xp, bound)
+        args = (index.points, index.centres, index.radii, CHUNK, x, xp, bound)
         assert index.nearest(x, bound) == _every_chunk_sorted(*args)
         last = index.nearest(x, bound)[0]
 

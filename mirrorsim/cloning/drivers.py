@@ -35,7 +35,7 @@ def compiled_arrays(learner: Learner | None, classify: bool) -> tuple[tuple, tup
     table, vector, rows = np.zeros((1, 1)), np.zeros(1), np.zeros(1, dtype=np.int64)
     labels = rows if classify else table
     knn = (
-        (table, labels, table, table, vector, vector, table),
+        (table, labels, np.zeros((1, 1, 1)), table, vector, vector, table),
         (vector, rows, vector, vector, rows),
     )
     mlp = ((table, vector, table, vector), (vector, vector))

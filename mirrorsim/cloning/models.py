@@ -29,9 +29,9 @@ class Learner:
         kind: ``knn`` or ``mlp``.
         arrays: ``knn``: the training inputs ``(N, dim)`` and their labels (class indices,
             ``(N,)`` int64) or targets ``(N, out)`` (given), then their search index (made
-            here: :class:`~mirrorsim.controls.nearest.index.Index`' projection, chunk centres
-            and radii, mean and axes); ``mlp``: its weights and biases, input to hidden then
-            hidden to output.
+            here: :class:`~mirrorsim.controls.nearest.index.Index`' blocks of projected rows,
+            chunk centres and radii, mean and axes); ``mlp``: its weights and biases, input to
+            hidden then hidden to output.
         classes: the number of classes of a classifier; 0 for a regressor.
         k: the neighbours a ``knn`` asks.
         scratch: what a prediction writes: ``knn``: the neighbours' squared distances and rows
@@ -54,9 +54,9 @@ class Learner:
         if self.kind == "knn":
             if len(self.arrays) == 2:  # (the inputs and outputs: the index is made once)
                 index = Index(self.arrays[0])
-                found = (index.projected, index.centres, index.radii, index.mean, index.axes)
+                found = (index.blocks, index.centres, index.radii, index.mean, index.axes)
                 self.arrays = (*self.arrays, *(np.ascontiguousarray(a) for a in found))
-            chunks = len(self.arrays[3])
+            chunks = self.arrays[3].shape[1]
             self.scratch = (
                 np.empty(self.k),
                 np.empty(self.k, dtype=np.int64),

@@ -15,7 +15,12 @@ import numpy as np
 
 from mirrorsim.compiled import njit
 from mirrorsim.controls.nearest import index as _index
-from mirrorsim.controls.nearest.index import CHUNK, bounded_sq_distance, chunks_within
+from mirrorsim.controls.nearest.index import (
+    CHUNK,
+    block_sq_distances,
+    bounded_sq_distance,
+    chunks_within,
+)
 
 #: the files whose compiled code or constants (the index's :data:`CHUNK`) these functions use
 DEPENDS = (_index.__file__,)
@@ -28,15 +33,16 @@ def nearest_rows(arrays, x, scratch, warm):  # pragma: no cover - compiled
     ties go to the lower row: what a full scan in row order finds. Returns how many it found.
 
     ``arrays``: a kNN's (:class:`~.models.Learner`): the inputs, their labels or targets and
-    their search index (:class:`mirrorsim.controls.nearest.index.Index`' projection, chunks of
-    :data:`~mirrorsim.controls.nearest.index.CHUNK` rows, mean and axes); ``scratch``: ``best_d``,
+    their search index (:class:`mirrorsim.controls.nearest.index.Index`' blocks of projected
+    rows, chunks of :data:`~mirrorsim.controls.nearest.index.CHUNK`, their centres and radii, mean
+    and axes); ``scratch``: ``best_d``,
     ``best_i`` and the index's working arrays. The index prunes as the ``nearest`` control's
     does: a chunk is searched only while the lower bound of its ball is within the ``k``-th best
     so far, a row's distance is summed only while its projected one is (a little slack for
     rounding, so no row at exactly the ``k``-th distance is passed over), and stops once it is
     past. ``warm`` (``best_i`` holds any ``k`` rows, the last call's): the farthest of those
     rows from ``x`` bounds the search from the start, as no row of the answer is farther."""
-    points, _, projected, centres, radii, mean, axes = arrays
+    points, _, blocks, centres, radii, mean, axes = arrays
     best_d, best_i, xp, lower, candidates = scratch
     k = best_i.shape[0]
     n, dim = points.shape
@@ -57,15 +63,17 @@ def nearest_rows(arrays, x, scratch, warm):  # pragma: no cover - compiled
         xp[a] = s
     count = chunks_within(centres, radii, xp, bound, lower, candidates)
     kept = candidates[:count]
+    projected = np.empty(CHUNK)
     m = 0
     for c in kept[np.argsort(lower[kept])]:
         limit = best_d[k - 1] if m == k else bound
         if lower[c] * lower[c] > limit:
             break
-        for i in range(c * CHUNK, min((c + 1) * CHUNK, n)):
+        block_sq_distances(blocks, c, xp, projected)
+        for r in range(min(CHUNK, n - c * CHUNK)):
+            i = c * CHUNK + r
             limit = best_d[k - 1] if m == k else bound
-            slack = limit * (1.0 + 1e-9) + 1e-12
-            if bounded_sq_distance(projected, i, xp, slack) > slack:
+            if projected[r] > limit * (1.0 + 1e-9) + 1e-12:
                 continue
             s = bounded_sq_distance(points, i, x, limit)
             if s > limit:

@@ -16,7 +16,14 @@ below the best. The caller's starting bound (the novelty radius, or the distance
 step's match) prunes from the start. The answer is the point a full scan finds (ties: the lowest
 row, whatever order the chunks are visited in: a point's projected distance is taken as its
 lower bound with a little slack for rounding, so an exact duplicate of the best is never passed
-over). Only the chunks the starting bound leaves in are sorted. (Timings: docs/results.md.)
+over). Only the chunks the starting bound leaves in are sorted.
+
+The bounds are summed many at once, which the compiler vectorises: the chunks' (their centres
+kept axis by axis, ``(AXES, M)``) and the rows' of a chunk (kept as a block of the chunk's
+projections, axis by axis: ``(M, AXES, CHUNK)``), each sum over the axes in order as a row's
+own would be. A chunk's rows then cost a few operations each, so the projection keeps up to
+``AXES`` axes (all of the humanoid's 34-D stimuli but two), and few rows besides the answer need
+their full distance. (Timings: docs/results.md, ``benchmarks/bench_nearest.py``.)
 """
 
 from __future__ import annotations
@@ -25,14 +32,23 @@ import numpy as np
 
 from mirrorsim.compiled import njit
 
-#: consecutive learnt stimuli per chunk (the fastest of 16, 32, 64 and 128 on both worlds)
+#: consecutive learnt stimuli per chunk
 CHUNK = 32
-#: principal axes of the projection
-AXES = 16
+#: principal axes of the projection (at most the stimuli's dimension)
+AXES = 32
 
 
 class Index:
-    """The projection and the chunks of ``points`` (an ``(N, D)`` array, kept as given)."""
+    """The projection and the chunks of ``points`` (an ``(N, D)`` array, kept as given).
+
+    Attributes:
+        points: the points, ``(N, D)``.
+        mean, axes: the projection, ``(x - mean) @ axes`` (``axes``: ``(D, A)``, orthonormal).
+        blocks: each chunk's projected points, axis by axis, ``(M, A, CHUNK)`` (the last chunk
+            padded with inf: never nearer than anything).
+        centres, radii: each chunk's ball round its projected points: centres axis by axis,
+            ``(A, M)``; radii ``(M,)``, a little over for rounding.
+    """
 
     def __init__(self, points: np.ndarray) -> None:
         self.points = np.ascontiguousarray(points, dtype=float)
@@ -41,17 +57,27 @@ class Index:
         # the axes from a subsample: any orthonormal axes keep the bound valid
         _, _, vt = np.linalg.svd(centred[:: max(1, len(centred) // 5000)], full_matrices=False)
         self.axes = np.ascontiguousarray(vt[:AXES].T)
-        self.projected = np.ascontiguousarray(centred @ self.axes)
-        self.centres, self.radii = chunks(self.projected, CHUNK)
+        projected = centred @ self.axes
+        self.blocks = blocks(projected, CHUNK)
+        centres, self.radii = chunks(projected, CHUNK)
+        self.centres = np.ascontiguousarray(centres.T)
 
     def nearest(self, x: np.ndarray, bound_sq: float) -> tuple[int, float]:
         """Row of the point nearest to ``x`` within ``sqrt(bound_sq)``, or -1; its squared
         distance."""
         x = np.ascontiguousarray(x, dtype=float)
         xp = np.ascontiguousarray((x - self.mean) @ self.axes)
-        return nearest(
-            self.points, self.projected, self.centres, self.radii, CHUNK, x, xp, bound_sq
-        )
+        return nearest(self.points, self.blocks, self.centres, self.radii, CHUNK, x, xp, bound_sq)
+
+
+def blocks(projected: np.ndarray, size: int) -> np.ndarray:
+    """Chunks of ``size`` consecutive rows of ``projected`` (``(N, A)``), each axis by axis:
+    ``(M, A, size)``, the last chunk padded with inf."""
+    n, a = projected.shape
+    m = -(-n // size)
+    padded = np.full((m * size, a), np.inf)
+    padded[:n] = projected
+    return np.ascontiguousarray(padded.reshape(m, size, a).transpose(0, 2, 1))
 
 
 def chunks(points: np.ndarray, size: int) -> tuple[np.ndarray, np.ndarray]:
@@ -82,14 +108,20 @@ def bounded_sq_distance(rows, i, x, limit):  # pragma: no cover - compiled
 def chunks_within(centres, radii, xp, bound_sq, lower, candidates):  # pragma: no cover - compiled
     """Each chunk's lower bound on the distance from projection ``xp`` to its rows into
     ``lower``; the chunks whose bound is within ``bound_sq`` (squared) into ``candidates``, in
-    chunk order; returns how many those are (the radii hold the slack for rounding)."""
+    chunk order; returns how many those are (the radii hold the slack for rounding).
+    ``centres``: axis by axis, ``(A, M)``: each chunk's squared distance is summed over the axes
+    in order, all chunks at once."""
+    m = centres.shape[1]
+    for c in range(m):
+        lower[c] = 0.0
+    for j in range(centres.shape[0]):
+        v = xp[j]
+        for c in range(m):
+            t = centres[j, c] - v
+            lower[c] += t * t
     count = 0
-    for c in range(centres.shape[0]):
-        s = 0.0
-        for j in range(centres.shape[1]):
-            t = centres[c, j] - xp[j]
-            s += t * t
-        low = max(np.sqrt(s) - radii[c], 0.0)
+    for c in range(m):
+        low = max(np.sqrt(lower[c]) - radii[c], 0.0)
         lower[c] = low
         if low * low <= bound_sq:
             candidates[count] = c
@@ -98,9 +130,24 @@ def chunks_within(centres, radii, xp, bound_sq, lower, candidates):  # pragma: n
 
 
 @njit(nogil=True)
-def nearest(points, projected, centres, radii, size, x, xp, bound_sq):
+def block_sq_distances(blocks, c, xp, out):  # pragma: no cover - compiled
+    """``out[r]``: the squared distance from projection ``xp`` to row ``r`` of chunk ``c``'s
+    block (:func:`blocks`), summed over the axes in order, all the chunk's rows at once (a
+    padding row: inf)."""
+    size = blocks.shape[2]
+    for r in range(size):
+        out[r] = 0.0
+    for j in range(blocks.shape[1]):
+        v = xp[j]
+        for r in range(size):
+            t = blocks[c, j, r] - v
+            out[r] += t * t
+
+
+@njit(nogil=True)
+def nearest(points, blocks, centres, radii, size, x, xp, bound_sq):
     n = points.shape[0]
-    m = centres.shape[0]
+    m = centres.shape[1]
     lower = np.empty(m)
     # only the chunks the starting bound leaves in are sorted (the order of the rest never
     # matters: the answer is the lowest-row nearest point whatever order finds it)
@@ -108,17 +155,19 @@ def nearest(points, projected, centres, radii, size, x, xp, bound_sq):
     count = chunks_within(centres, radii, xp, bound_sq, lower, candidates)
     kept = candidates[:count]
     order = kept[np.argsort(lower[kept])]
+    projected = np.empty(size)
     best, arg = bound_sq, -1
     for c in order:
         if lower[c] * lower[c] > best:
             break
-        for i in range(c * size, min((c + 1) * size, n)):
+        block_sq_distances(blocks, c, xp, projected)
+        for r in range(min(size, n - c * size)):
             # the projected distance is a lower bound up to rounding (the projections are sums
             # of their own): a little slack, or a point at exactly the best distance (a duplicate
             # of the best, whose row may be lower) could be passed over
-            limit = best * (1.0 + 1e-9) + 1e-12
-            if bounded_sq_distance(projected, i, xp, limit) > limit:
+            if projected[r] > best * (1.0 + 1e-9) + 1e-12:
                 continue
+            i = c * size + r
             s = bounded_sq_distance(points, i, x, best)
             if s < best or (s == best and (arg < 0 or i < arg)):
                 best, arg = s, i

@@ -29,7 +29,7 @@ def remembered_or_nearest(blas, x, t, memo_steps, indexed, last, near, memo):  #
     and whether it searched; row -2 where it must search and the index is not built yet
     (``indexed`` false). ``last``: the last step's match (-1: none); ``near``:
     :func:`search_arrays`; ``memo``: :func:`memo_arrays`' first, covering ``memo_steps``."""
-    points, projected, centres, radii, mean, axes, chunk, gap, xc, xp = near
+    points, blocks, centres, radii, mean, axes, chunk, gap, xc, xp = near
     memo_x, memo_i, memo_d = memo
     if t < memo_steps:
         same = True
@@ -53,7 +53,7 @@ def remembered_or_nearest(blas, x, t, memo_steps, indexed, last, near, memo):  #
         blas[1], native.ROW_MAJOR, native.TRANS, d, k, 1.0, axes.ctypes.data, k,
         xc.ctypes.data, 1, 0.0, xp.ctypes.data, 1,
     )  # fmt: skip
-    i, d2 = nearest(points, projected, centres, radii, chunk, x, xp, bound)
+    i, d2 = nearest(points, blocks, centres, radii, chunk, x, xp, bound)
     return i, d2, True
 
 
@@ -62,11 +62,11 @@ def search_arrays(near, dim: int) -> tuple:
     then its scratch: the gap to the last match, the centred and the projected perception."""
     index = None if near is None else near._index
     if index is None:
-        empty2, empty1 = np.zeros((1, 1)), np.zeros(1)
-        parts = (empty2, empty2, empty2, empty1, empty1, empty2, 1)
+        empty3, empty2, empty1 = np.zeros((1, 1, 1)), np.zeros((1, 1)), np.zeros(1)
+        parts = (empty2, empty3, empty2, empty1, empty1, empty2, 1)
         projected = np.empty(dim)
     else:
-        parts = (index.points, index.projected, index.centres, index.radii, index.mean,
+        parts = (index.points, index.blocks, index.centres, index.radii, index.mean,
                  index.axes, CHUNK)  # fmt: skip
         projected = np.empty(index.axes.shape[1])
     return (*parts, np.empty(dim), np.empty(dim), projected)
