@@ -74,8 +74,11 @@ def script(name: str) -> str:
 
 @pytest.fixture(autouse=True)
 def _isolated_plugin_path(monkeypatch):
-    """Loading a plug-in folder exports it in MIRRORSIM_PLUGIN_PATH; keep that inside one test."""
-    monkeypatch.delenv("MIRRORSIM_PLUGIN_PATH", raising=False)
+    """Loading a plug-in folder exports it in MIRRORSIM_PLUGIN_PATH; keep that inside one test.
+    (Set, then removed: monkeypatch undoes only what it did, and a ``delenv`` of a variable that
+    is not there does nothing to undo, so a folder the test exported would outlive it.)"""
+    monkeypatch.setenv("MIRRORSIM_PLUGIN_PATH", "")
+    monkeypatch.delenv("MIRRORSIM_PLUGIN_PATH")
 
 
 def run_command(*args: str, cwd: Path, timeout: float = 300, command: str = "mirrorsim"):
@@ -105,6 +108,7 @@ def typed_humanoid_run(tmp_path_factory):
     folder = tmp_path_factory.mktemp("typed_humanoid")
     with pytest.MonkeyPatch.context() as patch:
         patch.setenv("MUJOCO_GL", "disable")
+        patch.delenv("MIRRORSIM_PLUGIN_PATH", raising=False)  # (no test's plug-in folders)
         proc = run_command(*HUMANOID_SHORT, cwd=folder)
     return folder, proc
 
