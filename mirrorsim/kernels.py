@@ -139,8 +139,10 @@ class RecallKernel:
         dim = self.targets.shape[1]
         if self.weights is None:
             self.weights, self.half_sq = np.zeros((0, dim)), np.zeros(0)
-        self.weights = np.ascontiguousarray(self.weights)
-        self.half_sq = np.ascontiguousarray(self.half_sq)
+        # read-only views whatever was given (a frozen network's are read-only, the placeholders
+        # were not): numba types the two apart, and a loop would compile once for each
+        self.weights = _read_only(np.ascontiguousarray(self.weights))
+        self.half_sq = _read_only(np.ascontiguousarray(self.half_sq))
         n = len(self.weights)
         if self.coupling is None:
             self.coupling = np.arange(max(n, 1), dtype=np.int64)
@@ -225,3 +227,10 @@ def imitator_kernels(
         who = None if undeclared is None else undeclared()
         return f"{who or f'the recaller {_name(recaller)!r}'} declares no compiled kernel"
     return pk, ik, rk
+
+
+def _read_only(array: np.ndarray) -> np.ndarray:
+    """A read-only view of ``array`` (``array`` itself unchanged)."""
+    view = array.view()
+    view.flags.writeable = False
+    return view

@@ -92,6 +92,26 @@ def test_the_table_controls_declare_their_steps_targets():
     assert list(constant.rows_asked(np.full(3, -1))) == [0, 0, 0]
 
 
+def test_every_recall_kernel_hands_a_loop_the_same_types():
+    """A network's kernel (its frozen weights, read-only) and a table's (placeholders) give a
+    compiled loop arrays of one numba type each, so the loop compiles once for both (it
+    compiled twice on a fresh cache: a first run took a few seconds more), and the network's
+    own arrays stay as they were."""
+    import numba
+
+    net, mirror = _mirror()
+    network = controls.MirrorRecall(mirror, _perception()).kernel(10)
+    table = controls.SnapshotRecall(np.arange(10.0).reshape(5, 2), np.random.default_rng).kernel(5)
+    handed = [(k.weights, k.half_sq, k.coupling, k.rows, k.state) for k in (network, table)]
+    assert [numba.typeof(a) for a in handed[0]] == [numba.typeof(a) for a in handed[1]]
+    assert not network.weights.flags.writeable and not table.weights.flags.writeable
+    before = net.weights.copy()
+    given = np.ones((2, 2))
+    RecallKernel(NETWORK, np.zeros((2, 2)), weights=given, half_sq=np.ones(2))
+    assert given.flags.writeable  # (a view is made read-only, not the caller's array)
+    assert np.array_equal(net.weights, before)
+
+
 def test_what_keeps_the_python_loop_is_said_by_name():
     class Learner:
         perception = _perception()
