@@ -17,9 +17,9 @@ from mirrorsim.compiled import njit
 from mirrorsim.controls.nearest import index as _index
 from mirrorsim.controls.nearest.index import (
     CHUNK,
-    block_sq_distances,
     bounded_sq_distance,
     chunks_within,
+    column_sq_distances,
 )
 
 #: the files whose compiled code or constants (the index's :data:`CHUNK`) these functions use
@@ -69,7 +69,7 @@ def nearest_rows(arrays, x, scratch, warm):  # pragma: no cover - compiled
         limit = best_d[k - 1] if m == k else bound
         if lower[c] * lower[c] > limit:
             break
-        block_sq_distances(blocks, c, xp, projected)
+        column_sq_distances(blocks[c], xp, projected)
         for r in range(min(CHUNK, n - c * CHUNK)):
             i = c * CHUNK + r
             limit = best_d[k - 1] if m == k else bound

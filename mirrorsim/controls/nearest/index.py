@@ -111,16 +111,9 @@ def chunks_within(centres, radii, xp, bound_sq, lower, candidates):  # pragma: n
     chunk order; returns how many those are (the radii hold the slack for rounding).
     ``centres``: axis by axis, ``(A, M)``: each chunk's squared distance is summed over the axes
     in order, all chunks at once."""
-    m = centres.shape[1]
-    for c in range(m):
-        lower[c] = 0.0
-    for j in range(centres.shape[0]):
-        v = xp[j]
-        for c in range(m):
-            t = centres[j, c] - v
-            lower[c] += t * t
+    column_sq_distances(centres, xp, lower)
     count = 0
-    for c in range(m):
+    for c in range(centres.shape[1]):
         low = max(np.sqrt(lower[c]) - radii[c], 0.0)
         lower[c] = low
         if low * low <= bound_sq:
@@ -130,18 +123,19 @@ def chunks_within(centres, radii, xp, bound_sq, lower, candidates):  # pragma: n
 
 
 @njit(nogil=True)
-def block_sq_distances(blocks, c, xp, out):  # pragma: no cover - compiled
-    """``out[r]``: the squared distance from projection ``xp`` to row ``r`` of chunk ``c``'s
-    block (:func:`blocks`), summed over the axes in order, all the chunk's rows at once (a
-    padding row: inf)."""
-    size = blocks.shape[2]
-    for r in range(size):
-        out[r] = 0.0
-    for j in range(blocks.shape[1]):
+def column_sq_distances(table, xp, out):  # pragma: no cover - compiled
+    """``out[k]``: the squared distance from projection ``xp`` to column ``k`` of ``table``
+    (``(A, K)``, axis by axis: the chunks' centres, or a chunk's block of rows, :func:`blocks`),
+    summed over the axes in order, every column at once (the loop runs across columns, which
+    numba vectorises; a padding row of a block: inf)."""
+    k = table.shape[1]
+    for c in range(k):
+        out[c] = 0.0
+    for j in range(table.shape[0]):
         v = xp[j]
-        for r in range(size):
-            t = blocks[c, j, r] - v
-            out[r] += t * t
+        for c in range(k):
+            t = table[j, c] - v
+            out[c] += t * t
 
 
 @njit(nogil=True)
@@ -160,7 +154,7 @@ def nearest(points, blocks, centres, radii, size, x, xp, bound_sq):
     for c in order:
         if lower[c] * lower[c] > best:
             break
-        block_sq_distances(blocks, c, xp, projected)
+        column_sq_distances(blocks[c], xp, projected)
         for r in range(min(size, n - c * size)):
             # the projected distance is a lower bound up to rounding (the projections are sums
             # of their own): a little slack, or a point at exactly the best distance (a duplicate
